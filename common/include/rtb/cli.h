@@ -1,0 +1,38 @@
+// The command-line front end every engine binary shares (rt-naive, rt-embree, rt-vulkan):
+// scene selection, render settings, output, stats, progress. Each binary's main() is one call.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "rtb/render.h"
+
+namespace rtb {
+
+using EngineFactory = std::function<std::unique_ptr<Engine>(const EngineOptions&)>;
+
+struct CliSpec {
+  std::string program;      // "rt-naive"
+  std::string description;  // one line for --help
+  EngineFactory factory;
+  // Engine-specific flags: called with the CLI11 app to add options bound into EngineOptions.
+  // (Declared as void* to keep CLI11 out of this header; cast to CLI::App*.)
+  std::function<void(void* cliApp, EngineOptions& options)> addOptions;
+  // Extra action flags such as --list-devices: return true when handled (the program then exits 0).
+  std::function<bool()> preRun;
+};
+
+// Parses argv, loads the scene, renders, writes --out and --stats. Returns the process exit code:
+// 0 on success, 1 on a user error (one line on stderr), 2 on a bad command line.
+int runCli(int argc, char** argv, const CliSpec& spec);
+
+// The stats JSON written by --stats (and read by the harness): scene, settings, triangles,
+// rays by kind, build and render seconds, Mrays/s.
+std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings,
+                      const SceneFeatures& features, const RenderResult& result);
+
+// Parses a render-settings override string of the form used by the CLIs; throws rtb::Error.
+void checkRenderSettings(const RenderSettings& s);
+
+}  // namespace rtb

@@ -1,0 +1,29 @@
+// Differences between two images of the same size: the error measures the harness records.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "rtb/image.h"
+
+namespace rtb {
+
+struct ImageDiff {
+  double rmse = 0;         // over all channels
+  double psnr = 0;         // 10 log10(peak^2 / mse), peak 1; +inf when identical
+  double maxAbs = 0;       // largest channel difference ...
+  std::uint32_t maxI = 0, maxJ = 0;  // ... and its pixel
+  double meanAbs = 0;      // mean absolute channel difference
+  std::uint64_t pixelsOver = 0;  // pixels whose largest channel difference exceeds the threshold
+  double threshold = 0;
+};
+
+// Throws rtb::Error when the sizes differ. Non-finite values count as the largest error.
+ImageDiff compareImages(const Image& a, const Image& b, double threshold = 1.0 / 255.0);
+
+// Per-pixel absolute difference (RGB) and a false-colour heatmap of the largest channel
+// difference, scaled so `maxValue` maps to the top of the colour ramp (0: the image's own max).
+Image absDifference(const Image& a, const Image& b);
+Image diffHeatmap(const Image& a, const Image& b, double maxValue = 0);
+
+}  // namespace rtb

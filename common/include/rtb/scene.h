@@ -1,0 +1,127 @@
+// The scene model of DESIGN §2 (meshes, materials, lights, camera, background, render settings)
+// and its flattened, world-space form that every engine traces.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace rtb {
+
+enum class MaterialType : std::uint32_t { Diffuse = 0, Mirror = 1, Dielectric = 2 };
+enum class Pattern : std::uint32_t { None = 0, Stripes = 1 };
+
+struct Material {
+  std::string name;
+  MaterialType type = MaterialType::Diffuse;
+  glm::vec3 albedo{0.18f};  // diffuse albedo, or mirror tint
+  Pattern pattern = Pattern::None;
+  float stripeAngleDeg = 45.0f;
+  float stripeScale = 20.0f;
+  float ior = 1.5f;
+  bool castsShadow = true;  // false by default for dielectrics (set by the loaders)
+};
+
+// cos and sin of the stripes angle, computed once in double and rounded to float, so every engine
+// (CPU or GPU) uses the same two numbers.
+glm::vec2 stripeCosSin(const Material& m);
+
+enum class LightType : std::uint32_t { Distant = 0, Point = 1 };
+
+struct Light {
+  LightType type = LightType::Distant;
+  glm::vec3 direction{0.0f, -1.0f, 0.0f};  // distant: travel direction of the light (normalized)
+  glm::vec3 position{0.0f};                // point
+  glm::vec3 color{1.0f};
+  float intensity = 1.0f;
+};
+
+// A triangle mesh in object space. normals and uvs are per face-vertex (3 per triangle) so that
+// both per-vertex (smoothed) and per-face data fit; empty means "compute face normals / zero uv".
+struct Mesh {
+  std::string name;
+  std::vector<glm::vec3> positions;
+  std::vector<std::uint32_t> indices;  // 3 per triangle, into positions
+  std::vector<glm::vec3> normals;      // 3 per triangle, or empty
+  std::vector<glm::vec2> uvs;          // 3 per triangle, or empty
+  glm::mat4 objectToWorld{1.0f};       // column-vector convention (GLM): p' = M * p
+  std::uint32_t material = 0;          // index into Scene::materials
+  bool smooth = true;                  // interpolate normals; false: geometric face normal
+  std::size_t triangleCount() const { return indices.size() / 3; }
+};
+
+struct Camera {
+  glm::mat4 cameraToWorld{1.0f};  // column-vector convention; the camera looks down -z
+  float fovDeg = 36.87f;          // vertical field of view
+};
+
+enum class OffsetMode : std::uint32_t { Bias = 0, Robust = 1 };
+
+struct RenderSettings {
+  std::uint32_t width = 1024;
+  std::uint32_t height = 747;
+  std::uint32_t spp = 1;
+  std::uint32_t maxDepth = 10;
+  float bias = 0.001f;
+  std::uint32_t seed = 0;
+  OffsetMode offset = OffsetMode::Bias;
+};
+
+struct Scene {
+  std::string name;
+  std::vector<Mesh> meshes;
+  std::vector<Material> materials;
+  std::vector<Light> lights;
+  Camera camera;
+  glm::vec3 background{0.235294f, 0.67451f, 0.843137f};
+  RenderSettings settings;  // the scene's defaults; front ends override field by field
+};
+
+// Checks the invariants every engine relies on (indices in range, finite numbers, valid material
+// references, at least one triangle, normalized light directions). Throws rtb::Error naming the
+// first problem, prefixed by `where` (a file name or scene name).
+void validateScene(const Scene& scene, const std::string& where);
+
+// The world-space triangle soup all engines trace: one flat array per attribute, three entries per
+// triangle (vertex 0, 1, 2), plus the mesh each triangle came from. Positions are float in every
+// engine (the double-precision engine converts them exactly), so engines differ only in arithmetic.
+struct FlatScene {
+  std::vector<glm::vec3> p;       // 3 per triangle, world space
+  std::vector<glm::vec3> n;       // 3 per triangle, world space, normalized (face normal when !smooth)
+  std::vector<glm::vec2> uv;      // 3 per triangle
+  std::vector<std::uint32_t> triMesh;  // mesh index of each triangle
+  std::vector<std::uint32_t> meshFirstTri;  // first triangle of each mesh (size meshes + 1)
+  std::vector<std::uint32_t> meshMaterial;
+  std::vector<Material> materials;
+  std::vector<Light> lights;
+  glm::vec3 camPos{0}, camRight{1, 0, 0}, camUp{0, 1, 0}, camBack{0, 0, 1};
+  float fovDeg = 36.87f;
+  glm::vec3 background{0};
+  std::size_t triangleCount() const { return triMesh.size(); }
+  bool castsShadow(std::uint32_t tri) const { return materials[meshMaterial[triMesh[tri]]].castsShadow; }
+  const Material& materialOf(std::uint32_t tri) const { return materials[meshMaterial[triMesh[tri]]]; }
+};
+
+FlatScene flatten(const Scene& scene);
+
+// "Model only what a scene requires": what a scene uses, for engines to specialize on and for the
+// harness to report.
+struct SceneFeatures {
+  bool diffuse = false, mirror = false, dielectric = false, stripes = false;
+  bool distantLight = false, pointLight = false;
+  bool shadowCasters = false;  // any triangle that casts shadows
+  std::size_t triangles = 0, shadowCasterTriangles = 0;
+  // The deepest recursion the scene can produce: 0 with no mirror or dielectric (primary rays only),
+  // otherwise unbounded (kUnboundedDepth): the render's max_depth is the only limit.
+  std::uint32_t deepestRecursion = 0;
+  static constexpr std::uint32_t kUnboundedDepth = 0xffffffffu;
+  bool specular() const { return mirror || dielectric; }
+  bool lights() const { return distantLight || pointLight; }
+  std::string describe() const;  // one line, e.g. "diffuse+stripes, dielectric; distant light; ..."
+};
+
+SceneFeatures analyzeScene(const Scene& scene);
+
+}  // namespace rtb

@@ -1,0 +1,188 @@
+#include "rtb/cli.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "rtb/error.h"
+#include "rtb/scene_loaders.h"
+
+namespace rtb {
+namespace {
+
+std::uint64_t availableMemoryBytes() {
+  std::ifstream f("/proc/meminfo");
+  std::string key;
+  std::uint64_t kb = 0;
+  while (f >> key >> kb) {
+    if (key == "MemAvailable:") return kb * 1024;
+    f.ignore(256, '\n');
+  }
+  return std::uint64_t(1) << 62;
+}
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : m_enabled(enabled), m_t0(std::chrono::steady_clock::now()) {}
+  void operator()(double f) {
+    if (!m_enabled) return;
+    const int pct = int(f * 100);
+    if (pct == m_last) return;
+    m_last = pct;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_t0).count();
+    const int w = 40, filled = int(f * w);
+    std::string bar(std::size_t(filled), '#');
+    bar.resize(w, '.');
+    const double eta = f > 0 ? s / f - s : 0;
+    std::fprintf(stderr, "\r[%s] %3d%% %6.1fs elapsed, %6.1fs left", bar.c_str(), pct, s, eta);
+    if (pct >= 100) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool m_enabled;
+  int m_last = -1;
+  std::chrono::steady_clock::time_point m_t0;
+};
+
+}  // namespace
+
+void checkRenderSettings(const RenderSettings& s) {
+  if (s.width < 1 || s.width > 32768 || s.height < 1 || s.height > 32768)
+    throw Error("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                " out of range: width and height must be in [1, 32768]");
+  if (std::uint64_t(s.width) * s.height > (std::uint64_t(1) << 28))
+    throw Error("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                " is over 2^28 pixels; render tiles of it instead");
+  if (s.spp < 1 || s.spp > (1u << 20)) throw Error("spp " + std::to_string(s.spp) + " out of range [1, 1048576]");
+  if (s.maxDepth > 1024) throw Error("max depth " + std::to_string(s.maxDepth) + " out of range [0, 1024]");
+  if (!(std::isfinite(s.bias) && s.bias >= 0 && s.bias < 1e6f)) throw Error("bias must be a finite non-negative number");
+  const std::uint64_t fb = std::uint64_t(s.width) * s.height * 3 * sizeof(float) * 2;
+  const std::uint64_t avail = availableMemoryBytes();
+  if (fb > avail)
+    throw Error("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) + " needs about " +
+                std::to_string(fb >> 20) + " MiB of framebuffer, more than the " + std::to_string(avail >> 20) +
+                " MiB available");
+}
+
+std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
+                      const RenderResult& r) {
+  nlohmann::ordered_json j;
+  j["scene"] = sceneSpec;
+  j["engine"] = r.engine;
+  j["device"] = r.device;
+  j["threads"] = r.threads;
+  j["settings"] = {{"width", st.width}, {"height", st.height}, {"spp", st.spp}, {"max_depth", st.maxDepth},
+                   {"bias", st.bias}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+  j["triangles"] = f.triangles;
+  j["features"] = f.describe();
+  j["rays"] = {{"primary", r.rays.primary}, {"reflection", r.rays.reflection}, {"refraction", r.rays.refraction},
+               {"shadow", r.rays.shadow}, {"total", r.rays.total()}};
+  j["build_seconds"] = r.buildSeconds;
+  j["render_seconds"] = r.renderSeconds;
+  j["wall_seconds"] = r.wallSeconds;
+  j["mrays_per_second"] = r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0;
+  j["non_finite_values"] = r.image.nonFiniteCount();
+  for (const auto& [key, value] : r.extra) j[key] = value;
+  return j.dump(2) + "\n";
+}
+
+int runCli(int argc, char** argv, const CliSpec& spec) {
+  CLI::App app(spec.description, spec.program);
+  app.set_version_flag("--version", "rtbench 0.1.0");
+  std::string sceneSpec = "pen-glass", out, stats, offset;
+  std::optional<std::uint32_t> width, height, spp, depth, seed;
+  std::optional<float> bias;
+  bool listScenes = false, quiet = false, srgb = false;
+  EngineOptions options;
+  app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
+  app.add_option("--width", width, "Image width in pixels (default: the scene's)");
+  app.add_option("--height", height, "Image height in pixels (default: the scene's)");
+  app.add_option("--spp", spp, "Samples per pixel (jittered; 1 = pixel centre)");
+  app.add_option("--depth", depth, "Maximum recursion depth (0 = primary and shadow rays only)");
+  app.add_option("--bias", bias, "Offset distance for --offset bias");
+  app.add_option("--offset", offset, "Ray-origin offset mode: bias or robust")->check(CLI::IsMember({"bias", "robust"}));
+  app.add_option("--seed", seed, "Sampling seed");
+  app.add_option("--min-weight", options.minWeight, "Skip secondary branches whose path weight is below this (0: never)")
+      ->check(CLI::Range(0.0f, 1.0f));
+  app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
+  app.add_option("--stats", stats, "Write render statistics as JSON to this file");
+  app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
+  app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
+  app.add_flag("--quiet,-q", quiet, "No progress bar or summary");
+  if (spec.addOptions) spec.addOptions(&app, options);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    if (listScenes) {
+      for (const auto& b : builtinScenes()) std::printf("%-12s %s\n", b.name.c_str(), b.description.c_str());
+      return 0;
+    }
+    if (spec.preRun && spec.preRun()) return 0;
+    if (!out.empty()) {
+      if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
+      const auto dir = std::filesystem::path(out).parent_path();
+      if (!dir.empty() && !std::filesystem::is_directory(dir)) throw Error("--out " + out + ": folder '" + dir.string() + "' does not exist");
+    }
+    if (!stats.empty()) {
+      const auto dir = std::filesystem::path(stats).parent_path();
+      if (!dir.empty() && !std::filesystem::is_directory(dir)) throw Error("--stats " + stats + ": folder '" + dir.string() + "' does not exist");
+    }
+    Scene scene = loadScene(sceneSpec);
+    RenderSettings s = scene.settings;
+    if (width) s.width = *width;
+    if (height) s.height = *height;
+    if (spp) s.spp = *spp;
+    if (depth) s.maxDepth = *depth;
+    if (bias) s.bias = *bias;
+    if (seed) s.seed = *seed;
+    if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
+    checkRenderSettings(s);
+    const SceneFeatures features = analyzeScene(scene);
+    const FlatScene flat = flatten(scene);
+    auto engine = spec.factory(options);
+    engine->build(flat);
+    ProgressBar bar(!quiet && ::isatty(2));
+    const auto t0 = std::chrono::steady_clock::now();
+    RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
+    if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!out.empty()) writeImage(r.image, out, WriteOptions{srgb});
+    if (!stats.empty()) writeFileAtomic(stats, statsJson(sceneSpec, s, features, r));
+    if (!quiet) {
+      std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
+                   spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
+                   r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
+                   r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0,
+                   out.empty() ? "" : " -> ", out.c_str());
+    }
+    const std::size_t bad = r.image.nonFiniteCount();
+    if (bad) {
+      std::fprintf(stderr, "%s: error: the image has %zu non-finite values\n", spec.program.c_str(), bad);
+      return 1;
+    }
+    return 0;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s: error: %s\n", spec.program.c_str(), e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "%s: error: out of memory\n", spec.program.c_str());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", spec.program.c_str(), e.what());
+    return 1;
+  }
+}
+
+}  // namespace rtb

@@ -1,0 +1,70 @@
+#include "rtb/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "rtb/error.h"
+
+namespace rtb {
+
+ImageDiff compareImages(const Image& a, const Image& b, double threshold) {
+  if (a.width != b.width || a.height != b.height)
+    throw Error("cannot compare images of different sizes (" + std::to_string(a.width) + "x" +
+                std::to_string(a.height) + " vs " + std::to_string(b.width) + "x" + std::to_string(b.height) + ")");
+  ImageDiff d;
+  d.threshold = threshold;
+  double sq = 0, abs = 0;
+  for (std::uint32_t j = 0; j < a.height; ++j) {
+    for (std::uint32_t i = 0; i < a.width; ++i) {
+      double pixMax = 0;
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t k = (std::size_t(j) * a.width + i) * 3 + c;
+        double e = std::abs(double(a.rgb[k]) - double(b.rgb[k]));
+        if (!std::isfinite(e)) e = std::numeric_limits<double>::infinity();
+        sq += e * e, abs += e;
+        pixMax = std::max(pixMax, e);
+      }
+      if (pixMax > d.maxAbs || (i == 0 && j == 0)) d.maxAbs = std::max(d.maxAbs, pixMax), d.maxI = i, d.maxJ = j;
+      if (pixMax > threshold) ++d.pixelsOver;
+    }
+  }
+  const double n = double(a.rgb.size());
+  const double mse = n > 0 ? sq / n : 0;
+  d.rmse = std::sqrt(mse);
+  d.meanAbs = n > 0 ? abs / n : 0;
+  d.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : std::numeric_limits<double>::infinity();
+  return d;
+}
+
+Image absDifference(const Image& a, const Image& b) {
+  compareImages(a, b);  // size check
+  Image d(a.width, a.height);
+  for (std::size_t k = 0; k < d.rgb.size(); ++k) d.rgb[k] = std::abs(a.rgb[k] - b.rgb[k]);
+  return d;
+}
+
+Image diffHeatmap(const Image& a, const Image& b, double maxValue) {
+  Image d = absDifference(a, b);
+  if (maxValue <= 0) {
+    for (float v : d.rgb)
+      if (std::isfinite(v)) maxValue = std::max(maxValue, double(v));
+    if (maxValue <= 0) maxValue = 1;
+  }
+  Image h(a.width, a.height);
+  for (std::size_t p = 0; p < d.pixelCount(); ++p) {
+    float e = std::max({d.rgb[3 * p], d.rgb[3 * p + 1], d.rgb[3 * p + 2]});
+    float t = std::isfinite(e) ? float(std::min(1.0, e / maxValue)) : 1.0f;
+    // black -> blue -> cyan -> yellow -> red ramp
+    glm::vec3 c;
+    if (t < 0.25f) c = glm::mix(glm::vec3(0), glm::vec3(0, 0, 1), t / 0.25f);
+    else if (t < 0.5f) c = glm::mix(glm::vec3(0, 0, 1), glm::vec3(0, 1, 1), (t - 0.25f) / 0.25f);
+    else if (t < 0.75f) c = glm::mix(glm::vec3(0, 1, 1), glm::vec3(1, 1, 0), (t - 0.5f) / 0.25f);
+    else c = glm::mix(glm::vec3(1, 1, 0), glm::vec3(1, 0, 0), (t - 0.75f) / 0.25f);
+    if (!std::isfinite(e)) c = glm::vec3(1, 0, 1);  // NaN/Inf: magenta
+    h.rgb[3 * p] = c.x, h.rgb[3 * p + 1] = c.y, h.rgb[3 * p + 2] = c.z;
+  }
+  return h;
+}
+
+}  // namespace rtb

@@ -1,0 +1,167 @@
+// The Whitted integrator of DESIGN §2, written once for every CPU engine: templated on the real
+// type (float, or double for the reference) and on an intersector, so the naive and the Embree
+// engines differ only in how they find hits and in how they schedule pixels.
+//
+// An Intersector provides, for rays in world space with t in (0, tMax):
+//   bool intersect(const vec3r& o, const vec3r& d, Hit<Real>& hit) const;   // closest hit, any mesh
+//   bool occluded(const vec3r& o, const vec3r& d, Real tMax) const;         // any shadow caster
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "rtb/render.h"
+#include "rtb/scene.h"
+#include "rtb/shading.h"
+
+namespace rtb {
+
+template <class Real>
+struct Hit {
+  Real t = std::numeric_limits<Real>::infinity();
+  std::uint32_t tri = 0;
+  Real b1 = 0, b2 = 0;  // barycentric weights of vertices 1 and 2
+};
+
+template <class Real, class Intersector>
+class WhittedIntegrator {
+ public:
+  using S = Shading<Real>;
+  using vec2r = typename S::vec2r;
+  using vec3r = typename S::vec3r;
+
+  WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
+                    float minWeight = 0.0f)
+      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight) {
+    m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
+    m_aspect = Real(settings.width) / Real(settings.height);
+    m_background = vec3r(scene.background);
+  }
+
+  // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
+  glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
+    const std::uint32_t pixel = j * m_settings.width + i;
+    vec3r sum(0);
+    for (std::uint32_t k = 0; k < m_settings.spp; ++k) {
+      vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
+      vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+      vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
+      sum += trace(vec3r(m_scene.camPos), d, 0, Kind::Primary, Real(1), rays);
+    }
+    return glm::vec3(sum / Real(m_settings.spp));
+  }
+
+  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image.
+  void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
+                  std::uint32_t rowEnd, Image& image, RayCounts& rays) const {
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
+  }
+
+ private:
+  enum class Kind { Primary, Reflection, Refraction };
+
+  static void count(Kind kind, RayCounts& rays) {
+    switch (kind) {
+      case Kind::Primary: ++rays.primary; break;
+      case Kind::Reflection: ++rays.reflection; break;
+      case Kind::Refraction: ++rays.refraction; break;
+    }
+  }
+
+  // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
+  // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
+  // turned towards dir.
+  vec3r spawn(const vec3r& p, const vec3r& n, Real side, const vec3r& ng, const vec3r& dir) const {
+    if (m_settings.offset == OffsetMode::Robust) return S::offsetRobust(p, dot(ng, dir) < Real(0) ? -ng : ng);
+    return S::offsetBias(p, n, side, Real(m_settings.bias));
+  }
+
+  vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, Kind kind, Real weight,
+              RayCounts& rays) const {
+    if (depth > m_settings.maxDepth) return m_background;
+    count(kind, rays);
+    Hit<Real> hit;
+    if (!m_isect.intersect(o, d, hit)) return m_background;
+
+    const std::uint32_t t3 = hit.tri * 3;
+    const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
+    const vec3r ng = normalize(cross(p1 - p0, p2 - p0));
+    const vec3r p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2)
+                                                            : o + d * hit.t;
+    const vec3r n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]),
+                                              vec3r(m_scene.n[t3 + 2]), hit.b1, hit.b2));
+    const Material& m = m_scene.materialOf(hit.tri);
+
+    switch (m.type) {
+      case MaterialType::Diffuse: {
+        vec3r albedo(m.albedo);
+        if (m.pattern == Pattern::Stripes) {
+          const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]),
+                                           vec2r(m_scene.uv[t3 + 2]), hit.b1, hit.b2);
+          const glm::vec2 cs = stripeCosSin(m);
+          albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
+        }
+        vec3r sum(0);
+        for (const Light& light : m_scene.lights) {
+          vec3r travel, e = vec3r(light.color) * Real(light.intensity);
+          Real tMax = std::numeric_limits<Real>::infinity();
+          if (light.type == LightType::Distant) {
+            travel = vec3r(light.direction);
+          } else {
+            vec3r toP = p - vec3r(light.position);
+            Real dist2 = dot(toP, toP);
+            tMax = std::sqrt(dist2);
+            travel = toP / tMax;
+            e *= S::pointFalloff(dist2);
+          }
+          const Real lam = S::lambert(n, travel);
+          if (!(lam > Real(0))) continue;
+          ++rays.shadow;
+          const vec3r so = spawn(p, n, Real(1), ng, -travel);
+          if (light.type == LightType::Point) tMax = glm::length(vec3r(light.position) - so);
+          if (m_isect.occluded(so, -travel, tMax)) continue;
+          sum += albedo * e * lam;
+        }
+        return sum;
+      }
+      case MaterialType::Mirror: {
+        const vec3r tint(m.albedo);
+        const Real w = weight * std::max(tint.x, std::max(tint.y, tint.z));
+        if (w < Real(m_minWeight)) return vec3r(0);
+        const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
+        const vec3r r = S::reflectDir(d, n);
+        return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, Kind::Reflection, w, rays);
+      }
+      case MaterialType::Dielectric: {
+        const auto f = S::dielectricInterface(d, n, Real(m.ior));
+        const bool outside = dot(d, n) < Real(0);
+        vec3r refr(0), refl(0);
+        if (f.kr < Real(1)) {
+          const Real w = weight * (Real(1) - f.kr);
+          if (!(w < Real(m_minWeight)))
+            refr = trace(spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
+                         depth + 1, Kind::Refraction, w, rays);
+        }
+        const Real w = weight * f.kr;
+        if (!(w < Real(m_minWeight))) {
+          const vec3r r = normalize(S::reflectDir(d, n));
+          refl = trace(spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, depth + 1,
+                       Kind::Reflection, w, rays);
+        }
+        return refl * f.kr + refr * (Real(1) - f.kr);
+      }
+    }
+    return m_background;
+  }
+
+  const FlatScene& m_scene;
+  const Intersector& m_isect;
+  RenderSettings m_settings;
+  float m_minWeight;
+  Real m_tanHalfFov, m_aspect;
+  vec3r m_background;
+};
+
+}  // namespace rtb

@@ -1,0 +1,63 @@
+#include "naive/naive_engine.h"
+
+#include <chrono>
+#include <optional>
+
+#include "naive/naive_intersector.h"
+#include "rtb/error.h"
+
+namespace rtb {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+template <class Real>
+class NaiveEngine final : public Engine {
+ public:
+  explicit NaiveEngine(const EngineOptions& options) : m_options(options) {}
+  std::string name() const override { return sizeof(Real) == 8 ? "naive-double" : "naive"; }
+
+  void build(const FlatScene& scene) override {
+    const auto t0 = Clock::now();
+    m_scene = &scene;
+    m_isect.emplace(scene);
+    m_buildSeconds = secondsSince(t0);
+  }
+
+  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
+    RTB_CHECK(m_scene != nullptr);
+    const auto t0 = Clock::now();
+    RenderResult r;
+    r.engine = name();
+    r.threads = 1;
+    r.buildSeconds = m_buildSeconds;
+    r.image = Image(settings.width, settings.height);
+    WhittedIntegrator<Real, NaiveIntersector<Real>> integrator(*m_scene, *m_isect, settings,
+                                                               m_options.minWeight);
+    for (std::uint32_t j = 0; j < settings.height; ++j) {
+      integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
+      if (progress) progress(double(j + 1) / settings.height);
+    }
+    r.renderSeconds = secondsSince(t0);
+    r.wallSeconds = r.renderSeconds + m_buildSeconds;
+    return r;
+  }
+
+ private:
+  EngineOptions m_options;
+  const FlatScene* m_scene = nullptr;
+  std::optional<NaiveIntersector<Real>> m_isect;
+  double m_buildSeconds = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Engine> makeNaiveEngine(const EngineOptions& options) {
+  if (options.doublePrecision) return std::make_unique<NaiveEngine<double>>(options);
+  return std::make_unique<NaiveEngine<float>>(options);
+}
+
+}  // namespace rtb

@@ -1,0 +1,20 @@
+// rt-naive: the Scratchapixel-style baseline renderer.
+#include <CLI/CLI.hpp>
+
+#include "naive/naive_engine.h"
+#include "rtb/cli.h"
+
+int main(int argc, char** argv) {
+  rtb::CliSpec spec;
+  spec.program = "rt-naive";
+  spec.description = "rtbench naive CPU engine: one thread, every ray against every triangle";
+  spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeNaiveEngine(o); };
+  spec.addOptions = [](void* app, rtb::EngineOptions& o) {
+    auto* cli = static_cast<CLI::App*>(app);
+    static std::string real = "float";
+    cli->add_option("--real", real, "Arithmetic precision: float or double")
+        ->check(CLI::IsMember({"float", "double"}))
+        ->each([&o](const std::string& v) { o.doublePrecision = v == "double"; });
+  };
+  return rtb::runCli(argc, argv, spec);
+}
