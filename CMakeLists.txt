@@ -7,6 +7,8 @@ option(RTB_WITH_VULKAN "Build the Vulkan GPU engine (rt-vulkan)" ON)
 option(RTB_WITH_OIIO "Read and write EXR/PNG through OpenImageIO (PFM/PPM always work)" ON)
 option(RTB_WITH_BENCH "Build bench/ (rtbench harness and micro-benchmarks; needs Google Benchmark)" ON)
 option(RTB_WITH_TESTS "Build the GoogleTest suites" ON)
+option(RTB_FUZZ "Build the libFuzzer targets (needs clang; scripts/fuzz.sh)" OFF)
+option(RTB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,6 +19,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # Contract math must round the same everywhere: no fast-math, no fused multiply-add contraction.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(RTB_SANITIZE OR RTB_FUZZ)
+  # Sanitized code everywhere (the fuzzers also need it in the libraries they call).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(RTB_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage feedback from the libraries too
+endif()
 
 # Finds a required package for an option, failing with one clear line naming option and package.
 macro(rtb_require option pkg debian)

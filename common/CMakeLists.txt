@@ -4,6 +4,7 @@ add_library(rtb_common
   src/builtin_scenes.cpp
   src/geo_loader.cpp
   src/obj_loader.cpp
+  src/mesh_writers.cpp
   src/scene_json.cpp
   src/image.cpp
   src/metrics.cpp
@@ -19,9 +20,13 @@ if(RTB_WITH_OIIO)
 endif()
 
 rtb_add_test(rtb_common_test
-  SOURCES src/shading_test.cpp src/scene_test.cpp src/loaders_test.cpp src/image_test.cpp
+  SOURCES src/shading_test.cpp src/shading_stability_test.cpp src/scene_test.cpp src/loaders_test.cpp src/image_test.cpp
           src/metrics_test.cpp src/cli_test.cpp
   LIBS rtb_common nlohmann_json::nlohmann_json $<$<BOOL:${RTB_WITH_OIIO}>:OpenImageIO::OpenImageIO>)
 if(RTB_WITH_TESTS AND RTB_WITH_OIIO)
   target_compile_definitions(rtb_common_test PRIVATE RTB_WITH_OIIO=1)
+endif()
+
+if(RTB_FUZZ)
+  add_subdirectory(fuzz)
 endif()

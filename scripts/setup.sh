@@ -13,6 +13,7 @@ pkgs=(
   libopenimageio-dev openimageio-tools
   libvulkan-dev glslang-tools glslang-dev spirv-tools vulkan-validationlayers vulkan-tools
   python3 python3-matplotlib python3-numpy
+  clang-14 libclang-rt-14-dev
 )
 
 sudo_=""

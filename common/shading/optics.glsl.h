@@ -6,6 +6,12 @@
 
 RTB_FN vec3r reflectDir(vec3r d, vec3r n) { return d - real(2) * dot(d, n) * n; }
 
+// cos^2 of the transmitted angle for relative index eta = n_i / n_t and incident cosine cosi:
+// 1 - eta^2 sin^2(i), evaluated as (1 - eta^2) + eta^2 cos^2(i). That form keeps its precision at
+// grazing incidence and for eta near 1, where 1 - eta^2 (1 - cos^2) cancels catastrophically.
+// Negative past the critical angle. Fresnel and refraction both use it, so they agree on TIR.
+RTB_FN real transmittedCos2(real eta, real cosi) { return (real(1) - eta * eta) + eta * eta * cosi * cosi; }
+
 // Refracted direction (not normalized), or the zero vector on total internal reflection.
 RTB_FN vec3r refractDir(vec3r d, vec3r n, real ior) {
   real cosi = clamp(dot(d, n), real(-1), real(1));
@@ -20,7 +26,7 @@ RTB_FN vec3r refractDir(vec3r d, vec3r n, real ior) {
     nn = -n;
   }
   real eta = etai / etat;
-  real k = real(1) - eta * eta * (real(1) - cosi * cosi);
+  real k = transmittedCos2(eta, cosi);
   if (k < real(0)) return vec3r(real(0));
   return eta * d + (eta * cosi - sqrt(k)) * nn;
 }
@@ -36,13 +42,13 @@ RTB_FN real fresnel(vec3r d, vec3r n, real ior) {
     etat = real(1);
   }
   if (etai == etat) return real(0);  // no interface: nothing is reflected
-  real sint = etai / etat * sqrt(max(real(0), real(1) - cosi * cosi));
-  if (sint >= real(1)) return real(1);
-  real cost = sqrt(max(real(0), real(1) - sint * sint));
+  real k = transmittedCos2(etai / etat, cosi);
+  if (k <= real(0)) return real(1);  // total internal reflection (k == 0: exactly critical)
+  real cost = sqrt(k);
   cosi = abs(cosi);
   real ds = etat * cosi + etai * cost;
   real dp = etai * cosi + etat * cost;
-  if (ds <= real(0) || dp <= real(0)) return real(1);  // exact grazing: total reflection
+  if (ds <= real(0) || dp <= real(0)) return real(1);
   real rs = (etat * cosi - etai * cost) / ds;
   real rp = (etai * cosi - etat * cost) / dp;
   return clamp((rs * rs + rp * rp) * real(0.5), real(0), real(1));

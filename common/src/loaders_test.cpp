@@ -88,6 +88,22 @@ TEST(ObjLoader, LoadsTrianglesNormalsAndUvs) {
   EXPECT_THROW(loadObj((tempDir() / "missing.obj").string()), Error);
 }
 
+TEST(MeshWriters, RoundTripThroughGeoAndObj) {
+  const Scene s = makeBuiltinScene("pen-glass");
+  for (const Mesh& m : s.meshes) {
+    const Mesh g = parseGeo(geoText(m), "rt.geo");
+    EXPECT_EQ(g.indices, m.indices);
+    EXPECT_EQ(g.positions, m.positions);
+    EXPECT_EQ(g.normals, m.normals);
+    EXPECT_EQ(g.uvs, m.uvs);
+    const Mesh o = parseObj(objText(m), "rt.obj");
+    EXPECT_EQ(o.indices, m.indices);
+    EXPECT_EQ(o.positions, m.positions);
+    EXPECT_EQ(o.normals, m.normals);
+    EXPECT_EQ(o.uvs, m.uvs);
+  }
+}
+
 TEST(SceneJson, LoadsTheDocumentedExample) {
   const fs::path d = tempDir();
   std::ofstream(d / "quad.geo") << kQuadGeo;

@@ -8,12 +8,17 @@
 
 namespace rtb {
 
-Mesh loadObj(const std::string& path) {
+std::string readTextFile(const std::string& path, std::size_t maxBytes);
+
+Mesh loadObj(const std::string& path) { return parseObj(readTextFile(path, std::size_t(4) << 30), path); }
+
+Mesh parseObj(const std::string& text, const std::string& path) {
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;
+  config.mtl_search_path = "";
   tinyobj::ObjReader reader;
-  if (!reader.ParseFromFile(path, config)) {
+  if (!reader.ParseFromString(text, "", config)) {
     std::string err = reader.Error();
     while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
     for (char& c : err)

@@ -18,6 +18,12 @@ Mesh parseGeo(const std::string& text, const std::string& where);
 
 // Wavefront OBJ through tinyobjloader: all shapes merged into one mesh; normals and uvs when present.
 Mesh loadObj(const std::string& path);
+Mesh parseObj(const std::string& text, const std::string& where);
+
+// Writers for the two mesh formats, in object space (round trips with the loaders; used to export
+// built-in scenes and to seed the fuzzers). Per-face-vertex normals and uvs are written when present.
+std::string geoText(const Mesh& mesh);
+std::string objText(const Mesh& mesh);
 
 // The JSON scene format documented in README.md. Mesh paths are relative to the scene file.
 Scene loadSceneJson(const std::string& path);

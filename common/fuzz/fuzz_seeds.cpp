@@ -1,0 +1,39 @@
+// Writes the fuzzers' seed corpora from our own scenes: rtb_fuzz_seeds OUT_DIR
+// (OUT_DIR/geo, OUT_DIR/obj, OUT_DIR/json).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "rtb/scene_loaders.h"
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: rtb_fuzz_seeds OUT_DIR\n");
+    return 2;
+  }
+  namespace fs = std::filesystem;
+  const fs::path out = argv[1];
+  for (const char* d : {"geo", "obj", "json"}) fs::create_directories(out / d);
+  int n = 0;
+  for (const char* name : {"mirror-box", "still-life"}) {
+    const rtb::Scene s = rtb::makeBuiltinScene(name);
+    for (const rtb::Mesh& m : s.meshes) {
+      if (m.triangleCount() > 400) continue;  // keep seeds small: fuzzers mutate faster
+      std::ofstream(out / "geo" / (std::to_string(n) + ".geo")) << rtb::geoText(m);
+      std::ofstream(out / "obj" / (std::to_string(n) + ".obj")) << rtb::objText(m);
+      ++n;
+    }
+  }
+  std::ofstream(out / "json" / "full.json") << R"({"name": "seed", "camera": {"eye": [0, 1, 5], "target": [0, 0, 0], "fov": 40},
+ "background": [0.2, 0.3, 0.4],
+ "materials": {"floor": {"type": "diffuse", "albedo": [0.8, 0.8, 0.8], "pattern": {"type": "stripes", "angle": 45, "scale": 20}},
+               "glass": {"type": "dielectric", "ior": 1.5}, "chrome": {"type": "mirror", "tint": [0.9, 0.9, 0.9]}},
+ "meshes": [{"file": "quad.geo", "material": "floor"},
+            {"file": "quad.geo", "material": "glass", "smooth": false, "transform": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0.5,2,1]}],
+ "lights": [{"type": "distant", "direction": [0, -1, -1], "intensity": 2}, {"type": "point", "position": [0, 3, 0], "intensity": 100}],
+ "render": {"width": 64, "height": 48, "spp": 4, "max_depth": 5, "bias": 0.01, "offset": "robust"}})";
+  std::ofstream(out / "json" / "min.json") << R"({"camera": {"camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]},
+ "materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})";
+  std::printf("seeds: %d meshes, 2 scenes in %s\n", n, out.string().c_str());
+  return 0;
+}
