@@ -1,5 +1,6 @@
 #include "rtb/cli.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -65,12 +66,23 @@ void checkRenderSettings(const RenderSettings& s) {
   if (s.spp < 1 || s.spp > (1u << 20)) throw Error("spp " + std::to_string(s.spp) + " out of range [1, 1048576]");
   if (s.maxDepth > 1024) throw Error("max depth " + std::to_string(s.maxDepth) + " out of range [0, 1024]");
   if (!(std::isfinite(s.bias) && s.bias >= 0 && s.bias < 1e6f)) throw Error("bias must be a finite non-negative number");
-  const std::uint64_t fb = std::uint64_t(s.width) * s.height * 3 * sizeof(float) * 2;
+}
+
+std::uint64_t estimateSceneBytes(std::uint64_t triangles, const RenderSettings& s) {
+  // Loaded mesh (3 indices + 3 normals + 3 uvs per triangle, ~1 position) and flattened soup
+  // (3 positions, normals, uvs + mesh id), then two framebuffers (render and output conversion).
+  const std::uint64_t mesh = triangles * (3 * 4 + 3 * 12 + 3 * 8 + 12);
+  const std::uint64_t flat = triangles * (3 * 12 + 3 * 12 + 3 * 8 + 4);
+  return mesh + flat + std::uint64_t(s.width) * s.height * 3 * sizeof(float) * 2;
+}
+
+void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what) {
   const std::uint64_t avail = availableMemoryBytes();
-  if (fb > avail)
-    throw Error("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) + " needs about " +
-                std::to_string(fb >> 20) + " MiB of framebuffer, more than the " + std::to_string(avail >> 20) +
-                " MiB available");
+  const bool explicitLimit = limit != 0;
+  if (!explicitLimit) limit = avail;
+  if (bytes > limit)
+    throw Error(what + " needs about " + std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB, more than the " +
+                std::to_string(limit >> 20) + " MiB " + (explicitLimit ? "allowed by --max-memory" : "available"));
 }
 
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
@@ -102,6 +114,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
   bool listScenes = false, quiet = false, srgb = false;
+  double maxMemoryMiB = 0;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
   app.add_option("--width", width, "Image width in pixels (default: the scene's)");
@@ -116,15 +129,20 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
   app.add_option("--stats", stats, "Write render statistics as JSON to this file");
   app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
+  app.add_option("--max-memory", maxMemoryMiB, "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
   app.add_flag("--quiet,-q", quiet, "No progress bar or summary");
   if (spec.addOptions) spec.addOptions(&app, options);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
+    return 2;
   }
+  // A file-size limit (ulimit -f) or a full disk must fail the write with an error, not kill us.
+  ::signal(SIGXFSZ, SIG_IGN);
   try {
     if (listScenes) {
       for (const auto& b : builtinScenes()) std::printf("%-12s %s\n", b.name.c_str(), b.description.c_str());
@@ -151,8 +169,12 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
     checkRenderSettings(s);
     const SceneFeatures features = analyzeScene(scene);
-    const FlatScene flat = flatten(scene);
     auto engine = spec.factory(options);
+    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
+                std::uint64_t(maxMemoryMiB * 1048576.0),
+                "scene '" + sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
+                    std::to_string(s.width) + "x" + std::to_string(s.height));
+    const FlatScene flat = flatten(scene);
     engine->build(flat);
     ProgressBar bar(!quiet && ::isatty(2));
     const auto t0 = std::chrono::steady_clock::now();

@@ -9,6 +9,11 @@ namespace rtb {
 namespace {
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+// Coordinates beyond this overflow float in the intersection tests' cross products (~1e38).
+constexpr float kMaxCoordinate = 1e18f;
+bool bounded(glm::vec3 v) {
+  return std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
+}
 bool finite(glm::vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 bool finite(const glm::mat4& m) {
   for (int c = 0; c < 4; ++c)
@@ -40,6 +45,7 @@ void validateScene(const Scene& s, const std::string& where) {
              " is out of range (" + std::to_string(m.positions.size()) + " vertices)");
     for (std::size_t k = 0; k < m.positions.size(); ++k)
       if (!finite(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is not finite");
+      else if (!bounded(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is beyond +-1e18");
     if (!m.normals.empty() && m.normals.size() != m.indices.size())
       fail(name + ": " + std::to_string(m.normals.size()) + " normals for " + std::to_string(m.indices.size()) + " face-vertices");
     for (std::size_t k = 0; k < m.normals.size(); ++k)

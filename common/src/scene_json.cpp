@@ -113,6 +113,9 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
   } catch (const json::parse_error& e) {
     throw Error(where + ": invalid JSON at byte " + std::to_string(e.byte) + ": " +
                 std::string(e.what()).substr(std::string(e.what()).find(':') + 1));
+  } catch (const json::exception& e) {  // e.g. a number too large for a double
+    const std::string w = e.what();
+    throw Error(where + ": invalid JSON: " + w.substr(w.find(']') + 2));
   }
   Reader r(where);
   r.onlyKeys(doc, "scene", {"name", "camera", "background", "materials", "meshes", "lights", "render"});

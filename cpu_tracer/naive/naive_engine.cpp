@@ -20,6 +20,10 @@ class NaiveEngine final : public Engine {
   explicit NaiveEngine(const EngineOptions& options) : m_options(options) {}
   std::string name() const override { return sizeof(Real) == 8 ? "naive-double" : "naive"; }
 
+  std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings&) const override {
+    return triangles * 2 * (3 * 3 * sizeof(Real) + 8);  // every triangle, plus the shadow casters' copy
+  }
+
   void build(const FlatScene& scene) override {
     const auto t0 = Clock::now();
     m_scene = &scene;

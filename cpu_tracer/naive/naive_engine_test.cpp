@@ -99,45 +99,121 @@ TEST(NaiveEngine, RobustOffsetRendersTheSameScene) {
   EXPECT_GT(compareImages(b.image, r.image).psnr, 30.0);
 }
 
-// The CLI: bad input gets one line naming the problem and a non-zero exit; good input writes
-// the image and the stats.
+// The CLI: bad input gets one line naming the problem and a non-zero exit, and no output file;
+// good input writes the image and the stats. One row per line of README.md's hostile-input table.
 struct CliRun {
   int code;
   std::string err;
 };
-CliRun runNaive(const std::string& args) {
+CliRun runShell(const std::string& cmd) {
   const std::string errFile = (std::filesystem::temp_directory_path() / ("rtb_cli_" + std::to_string(::getpid()) + ".err")).string();
-  const std::string cmd = std::string(RTB_NAIVE_BIN) + " " + args + " 2>" + errFile;
-  const int status = std::system(cmd.c_str());
+  const std::string full = "bash -c '" + cmd + "' 2>" + errFile;
+  const int status = std::system(full.c_str());
   std::ifstream f(errFile);
   std::string err((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, err};
 }
+CliRun runNaive(const std::string& args) { return runShell(std::string(RTB_NAIVE_BIN) + " " + args); }
 
-TEST(RtNaive, BadInputGivesOneClearLine) {
-  const std::string tmp = std::filesystem::temp_directory_path().string();
-  std::ofstream(tmp + "/rtb_bad.geo") << "3 3 3\n0 1";
-  struct Case {
-    std::string args, expect;
-  } cases[] = {
-      {"--scene nope", "unknown scene 'nope'"},
-      {"--scene " + tmp + "/rtb_bad.geo", "rtb_bad.geo"},
-      {"--scene " + tmp + "/missing.json", "cannot open"},
-      {"--width 0", "resolution"},
-      {"--width 100000 --height 100000", "resolution"},
-      {"--spp 0", "spp"},
-      {"--depth 1000000", "depth"},
-      {"--out /no/such/folder/x.pfm", "does not exist"},
-      {"--out x.unknownext", "unsupported"},
-      {"--scene pen-glass:tess=0", "tess"},
+std::string hostileDir() {
+  const auto d = std::filesystem::temp_directory_path() / ("rtb_hostile_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d.string();
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+std::string jsonScene(const std::string& meshFile, const std::string& extra = "", const std::string& material = "{}") {
+  return R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0]}, "materials": {"m": )" + material +
+         R"(}, "meshes": [{"file": ")" + meshFile + R"(", "material": "m"}])" + extra + "}";
+}
+
+TEST(RtNaive, HostileInputTable) {
+  const std::string d = hostileDir();
+  const std::string quad = "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
+  write(d + "/quad.geo", quad);
+  write(d + "/truncated.geo", quad.substr(0, 30));
+  std::string garbage;
+  for (int k = 0; k < 4096; ++k) garbage.push_back(char((k * 7919 + 13) & 0xff));
+  write(d + "/garbage.geo", garbage);
+  write(d + "/garbage.json", garbage);
+  write(d + "/garbage.obj", garbage);
+  write(d + "/count31.geo", "2147483648 3 0 1 2");
+  write(d + "/negative.geo", "-3 3 0 1 2");
+  write(d + "/index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
+  write(d + "/nan.geo", "1 3 0 1 2  0 0 0 1 nan 0 0 1 0  0 0 1 0 0 1 0 0 1  0 0 1 0 0 1");
+  write(d + "/inf-normal.geo", "1 3 0 1 2  0 0 0 1 0 0 0 1 0  0 0 inf 0 0 1 0 0 1  0 0 1 0 0 1");
+  write(d + "/huge.geo", "1 3 0 1 2  0 0 0 1e30 0 0 0 1e30 0  0 0 1 0 0 1 0 0 1  0 0 1 0 0 1");
+  write(d + "/degenerate.geo", "2 3 3 0 1 2 0 0 0  0 0 0 1 0 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 0 1 0 0 1 0 0 1");
+  write(d + "/ior.json", jsonScene("quad.geo", "", R"({"type": "dielectric", "ior": 1e999})"));
+  write(d + "/ior-text.json", jsonScene("quad.geo", "", R"({"type": "dielectric", "ior": "nan"})"));
+  write(d + "/light.json", jsonScene("quad.geo", R"(, "lights": [{"direction": [0, -1, 0], "intensity": 1e999}])"));
+  write(d + "/nomesh.json", R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0]}, "materials": {"m": {}}, "meshes": []})");
+  write(d + "/nocamera.json", R"({"materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})");
+  write(d + "/nolight.json", jsonScene("quad.geo"));
+  const std::string out = d + "/out.pfm";
+  struct Row {
+    std::string args;
+    int code;
+    std::string expect;  // in the one error line (empty: success)
+  } rows[] = {
+      {"--scene " + d + "/truncated.geo", 1, "too short"},
+      {"--scene " + d + "/garbage.geo", 1, "face count"},
+      {"--scene " + d + "/garbage.json", 1, "invalid JSON"},
+      {"--scene " + d + "/garbage.obj", 1, "garbage.obj"},
+      {"--scene " + d + "/count31.geo", 1, "exceeds what the file holds"},
+      {"--scene " + d + "/negative.geo", 1, "must be positive"},
+      {"--scene " + d + "/index.obj", 1, "out of range"},
+      {"--scene " + d + "/nan.geo", 1, "must be finite"},
+      {"--scene " + d + "/inf-normal.geo", 1, "must be finite"},
+      {"--scene " + d + "/huge.geo", 1, "beyond +-1e18"},
+      {"--scene " + d + "/degenerate.geo", 0, ""},
+      {"--scene " + d + "/ior.json", 1, "number overflow"},
+      {"--scene " + d + "/ior-text.json", 1, "expected a number"},
+      {"--scene " + d + "/light.json", 1, "number overflow"},
+      {"--scene " + d + "/nomesh.json", 1, "non-empty array"},
+      {"--scene " + d + "/nocamera.json", 1, "camera: missing"},
+      {"--scene " + d + "/nolight.json", 0, ""},
+      {"--width 0", 1, "resolution"},
+      {"--width 1 --height 1", 0, ""},
+      {"--width 100000 --height 100000", 1, "resolution"},
+      {"--spp 0", 1, "spp"},
+      {"--spp 2147483648", 1, "spp"},
+      {"--depth -1", 2, "--depth"},
+      {"--depth 1000000", 1, "depth"},
+      {"--no-such-flag", 2, "--no-such-flag"},
+      {"--out /no/such/folder/x.pfm", 1, "does not exist"},
+      {"--scene pen-glass:tess=4 --max-memory 1", 1, "allowed by --max-memory"},
   };
-  for (const Case& c : cases) {
-    const CliRun r = runNaive(c.args + " --quiet");
-    EXPECT_EQ(r.code, 1) << c.args << ": " << r.err;
-    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.args << ": " << r.err;
+  for (const Row& r : rows) {
+    std::filesystem::remove(out);
+    const CliRun run = runNaive((r.args.find("--width") == std::string::npos ? r.args + " --width 8 --height 6" : r.args) +
+                                (r.args.find("--depth") == std::string::npos ? " --depth 2" : "") +
+                                (r.args.find("--out") == std::string::npos ? " --out " + out : "") + " --quiet");
+    EXPECT_EQ(run.code, r.code) << r.args << ": " << run.err;
+    if (r.code == 0) {
+      EXPECT_TRUE(std::filesystem::exists(out)) << r.args;
+      EXPECT_EQ(readImage(out).nonFiniteCount(), 0u) << r.args;
+      EXPECT_TRUE(run.err.empty()) << r.args << ": " << run.err;
+    } else {
+      EXPECT_NE(run.err.find(r.expect), std::string::npos) << r.args << ": " << run.err;
+      EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << r.args << ": " << run.err;
+      EXPECT_FALSE(std::filesystem::exists(out)) << r.args << ": a failed run left its output";
+    }
   }
-  EXPECT_EQ(runNaive("--no-such-flag").code, 2);
+}
+
+// A full disk (here: a file-size limit, which fails writes the same way) gives an error, no
+// partial file and no temporary left behind.
+TEST(RtNaive, FullDiskLeavesNoPartialFile) {
+  const std::string d = hostileDir() + "/full";
+  std::filesystem::create_directories(d);
+  const CliRun run = runShell("ulimit -f 4; " + std::string(RTB_NAIVE_BIN) +
+                              " --scene still-life --width 200 --height 150 --depth 1 --quiet --out " + d + "/big.pfm");
+  EXPECT_EQ(run.code, 1) << run.err;
+  EXPECT_NE(run.err.find("write failed"), std::string::npos) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_TRUE(std::filesystem::is_empty(d)) << "partial or temporary file left in " << d;
 }
 
 TEST(RtNaive, WritesImageAndStats) {

@@ -32,7 +32,15 @@ int runCli(int argc, char** argv, const CliSpec& spec);
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings,
                       const SceneFeatures& features, const RenderResult& result);
 
-// Parses a render-settings override string of the form used by the CLIs; throws rtb::Error.
+// Refuses absurd settings (size, spp, depth, bias) with one rtb::Error line.
 void checkRenderSettings(const RenderSettings& s);
+
+// Bytes a render needs on the host before the engine's own share: the scene in its loaded and
+// flattened forms and the framebuffer.
+std::uint64_t estimateSceneBytes(std::uint64_t triangles, const RenderSettings& s);
+
+// Throws rtb::Error with the estimate when `bytes` exceeds `limit` (0: the memory available now,
+// from /proc/meminfo).
+void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what);
 
 }  // namespace rtb

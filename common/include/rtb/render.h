@@ -61,6 +61,13 @@ class Engine {
   virtual void build(const FlatScene& scene) = 0;
   // Renders the built scene; throws rtb::Error on device failure. Fills buildSeconds from build().
   virtual RenderResult render(const RenderSettings& settings, const ProgressFn& progress) = 0;
+  // Host memory the engine will allocate for a scene of `triangles` triangles beyond the scene
+  // itself (acceleration structure, per-thread state), so a run that cannot fit is refused before
+  // it starts. GPU engines check device memory themselves.
+  virtual std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings& settings) const {
+    (void)triangles, (void)settings;
+    return 0;
+  }
 };
 
 }  // namespace rtb
