@@ -327,6 +327,18 @@ const Builtin kBuiltins[] = {
     {"still-life", "diffuse surfaces only, a distant and a point light: primary and shadow rays only", stillLife},
 };
 
+// Scales the whole scene about the origin and then moves it by (shift, shift, shift): the same
+// image in exact arithmetic, a different one in float (self-intersection studies). Point-light
+// intensities scale with scale^2 so irradiance is unchanged; the render's bias is not touched.
+void transformScene(Scene& s, float scale, float shift) {
+  const glm::mat4 t = glm::translate(glm::mat4(1.0f), glm::vec3(shift)) * glm::scale(glm::mat4(1.0f), glm::vec3(scale));
+  for (Mesh& m : s.meshes) m.objectToWorld = t * m.objectToWorld;
+  glm::mat4& c = s.camera.cameraToWorld;
+  c[3] = glm::vec4(glm::vec3(c[3]) * scale + glm::vec3(shift), 1.0f);
+  for (Light& l : s.lights)
+    if (l.type == LightType::Point) l.position = l.position * scale + glm::vec3(shift), l.intensity *= scale * scale;
+}
+
 }  // namespace
 
 std::vector<BuiltinSceneInfo> builtinScenes() {
@@ -346,25 +358,36 @@ Scene makeBuiltinScene(const std::string& spec) {
   const std::size_t colon = spec.find(':');
   const std::string name = spec.substr(0, colon);
   int tess = 1;
+  float scale = 1, shift = 0;
   if (colon != std::string::npos) {
     std::stringstream params(spec.substr(colon + 1));
     std::string kv;
     while (std::getline(params, kv, ',')) {
       const std::size_t eq = kv.find('=');
       const std::string key = kv.substr(0, eq), value = eq == std::string::npos ? "" : kv.substr(eq + 1);
-      if (key != "tess")
-        throw Error("scene '" + spec + "': unknown parameter '" + key + "' (expected tess=N)");
       char* end = nullptr;
-      long t = std::strtol(value.c_str(), &end, 10);
-      if (value.empty() || *end != '\0' || t < 1 || t > 64)
-        throw Error("scene '" + spec + "': tess must be an integer in [1, 64], got '" + value + "'");
-      tess = int(t);
+      if (key == "tess") {
+        long t = std::strtol(value.c_str(), &end, 10);
+        if (value.empty() || *end != '\0' || t < 1 || t > 64)
+          throw Error("scene '" + spec + "': tess must be an integer in [1, 64], got '" + value + "'");
+        tess = int(t);
+      } else if (key == "scale" || key == "shift") {
+        const float v = std::strtof(value.c_str(), &end);
+        if (value.empty() || *end != '\0' || !std::isfinite(v) || (key == "scale" && !(v >= 1e-8f && v <= 1e8f)) ||
+            std::abs(v) > 1e12f)
+          throw Error("scene '" + spec + "': " + key + " must be a number" +
+                      (key == "scale" ? " in [1e-8, 1e8]" : " in [-1e12, 1e12]") + ", got '" + value + "'");
+        (key == "scale" ? scale : shift) = v;
+      } else {
+        throw Error("scene '" + spec + "': unknown parameter '" + key + "' (expected tess=N, scale=S, shift=D)");
+      }
     }
   }
   for (const Builtin& b : kBuiltins) {
     if (name == b.name) {
       Scene s = b.make(tess);
-      if (tess != 1) s.name = name + ":tess=" + std::to_string(tess);
+      if (scale != 1 || shift != 0) transformScene(s, scale, shift);
+      if (colon != std::string::npos) s.name = spec;
       validateScene(s, "built-in scene '" + spec + "'");
       return s;
     }

@@ -14,14 +14,16 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-template <class Real>
+template <class Real, bool Watertight>
 class NaiveEngine final : public Engine {
  public:
   explicit NaiveEngine(const EngineOptions& options) : m_options(options) {}
-  std::string name() const override { return sizeof(Real) == 8 ? "naive-double" : "naive"; }
+  std::string name() const override {
+    return std::string(sizeof(Real) == 8 ? "naive-double" : "naive") + (Watertight ? "-watertight" : "");
+  }
 
   std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings&) const override {
-    return triangles * 2 * (3 * 3 * sizeof(Real) + 8);  // every triangle, plus the shadow casters' copy
+    return triangles * 2 * (5 * 3 * sizeof(Real) + 8);  // every triangle, plus the shadow casters' copy
   }
 
   void build(const FlatScene& scene) override {
@@ -39,7 +41,7 @@ class NaiveEngine final : public Engine {
     r.threads = 1;
     r.buildSeconds = m_buildSeconds;
     r.image = Image(settings.width, settings.height);
-    WhittedIntegrator<Real, NaiveIntersector<Real>> integrator(*m_scene, *m_isect, settings,
+    WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>> integrator(*m_scene, *m_isect, settings,
                                                                m_options.minWeight);
     for (std::uint32_t j = 0; j < settings.height; ++j) {
       integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
@@ -53,15 +55,19 @@ class NaiveEngine final : public Engine {
  private:
   EngineOptions m_options;
   const FlatScene* m_scene = nullptr;
-  std::optional<NaiveIntersector<Real>> m_isect;
+  std::optional<NaiveIntersector<Real, Watertight>> m_isect;
   double m_buildSeconds = 0;
 };
 
 }  // namespace
 
 std::unique_ptr<Engine> makeNaiveEngine(const EngineOptions& options) {
-  if (options.doublePrecision) return std::make_unique<NaiveEngine<double>>(options);
-  return std::make_unique<NaiveEngine<float>>(options);
+  if (options.doublePrecision) {
+    if (options.watertight) return std::make_unique<NaiveEngine<double, true>>(options);
+    return std::make_unique<NaiveEngine<double, false>>(options);
+  }
+  if (options.watertight) return std::make_unique<NaiveEngine<float, true>>(options);
+  return std::make_unique<NaiveEngine<float, false>>(options);
 }
 
 }  // namespace rtb

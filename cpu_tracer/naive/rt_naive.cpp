@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
     cli->add_option("--real", real, "Arithmetic precision: float or double")
         ->check(CLI::IsMember({"float", "double"}))
         ->each([&o](const std::string& v) { o.doublePrecision = v == "double"; });
+    cli->add_flag("--watertight", o.watertight,
+                  "Watertight triangle test (Woop, Benthin, Wald 2013) instead of Moeller-Trumbore");
   };
   return rtb::runCli(argc, argv, spec);
 }

@@ -45,6 +45,7 @@ using ProgressFn = std::function<void(double)>;
 struct EngineOptions {
   std::uint32_t threads = 0;     // CPU engines; 0 = all cores
   bool doublePrecision = false;  // naive engine: --real double
+  bool watertight = false;       // naive engine: Woop-Benthin-Wald triangle test (--watertight)
   std::string mode = "auto";     // vulkan: auto | query | pipeline
   int device = -1;               // vulkan: device index, -1 = first with ray tracing
   bool specialize = true;        // vulkan: specialization constants from scene features
