@@ -1,0 +1,49 @@
+# gpu_tracer/: the Vulkan engine (rtb_vulkan), rt-vulkan and its tests.
+
+# Compiles one GLSL shader to SPIR-V at build time and wraps it as a C header declaring
+# `const uint32_t <NAME>[]` (glslangValidator --vn), so the binary needs no shader files at run
+# time. Extra arguments are passed to glslangValidator (e.g. -DNAME=1). Appends the header to the
+# list variable RTB_SPIRV_HEADERS.
+file(GLOB RTB_SHADER_DEPENDS CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*
+  ${PROJECT_SOURCE_DIR}/common/shading/*.glsl.h)
+set(RTB_SPIRV_DIR ${CMAKE_CURRENT_BINARY_DIR}/spirv)
+set(RTB_SPIRV_HEADERS "")
+function(rtb_compile_shader source name)
+  set(out ${RTB_SPIRV_DIR}/${name}.h)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${RTB_SPIRV_DIR}
+    COMMAND ${RTB_GLSLANG_VALIDATOR} --target-env vulkan1.2 -V --quiet ${ARGN} --vn ${name}
+            -o ${out} ${CMAKE_CURRENT_SOURCE_DIR}/shaders/${source}
+    DEPENDS ${RTB_SHADER_DEPENDS}
+    COMMENT "SPIR-V ${name}"
+    VERBATIM)
+  set(RTB_SPIRV_HEADERS ${RTB_SPIRV_HEADERS} ${out} PARENT_SCOPE)
+endfunction()
+
+rtb_compile_shader(trace_query.comp trace_query_comp)
+rtb_compile_shader(trace_pipeline.rgen trace_pipeline_rgen)
+rtb_compile_shader(trace_pipeline.rgen trace_pipeline_subgroup_rgen -DRTB_SUBGROUP_COUNT=1)
+rtb_compile_shader(closest_hit.rchit closest_hit_rchit)
+rtb_compile_shader(miss.rmiss miss_rmiss)
+rtb_compile_shader(shadow.rmiss shadow_rmiss)
+add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
+
+add_library(rtb_vulkan vk_loader.cpp vk_context.cpp accel.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+add_dependencies(rtb_vulkan rtb_vulkan_shaders)
+target_include_directories(rtb_vulkan
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+# Headers only: the loader is opened at run time (vk_loader.cpp), so a machine without libvulkan
+# gets a clear error instead of a dynamic-linker failure.
+target_link_libraries(rtb_vulkan PUBLIC rtb_common PRIVATE Vulkan::Headers ${CMAKE_DL_LIBS})
+# Vulkan structs are zero-initialised the idiomatic way, `T x{sType};`.
+target_compile_options(rtb_vulkan PRIVATE -Wno-missing-field-initializers)
+
+add_executable(rt-vulkan rt_vulkan.cpp)
+target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
+
+# The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
+# on any validation message.
+rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp LIBS rtb_vulkan rtb_naive)

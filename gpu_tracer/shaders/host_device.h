@@ -1,0 +1,137 @@
+// The one interface between the Vulkan engine's C++ and its shaders (DESIGN §3): descriptor
+// bindings, specialization-constant ids, instance masks and the structs in GPU buffers. Read by
+// both languages; GLSL uses scalar block layout, so the C++ structs need no padding and their
+// sizes are checked by static_assert below.
+#ifndef RTB_GPU_HOST_DEVICE_H
+#define RTB_GPU_HOST_DEVICE_H
+
+#ifdef __cplusplus
+#include <cstddef>
+#include <cstdint>
+
+#include <glm/glm.hpp>
+namespace rtb::gpu {
+using uint = std::uint32_t;
+using vec2 = glm::vec2;
+using vec3 = glm::vec3;
+#define RTB_CONST(name, value) inline constexpr uint name = value
+#else
+#define RTB_CONST(name, value) const uint name = value
+#endif
+
+// Descriptor set 0.
+RTB_CONST(kBindingTlas, 0);       // accelerationStructureEXT
+RTB_CONST(kBindingFrame, 1);      // uniform FrameParams
+RTB_CONST(kBindingPositions, 2);  // vec3[3 * triangles], world space
+RTB_CONST(kBindingNormals, 3);    // vec3[3 * triangles], world space, normalized
+RTB_CONST(kBindingUvs, 4);        // vec2[3 * triangles]
+RTB_CONST(kBindingMeshes, 5);     // GpuMesh[meshes], indexed by the instance custom index
+RTB_CONST(kBindingMaterials, 6);  // GpuMaterial[materials]
+RTB_CONST(kBindingLights, 7);     // GpuLight[max(1, lights)]
+RTB_CONST(kBindingAccum, 8);      // float[3 * pixels]: per-pixel sum of the samples traced so far
+RTB_CONST(kBindingCounters, 9);   // uint[2 * kRayKinds]: 64-bit counters as (low, high) pairs
+RTB_CONST(kBindingCount, 10);
+
+// Specialization constants (DESIGN §4 "model only what a scene requires").
+RTB_CONST(kSpecMirror, 0);      // bool: any mirror material
+RTB_CONST(kSpecDielectric, 1);  // bool: any dielectric (Fresnel, refraction, the stack)
+RTB_CONST(kSpecLights, 2);      // bool: any light (shadow rays)
+RTB_CONST(kSpecPointLight, 3);  // bool: any point light
+RTB_CONST(kSpecStripes, 4);     // bool: any striped diffuse
+RTB_CONST(kSpecCountRays, 5);   // bool: ray counters
+RTB_CONST(kSpecStackSize, 6);   // uint: pending-branch stack entries (>= 1; max_depth with dielectrics)
+RTB_CONST(kSpecCount, 7);
+
+// TLAS instance masks: shadow rays see only casters; closest-hit queries see everything.
+RTB_CONST(kMaskShadowCaster, 0x01);
+RTB_CONST(kMaskOther, 0x02);
+RTB_CONST(kMaskAll, 0xff);
+
+// Ray kinds, in RayCounts order.
+RTB_CONST(kRayPrimary, 0);
+RTB_CONST(kRayReflection, 1);
+RTB_CONST(kRayRefraction, 2);
+RTB_CONST(kRayShadow, 3);
+RTB_CONST(kRayKinds, 4);
+
+// Values of the enums of rtb/scene.h, checked against them in C++.
+RTB_CONST(kMaterialDiffuse, 0);
+RTB_CONST(kMaterialMirror, 1);
+RTB_CONST(kMaterialDielectric, 2);
+RTB_CONST(kPatternStripes, 1);
+RTB_CONST(kLightDistant, 0);
+RTB_CONST(kLightPoint, 1);
+RTB_CONST(kOffsetRobust, 1);
+
+// Local size of the compute path.
+RTB_CONST(kWorkgroupX, 8);
+RTB_CONST(kWorkgroupY, 8);
+
+struct GpuMesh {
+  uint firstTri;  // global index of the mesh's first triangle in the flat arrays
+  uint material;
+};
+
+struct GpuMaterial {
+  vec3 albedo;  // diffuse albedo or mirror tint
+  uint type;
+  uint pattern;
+  float stripeCos, stripeSin, stripeScale;  // from rtb::stripeCosSin, so every engine agrees
+  float ior;
+};
+
+struct GpuLight {
+  vec3 direction;  // distant: travel direction
+  uint type;
+  vec3 position;   // point
+  vec3 emission;   // colour * intensity, multiplied once on the host (one rounding, as on the CPU)
+};
+
+// Per-render constants (uniform buffer).
+struct FrameParams {
+  vec3 camPos;
+  float tanHalfFov;  // computed in double and rounded, as the CPU integrator does
+  vec3 camRight;
+  float aspect;      // float(width) / float(height), divided on the host (exactly rounded)
+  vec3 camUp;
+  float bias;
+  vec3 camBack;
+  float minWeight;
+  vec3 background;
+  uint width;
+  uint height;
+  uint spp;
+  uint maxDepth;
+  uint seed;
+  uint offsetMode;
+  uint lightCount;
+};
+
+// Per-submit push constants: the rows and the sample range one submit traces.
+struct BatchPush {
+  uint rowBegin;
+  uint rowEnd;
+  uint sppBegin;
+  uint sppEnd;
+};
+
+// What the pipeline path's closest-hit and miss shaders return (ray payload, location 0).
+struct HitRecord {
+  float t;        // < 0: miss
+  uint mesh;      // instance custom index
+  uint prim;      // primitive index within the mesh
+  vec2 bary;      // weights of vertices 1 and 2
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(GpuMesh) == 8);
+static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);
+static_assert(sizeof(GpuLight) == 40 && offsetof(GpuLight, emission) == 28);
+static_assert(sizeof(FrameParams) == 104 && offsetof(FrameParams, width) == 76);
+static_assert(sizeof(BatchPush) == 16 && sizeof(BatchPush) % 4 == 0);
+static_assert(sizeof(HitRecord) == 20);
+}  // namespace rtb::gpu
+#endif
+#undef RTB_CONST
+
+#endif

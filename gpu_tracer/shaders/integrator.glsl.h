@@ -1,0 +1,229 @@
+// The Whitted integrator of DESIGN §2 for the GPU, shared by the ray-query compute shader and the
+// ray-tracing-pipeline raygen shader. cpu_tracer/integrator.h is the reference: same rays, same
+// counting, same origin offsets, same branch order. GLSL has no recursion, so trace() becomes a loop
+// over one path and a stack of pending branches (a dielectric's reflection waits while its
+// refraction subtree is traced, as the recursive version does); each path carries its throughput
+// (the product of the tints and Fresnel weights above it) and adds throughput * local radiance.
+//
+// The including shader defines, after this file:
+//   bool traceClosest(vec3 o, vec3 d, out HitRecord hit);     // closest hit, t in (0, inf), all instances
+//   bool traceOccluded(vec3 o, vec3 d, float tMax);           // any shadow caster in (0, tMax)
+// and calls renderPixel(i, j) from main(), then flushRayCounters() from every invocation.
+#ifndef RTB_GPU_INTEGRATOR
+#define RTB_GPU_INTEGRATOR
+
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_scalar_block_layout : require
+#extension GL_EXT_ray_query : enable
+
+#include "host_device.h"
+#include "../../common/shading/prelude.glsl.h"
+#include "../../common/shading/pcg.glsl.h"
+#include "../../common/shading/camera.glsl.h"
+#include "../../common/shading/material.glsl.h"
+#include "../../common/shading/optics.glsl.h"
+#include "../../common/shading/surface.glsl.h"
+
+layout(constant_id = kSpecMirror) const bool kHasMirror = true;
+layout(constant_id = kSpecDielectric) const bool kHasDielectric = true;
+layout(constant_id = kSpecLights) const bool kHasLights = true;
+layout(constant_id = kSpecPointLight) const bool kHasPointLight = true;
+layout(constant_id = kSpecStripes) const bool kHasStripes = true;
+layout(constant_id = kSpecCountRays) const bool kCountRays = true;
+layout(constant_id = kSpecStackSize) const uint kStackSize = 1u;
+
+layout(set = 0, binding = kBindingTlas) uniform accelerationStructureEXT tlas;
+layout(set = 0, binding = kBindingFrame, scalar) uniform FrameBlock { FrameParams frame; };
+layout(set = 0, binding = kBindingPositions, scalar) readonly buffer PositionBlock { vec3 positions[]; };
+layout(set = 0, binding = kBindingNormals, scalar) readonly buffer NormalBlock { vec3 normals[]; };
+layout(set = 0, binding = kBindingUvs, scalar) readonly buffer UvBlock { vec2 uvs[]; };
+layout(set = 0, binding = kBindingMeshes, scalar) readonly buffer MeshBlock { GpuMesh meshes[]; };
+layout(set = 0, binding = kBindingMaterials, scalar) readonly buffer MaterialBlock { GpuMaterial materials[]; };
+layout(set = 0, binding = kBindingLights, scalar) readonly buffer LightBlock { GpuLight lights[]; };
+layout(set = 0, binding = kBindingAccum, scalar) buffer AccumBlock { float accum[]; };
+layout(set = 0, binding = kBindingCounters, scalar) buffer CounterBlock { uint counters[]; };
+layout(push_constant, scalar) uniform BatchBlock { BatchPush batch; };
+
+// The CPU's infinite tMax, kept finite (and far from FLT_MAX, so traversal arithmetic on it
+// cannot overflow): larger than any scene distance.
+const float kFar = 1.0e30;
+
+bool traceClosest(vec3 o, vec3 d, out HitRecord hit);
+bool traceOccluded(vec3 o, vec3 d, float tMax);
+
+uint g_rays[kRayKinds] = uint[](0u, 0u, 0u, 0u);
+
+void countRay(uint kind) {
+  if (kCountRays) g_rays[kind] += 1u;
+}
+
+// One pending branch: a ray still to trace and the weights its radiance is scaled by.
+struct PendingRay {
+  vec3 o;
+  vec3 d;
+  vec3 throughput;
+  float weight;  // scalar path weight for the minWeight cut-off
+  uint depth;
+  uint kind;
+};
+PendingRay g_stack[kStackSize];
+
+// Origin for a new ray leaving the surface at p towards dir (integrator.h: spawn).
+vec3 spawn(vec3 p, vec3 n, float side, vec3 ng, vec3 dir) {
+  if (frame.offsetMode == kOffsetRobust) return offsetRobust(p, dot(ng, dir) < 0.0 ? -ng : ng);
+  return offsetBias(p, n, side, frame.bias);
+}
+
+// Radiance along one camera ray: trace(o, d, 0) of the recursive integrator.
+vec3 traceSample(vec3 o, vec3 d) {
+  vec3 color = vec3(0.0);
+  vec3 throughput = vec3(1.0);
+  float weight = 1.0;
+  uint depth = 0u;
+  uint kind = kRayPrimary;
+  uint sp = 0u;
+  for (;;) {
+    // Here depth <= maxDepth always: deeper children add the background without being traced.
+    bool pathEnds = true;
+    countRay(kind);
+    HitRecord hit;
+    if (!traceClosest(o, d, hit)) {
+      color += throughput * frame.background;
+    } else {
+      const uint tri = meshes[hit.mesh].firstTri + hit.prim;
+      const uint t3 = tri * 3u;
+      const float b1 = hit.bary.x, b2 = hit.bary.y;
+      const vec3 p0 = positions[t3], p1 = positions[t3 + 1u], p2 = positions[t3 + 2u];
+      const vec3 ng = normalize(cross(p1 - p0, p2 - p0));
+      const vec3 p = frame.offsetMode == kOffsetRobust ? interpolate3(p0, p1, p2, b1, b2) : o + d * hit.t;
+      const vec3 n = normalize(interpolate3(normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2));
+      const GpuMaterial m = materials[meshes[hit.mesh].material];
+
+      if (m.type == kMaterialMirror && kHasMirror) {
+        const float w = weight * max(m.albedo.x, max(m.albedo.y, m.albedo.z));
+        if (!(w < frame.minWeight)) {
+          const float side = dot(d, n) < 0.0 ? 1.0 : -1.0;
+          const vec3 r = reflectDir(d, n);
+          o = spawn(p, n, side, ng, r);
+          d = r;
+          throughput *= m.albedo;
+          weight = w;
+          kind = kRayReflection;
+          depth += 1u;
+          if (depth <= frame.maxDepth) pathEnds = false;
+          else color += throughput * frame.background;
+        }
+      } else if (m.type == kMaterialDielectric && kHasDielectric) {
+        const Interface f = dielectricInterface(d, n, m.ior);
+        const bool outside = dot(d, n) < 0.0;
+        const uint childDepth = depth + 1u;
+        bool haveRefr = false, haveRefl = false;
+        PendingRay refr, refl;
+        if (f.kr < 1.0) {
+          const float w = weight * (1.0 - f.kr);
+          if (!(w < frame.minWeight)) {
+            refr = PendingRay(spawn(p, n, outside ? -1.0 : 1.0, ng, f.refracted), f.refracted,
+                              throughput * (1.0 - f.kr), w, childDepth, kRayRefraction);
+            haveRefr = true;
+          }
+        }
+        const float w = weight * f.kr;
+        if (!(w < frame.minWeight)) {
+          const vec3 r = normalize(reflectDir(d, n));
+          refl = PendingRay(spawn(p, n, outside ? 1.0 : -1.0, ng, r), r, throughput * f.kr, w,
+                            childDepth, kRayReflection);
+          haveRefl = true;
+        }
+        if (childDepth > frame.maxDepth) {
+          // trace() at depth > max_depth returns the background, uncounted.
+          if (haveRefr) color += refr.throughput * frame.background;
+          if (haveRefl) color += refl.throughput * frame.background;
+        } else if (haveRefr || haveRefl) {
+          // Refraction first (DESIGN §2); the reflection waits on the stack (at most one entry
+          // per depth level, so kStackSize = max_depth suffices).
+          if (haveRefr && haveRefl) g_stack[sp++] = refl;
+          const PendingRay next = haveRefr ? refr : refl;
+          o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
+          depth = next.depth, kind = next.kind;
+          pathEnds = false;
+        }
+      } else if (m.type == kMaterialDiffuse) {
+        vec3 albedo = m.albedo;
+        if (kHasStripes && m.pattern == kPatternStripes) {
+          const vec2 uv = interpolate2(uvs[t3], uvs[t3 + 1u], uvs[t3 + 2u], b1, b2);
+          albedo *= stripes(uv, m.stripeCos, m.stripeSin, m.stripeScale);
+        }
+        vec3 sum = vec3(0.0);
+        if (kHasLights) {
+          for (uint l = 0u; l < frame.lightCount; ++l) {
+            const GpuLight light = lights[l];
+            vec3 travel = light.direction;
+            vec3 e = light.emission;
+            float tMax = kFar;
+            const bool point = kHasPointLight && light.type == kLightPoint;
+            if (point) {
+              const vec3 toP = p - light.position;
+              const float dist2 = dot(toP, toP);
+              tMax = sqrt(dist2);
+              travel = toP / tMax;
+              e *= pointFalloff(dist2);
+            }
+            const float lam = lambert(n, travel);
+            if (!(lam > 0.0)) continue;
+            countRay(kRayShadow);
+            const vec3 so = spawn(p, n, 1.0, ng, -travel);
+            if (point) tMax = length(light.position - so);
+            if (traceOccluded(so, -travel, tMax)) continue;
+            sum += albedo * e * lam;
+          }
+        }
+        color += throughput * sum;
+      }
+    }
+    if (pathEnds) {
+      if (sp == 0u) break;
+      const PendingRay next = g_stack[--sp];
+      o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
+      depth = next.depth, kind = next.kind;
+    }
+  }
+  return color;
+}
+
+// Adds samples [batch.sppBegin, batch.sppEnd) of pixel (i, j) to its running sum; the host divides
+// by spp at the end, so the mean is formed as the CPU engines form it.
+void renderPixel(uint i, uint j) {
+  const uint pixel = j * frame.width + i;
+  vec3 sum = vec3(accum[3u * pixel], accum[3u * pixel + 1u], accum[3u * pixel + 2u]);
+  for (uint k = batch.sppBegin; k < batch.sppEnd; ++k) {
+    const vec2 off = sampleOffset(pixel, k, frame.seed, frame.spp);
+    const vec3 c = cameraSpaceDir(i, j, off, frame.width, frame.height, frame.tanHalfFov, frame.aspect);
+    const vec3 d = primaryDir(c, frame.camRight, frame.camUp, frame.camBack);
+    sum += traceSample(frame.camPos, d);
+  }
+  accum[3u * pixel] = sum.x;
+  accum[3u * pixel + 1u] = sum.y;
+  accum[3u * pixel + 2u] = sum.z;
+}
+
+// 64-bit counters from 32-bit atomics: the low word's wrap-around carries into the high word.
+void addRays(uint kind, uint n) {
+  const uint old = atomicAdd(counters[2u * kind], n);
+  if (old + n < old) atomicAdd(counters[2u * kind + 1u], 1u);
+}
+
+// Called by every invocation (also those outside the image) in uniform control flow. With
+// RTB_SUBGROUP_COUNT, one atomic per subgroup and kind instead of one per invocation.
+void flushRayCounters() {
+  if (!kCountRays) return;
+  for (uint k = 0u; k < kRayKinds; ++k) {
+#ifdef RTB_SUBGROUP_COUNT
+    const uint total = subgroupAdd(g_rays[k]);
+    if (subgroupElect() && total != 0u) addRays(k, total);
+#else
+    if (g_rays[k] != 0u) addRays(k, g_rays[k]);
+#endif
+  }
+}
+
+#endif

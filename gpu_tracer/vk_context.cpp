@@ -1,0 +1,428 @@
+#include "vk_context.h"
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+
+#include "rtb/error.h"
+
+namespace rtb::vk {
+namespace {
+
+std::atomic<std::uint64_t> g_validationMessages{0};
+
+VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                             VkDebugUtilsMessageTypeFlagsEXT,
+                                             const VkDebugUtilsMessengerCallbackDataEXT* data, void*) {
+  if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
+    ++g_validationMessages;
+    std::fprintf(stderr, "vulkan validation: %s\n", data && data->pMessage ? data->pMessage : "(no message)");
+  }
+  return VK_FALSE;
+}
+
+bool hasExtension(const std::vector<VkExtensionProperties>& exts, const char* name) {
+  for (const auto& e : exts)
+    if (std::strcmp(e.extensionName, name) == 0) return true;
+  return false;
+}
+
+std::vector<VkExtensionProperties> deviceExtensions(VkPhysicalDevice pd) {
+  std::uint32_t n = 0;
+  RTB_VK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr));
+  std::vector<VkExtensionProperties> exts(n);
+  RTB_VK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, exts.data()));
+  return exts;
+}
+
+const char* typeName(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
+    default: return "other";
+  }
+}
+
+DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
+  DeviceInfo info;
+  info.index = index;
+  VkPhysicalDeviceRayTracingPipelinePropertiesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
+  VkPhysicalDeviceVulkan12Properties p12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
+  VkPhysicalDeviceProperties base;
+  vkGetPhysicalDeviceProperties(pd, &base);
+  info.apiVersion = base.apiVersion;
+  info.name = base.deviceName;
+  info.type = typeName(base.deviceType);
+  const auto exts = deviceExtensions(pd);
+  info.accelerationStructure = hasExtension(exts, VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME);
+  info.rayQuery = hasExtension(exts, VK_KHR_RAY_QUERY_EXTENSION_NAME);
+  info.rayTracingPipeline = hasExtension(exts, VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
+  if (base.apiVersion >= VK_API_VERSION_1_2) {
+    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    props.pNext = &p12;
+    if (info.rayTracingPipeline) p12.pNext = &rt;
+    vkGetPhysicalDeviceProperties2(pd, &props);
+    info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
+    info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
+  }
+  return info;
+}
+
+struct Instance {
+  VkInstance instance = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+};
+
+Instance createInstance(bool validation) {
+  loadLoader();
+  std::uint32_t version = VK_API_VERSION_1_0;
+  if (vkEnumerateInstanceVersion) RTB_VK(vkEnumerateInstanceVersion(&version));
+  if (version < VK_API_VERSION_1_2)
+    throw Error("Vulkan loader is version " + std::to_string(VK_API_VERSION_MAJOR(version)) + "." +
+                std::to_string(VK_API_VERSION_MINOR(version)) + "; rt-vulkan needs 1.2 or newer");
+  std::vector<const char*> layers, extensions;
+  if (validation) {
+    std::uint32_t n = 0;
+    RTB_VK(vkEnumerateInstanceLayerProperties(&n, nullptr));
+    std::vector<VkLayerProperties> props(n);
+    RTB_VK(vkEnumerateInstanceLayerProperties(&n, props.data()));
+    bool found = false;
+    for (const auto& l : props) found |= std::strcmp(l.layerName, "VK_LAYER_KHRONOS_validation") == 0;
+    if (!found)
+      throw Error("RTB_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed "
+                  "(Debian package vulkan-validationlayers)");
+    layers.push_back("VK_LAYER_KHRONOS_validation");
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "rtbench";
+  app.pEngineName = "rtb_vulkan";
+  app.apiVersion = VK_API_VERSION_1_2;
+  VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  ci.pApplicationInfo = &app;
+  ci.enabledLayerCount = std::uint32_t(layers.size());
+  ci.ppEnabledLayerNames = layers.data();
+  ci.enabledExtensionCount = std::uint32_t(extensions.size());
+  ci.ppEnabledExtensionNames = extensions.data();
+  VkDebugUtilsMessengerCreateInfoEXT dm{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+  dm.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  dm.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT;
+  dm.pfnUserCallback = debugCallback;
+  if (validation) ci.pNext = &dm;  // also covers vkCreateInstance / vkDestroyInstance themselves
+  Instance inst;
+  const VkResult r = vkCreateInstance(&ci, nullptr, &inst.instance);
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
+    throw Error("no Vulkan driver: vkCreateInstance found no installable client driver (ICD)");
+  RTB_VK(r);
+  loadInstanceFunctions(inst.instance);
+  if (validation && vkCreateDebugUtilsMessengerEXT)
+    RTB_VK(vkCreateDebugUtilsMessengerEXT(inst.instance, &dm, nullptr, &inst.messenger));
+  return inst;
+}
+
+std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance) {
+  std::uint32_t n = 0;
+  RTB_VK(vkEnumeratePhysicalDevices(instance, &n, nullptr));
+  std::vector<VkPhysicalDevice> pds(n);
+  RTB_VK(vkEnumeratePhysicalDevices(instance, &n, pds.data()));
+  pds.resize(n);
+  return pds;
+}
+
+}  // namespace
+
+std::uint64_t validationMessageCount() { return g_validationMessages.load(); }
+
+bool validationRequested() {
+  const char* v = std::getenv("RTB_VALIDATION");
+  return v && *v && std::strcmp(v, "0") != 0;
+}
+
+std::string DeviceInfo::describe() const {
+  std::ostringstream s;
+  s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion)
+    << "." << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion)
+    << "; ray query " << (rayQuery ? "yes" : "no") << ", ray-tracing pipeline "
+    << (rayTracingPipeline ? "yes" : "no");
+  if (rayTracingPipeline) s << ", maxRayRecursionDepth " << maxRayRecursionDepth;
+  if (!accelerationStructure) s << "; no VK_KHR_acceleration_structure";
+  s << ")";
+  return s.str();
+}
+
+Buffer& Buffer::operator=(Buffer&& o) noexcept {
+  if (this != &o) {
+    reset();
+    handle = o.handle, memory = o.memory, size = o.size, address = o.address, mapped = o.mapped, device = o.device;
+    o.handle = VK_NULL_HANDLE, o.memory = VK_NULL_HANDLE, o.mapped = nullptr;
+  }
+  return *this;
+}
+
+void Buffer::reset() {
+  if (handle != VK_NULL_HANDLE) vkDestroyBuffer(device, handle, nullptr);
+  if (memory != VK_NULL_HANDLE) vkFreeMemory(device, memory, nullptr);
+  handle = VK_NULL_HANDLE, memory = VK_NULL_HANDLE, mapped = nullptr, size = 0, address = 0;
+}
+
+std::vector<DeviceInfo> Context::listDevices() {
+  Instance inst = createInstance(validationRequested());
+  auto destroy = [&] {
+    if (inst.messenger) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
+    vkDestroyInstance(inst.instance, nullptr);
+  };
+  std::vector<DeviceInfo> infos;
+  try {
+    const auto pds = physicalDevices(inst.instance);
+    for (std::uint32_t i = 0; i < pds.size(); ++i) infos.push_back(describeDevice(pds[i], i));
+  } catch (...) {
+    destroy();
+    throw;
+  }
+  destroy();
+  if (infos.empty()) throw Error("no Vulkan device: the loader found no physical device");
+  return infos;
+}
+
+Context::Context(int deviceIndex) {
+  Instance inst = createInstance(validationRequested());
+  instance = inst.instance;
+  m_messenger = inst.messenger;
+  try {
+    const auto pds = physicalDevices(instance);
+    if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
+    if (deviceIndex >= int(pds.size()))
+      throw Error("--device " + std::to_string(deviceIndex) + ": there are only " + std::to_string(pds.size()) +
+                  " Vulkan devices (see --list-devices)");
+    if (deviceIndex >= 0) {
+      info = describeDevice(pds[deviceIndex], std::uint32_t(deviceIndex));
+      if (!info.usable())
+        throw Error("Vulkan device " + info.describe() + " cannot trace rays (needs Vulkan 1.2, "
+                    "VK_KHR_acceleration_structure and VK_KHR_ray_query or VK_KHR_ray_tracing_pipeline)");
+    } else {
+      bool found = false;
+      std::string seen;
+      for (std::uint32_t i = 0; i < pds.size() && !found; ++i) {
+        info = describeDevice(pds[i], i);
+        found = info.usable();
+        seen += (i ? ", " : "") + info.name;
+      }
+      if (!found)
+        throw Error("no Vulkan device with ray tracing (VK_KHR_acceleration_structure with ray query or "
+                    "ray-tracing pipeline) among: " + seen);
+    }
+    physical = pds[info.index];
+
+    // Queue: the first family with compute (ray tracing runs on compute-capable queues).
+    std::uint32_t nq = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, nullptr);
+    std::vector<VkQueueFamilyProperties> qf(nq);
+    vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, qf.data());
+    bool haveQueue = false;
+    for (std::uint32_t i = 0; i < nq && !haveQueue; ++i)
+      if ((qf[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && qf[i].timestampValidBits > 0) {
+        queueFamily = i, haveQueue = true;
+        timestampValidBits = qf[i].timestampValidBits;
+      }
+    if (!haveQueue) throw Error("Vulkan device " + info.name + " has no compute queue with timestamps");
+
+    // Features: query what the device has, enable what the engine uses.
+    VkPhysicalDeviceRayTracingPipelineFeaturesKHR rtf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+    VkPhysicalDeviceRayQueryFeaturesKHR rqf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+    VkPhysicalDeviceAccelerationStructureFeaturesKHR asf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+    VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    f2.pNext = &f12;
+    f12.pNext = &asf;
+    void** tail = &asf.pNext;
+    if (info.rayQuery) *tail = &rqf, tail = &rqf.pNext;
+    if (info.rayTracingPipeline) *tail = &rtf, tail = &rtf.pNext;
+    vkGetPhysicalDeviceFeatures2(physical, &f2);
+    if (!f12.bufferDeviceAddress || !f12.scalarBlockLayout || !asf.accelerationStructure)
+      throw Error("Vulkan device " + info.name + " lacks bufferDeviceAddress, scalarBlockLayout or "
+                  "accelerationStructure");
+    info.rayQuery = info.rayQuery && rqf.rayQuery;
+    info.rayTracingPipeline = info.rayTracingPipeline && rtf.rayTracingPipeline;
+    VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    e12.bufferDeviceAddress = VK_TRUE;
+    e12.scalarBlockLayout = VK_TRUE;
+    VkPhysicalDeviceAccelerationStructureFeaturesKHR eas{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+    eas.accelerationStructure = VK_TRUE;
+    VkPhysicalDeviceRayQueryFeaturesKHR erq{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+    erq.rayQuery = VK_TRUE;
+    VkPhysicalDeviceRayTracingPipelineFeaturesKHR ert{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+    ert.rayTracingPipeline = VK_TRUE;
+    VkPhysicalDeviceFeatures2 enable{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    enable.pNext = &e12;
+    e12.pNext = &eas;
+    tail = &eas.pNext;
+    std::vector<const char*> exts = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
+                                     VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
+    if (info.rayQuery) exts.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME), *tail = &erq, tail = &erq.pNext;
+    if (info.rayTracingPipeline)
+      exts.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME), *tail = &ert, tail = &ert.pNext;
+
+    const float priority = 1.0f;
+    VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+    qci.queueFamilyIndex = queueFamily;
+    qci.queueCount = 1;
+    qci.pQueuePriorities = &priority;
+    VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+    dci.pNext = &enable;
+    dci.queueCreateInfoCount = 1;
+    dci.pQueueCreateInfos = &qci;
+    dci.enabledExtensionCount = std::uint32_t(exts.size());
+    dci.ppEnabledExtensionNames = exts.data();
+    RTB_VK(vkCreateDevice(physical, &dci, nullptr, &device));
+    vkGetDeviceQueue(device, queueFamily, 0, &queue);
+    if (!vkCreateAccelerationStructureKHR || !vkCmdBuildAccelerationStructuresKHR)
+      throw Error("Vulkan loader did not provide the VK_KHR_acceleration_structure commands");
+
+    // Properties the engine needs.
+    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    rtProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
+    asProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR};
+    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    props.pNext = &sg;
+    sg.pNext = &asProps;
+    if (info.rayTracingPipeline) asProps.pNext = &rtProps;
+    vkGetPhysicalDeviceProperties2(physical, &props);
+    timestampPeriod = props.properties.limits.timestampPeriod;
+    const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
+    if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || (sg.supportedOperations & need) != need)
+      info.rayQuery = false;  // the compute path aggregates its counters per subgroup
+    subgroupArithmeticRaygen = (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
+
+    VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    pci.queueFamilyIndex = queueFamily;
+    RTB_VK(vkCreateCommandPool(device, &pci, nullptr, &m_pool));
+    VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    cai.commandPool = m_pool;
+    cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    cai.commandBufferCount = 1;
+    RTB_VK(vkAllocateCommandBuffers(device, &cai, &m_cmd));
+    VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    RTB_VK(vkCreateFence(device, &fci, nullptr, &m_fence));
+  } catch (...) {
+    destroy();
+    throw;
+  }
+}
+
+Context::~Context() { destroy(); }
+
+void Context::destroy() {
+  if (device) {
+    vkDeviceWaitIdle(device);
+    if (m_fence) vkDestroyFence(device, m_fence, nullptr);
+    if (m_pool) vkDestroyCommandPool(device, m_pool, nullptr);
+    vkDestroyDevice(device, nullptr);
+  }
+  if (m_messenger) vkDestroyDebugUtilsMessengerEXT(instance, m_messenger, nullptr);
+  if (instance) vkDestroyInstance(instance, nullptr);
+  device = VK_NULL_HANDLE, m_fence = VK_NULL_HANDLE, m_pool = VK_NULL_HANDLE;
+  m_messenger = VK_NULL_HANDLE, instance = VK_NULL_HANDLE;
+}
+
+Buffer Context::createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind kind, const char* what) {
+  Buffer b;
+  b.device = device;
+  b.size = size;
+  VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bci.size = size;
+  bci.usage = usage;
+  bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  RTB_VK(vkCreateBuffer(device, &bci, nullptr, &b.handle));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(device, b.handle, &req);
+  VkPhysicalDeviceMemoryProperties mp;
+  vkGetPhysicalDeviceMemoryProperties(physical, &mp);
+  const VkMemoryPropertyFlags want = kind == MemoryKind::DeviceLocal
+                                         ? VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT
+                                         : VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  std::uint32_t type = UINT32_MAX;
+  for (std::uint32_t i = 0; i < mp.memoryTypeCount && type == UINT32_MAX; ++i)
+    if ((req.memoryTypeBits & (1u << i)) && (mp.memoryTypes[i].propertyFlags & want) == want) type = i;
+  if (type == UINT32_MAX && kind == MemoryKind::DeviceLocal)
+    for (std::uint32_t i = 0; i < mp.memoryTypeCount && type == UINT32_MAX; ++i)
+      if (req.memoryTypeBits & (1u << i)) type = i;
+  if (type == UINT32_MAX) throw Error(std::string("Vulkan: no memory type for ") + what);
+  VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+  flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+  VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  mai.allocationSize = req.size;
+  mai.memoryTypeIndex = type;
+  if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) mai.pNext = &flags;
+  const VkResult r = vkAllocateMemory(device, &mai, nullptr, &b.memory);
+  if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
+    throw Error("Vulkan: out of " + std::string(r == VK_ERROR_OUT_OF_DEVICE_MEMORY ? "GPU" : "host") +
+                " memory allocating " + std::to_string((req.size + (1 << 20) - 1) >> 20) + " MiB for " + what);
+  RTB_VK(r);
+  RTB_VK(vkBindBufferMemory(device, b.handle, b.memory, 0));
+  if (mp.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
+    RTB_VK(vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
+  if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) {
+    VkBufferDeviceAddressInfo ai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+    ai.buffer = b.handle;
+    b.address = vkGetBufferDeviceAddress(device, &ai);
+  }
+  return b;
+}
+
+Buffer Context::upload(const void* data, VkDeviceSize size, VkBufferUsageFlags usage, const char* what) {
+  const VkDeviceSize padded = size == 0 ? 4 : (size + 3) & ~VkDeviceSize(3);
+  Buffer dst = createBuffer(padded, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryKind::DeviceLocal, what);
+  Buffer staging = createBuffer(padded, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostVisible, what);
+  std::memset(staging.mapped, 0, padded);
+  if (size) std::memcpy(staging.mapped, data, size);
+  submitAndWait([&](VkCommandBuffer cmd) {
+    VkBufferCopy region{0, 0, padded};
+    vkCmdCopyBuffer(cmd, staging.handle, dst.handle, 1, &region);
+  });
+  return dst;
+}
+
+void Context::submitAndWait(const std::function<void(VkCommandBuffer)>& record) {
+  RTB_VK(vkResetCommandBuffer(m_cmd, 0));
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  RTB_VK(vkBeginCommandBuffer(m_cmd, &bi));
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
+  vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1, &mb,
+                       0, nullptr, 0, nullptr);
+  record(m_cmd);
+  RTB_VK(vkEndCommandBuffer(m_cmd));
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &m_cmd;
+  RTB_VK(vkResetFences(device, 1, &m_fence));
+  RTB_VK(vkQueueSubmit(queue, 1, &si, m_fence));
+  // Submits are sized to a fraction of a second; minutes without completion means a hung device.
+  const VkResult r = vkWaitForFences(device, 1, &m_fence, VK_TRUE, 300ull * 1000 * 1000 * 1000);
+  if (r == VK_TIMEOUT) throw Error("Vulkan: a GPU submit did not finish within 300 s (hung device?)");
+  RTB_VK(r);
+}
+
+double Context::ticksToSeconds(std::uint64_t begin, std::uint64_t end) const {
+  const std::uint64_t mask = timestampValidBits >= 64 ? ~0ull : ((1ull << timestampValidBits) - 1);
+  return double((end - begin) & mask) * double(timestampPeriod) * 1e-9;
+}
+
+void destroyPipeline(VkDevice d, VkPipeline p) { vkDestroyPipeline(d, p, nullptr); }
+void destroyPipelineLayout(VkDevice d, VkPipelineLayout p) { vkDestroyPipelineLayout(d, p, nullptr); }
+void destroyDescriptorSetLayout(VkDevice d, VkDescriptorSetLayout p) { vkDestroyDescriptorSetLayout(d, p, nullptr); }
+void destroyDescriptorPool(VkDevice d, VkDescriptorPool p) { vkDestroyDescriptorPool(d, p, nullptr); }
+void destroyShaderModule(VkDevice d, VkShaderModule p) { vkDestroyShaderModule(d, p, nullptr); }
+void destroyQueryPool(VkDevice d, VkQueryPool p) { vkDestroyQueryPool(d, p, nullptr); }
+void destroyAccelerationStructure(VkDevice d, VkAccelerationStructureKHR p) {
+  vkDestroyAccelerationStructureKHR(d, p, nullptr);
+}
+
+}  // namespace rtb::vk

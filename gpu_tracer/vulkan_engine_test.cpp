@@ -1,0 +1,304 @@
+// The Vulkan engine against the naive engine (the reference semantics): for every built-in scene,
+// both paths, the same image within rounding and the same ray counts; plus an analytic check and
+// the specialization / counter switches. Runs with VK_LAYER_KHRONOS_validation (RTB_VALIDATION=0
+// turns it off) and fails on any validation message. Skips, with the reason, where no Vulkan device
+// can trace rays.
+#include "gpu_tracer/vulkan_engine.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <optional>
+#include <thread>
+
+#include "naive/naive_intersector.h"
+#include "rtb/error.h"
+#include "rtb/metrics.h"
+#include "rtb/scene_loaders.h"
+
+namespace rtb {
+namespace {
+
+const bool kValidationOn = [] { return setenv("RTB_VALIDATION", "1", 0) == 0; }();
+
+EngineOptions vulkanOptions(const std::string& mode) {
+  EngineOptions o;
+  o.mode = mode;
+  return o;
+}
+
+// One engine per mode for the whole binary (instance + device creation is the slow part on
+// lavapipe); null with the reason when the device cannot run that mode. Released in the global
+// TearDown: at static destruction the driver and the layers may already be gone.
+std::map<std::string, std::pair<std::unique_ptr<Engine>, std::string>>& engineCache() {
+  static std::map<std::string, std::pair<std::unique_ptr<Engine>, std::string>> engines;
+  return engines;
+}
+class ReleaseEngines : public testing::Environment {
+ public:
+  void TearDown() override { engineCache().clear(); }
+};
+testing::Environment* const kReleaseEngines = testing::AddGlobalTestEnvironment(new ReleaseEngines);
+
+Engine* vulkanEngine(const std::string& mode, std::string& reason) {
+  auto& engines = engineCache();
+  auto it = engines.find(mode);
+  if (it == engines.end()) {
+    std::unique_ptr<Engine> e;
+    std::string why;
+    try {
+      e = makeVulkanEngine(vulkanOptions(mode));
+    } catch (const Error& err) {
+      why = err.what();
+    }
+    it = engines.emplace(mode, std::make_pair(std::move(e), why)).first;
+  }
+  reason = it->second.second;
+  return it->second.first.get();
+}
+
+struct Reference {
+  Scene scene;
+  FlatScene flat;
+  RenderSettings settings;
+  RenderResult naive;
+};
+
+RenderSettings agreementSettings(const Scene& scene) {
+  RenderSettings s = scene.settings;
+  s.width = 160, s.height = 117, s.spp = 4, s.maxDepth = 10;
+  return s;
+}
+
+// The naive engine's image and counts (its integrator and intersector), on every core: the
+// O(triangles) reference is most of this binary's run time.
+RenderResult naiveReference(const FlatScene& scene, const RenderSettings& s) {
+  const NaiveIntersector<float> isect(scene);
+  const WhittedIntegrator<float, NaiveIntersector<float>> integrator(scene, isect, s);
+  RenderResult r;
+  r.image = Image(s.width, s.height);
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<RayCounts> counts(threads);
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::uint32_t j = t; j < s.height; j += threads) integrator.renderRect(0, s.width, j, j + 1, r.image, counts[t]);
+    });
+  for (auto& th : pool) th.join();
+  for (const auto& c : counts) r.rays += c;
+  return r;
+}
+
+const Reference& reference(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<Reference>> cache;
+  auto& ref = cache[name];
+  if (!ref) {
+    ref = std::make_unique<Reference>();
+    ref->scene = makeBuiltinScene(name);
+    ref->flat = flatten(ref->scene);
+    ref->settings = agreementSettings(ref->scene);
+    ref->naive = naiveReference(ref->flat, ref->settings);
+  }
+  return *ref;
+}
+
+std::string countsText(const RayCounts& r) {
+  return "primary " + std::to_string(r.primary) + ", reflection " + std::to_string(r.reflection) + ", refraction " +
+         std::to_string(r.refraction) + ", shadow " + std::to_string(r.shadow);
+}
+
+// Bounds just beyond what lavapipe measured (see the closing note of issue 4). Differences come
+// only from rounding (GPU intersection, division and normalize precision), which moves a handful
+// of samples onto the other side of a silhouette, a shadow boundary or total internal reflection:
+// each such sample shows in one pixel as up to 1/spp of the brightest path.
+struct Bound {
+  double minPsnr, maxAbs;
+  std::uint64_t maxPixelsOver;  // pixels differing by more than 1/255
+};
+Bound agreementBound(const std::string& scene) {
+  static const std::map<std::string, Bound> bounds = {{"pen-glass", {62.0, 0.15, 4}},
+                                                      {"glasses", {70.0, 0.05, 8}},
+                                                      {"mirror-box", {140.0, 1e-6, 0}},
+                                                      {"still-life", {140.0, 1e-5, 0}}};
+  auto it = bounds.find(scene);
+  return it == bounds.end() ? Bound{50.0, 0.5, 32} : it->second;
+}
+
+// Ray counts agree except where rounding flips a hit or a lambert > 0 test; a few per million.
+void expectCountNear(const char* kind, std::uint64_t vulkan, std::uint64_t naive) {
+  const std::uint64_t diff = vulkan > naive ? vulkan - naive : naive - vulkan;
+  EXPECT_LE(double(diff), std::max(8.0, 5e-5 * double(naive))) << kind << " rays: vulkan " << vulkan << ", naive " << naive;
+}
+
+// CTest runs every test in its own process, so one test per scene renders its naive reference
+// once and checks both paths against it.
+class VulkanAgreement : public testing::TestWithParam<std::string> {};
+
+TEST_P(VulkanAgreement, BothPathsMatchNaive) {
+  const std::string sceneName = GetParam();
+  bool ranAny = false;
+  std::string reasons;
+  for (const std::string mode : {"query", "pipeline"}) {
+    SCOPED_TRACE(mode);
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) {
+      reasons += mode + ": " + reason + "; ";
+      continue;
+    }
+    ranAny = true;
+    const Reference& ref = reference(sceneName);
+    const std::uint64_t messagesBefore = vulkanValidationMessages();
+    engine->build(ref.flat);
+    const RenderResult r = engine->render(ref.settings, {});
+    ASSERT_EQ(r.image.width, ref.naive.image.width);
+    ASSERT_EQ(r.image.height, ref.naive.image.height);
+    EXPECT_EQ(r.image.nonFiniteCount(), 0u);
+    const ImageDiff d = compareImages(r.image, ref.naive.image);
+    std::printf("[agreement] %s %s: PSNR %.2f dB, max abs %.3g at (%u, %u), mean abs %.3g, %llu pixels over 1/255; "
+                "naive rays %s; vulkan rays %s; GPU %.1f ms\n",
+                sceneName.c_str(), r.engine.c_str(), d.psnr, d.maxAbs, d.maxI, d.maxJ, d.meanAbs,
+                static_cast<unsigned long long>(d.pixelsOver), countsText(ref.naive.rays).c_str(),
+                countsText(r.rays).c_str(), r.renderSeconds * 1e3);
+    const Bound bound = agreementBound(sceneName);
+    EXPECT_GE(d.psnr, bound.minPsnr);
+    EXPECT_LE(d.maxAbs, bound.maxAbs);
+    EXPECT_LE(d.pixelsOver, bound.maxPixelsOver);
+    EXPECT_EQ(r.rays.primary, ref.naive.rays.primary);
+    expectCountNear("reflection", r.rays.reflection, ref.naive.rays.reflection);
+    expectCountNear("refraction", r.rays.refraction, ref.naive.rays.refraction);
+    expectCountNear("shadow", r.rays.shadow, ref.naive.rays.shadow);
+    EXPECT_EQ(vulkanValidationMessages(), messagesBefore) << "validation-layer messages (see stderr)";
+  }
+  if (!ranAny) GTEST_SKIP() << reasons;
+}
+
+std::vector<std::string> sceneNames() {
+  std::vector<std::string> names;
+  for (const auto& b : builtinScenes()) names.push_back(b.name);
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(BuiltinScenes, VulkanAgreement, testing::ValuesIn(sceneNames()), [](const auto& info) {
+  std::string n = info.param;
+  for (char& c : n)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return n;
+});
+
+// The robust (Waechter-Binder) offsets take another code path (hit point from barycentrics,
+// geometric normal turned towards the new ray): small render, both paths.
+TEST(VulkanEngine, RobustOffsetsMatchNaive) {
+  const Scene scene = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(scene);
+  RenderSettings s = scene.settings;
+  s.width = 64, s.height = 47, s.spp = 1, s.maxDepth = 10, s.offset = OffsetMode::Robust;
+  std::optional<RenderResult> naive;
+  for (const std::string mode : {"query", "pipeline"}) {
+    SCOPED_TRACE(mode);
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) continue;
+    if (!naive) naive = naiveReference(flat, s);
+    const std::uint64_t messagesBefore = vulkanValidationMessages();
+    engine->build(flat);
+    const RenderResult r = engine->render(s, {});
+    const ImageDiff d = compareImages(r.image, naive->image);
+    std::printf("[robust] pen-glass %s: PSNR %.2f dB, max abs %.3g, %llu pixels over 1/255; naive rays %s; vulkan rays %s\n",
+                r.engine.c_str(), d.psnr, d.maxAbs, static_cast<unsigned long long>(d.pixelsOver),
+                countsText(naive->rays).c_str(), countsText(r.rays).c_str());
+    EXPECT_GE(d.psnr, 120.0);  // measured 136.8 dB on lavapipe, identical counts
+    EXPECT_LE(d.pixelsOver, 1u);
+    EXPECT_EQ(r.rays.primary, naive->rays.primary);
+    expectCountNear("reflection", r.rays.reflection, naive->rays.reflection);
+    expectCountNear("refraction", r.rays.refraction, naive->rays.refraction);
+    expectCountNear("shadow", r.rays.shadow, naive->rays.shadow);
+    EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+  }
+  if (!naive) GTEST_SKIP() << "no Vulkan device with ray tracing";
+}
+
+// A camera that sees nothing: every pixel is exactly the background, one primary ray per sample.
+FlatScene emptyView() {
+  FlatScene s;
+  s.p = {{0, 0, 10}, {1, 0, 10}, {0, 1, 10}};  // behind the camera, which looks down -z
+  s.n = {{0, 0, -1}, {0, 0, -1}, {0, 0, -1}};
+  s.uv = {{0, 0}, {1, 0}, {0, 1}};
+  s.triMesh = {0};
+  s.meshFirstTri = {0, 1};
+  s.meshMaterial = {0};
+  s.materials = {Material{}};
+  s.lights = {Light{}};
+  s.background = {0.25f, 0.5f, 0.75f};
+  return s;
+}
+
+TEST(VulkanEngine, BackgroundOnlyIsExact) {
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) {
+      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
+      continue;
+    }
+    const std::uint64_t messagesBefore = vulkanValidationMessages();
+    const FlatScene scene = emptyView();
+    engine->build(scene);
+    RenderSettings s;
+    s.width = 37, s.height = 23, s.spp = 3, s.maxDepth = 4;
+    const RenderResult r = engine->render(s, {});
+    for (std::uint32_t j = 0; j < s.height; ++j)
+      for (std::uint32_t i = 0; i < s.width; ++i) ASSERT_EQ(r.image.at(i, j), scene.background) << i << ", " << j;
+    EXPECT_EQ(r.rays.primary, 37u * 23u * 3u);
+    EXPECT_EQ(r.rays.total(), r.rays.primary);
+    EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+  }
+}
+
+// --no-specialize compiles every branch, counters off compiles none of the atomics: neither may
+// change a single ray.
+TEST(VulkanEngine, SpecializationAndCountersDoNotChangeTheImage) {
+  std::string reason;
+  if (!vulkanEngine("auto", reason)) GTEST_SKIP() << reason;
+  const std::uint64_t messagesBefore = vulkanValidationMessages();
+  const Scene scene = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(scene);
+  RenderSettings s = scene.settings;
+  s.width = 64, s.height = 47, s.spp = 2, s.maxDepth = 6;
+  EngineOptions plain = vulkanOptions("auto");
+  EngineOptions general = plain, uncounted = plain;
+  general.specialize = false;
+  uncounted.countRays = false;
+  auto render = [&](const EngineOptions& o) {
+    auto e = makeVulkanEngine(o);
+    e->build(flat);
+    return e->render(s, {});
+  };
+  const RenderResult a = render(plain), b = render(general), c = render(uncounted);
+  const ImageDiff ab = compareImages(a.image, b.image), ac = compareImages(a.image, c.image);
+  EXPECT_LE(ab.maxAbs, 1e-5) << "specialized vs general PSNR " << ab.psnr;
+  EXPECT_LE(ac.maxAbs, 1e-5) << "counted vs uncounted PSNR " << ac.psnr;
+  EXPECT_EQ(a.rays, b.rays);
+  EXPECT_EQ(c.rays.total(), 0u);
+  EXPECT_GT(a.rays.refraction, 0u);
+  EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+}
+
+TEST(VulkanEngine, BadModeIsAUserError) {
+  std::string reason;
+  if (!vulkanEngine("auto", reason)) GTEST_SKIP() << reason;
+  EXPECT_THROW(makeVulkanEngine(vulkanOptions("warp")), Error);
+  EXPECT_THROW(
+      {
+        EngineOptions o = vulkanOptions("auto");
+        o.device = 99;
+        makeVulkanEngine(o);
+      },
+      Error);
+}
+
+}  // namespace
+}  // namespace rtb
