@@ -39,27 +39,6 @@ static_assert(std::uint32_t(OffsetMode::Robust) == gpu::kOffsetRobust);
 constexpr double kSubmitTargetSeconds = 0.2;
 constexpr std::uint64_t kFirstSubmitSamples = 16384;  // pixel-samples
 
-// What a FlatScene uses, for the specialization constants.
-struct GpuFeatures {
-  bool mirror = false, dielectric = false, lights = false, pointLight = false, stripes = false;
-};
-
-GpuFeatures sceneFeatures(const FlatScene& s) {
-  GpuFeatures f;
-  for (std::size_t m = 0; m + 1 < s.meshFirstTri.size(); ++m) {
-    if (s.meshFirstTri[m + 1] == s.meshFirstTri[m]) continue;
-    const Material& mat = s.materials[s.meshMaterial[m]];
-    f.mirror |= mat.type == MaterialType::Mirror;
-    f.dielectric |= mat.type == MaterialType::Dielectric;
-    f.stripes |= mat.type == MaterialType::Diffuse && mat.pattern == Pattern::Stripes;
-  }
-  for (const Light& l : s.lights) {
-    f.lights = true;
-    f.pointLight |= l.type == LightType::Point;
-  }
-  return f;
-}
-
 template <std::size_t N>
 ShaderModule shaderModule(VkDevice dev, const std::uint32_t (&code)[N]) {
   VkShaderModuleCreateInfo ci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -103,7 +82,7 @@ class VulkanEngine final : public Engine {
     const auto t0 = Clock::now();
     m_accel.reset();
     m_scene = &scene;
-    m_features = sceneFeatures(scene);
+    m_features = analyzeScene(scene);
     const std::size_t tris = scene.triangleCount();
     if (tris == 0) throw Error("vulkan: the scene has no triangles");
     if (scene.meshFirstTri.size() - 1 > (1u << 24))
@@ -274,7 +253,7 @@ class VulkanEngine final : public Engine {
     std::array<std::uint32_t, gpu::kSpecCount> v{};
     v[gpu::kSpecMirror] = all || m_features.mirror;
     v[gpu::kSpecDielectric] = all || m_features.dielectric;
-    v[gpu::kSpecLights] = all || m_features.lights;
+    v[gpu::kSpecLights] = all || m_features.lights();
     v[gpu::kSpecPointLight] = all || m_features.pointLight;
     v[gpu::kSpecStripes] = all || m_features.stripes;
     v[gpu::kSpecCountRays] = m_options.countRays;
@@ -486,7 +465,7 @@ class VulkanEngine final : public Engine {
   RtPipeline* m_current = nullptr;
 
   const FlatScene* m_scene = nullptr;
-  GpuFeatures m_features;
+  SceneFeatures m_features;
   Buffer m_positions, m_normals, m_uvs, m_meshes, m_materials, m_lights;
   std::optional<SceneAccel> m_accel;
   Buffer m_frame, m_accum, m_counters;

@@ -14,7 +14,7 @@
 #include <optional>
 #include <thread>
 
-#include "naive/naive_intersector.h"
+#include "naive/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
@@ -73,25 +73,6 @@ RenderSettings agreementSettings(const Scene& scene) {
   return s;
 }
 
-// The naive engine's image and counts (its integrator and intersector), on every core: the
-// O(triangles) reference is most of this binary's run time.
-RenderResult naiveReference(const FlatScene& scene, const RenderSettings& s) {
-  const NaiveIntersector<float> isect(scene);
-  const WhittedIntegrator<float, NaiveIntersector<float>> integrator(scene, isect, s);
-  RenderResult r;
-  r.image = Image(s.width, s.height);
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<RayCounts> counts(threads);
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (std::uint32_t j = t; j < s.height; j += threads) integrator.renderRect(0, s.width, j, j + 1, r.image, counts[t]);
-    });
-  for (auto& th : pool) th.join();
-  for (const auto& c : counts) r.rays += c;
-  return r;
-}
-
 const Reference& reference(const std::string& name) {
   static std::map<std::string, std::unique_ptr<Reference>> cache;
   auto& ref = cache[name];
@@ -100,7 +81,7 @@ const Reference& reference(const std::string& name) {
     ref->scene = makeBuiltinScene(name);
     ref->flat = flatten(ref->scene);
     ref->settings = agreementSettings(ref->scene);
-    ref->naive = naiveReference(ref->flat, ref->settings);
+    ref->naive = naiveReference(ref->flat, ref->settings, 0.0f, name);
   }
   return *ref;
 }

@@ -133,11 +133,18 @@ FlatScene flatten(const Scene& s) {
   return f;
 }
 
-SceneFeatures analyzeScene(const Scene& s) {
+namespace {
+
+// Shared by both analyzeScene overloads: meshes as (material, triangle count) pairs.
+template <class MeshAt>
+SceneFeatures analyze(std::size_t meshes, const MeshAt& meshAt, const std::vector<Material>& materials,
+                      const std::vector<Light>& lights) {
   SceneFeatures f;
-  for (const Mesh& m : s.meshes) {
-    const Material& mat = s.materials[m.material];
-    f.triangles += m.triangleCount();
+  for (std::size_t mi = 0; mi < meshes; ++mi) {
+    const auto [material, triangles] = meshAt(mi);
+    if (triangles == 0) continue;
+    const Material& mat = materials[material];
+    f.triangles += triangles;
     switch (mat.type) {
       case MaterialType::Diffuse:
         f.diffuse = true;
@@ -146,14 +153,31 @@ SceneFeatures analyzeScene(const Scene& s) {
       case MaterialType::Mirror: f.mirror = true; break;
       case MaterialType::Dielectric: f.dielectric = true; break;
     }
-    if (mat.castsShadow && m.triangleCount() > 0) {
+    if (mat.castsShadow) {
       f.shadowCasters = true;
-      f.shadowCasterTriangles += m.triangleCount();
+      f.shadowCasterTriangles += triangles;
     }
   }
-  for (const Light& l : s.lights) (l.type == LightType::Distant ? f.distantLight : f.pointLight) = true;
+  for (const Light& l : lights) (l.type == LightType::Distant ? f.distantLight : f.pointLight) = true;
   f.deepestRecursion = f.specular() ? SceneFeatures::kUnboundedDepth : 0;
   return f;
+}
+
+}  // namespace
+
+SceneFeatures analyzeScene(const Scene& s) {
+  return analyze(
+      s.meshes.size(), [&](std::size_t m) { return std::pair<std::uint32_t, std::size_t>(s.meshes[m].material, s.meshes[m].triangleCount()); },
+      s.materials, s.lights);
+}
+
+SceneFeatures analyzeScene(const FlatScene& s) {
+  return analyze(
+      s.meshMaterial.size(),
+      [&](std::size_t m) {
+        return std::pair<std::uint32_t, std::size_t>(s.meshMaterial[m], s.meshFirstTri[m + 1] - s.meshFirstTri[m]);
+      },
+      s.materials, s.lights);
 }
 
 std::string SceneFeatures::describe() const {

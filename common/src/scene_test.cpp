@@ -79,6 +79,10 @@ TEST(SceneFeatures, BuiltinScenesReportWhatTheyUse) {
   EXPECT_TRUE(mb.mirror);
   EXPECT_FALSE(mb.lights() || mb.diffuse);
   EXPECT_FALSE(analyzeScene(makeBuiltinScene("glasses")).mirror);
+  for (const auto& b : builtinScenes()) {  // the flattened scene gives the same answer
+    const Scene s = makeBuiltinScene(b.name);
+    EXPECT_EQ(analyzeScene(flatten(s)).describe(), analyzeScene(s).describe()) << b.name;
+  }
 }
 
 TEST(BuiltinScenes, TessellationScalesTheTriangleCount) {

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include "naive/naive_engine.h"
+#include "naive/naive_reference.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
 
@@ -88,6 +89,28 @@ TEST(NaiveEngine, FloatAndDoubleAgreeClosely) {
   EXPECT_LE(double(diff.pixelsOver), 0.002 * double(f.image.pixelCount()));
   EXPECT_EQ(f.rays.primary, d.rays.primary);
   EXPECT_NEAR(double(f.rays.total()), double(d.rays.total()), 0.01 * double(d.rays.total()));
+}
+
+// The multi-threaded, disk-cached reference other engines' tests compare against is the naive
+// engine's output bit for bit, fresh and from the cache.
+TEST(NaiveReference, EqualsTheNaiveEngineExactly) {
+  RenderSettings st = small(10, 2);
+  st.width = 40, st.height = 30;
+  const RenderResult e = renderNaive("glasses", st);
+  const FlatScene flat = flatten(loadScene("glasses"));
+  const RenderResult fresh = naiveReference(flat, st);
+  EXPECT_EQ(fresh.image.rgb, e.image.rgb);
+  EXPECT_EQ(fresh.rays, e.rays);
+  const auto dir = std::filesystem::temp_directory_path() / ("rtb_refcache_" + std::to_string(::getpid()));
+  ::setenv("RTB_TEST_CACHE", dir.c_str(), 1);
+  const RenderResult first = naiveReference(flat, st, 0.0f, "glasses");
+  const RenderResult cached = naiveReference(flat, st, 0.0f, "glasses");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 2);
+  EXPECT_EQ(cached.image.rgb, e.image.rgb);
+  EXPECT_EQ(cached.rays, e.rays);
+  st.maxDepth = 3;  // other settings: another entry
+  EXPECT_NE(naiveReference(flat, st, 0.0f, "glasses").rays, e.rays);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(NaiveEngine, RobustOffsetRendersTheSameScene) {

@@ -123,5 +123,6 @@ struct SceneFeatures {
 };
 
 SceneFeatures analyzeScene(const Scene& scene);
+SceneFeatures analyzeScene(const FlatScene& scene);  // the same answer for flatten(scene)
 
 }  // namespace rtb

@@ -1,0 +1,74 @@
+#include "naive/naive_reference.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <thread>
+
+#include "naive/naive_intersector.h"
+#include "rtb/error.h"
+
+#ifndef RTB_REFERENCE_CODE_HASH
+#define RTB_REFERENCE_CODE_HASH "unknown"
+#endif
+
+namespace rtb {
+namespace {
+
+std::string cacheKey(const std::string& spec, const RenderSettings& s, float minWeight) {
+  std::ostringstream k;
+  k << spec << "|" << s.width << "x" << s.height << "|" << s.spp << "|" << s.maxDepth << "|" << s.bias << "|" << s.seed
+    << "|" << int(s.offset) << "|" << minWeight << "|" << RTB_REFERENCE_CODE_HASH;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016zx", std::hash<std::string>{}(k.str()));
+  return hex;
+}
+
+RenderResult render(const FlatScene& scene, const RenderSettings& s, float minWeight) {
+  const NaiveIntersector<float> isect(scene);
+  const WhittedIntegrator<float, NaiveIntersector<float>> integrator(scene, isect, s, minWeight);
+  RenderResult r;
+  r.engine = "naive";
+  r.image = Image(s.width, s.height);
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<RayCounts> counts(threads);
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (std::uint32_t j = t; j < s.height; j += threads) integrator.renderRect(0, s.width, j, j + 1, r.image, counts[t]);
+    });
+  for (auto& th : pool) th.join();
+  for (const auto& c : counts) r.rays += c;
+  return r;
+}
+
+}  // namespace
+
+RenderResult naiveReference(const FlatScene& scene, const RenderSettings& s, float minWeight, const std::string& spec) {
+  const char* dir = std::getenv("RTB_TEST_CACHE");
+  if (spec.empty() || !dir || !*dir) return render(scene, s, minWeight);
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const std::string base = (fs::path(dir) / ("naive-" + cacheKey(spec, s, minWeight))).string();
+  if (fs::exists(base + ".rays") && fs::exists(base + ".pfm")) {
+    RenderResult r;
+    r.engine = "naive";
+    std::ifstream f(base + ".rays");
+    f >> r.rays.primary >> r.rays.reflection >> r.rays.refraction >> r.rays.shadow;
+    if (f) {
+      r.image = readImage(base + ".pfm");
+      if (r.image.width == s.width && r.image.height == s.height) return r;
+    }
+  }
+  RenderResult r = render(scene, s, minWeight);
+  writeImage(r.image, base + ".pfm");  // image first: the counts file marks the entry complete
+  std::ostringstream rays;
+  rays << r.rays.primary << " " << r.rays.reflection << " " << r.rays.refraction << " " << r.rays.shadow << "\n";
+  writeFileAtomic(base + ".rays", rays.str());
+  return r;
+}
+
+}  // namespace rtb
