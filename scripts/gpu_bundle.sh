@@ -21,7 +21,7 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_BUILD_WITH_INSTALL_RPATH=ON '-DCMAKE_INSTALL_RPATH=$ORIGIN/../lib' >/dev/null
 targets=$(ninja -C "$build" -t targets all | sed -n 's/^\([A-Za-z0-9_-]*\): phony$/\1/p;s/^\([A-Za-z0-9_-]*\): CXX_EXECUTABLE_LINKER.*/\1/p')
 wanted=()
-for t in rt-naive rt-vulkan rt-embree rtbench vulkan_bench; do
+for t in rt-naive rt-vulkan rt-embree rtbench rtbench-stability vulkan_bench rtb_engines_bench micro_bench; do
   grep -qx "$t" <<<"$targets" && wanted+=("$t")
 done
 for t in rt-naive rt-vulkan; do
@@ -75,7 +75,8 @@ shift
 if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ]; then
   icd=""
   for f in /usr/share/vulkan/icd.d/nvidia_icd.json /etc/vulkan/icd.d/nvidia_icd.json \
-           /usr/share/vulkan/icd.d/nvidia_icd.x86_64.json /etc/vulkan/icd.d/nvidia_icd.x86_64.json; do
+           /usr/share/vulkan/icd.d/nvidia_icd.x86_64.json /etc/vulkan/icd.d/nvidia_icd.x86_64.json \
+           /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json; do
     [ -f "$f" ] && { icd=$f; break; }
   done
   if [ -z "$icd" ]; then

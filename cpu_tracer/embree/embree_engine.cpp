@@ -1,0 +1,168 @@
+#include "embree/embree_engine.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+
+#include "embree/embree_device.h"
+#include "embree/embree_intersector.h"
+#include "rtb/error.h"
+
+namespace rtb {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// MemAvailable from /proc/meminfo in bytes; 0 when unknown.
+std::uint64_t memAvailableBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::uint64_t kib = 0;
+  std::string unit;
+  while (in >> key >> kib) {
+    std::getline(in, unit);
+    if (key == "MemAvailable:") return kib * 1024;
+  }
+  return 0;
+}
+
+std::string cpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
+    }
+  return "CPU";
+}
+
+std::string mib(std::uint64_t bytes) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(0);
+  s << double(bytes) / double(1 << 20) << " MiB";
+  return s.str();
+}
+
+class EmbreeEngine final : public Engine {
+ public:
+  EmbreeEngine(const EngineOptions& options, const EmbreeConfig& config)
+      : m_options(options), m_config(config) {
+    if (options.doublePrecision) throw Error("--real double: the embree engine traces float rays only");
+    RTB_CHECK(config.tileSize > 0);
+    m_threads = options.threads ? options.threads : std::uint32_t(tbb::info::default_concurrency());
+  }
+  std::string name() const override { return "embree"; }
+
+  void build(const FlatScene& scene) override {
+    const auto t0 = Clock::now();
+    m_isect.reset();
+    m_scene = nullptr;
+    if (!m_device) m_device.emplace();
+
+    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memAvailableBytes();
+    EmbreeBuildOptions build;
+    build.robust = m_options.robustBuild;
+    build.shadows = m_config.shadowMode == 1   ? EmbreeShadowMode::Masks
+                    : m_config.shadowMode == 2 ? EmbreeShadowMode::Scene
+                                               : EmbreeShadowMode::Auto;
+    if (build.shadows == EmbreeShadowMode::Auto)
+      build.shadows = m_device->rayMaskSupported() ? EmbreeShadowMode::Masks : EmbreeShadowMode::Scene;
+    const std::uint64_t need = EmbreeIntersector::estimatePeakBytes(scene, build.shadows == EmbreeShadowMode::Scene);
+    if (available && need > available)
+      throw Error("scene too large: " + std::to_string(scene.triangleCount()) + " triangles need about " +
+                  mib(need) + " for the Embree BVH, but only " + mib(available) + " of memory is available" +
+                  (m_config.memoryLimitBytes ? "" : " (MemAvailable in /proc/meminfo)"));
+    m_device->setLimit(available);
+
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
+    tbb::task_arena arena{int(m_threads)};
+    arena.execute([&] { m_isect.emplace(*m_device, scene, build); });
+    m_scene = &scene;
+    m_buildSeconds = secondsSince(t0);
+  }
+
+  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
+    RTB_CHECK(m_scene != nullptr);
+    const auto t0 = Clock::now();
+    RenderResult r;
+    r.engine = name();
+    r.device = cpuModel();
+    r.threads = m_threads;
+    r.buildSeconds = m_buildSeconds;
+    r.image = Image(settings.width, settings.height);
+
+    const WhittedIntegrator<float, EmbreeIntersector> integrator(*m_scene, *m_isect, settings,
+                                                                 m_options.minWeight);
+    const std::uint32_t tile = m_config.tileSize;
+    const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
+    const std::uint32_t tiles = tilesX * tilesY;
+    tbb::enumerable_thread_specific<RayCounts> counts;
+    std::mutex progressMutex;
+    std::uint32_t tilesDone = 0, lastPercent = 0;
+
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
+    tbb::task_arena arena{int(m_threads)};
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+        RayCounts& rays = counts.local();
+        for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
+          const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+          integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
+                                std::min(y0 + tile, settings.height), r.image, rays);
+          if (progress) {
+            std::lock_guard<std::mutex> lock(progressMutex);
+            const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
+            if (percent > lastPercent) progress(double(tilesDone) / tiles), lastPercent = percent;
+          }
+        }
+      });
+    });
+    for (const RayCounts& c : counts) r.rays += c;
+    m_device->throwIfError("rendering");
+    r.renderSeconds = secondsSince(t0);
+    r.wallSeconds = r.renderSeconds + m_buildSeconds;
+
+    const EmbreeBuildStats& s = m_isect->stats();
+    r.extra = {{"bvh_bytes", double(s.bvhBytes)},
+               {"bvh_bytes_per_triangle", s.triangles ? double(s.bvhBytes) / double(s.triangles) : 0.0},
+               {"embree_buffer_bytes", double(s.bufferBytes)},
+               {"embree_peak_bytes", double(s.peakBytes)},
+               {"shadow_masks", s.masks ? 1.0 : 0.0}};
+    return r;
+  }
+
+ private:
+  EngineOptions m_options;
+  EmbreeConfig m_config;
+  std::uint32_t m_threads = 1;
+  std::optional<EmbreeDevice> m_device;
+  std::optional<EmbreeIntersector> m_isect;  // destroyed before m_device (declared after it)
+  const FlatScene* m_scene = nullptr;
+  double m_buildSeconds = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options) {
+  return makeEmbreeEngine(options, EmbreeConfig{});
+}
+
+std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options, const EmbreeConfig& config) {
+  return std::make_unique<EmbreeEngine>(options, config);
+}
+
+}  // namespace rtb

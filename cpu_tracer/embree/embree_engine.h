@@ -1,0 +1,32 @@
+// The Embree engine: the shared Whitted integrator over Embree 3 BVHs (embree_intersector.h),
+// 16x16 image tiles rendered in parallel with TBB. The image and the ray counts do not depend on
+// the thread count or the tile order: every pixel is computed by the same code from the same
+// inputs, and ray counts are integer sums of per-thread counters.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "rtb/render.h"
+
+namespace rtb {
+
+// Settings that only tests and benchmarks change.
+struct EmbreeConfig {
+  // 0: Auto (geometry masks where this Embree has them, see embree_intersector.h); 1: masks;
+  // 2: a separate shadow-caster scene.
+  int shadowMode = 0;
+  // The memory Embree may use; 0: MemAvailable from /proc/meminfo at build time.
+  std::uint64_t memoryLimitBytes = 0;
+  std::uint32_t tileSize = 16;
+};
+
+// options.threads (0 = all cores), options.robustBuild (RTC_SCENE_FLAG_ROBUST) and
+// options.minWeight are used; options.doublePrecision is refused (Embree traces float rays).
+// build() throws rtb::Error before any work when the scene's estimated peak memory exceeds the
+// limit, and on any Embree error. RenderResult::extra carries the BVH's size:
+// bvh_bytes, bvh_bytes_per_triangle, embree_peak_bytes, embree_buffer_bytes, shadow_masks (0/1).
+std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options);
+std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options, const EmbreeConfig& config);
+
+}  // namespace rtb

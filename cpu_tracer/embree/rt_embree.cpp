@@ -1,0 +1,19 @@
+// rt-embree: the shared Whitted integrator over Embree BVHs, image tiles on all cores.
+#include <CLI/CLI.hpp>
+
+#include "embree/embree_engine.h"
+#include "rtb/cli.h"
+
+int main(int argc, char** argv) {
+  rtb::CliSpec spec;
+  spec.program = "rt-embree";
+  spec.description = "rtbench Embree CPU engine: Embree 3 BVH traversal, 16x16 tiles in parallel (TBB)";
+  spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeEmbreeEngine(o); };
+  spec.addOptions = [](void* app, rtb::EngineOptions& o) {
+    auto* cli = static_cast<CLI::App*>(app);
+    cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, 4096u));
+    cli->add_flag("--robust-build", o.robustBuild,
+                  "Build the BVH with RTC_SCENE_FLAG_ROBUST (no accuracy-reducing optimizations)");
+  };
+  return rtb::runCli(argc, argv, spec);
+}
