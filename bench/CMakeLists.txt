@@ -15,3 +15,6 @@ endif()
 if(RTB_WITH_VULKAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vulkan.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/vulkan.cmake)
 endif()
+
+# --- tools (rt-compare, rtbench-stability) ---
+include(${CMAKE_CURRENT_SOURCE_DIR}/tools.cmake)

@@ -58,7 +58,8 @@ if ldd "$out"/bin/* | grep -q "not found"; then
 fi
 chmod 644 "$out"/lib/*.so* 2>/dev/null || true
 # rt-vulkan opens the loader at run time; carry one for hosts without libvulkan1.
-loader=$(ldconfig -p | awk '/libvulkan.so.1 .*x86-64/ {print $NF; exit}')
+# (awk reads all of its input: an early exit would fail the pipe under pipefail.)
+loader=$(ldconfig -p | awk '/libvulkan.so.1 .*x86-64/ && !f {print $NF; f = 1}')
 [ -n "$loader" ] || { echo "gpu_bundle: no libvulkan.so.1 here to carry (install libvulkan1)" >&2; exit 1; }
 cp -L "$loader" "$out/lib/vulkan/libvulkan.so.1"
 
@@ -81,7 +82,7 @@ if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ]; then
   done
   if [ -z "$icd" ]; then
     # Containers often mount the driver libraries without the ICD manifest: write one.
-    glx=$(ldconfig -p 2>/dev/null | awk '/libGLX_nvidia.so.0 .*x86-64/ {print $NF; exit}')
+    glx=$(ldconfig -p 2>/dev/null | awk '/libGLX_nvidia.so.0 .*x86-64/ && !f {print $NF; f = 1}')
     if [ -n "$glx" ]; then
       icd=${TMPDIR:-/tmp}/rtbench_nvidia_icd.$$.json
       printf '{"file_format_version":"1.0.0","ICD":{"library_path":"%s","api_version":"1.3.0"}}\n' "$glx" >"$icd"
@@ -93,8 +94,15 @@ if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ]; then
     echo "run.sh: no NVIDIA Vulkan ICD found (nvidia_icd.json or libGLX_nvidia.so.0); using the loader's default search" >&2
   fi
 fi
-if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1 '; then
+if ! ldconfig -p 2>/dev/null | grep 'libvulkan.so.1 ' >/dev/null; then
   export LD_LIBRARY_PATH="$here/lib/vulkan${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+fi
+# NVIDIA's Vulkan driver (libGLX_nvidia.so.0) needs libglvnd. Driver-only containers may lack it
+# (seen on the H100/H200 nodes: "Could not get 'vkCreateInstance' via 'vk_icdGetInstanceProcAddr'");
+# carrying libGLdispatch alone did not help there, unpacking Debian's libglvnd0, libglx0, libegl1,
+# libgl1, libopengl0 and libgles2 packages into / did (scripts/gpu_node_run.sh does it from .gl/).
+if ! ldconfig -p 2>/dev/null | grep 'libGLdispatch.so.0 ' >/dev/null; then
+  echo "run.sh: warning: no libglvnd (libGLdispatch.so.0) on this host; NVIDIA's Vulkan driver will not load" >&2
 fi
 exec "$here/bin/$prog" "$@"
 RUN

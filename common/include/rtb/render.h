@@ -58,7 +58,8 @@ class Engine {
  public:
   virtual ~Engine() = default;
   virtual std::string name() const = 0;
-  // Builds acceleration structures for the scene; throws rtb::Error (e.g. out of memory).
+  // Builds acceleration structures for the scene; throws rtb::Error (e.g. out of memory). The
+  // scene must outlive every render() after it: CPU engines read it while tracing.
   virtual void build(const FlatScene& scene) = 0;
   // Renders the built scene; throws rtb::Error on device failure. Fills buildSeconds from build().
   virtual RenderResult render(const RenderSettings& settings, const ProgressFn& progress) = 0;

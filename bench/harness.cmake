@@ -1,0 +1,66 @@
+# rtbench (the sweep harness), its FLIP evaluator, the shared micro-benchmarks, and their tests.
+# Engines join when their targets exist in this build; absent ones are reported by rtbench, never
+# replaced.
+
+add_library(rtb_bench_core STATIC
+  flip.cpp
+  rtbench_sweep.cpp
+  rtbench_table.cpp
+  rtbench_engines.cpp
+  rtbench_manifest.cpp
+  rtbench_run.cpp)
+target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rtb_bench_core
+  PUBLIC rtb_common rtb_naive benchmark::benchmark
+  PRIVATE nlohmann_json::nlohmann_json)
+
+if(TARGET rtb_embree)
+  target_link_libraries(rtb_bench_core PRIVATE rtb_embree)
+  target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_HAVE_EMBREE=1)
+endif()
+if(TARGET rtb_vulkan)
+  target_link_libraries(rtb_bench_core PRIVATE rtb_vulkan)
+  target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_HAVE_VULKAN=1)
+  if(Vulkan_VERSION)
+    target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_VULKAN_VERSION="${Vulkan_VERSION}")
+  endif()
+endif()
+if(RTB_WITH_OIIO)
+  target_link_libraries(rtb_bench_core PRIVATE OpenImageIO::OpenImageIO)
+  target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_HAVE_OIIO=1)
+endif()
+
+# What the manifest reports about this build.
+if(benchmark_VERSION)
+  target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_BENCHMARK_VERSION="${benchmark_VERSION}")
+endif()
+if(RTB_GLSLANG_VALIDATOR)
+  execute_process(COMMAND ${RTB_GLSLANG_VALIDATOR} --version OUTPUT_VARIABLE _rtb_glslang ERROR_QUIET)
+  string(REGEX MATCH "Glslang Version: [^\n]*" _rtb_glslang "${_rtb_glslang}")
+  string(REPLACE "Glslang Version: " "" _rtb_glslang "${_rtb_glslang}")
+  if(_rtb_glslang)
+    target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GLSLANG_VERSION="${_rtb_glslang}")
+  endif()
+endif()
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD
+                OUTPUT_VARIABLE _rtb_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rtb_git)
+if(NOT _rtb_git EQUAL 0 OR NOT _rtb_commit)
+  set(_rtb_commit "unknown")
+endif()
+target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GIT_COMMIT="${_rtb_commit}"
+                                                  RTBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+add_executable(rtbench rtbench.cpp)
+target_link_libraries(rtbench PRIVATE rtb_bench_core CLI11::CLI11)
+
+# Micro-benchmarks of the shared contract math (engine-specific ones live with their engines).
+add_executable(micro_bench micro_bench.cpp)
+target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
+
+rtb_add_test(rtb_bench_test
+  SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
+  LIBS rtb_bench_core nlohmann_json::nlohmann_json)
+if(TARGET rtb_bench_test)
+  add_dependencies(rtb_bench_test rtbench)
+  target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>")
+endif()

@@ -1,0 +1,112 @@
+// rtbench: sweeps scenes x engines x settings under Google Benchmark and records time, rays and
+// image error per point (see rtbench_run.h). Flags override the sweep file, which overrides the
+// defaults (depth {0,1,2,3,5,10,16,32} x spp {1,4,16,64} on pen-glass).
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "rtb/error.h"
+#include "rtbench_engines.h"
+#include "rtbench_run.h"
+#include "rtbench_sweep.h"
+
+int main(int argc, char** argv) {
+  using namespace rtb::bench;
+  // Google Benchmark's own flags pass through untouched.
+  std::vector<std::string> benchmarkFlags;
+  std::vector<char*> args;
+  std::string commandLine;
+  for (int i = 0; i < argc; ++i) {
+    commandLine += (i ? " " : "") + std::string(argv[i]);
+    if (i > 0 && std::string(argv[i]).rfind("--benchmark_", 0) == 0) benchmarkFlags.push_back(argv[i]);
+    else args.push_back(argv[i]);
+  }
+
+  CLI::App app{"rtbench: time, rays and image error of each engine across depth and spp sweeps"};
+  std::string sweepFile, engines, scenes, sizes, depths, spp, threads, offsets, referenceEngine;
+  int repetitions = 0, referenceSpp = -1, referenceDepth = -1;
+  double maxSeconds = -1, minTime = -1, referenceMinWeight = -1;
+  RunOptions opt;
+  bool noImages = false, noReference = false, listEngines = false;
+  app.add_option("--sweep", sweepFile, "JSON sweep file (see bench/sweeps/)")->check(CLI::ExistingFile);
+  app.add_option("--engines", engines, "Comma-separated engines: all, naive, naive-double, embree, vulkan, vulkan:query, vulkan:pipeline");
+  app.add_option("--scenes", scenes, "Comma-separated scene specs (e.g. pen-glass,pen-glass:tess=4)");
+  app.add_option("--sizes", sizes, "Comma-separated image sizes WxH");
+  app.add_option("--depths", depths, "Comma-separated max depths");
+  app.add_option("--spp", spp, "Comma-separated samples per pixel");
+  app.add_option("--threads", threads, "Comma-separated thread counts for multi-threaded engines (0 = all cores)");
+  app.add_option("--offsets", offsets, "Comma-separated offset modes: bias, robust");
+  app.add_option("--repetitions", repetitions, "Timed repetitions per point (default 3)")->check(CLI::PositiveNumber);
+  app.add_option("--min-time", minTime, "Minimum seconds per repetition (Google Benchmark; default 0.1)")->check(CLI::NonNegativeNumber);
+  app.add_option("--max-seconds-per-point", maxSeconds, "Skip points predicted (by a pilot render) to take longer (default 30; 0 = no limit, no pilots)")->check(CLI::NonNegativeNumber);
+  app.add_option("--reference-engine", referenceEngine, "Engine for the reference images (default auto: the fastest)");
+  app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")->check(CLI::PositiveNumber);
+  app.add_option("--reference-depth", referenceDepth, "Reference depth (default max(32, largest depth))")->check(CLI::NonNegativeNumber);
+  app.add_option("--reference-min-weight", referenceMinWeight, "Reference prunes branches of smaller path weight (default 1e-5; 0 = exact)")->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--no-reference", noReference, "Do not compare with a reference (e.g. for a tessellation ladder)");
+  app.add_option("--out", opt.outDir, "Output folder (CSV, JSON, images, manifest); re-running resumes it")->capture_default_str();
+  app.add_option("--machine", opt.machine, "Machine id recorded in every row (default: host name)");
+  app.add_option("--heatmap-max", opt.heatmapMax, "Difference shown at the top of the heatmap colour ramp")->capture_default_str();
+  app.add_flag("--no-images", noImages, "Do not write images and heatmaps");
+  app.add_flag("--list", opt.list, "Print the sweep points and whether each is recorded already; run nothing");
+  app.add_flag("--list-engines", listEngines, "Print the engines of this build");
+  app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")->group("");
+  app.footer("Google Benchmark flags (--benchmark_filter=..., --benchmark_format=...) are passed through.");
+  try {
+    int n = int(args.size());
+    app.parse(n, args.data());
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (listEngines) {
+    for (const EngineInfo& e : knownEngines())
+      std::cout << e.spec << (e.built ? "" : "  (" + e.note + ")") << "\n";
+    return 0;
+  }
+
+  try {
+    Sweep base;
+    if (!sweepFile.empty()) {
+      SweepFile file = loadSweepFile(sweepFile);
+      opt.sweeps = file.sweeps;
+      if (file.repetitions) opt.repetitions = *file.repetitions;
+      if (file.maxSecondsPerPoint) opt.maxSecondsPerPoint = *file.maxSecondsPerPoint;
+      if (file.minTime) opt.minTime = *file.minTime;
+    } else {
+      opt.sweeps = {base};
+    }
+    for (Sweep& s : opt.sweeps) {
+      if (!engines.empty()) s.engines = parseStringList(engines);
+      if (!scenes.empty()) s.scenes = parseStringList(scenes);
+      if (!sizes.empty()) s.sizes = parseSizes(sizes, "--sizes");
+      if (!depths.empty()) s.depths = parseUintList(depths, "--depths");
+      if (!spp.empty()) s.spp = parseUintList(spp, "--spp");
+      for (std::uint32_t v : s.spp)
+        if (v == 0) throw rtb::Error("--spp: samples per pixel must be >= 1");
+      if (!threads.empty()) s.threads = parseUintList(threads, "--threads");
+      if (!offsets.empty()) {
+        s.offsets.clear();
+        for (const std::string& o : parseStringList(offsets)) s.offsets.push_back(parseOffset(o, "--offsets"));
+      }
+      if (!referenceEngine.empty()) s.reference.engine = referenceEngine;
+      if (referenceSpp > 0) s.reference.spp = std::uint32_t(referenceSpp);
+      if (referenceDepth >= 0) s.reference.maxDepth = std::uint32_t(referenceDepth);
+      if (referenceMinWeight >= 0) s.reference.minWeight = float(referenceMinWeight);
+      if (noReference) s.reference.enabled = false;
+      if (s.reference.engine != "auto" && !findEngine(s.reference.engine))
+        throw rtb::Error("--reference-engine: unknown engine '" + s.reference.engine + "'");
+    }
+    if (repetitions > 0) opt.repetitions = repetitions;
+    if (maxSeconds >= 0) opt.maxSecondsPerPoint = maxSeconds;
+    if (minTime >= 0) opt.minTime = minTime;
+    opt.writeImages = !noImages;
+    opt.benchmarkFlags = benchmarkFlags;
+    opt.commandLine = commandLine;
+  } catch (const rtb::Error& e) {
+    std::cerr << "rtbench: " << e.what() << "\n";
+    return 2;
+  }
+  return runSweep(opt);
+}

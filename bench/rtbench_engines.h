@@ -1,0 +1,46 @@
+// The engines this rtbench binary was built with, created by spec ("naive", "naive-double",
+// "embree", "vulkan", "vulkan:query", "vulkan:pipeline"). Engines left out of the build are listed
+// with a note and never stood in for by another engine.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rtb/render.h"
+
+namespace rtb::bench {
+
+struct EngineInfo {
+  std::string spec;
+  bool built = false;        // compiled into this binary
+  std::string note;          // why not, when !built
+  bool usesThreads = false;  // the thread count changes how it runs
+  bool gpu = false;          // timed from GPU timestamps (manual time); ray counters cost time
+};
+
+const std::vector<EngineInfo>& knownEngines();
+const EngineInfo* findEngine(const std::string& spec);
+
+// "all" -> the built engines of the default set (naive, embree, vulkan); a known engine -> itself.
+// Throws rtb::Error for a name that is not an engine.
+std::vector<std::string> expandEngineSpec(const std::string& spec);
+
+// Single-threaded and GPU engines ignore the thread count: it is fixed (1, resp. 0) so that sweep
+// points differing only in threads collapse.
+std::uint32_t normalizeThreads(const std::string& spec, std::uint32_t threads);
+
+// Creates an engine. Throws rtb::Error when the engine is not built, or (Vulkan) when there is no
+// usable device.
+// minWeight: EngineOptions::minWeight (prune secondary branches of smaller path weight).
+// The same with every engine option (offset-independent ones: watertight, specialize, ...); the
+// spec decides precision ("naive-double") and the Vulkan mode.
+std::unique_ptr<Engine> createEngine(const std::string& spec, EngineOptions options);
+std::unique_ptr<Engine> createEngine(const std::string& spec, std::uint32_t threads, bool countRays,
+                                     float minWeight = 0.0f);
+
+// Library versions compiled in (name -> version), for the manifest.
+std::vector<std::pair<std::string, std::string>> libraryVersions();
+
+}  // namespace rtb::bench

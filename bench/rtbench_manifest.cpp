@@ -1,0 +1,128 @@
+#include "rtbench_manifest.h"
+
+#include <sys/utsname.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "rtbench_engines.h"
+
+namespace rtb::bench {
+namespace {
+
+std::string trim(std::string s) {
+  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+std::string runCommand(const std::string& cmd) {
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+  if (!pipe) return {};
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe.get())) out.append(buf.data(), n);
+  return out;
+}
+
+}  // namespace
+
+HostInfo hostInfo() {
+  HostInfo h;
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) == 0) h.hostname = name;
+  std::ifstream cpu("/proc/cpuinfo");
+  for (std::string line; std::getline(cpu, line);)
+    if (line.rfind("model name", 0) == 0) {
+      h.cpuModel = trim(line.substr(line.find(':') + 1));
+      break;
+    }
+  std::ifstream mem("/proc/meminfo");
+  for (std::string line; std::getline(mem, line);)
+    if (line.rfind("MemTotal:", 0) == 0) h.memoryBytes = std::strtoull(line.c_str() + 9, nullptr, 10) * 1024ull;
+  h.logicalCores = std::thread::hardware_concurrency();
+  utsname u{};
+  if (uname(&u) == 0) h.os = std::string(u.sysname) + " " + u.release + " " + u.machine;
+  std::ifstream osr("/etc/os-release");
+  for (std::string line; std::getline(osr, line);)
+    if (line.rfind("PRETTY_NAME=", 0) == 0) {
+      std::string v = line.substr(12);
+      if (v.size() >= 2 && v.front() == '"') v = v.substr(1, v.size() - 2);
+      h.os = v + " (" + h.os + ")";
+    }
+  return h;
+}
+
+std::string hostAndBuildJson() {
+  using nlohmann::json;
+  const HostInfo h = hostInfo();
+  json j;
+  j["host"] = {{"hostname", h.hostname}, {"cpu_model", h.cpuModel}, {"logical_cores", h.logicalCores},
+               {"memory_bytes", h.memoryBytes}, {"os", h.os}};
+  json libs = json::object();
+  for (const auto& [name, version] : libraryVersions()) libs[name] = version;
+  j["libraries"] = libs;
+  const char* commitEnv = std::getenv("RTB_GIT_COMMIT");
+#ifdef RTBENCH_GIT_COMMIT
+  const std::string builtCommit = RTBENCH_GIT_COMMIT;
+#else
+  const std::string builtCommit = "unknown";
+#endif
+  j["build"] = {
+      {"compiler", std::string(
+#if defined(__clang__)
+                       "clang "
+#elif defined(__GNUC__)
+                       "gcc "
+#endif
+                       ) + __VERSION__},
+#ifdef RTBENCH_BUILD_TYPE
+      {"build_type", RTBENCH_BUILD_TYPE},
+#endif
+      {"git_commit_at_configure", builtCommit},
+  };
+  j["git_commit"] = commitEnv && *commitEnv ? std::string(commitEnv) : builtCommit;
+  return j.dump();
+}
+
+std::string vulkaninfoSummaryJson() {
+  using nlohmann::json;
+  const std::string text = runCommand("vulkaninfo --summary 2>/dev/null");
+  json devices = json::array();
+  json current;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string k = trim(line.substr(0, eq)), v = trim(line.substr(eq + 1));
+    if (k == "apiVersion" && !current.empty() && current.contains("apiVersion")) {
+      devices.push_back(current);
+      current = json::object();
+    }
+    if (k == "apiVersion" || k == "driverVersion" || k == "deviceType" || k == "deviceName" ||
+        k == "driverName" || k == "driverInfo" || k == "conformanceVersion")
+      current[k] = v;
+  }
+  if (!current.empty()) devices.push_back(current);
+  if (devices.empty()) return "{}";
+  return json{{"source", "vulkaninfo --summary"}, {"devices", devices}}.dump();
+}
+
+std::string utcNow() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+}  // namespace rtb::bench

@@ -1,0 +1,27 @@
+// manifest.json: what a results folder was measured on and with (machine, build, libraries,
+// engines and their devices, references, runs). Kept as JSON text so the harness can merge into
+// the manifest of an earlier run of the same folder.
+#pragma once
+
+#include <string>
+
+namespace rtb::bench {
+
+struct HostInfo {
+  std::string hostname, cpuModel, os;
+  unsigned logicalCores = 0;
+  unsigned long long memoryBytes = 0;
+};
+HostInfo hostInfo();
+
+// The fields of manifest.json that describe this binary and host (an object as JSON text).
+std::string hostAndBuildJson();
+
+// The GPU summary of `vulkaninfo --summary` (device name, driver, API version) as a JSON object
+// text, or "{}" when the tool is missing or prints nothing useful.
+std::string vulkaninfoSummaryJson();
+
+// UTC time as 2024-01-31T12:34:56Z.
+std::string utcNow();
+
+}  // namespace rtb::bench

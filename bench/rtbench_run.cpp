@@ -1,0 +1,735 @@
+#include "rtbench_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+
+#include "flip.h"
+#include "rtb/error.h"
+#include "rtb/image.h"
+#include "rtb/metrics.h"
+#include "rtb/render.h"
+#include "rtb/scene_loaders.h"
+#include "rtbench_engines.h"
+#include "rtbench_manifest.h"
+#include "rtbench_table.h"
+
+namespace rtb::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string num(double v, int digits = 6) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+// Errors of one image against another: the metrics module's statistics plus FLIP.
+struct ErrorSet {
+  bool valid = false;
+  ImageDiff diff;
+  double flip = 0;
+};
+
+ErrorSet measureError(const Image& reference, const Image& test) {
+  ErrorSet e;
+  e.diff = compareImages(reference, test);
+  e.flip = flipMean(reference, test);
+  e.valid = true;
+  return e;
+}
+
+void putErrors(Row& row, const std::string& prefix, const ErrorSet& e) {
+  if (!e.valid) return;
+  row[prefix + "_rmse"] = num(e.diff.rmse, 8);
+  row[prefix + "_psnr"] = num(e.diff.psnr, 8);
+  row[prefix + "_max_abs"] = num(e.diff.maxAbs, 8);
+  row[prefix + "_mean_abs"] = num(e.diff.meanAbs, 8);
+  row[prefix + "_flip"] = num(e.flip, 8);
+}
+
+// Google Benchmark's JSON has no spelling for infinity: only finite counters are published there
+// (the CSV keeps "inf").
+void putCounter(benchmark::State& state, const std::string& name, double v,
+                benchmark::Counter::Flags flags = benchmark::Counter::kDefaults) {
+  if (std::isfinite(v)) state.counters[name] = benchmark::Counter(v, flags);
+}
+
+// Per-point state, kept across the calls Google Benchmark makes for one point (iteration-count
+// probing and repetitions).
+struct PointState {
+  bool prepared = false;
+  bool skipped = false;     // by the time budget
+  std::string failure;      // skip or error message
+  double predictedSeconds = -1;
+  RenderSettings settings;
+  std::size_t triangles = 0;
+  double buildSeconds = 0;
+  RayCounts rays;
+  bool raysKnown = false;
+  bool raysStable = true;   // every render traced the same rays
+  std::string engineName, device;
+  std::uint32_t threadsUsed = 0;
+  Image image;              // the latest render
+  bool measured = false;    // errors computed and images written
+  ErrorSet vsReference, vsNaive;
+  std::string referenceHash, referenceEngine;
+  RenderSettings referenceSettings;
+  std::string naiveRaysMatch;
+  std::size_t nonFinite = 0;
+  std::string imagePath, heatmapRefPath, heatmapNaivePath;
+};
+
+class Harness;
+
+// Forwards everything to the console and hands each finished point (all its repetitions, which
+// Google Benchmark reports together) to the harness, which records it at once.
+class RecordingReporter : public benchmark::ConsoleReporter {
+ public:
+  explicit RecordingReporter(Harness& h) : m_harness(h) {}
+  void ReportRuns(const std::vector<Run>& runs) override;
+
+ private:
+  Harness& m_harness;
+};
+
+class Harness {
+ public:
+  explicit Harness(const RunOptions& o) : m_opt(o) {}
+  int run();
+  void finishPoint(const std::string& benchmarkName, const std::vector<benchmark::BenchmarkReporter::Run>& runs);
+
+ private:
+  void resolvePoints();
+  void listPoints() const;
+  void loadManifest();
+  void saveManifest();
+  void benchmarkPoint(benchmark::State& state, std::size_t index);
+  void prepare(std::size_t index);
+  void measure(std::size_t index);
+  void useScene(const std::string& spec);
+  Engine& engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight = 0.0f);
+  double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
+                        float minWeight, std::string& how);
+  const Image* referenceFor(std::size_t index);
+  const Image* naiveImageFor(const SweepPoint& p);
+  std::string writeRender(const Image& image, const std::string& stem);
+  std::string writeHeatmap(const Image& a, const Image& b, const std::string& stem);
+  bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
+
+  RunOptions m_opt;
+  fs::path m_out;
+  std::string m_machine;
+  ResultTable m_table;
+  json m_manifest;
+  std::size_t m_runIndex = 0;
+  std::vector<SweepPoint> m_points;
+  std::vector<PointState> m_state;
+  std::vector<std::size_t> m_todo;
+  std::map<std::string, std::size_t> m_byName;
+  std::vector<std::string> m_notes;
+  int m_ran = 0, m_skipped = 0, m_errors = 0;
+  bool m_vulkanRecorded = false;
+  bool m_haveOiio = false;
+  std::string m_cpuModel;
+
+  // The scene being measured, and what is built for it (released when the sweep moves on).
+  std::string m_sceneSpec;
+  std::optional<Scene> m_scene;
+  FlatScene m_flat;
+  SceneFeatures m_features;
+  std::map<std::string, std::unique_ptr<Engine>> m_engines;
+  std::map<std::string, Image> m_references;  // by hash
+  std::map<std::string, Image> m_naiveImages;  // by naive point key
+  std::map<std::string, std::map<std::uint32_t, double>> m_pilots;  // seconds by depth
+};
+
+void RecordingReporter::ReportRuns(const std::vector<Run>& runs) {
+  ConsoleReporter::ReportRuns(runs);
+  std::vector<Run> iterations;
+  for (const Run& r : runs)
+    if (r.run_type == Run::RT_Iteration) iterations.push_back(r);
+  if (!iterations.empty()) m_harness.finishPoint(iterations.front().run_name.function_name, iterations);
+}
+
+void Harness::resolvePoints() {
+  EngineResolver resolver;
+  std::map<std::string, bool> vulkanUsable;
+  resolver.expand = [&](const std::string& spec) {
+    std::vector<std::string> out;
+    for (const std::string& e : expandEngineSpec(spec)) {
+      const EngineInfo* info = findEngine(e);
+      if (!info->built) {
+        const std::string note = e + ": skipped, " + info->note;
+        if (std::find(m_notes.begin(), m_notes.end(), note) == m_notes.end()) m_notes.push_back(note);
+        continue;
+      }
+      if (info->gpu) {
+        // A build with Vulkan on a machine without a ray-tracing device: skipped with the reason.
+        if (!vulkanUsable.count(e)) {
+          try {
+            createEngine(e, 0, true);
+            vulkanUsable[e] = true;
+          } catch (const Error& err) {
+            vulkanUsable[e] = false;
+            m_notes.push_back(e + ": skipped, no usable device (" + err.what() + ")");
+          }
+        }
+        if (!vulkanUsable[e]) continue;
+      }
+      out.push_back(e);
+    }
+    return out;
+  };
+  resolver.normalizeThreads = normalizeThreads;
+  m_points = expandSweeps(m_opt.sweeps, resolver);
+  m_state.assign(m_points.size(), PointState{});
+  for (std::size_t i = 0; i < m_points.size(); ++i) {
+    m_byName[m_points[i].benchmarkName()] = i;
+    const Row* row = m_table.find(m_points[i].key());
+    if (!row || row->at("status") != "ok") m_todo.push_back(i);
+  }
+}
+
+void Harness::listPoints() const {
+  for (const std::string& n : m_notes) std::cout << "note: " << n << "\n";
+  std::size_t done = 0;
+  for (std::size_t i = 0; i < m_points.size(); ++i) {
+    const Row* row = m_table.find(m_points[i].key());
+    const std::string status = row ? row->at("status") : "todo";
+    done += status == "ok";
+    std::cout << (status == "ok" ? "done    " : status == "skipped" ? "skipped " : status == "error" ? "error   " : "todo    ")
+              << m_points[i].benchmarkName() << "\n";
+  }
+  std::cout << m_points.size() << " points, " << done << " done, " << m_points.size() - done << " to run\n";
+}
+
+void Harness::loadManifest() {
+  const fs::path path = m_out / kManifestFile;
+  std::ifstream in(path);
+  if (in) {
+    try {
+      m_manifest = json::parse(in);
+    } catch (const json::parse_error&) {
+      throw Error(path.string() + ": not valid JSON; move it away to start a new manifest");
+    }
+  }
+  if (!m_manifest.is_object()) m_manifest = json::object();
+  const json hb = json::parse(hostAndBuildJson());
+  for (const auto& [k, v] : hb.items()) m_manifest[k] = v;
+  m_manifest["machine"] = m_machine;
+  m_manifest["generator"] = "rtbench";
+  if (!m_manifest.contains("created")) m_manifest["created"] = utcNow();
+  m_manifest["updated"] = utcNow();
+  json engines = m_manifest.value("engines", json::object());
+  for (const EngineInfo& e : knownEngines()) {
+    json& j = engines[e.spec];
+    j["built"] = e.built;
+    if (!e.note.empty()) j["note"] = e.note;
+  }
+  for (const std::string& n : m_notes) {
+    const std::string spec = n.substr(0, n.find(':'));
+    engines[spec]["note"] = n.substr(n.find(':') + 2);
+  }
+  m_manifest["engines"] = engines;
+  if (!m_manifest.contains("references")) m_manifest["references"] = json::object();
+  if (!m_manifest.contains("scenes")) m_manifest["scenes"] = json::object();
+  if (!m_manifest.contains("runs")) m_manifest["runs"] = json::array();
+  json run = {{"started", utcNow()}, {"command", m_opt.commandLine}, {"points", m_points.size()},
+              {"to_run", m_todo.size()}, {"repetitions", m_opt.repetitions}, {"min_time_s", m_opt.minTime},
+              {"max_seconds_per_point", m_opt.maxSecondsPerPoint}, {"complete", false}};
+  m_manifest["runs"].push_back(run);
+  m_runIndex = m_manifest["runs"].size() - 1;
+  saveManifest();
+}
+
+void Harness::saveManifest() {
+  m_manifest["updated"] = utcNow();
+  writeFileAtomic((m_out / kManifestFile).string(), m_manifest.dump(2) + "\n");
+}
+
+void Harness::useScene(const std::string& spec) {
+  if (m_scene && m_sceneSpec == spec) return;
+  m_engines.clear();
+  m_references.clear();
+  m_naiveImages.clear();
+  m_pilots.clear();
+  m_scene.reset();
+  m_scene = loadScene(spec);
+  m_sceneSpec = spec;
+  m_flat = flatten(*m_scene);
+  m_features = analyzeScene(*m_scene);
+  m_manifest["scenes"][spec] = {{"triangles", m_features.triangles}, {"features", m_features.describe()}};
+}
+
+Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
+  const std::string key = spec + "|" + std::to_string(threads) + (countRays ? "|count" : "|timed") + "|" +
+                          num(minWeight, 9);
+  auto it = m_engines.find(key);
+  if (it == m_engines.end()) {
+    std::unique_ptr<Engine> e = createEngine(spec, threads, countRays, minWeight);
+    e->build(m_flat);
+    it = m_engines.emplace(key, std::move(e)).first;
+  }
+  return *it->second;
+}
+
+// One render's predicted time, from a pilot render at a quarter of the width and height and one
+// sample per pixel, scaled by pixels x samples (rays per sample barely depend on where in the pixel
+// it lands). A whitted tree through glass grows geometrically with depth, so a pilot can itself be
+// too long: pilots of one configuration are kept per depth, and when the two nearest lower depths
+// extrapolate to a pilot over the pilot limit the extrapolation is the prediction (`how` says so).
+double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
+                               float minWeight, std::string& how) {
+  RenderSettings pilot = s;
+  pilot.width = std::max<std::uint32_t>(4, s.width / 4);
+  pilot.height = std::max<std::uint32_t>(3, s.height / 4);
+  pilot.spp = 1;
+  std::ostringstream key;
+  key << engine << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|"
+      << s.bias << "|" << s.seed << "|" << minWeight;
+  std::map<std::uint32_t, double>& series = m_pilots[key.str()];
+  const double scale = double(s.width) * s.height * s.spp / (double(pilot.width) * pilot.height * pilot.spp);
+  how.clear();
+  if (auto it = series.find(s.maxDepth); it != series.end()) return it->second * scale;
+  auto below = series.lower_bound(s.maxDepth);
+  if (std::distance(series.begin(), below) >= 2) {
+    const auto b = std::prev(below), a = std::prev(b);
+    const double growth = std::max(1.0, std::pow(b->second / a->second, 1.0 / double(b->first - a->first)));
+    const double estimate = b->second * std::pow(growth, double(s.maxDepth - b->first));
+    const double pilotLimit = std::max(2.0, m_opt.maxSecondsPerPoint / 4.0);
+    if (estimate > pilotLimit) {
+      how = "extrapolated from pilots at depths " + std::to_string(a->first) + " and " + std::to_string(b->first);
+      return estimate * scale;
+    }
+  }
+  const RenderResult r = engineFor(engine, threads, !isGpu(engine), minWeight).render(pilot, {});
+  series[s.maxDepth] = std::max(r.renderSeconds, 1e-7);
+  return series[s.maxDepth] * scale;
+}
+
+std::string Harness::writeRender(const Image& image, const std::string& stem) {
+  const std::string rel = std::string("images/") + stem + (m_haveOiio ? ".exr" : ".pfm");
+  writeImage(image, (m_out / rel).string());
+  WriteOptions srgb;
+  srgb.srgb = true;
+  writeImage(image, (m_out / ("images/" + stem + (m_haveOiio ? ".png" : ".ppm"))).string(), srgb);
+  return rel;
+}
+
+std::string Harness::writeHeatmap(const Image& a, const Image& b, const std::string& stem) {
+  const std::string rel = "heatmaps/" + stem + (m_haveOiio ? ".png" : ".ppm");
+  writeImage(diffHeatmap(a, b, m_opt.heatmapMax), (m_out / rel).string());
+  return rel;
+}
+
+// The reference of a point: from memory, from the cache folder, or rendered now by the fastest
+// engine of this build (chosen by pilot renders at the reference settings).
+const Image* Harness::referenceFor(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  if (!p.reference) return nullptr;
+  const RenderSettings& rs = *p.reference;
+  const std::string hash = referenceHash(p.scene, rs, p.referenceMinWeight);
+  st.referenceHash = hash;
+  st.referenceSettings = rs;
+  if (auto it = m_references.find(hash); it != m_references.end()) {
+    st.referenceEngine = m_manifest["references"].value(hash, json::object()).value("engine", "");
+    return &it->second;
+  }
+  const fs::path file = m_out / "reference" / (hash + ".pfm");
+  json& entry = m_manifest["references"][hash];
+  if (fs::exists(file)) {
+    m_references[hash] = readImage(file.string());
+    entry["last_used"] = utcNow();
+    st.referenceEngine = entry.value("engine", "");
+    std::cerr << "rtbench: reference " << hash << " for " << p.scene << " from the cache\n";
+    return &m_references[hash];
+  }
+  std::string engine = p.referenceEngine;
+  json candidates = json::object();
+  if (engine == "auto") {
+    double best = 0;
+    engine.clear();
+    for (const char* e : {"vulkan", "embree", "naive"}) {
+      if (!findEngine(e)->built) continue;
+      try {
+        std::string how;
+        const double t = predictSeconds(e, 0, rs, p.referenceMinWeight, how);
+        candidates[e] = t;
+        if (engine.empty() || t < best) engine = e, best = t;
+      } catch (const Error& err) {
+        candidates[e] = std::string("unavailable: ") + err.what();
+      }
+    }
+    if (engine.empty()) throw Error("no engine could render the reference for " + p.scene);
+  }
+  std::cerr << "rtbench: rendering the reference for " << p.scene << " (" << rs.width << "x" << rs.height
+            << ", spp " << rs.spp << ", depth " << rs.maxDepth << ", min weight " << p.referenceMinWeight
+            << ") with " << engine << "\n";
+  const RenderResult r = engineFor(engine, 0, !isGpu(engine), p.referenceMinWeight).render(rs, {});
+  fs::create_directories(file.parent_path());
+  writeImage(r.image, file.string());
+  if (m_haveOiio) {
+    WriteOptions srgb;
+    srgb.srgb = true;
+    writeImage(r.image, (m_out / "reference" / (hash + ".png")).string(), srgb);
+  }
+  entry = {{"scene", p.scene}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
+           {"height", rs.height}, {"spp", rs.spp}, {"max_depth", rs.maxDepth}, {"offset", offsetName(rs.offset)},
+           {"bias", rs.bias}, {"seed", rs.seed}, {"min_weight", p.referenceMinWeight},
+           {"render_seconds", r.renderSeconds},
+           {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
+           {"file", "reference/" + hash + ".pfm"}, {"rendered", utcNow()}, {"last_used", utcNow()}};
+  if (!candidates.empty()) entry["pilot_predicted_seconds"] = candidates;
+  saveManifest();
+  st.referenceEngine = r.engine;
+  return &(m_references[hash] = r.image);
+}
+
+const Image* Harness::naiveImageFor(const SweepPoint& p) {
+  SweepPoint n = p;
+  n.engine = "naive";
+  n.threads = normalizeThreads("naive", p.threads);
+  const std::string key = n.key();
+  if (auto it = m_naiveImages.find(key); it != m_naiveImages.end()) return &it->second;
+  const Row* row = m_table.find(key);
+  if (!row || row->at("status") != "ok" || row->at("image").empty()) return nullptr;
+  const fs::path file = m_out / row->at("image");
+  if (!fs::exists(file)) return nullptr;
+  return &(m_naiveImages[key] = readImage(file.string()));
+}
+
+void Harness::prepare(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  st.prepared = true;
+  st.settings = p.settings();
+  useScene(p.scene);
+  st.triangles = m_features.triangles;
+  const bool gpu = isGpu(p.engine);
+  Engine& engine = engineFor(p.engine, p.threads, !gpu);
+  referenceFor(index);
+
+  // Without a budget there is nothing to predict: every point runs, with a full warm-up.
+  bool fullWarmUp = true;
+  if (m_opt.maxSecondsPerPoint > 0) {
+    std::string how;
+    st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
+    fullWarmUp = st.predictedSeconds <= 1.0;
+    const double cost = st.predictedSeconds * (m_opt.repetitions + (fullWarmUp ? 1 : 0) + (gpu ? 1 : 0));
+    if (cost > m_opt.maxSecondsPerPoint) {
+      st.skipped = true;
+      st.failure = "skipped: predicted " + num(st.predictedSeconds, 3) + " s per render" +
+                   (how.empty() ? "" : " (" + how + ")") + ", " + num(cost, 3) + " s for the point > budget " +
+                   num(m_opt.maxSecondsPerPoint, 3) + " s";
+      return;
+    }
+  }
+  // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
+  // warm enough after its pilot.
+  if (fullWarmUp) {
+    const RenderResult r = engine.render(st.settings, {});
+    if (!gpu) st.rays = r.rays, st.raysKnown = true;
+  }
+  if (gpu) {
+    // Timed GPU renders run without ray counters; one counted render gives the (deterministic) counts.
+    const RenderResult r = engineFor(p.engine, p.threads, true).render(st.settings, {});
+    st.rays = r.rays, st.raysKnown = true;
+  }
+}
+
+void Harness::measure(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  st.measured = true;
+  st.nonFinite = st.image.nonFiniteCount();
+  const std::string stem = p.fileStem();
+  if (m_opt.writeImages) st.imagePath = writeRender(st.image, stem);
+  if (const Image* ref = referenceFor(index)) {
+    st.vsReference = measureError(*ref, st.image);
+    if (m_opt.writeImages) st.heatmapRefPath = writeHeatmap(*ref, st.image, stem + "_vs_ref");
+  }
+  if (p.engine == "naive") {
+    m_naiveImages[p.key()] = st.image;
+  } else if (const Image* naive = naiveImageFor(p)) {
+    st.vsNaive = measureError(*naive, st.image);
+    if (m_opt.writeImages) st.heatmapNaivePath = writeHeatmap(*naive, st.image, stem + "_vs_naive");
+    SweepPoint n = p;
+    n.engine = "naive", n.threads = 1;
+    const Row* row = m_table.find(n.key());
+    if (row && st.raysKnown) {
+      const bool same = row->at("rays_primary") == std::to_string(st.rays.primary) &&
+                        row->at("rays_reflection") == std::to_string(st.rays.reflection) &&
+                        row->at("rays_refraction") == std::to_string(st.rays.refraction) &&
+                        row->at("rays_shadow") == std::to_string(st.rays.shadow);
+      st.naiveRaysMatch = same ? "yes" : "no";
+    }
+  }
+}
+
+void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  if (!st.prepared) {
+    try {
+      prepare(index);
+    } catch (const Error& e) {
+      st.failure = e.what();
+    } catch (const std::bad_alloc&) {
+      st.failure = "out of memory";
+    }
+  }
+  if (!st.failure.empty()) {
+    state.SkipWithError(st.failure.c_str());
+    return;
+  }
+  const bool gpu = isGpu(p.engine);
+  Engine& engine = engineFor(p.engine, p.threads, !gpu);
+  double renderSum = 0, wallSum = 0;
+  for (auto _ : state) {
+    RenderResult r;
+    try {
+      r = engine.render(st.settings, {});
+    } catch (const Error& e) {
+      st.failure = e.what();
+      state.SkipWithError(st.failure.c_str());
+      break;
+    }
+    if (gpu) state.SetIterationTime(std::max(r.renderSeconds, 1e-9));
+    renderSum += r.renderSeconds, wallSum += r.wallSeconds;
+    if (!gpu) {
+      if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
+      st.rays = r.rays, st.raysKnown = true;
+    }
+    st.buildSeconds = r.buildSeconds, st.engineName = r.engine, st.device = r.device, st.threadsUsed = r.threads;
+    st.image = std::move(r.image);
+  }
+  if (state.error_occurred()) return;
+  if (!st.measured) {
+    try {
+      measure(index);
+    } catch (const Error& e) {
+      st.failure = e.what();
+      state.SkipWithError(st.failure.c_str());
+      return;
+    }
+  }
+  const double n = double(state.iterations());
+  state.counters["build_ms"] = st.buildSeconds * 1e3;
+  state.counters["render_ms"] = renderSum / n * 1e3;
+  state.counters["wall_ms"] = wallSum / n * 1e3;
+  state.counters["rays_primary"] = double(st.rays.primary);
+  state.counters["rays_reflection"] = double(st.rays.reflection);
+  state.counters["rays_refraction"] = double(st.rays.refraction);
+  state.counters["rays_shadow"] = double(st.rays.shadow);
+  state.counters["Mrays"] = benchmark::Counter(double(st.rays.total()) * n / 1e6, benchmark::Counter::kIsRate);
+  for (const auto& [prefix, e] : {std::pair{"ref_", &st.vsReference}, {"naive_", &st.vsNaive}}) {
+    if (!e->valid) continue;
+    putCounter(state, std::string(prefix) + "rmse", e->diff.rmse);
+    putCounter(state, std::string(prefix) + "psnr", e->diff.psnr);
+    putCounter(state, std::string(prefix) + "max_abs", e->diff.maxAbs);
+    putCounter(state, std::string(prefix) + "mean_abs", e->diff.meanAbs);
+    putCounter(state, std::string(prefix) + "flip", e->flip);
+  }
+}
+
+void Harness::finishPoint(const std::string& name, const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+  const auto it = m_byName.find(name);
+  RTB_CHECK(it != m_byName.end());
+  const std::size_t index = it->second;
+  const SweepPoint& p = m_points[index];
+  const PointState& st = m_state[index];
+
+  Row row;
+  row["key"] = p.key();
+  row["machine"] = m_machine;
+  row["timestamp"] = utcNow();
+  row["scene"] = p.scene;
+  row["triangles"] = st.triangles ? std::to_string(st.triangles) : "";
+  row["engine"] = p.engine;
+  row["engine_name"] = st.engineName;
+  // CPU engines may leave the device empty: it is this host's CPU.
+  row["device"] = !st.device.empty() || isGpu(p.engine) || st.engineName.empty() ? st.device : m_cpuModel;
+  row["width"] = std::to_string(p.width);
+  row["height"] = std::to_string(p.height);
+  row["spp"] = std::to_string(p.spp);
+  row["max_depth"] = std::to_string(p.maxDepth);
+  row["offset"] = offsetName(p.offset);
+  row["bias"] = num(p.bias, 9);
+  row["seed"] = std::to_string(p.seed);
+  row["threads"] = std::to_string(p.threads);
+  row["threads_used"] = st.engineName.empty() ? "" : std::to_string(st.threadsUsed);
+  row["predicted_s"] = st.predictedSeconds >= 0 ? num(st.predictedSeconds, 4) : "";
+  if (p.reference) {
+    row["ref_hash"] = st.referenceHash;
+    row["ref_engine"] = st.referenceEngine;
+    row["ref_spp"] = std::to_string(p.reference->spp);
+    row["ref_depth"] = std::to_string(p.reference->maxDepth);
+  }
+
+  const bool failed = std::any_of(runs.begin(), runs.end(), [](const auto& r) { return r.error_occurred; });
+  if (failed) {
+    row["status"] = st.skipped ? "skipped" : "error";
+    row["note"] = st.failure.empty() ? runs.front().error_message : st.failure;
+    (st.skipped ? m_skipped : m_errors)++;
+  } else {
+    std::vector<double> t;
+    double iterations = 0;
+    for (const auto& r : runs) t.push_back(r.GetAdjustedRealTime()), iterations += double(r.iterations);
+    std::vector<double> sorted = t;
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t k = sorted.size();
+    const double median = k % 2 ? sorted[k / 2] : 0.5 * (sorted[k / 2 - 1] + sorted[k / 2]);
+    double mean = 0;
+    for (double v : t) mean += v;
+    mean /= double(k);
+    double var = 0;
+    for (double v : t) var += (v - mean) * (v - mean);
+    const double stddev = k > 1 ? std::sqrt(var / double(k - 1)) : 0.0;
+    auto counterMean = [&](const std::string& c) {
+      double s = 0;
+      for (const auto& r : runs) s += r.counters.count(c) ? double(r.counters.at(c)) : 0.0;
+      return s / double(runs.size());
+    };
+    row["status"] = "ok";
+    std::string note;
+    if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
+    if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
+    row["note"] = note;
+    row["repetitions"] = std::to_string(runs.size());
+    row["iterations"] = num(iterations, 12);
+    row["time_ms_mean"] = num(mean, 8);
+    row["time_ms_median"] = num(median, 8);
+    row["time_ms_stddev"] = num(stddev, 8);
+    row["time_ms_min"] = num(sorted.front(), 8);
+    row["time_ms_max"] = num(sorted.back(), 8);
+    row["build_ms"] = num(counterMean("build_ms"), 8);
+    row["render_ms"] = num(counterMean("render_ms"), 8);
+    row["wall_ms"] = num(counterMean("wall_ms"), 8);
+    row["rays_primary"] = std::to_string(st.rays.primary);
+    row["rays_reflection"] = std::to_string(st.rays.reflection);
+    row["rays_refraction"] = std::to_string(st.rays.refraction);
+    row["rays_shadow"] = std::to_string(st.rays.shadow);
+    row["rays_total"] = std::to_string(st.rays.total());
+    row["mrays_per_s"] = num(double(st.rays.total()) / (mean * 1e-3) / 1e6, 8);
+    putErrors(row, "ref", st.vsReference);
+    putErrors(row, "naive", st.vsNaive);
+    row["naive_rays_match"] = st.naiveRaysMatch;
+    row["nonfinite_pixels"] = std::to_string(st.nonFinite);
+    row["image"] = st.imagePath;
+    row["heatmap_ref"] = st.heatmapRefPath;
+    row["heatmap_naive"] = st.heatmapNaivePath;
+    ++m_ran;
+    if (isGpu(p.engine) && !m_vulkanRecorded) {
+      m_vulkanRecorded = true;
+      json gpu = json::parse(vulkaninfoSummaryJson());
+      gpu["engine_device"] = st.device;
+      gpu["engine"] = st.engineName;
+      m_manifest["gpu"] = gpu;
+    }
+    if (!st.engineName.empty()) {
+      m_manifest["engines"][p.engine]["device"] = st.device;
+      m_manifest["engines"][p.engine]["engine_name"] = st.engineName;
+    }
+  }
+  m_table.upsert(row);
+  m_table.save((m_out / kTableFile).string());
+  m_manifest["runs"][m_runIndex]["recorded"] = m_ran + m_skipped + m_errors;
+  saveManifest();
+  if (m_opt.pauseAfterPointMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(m_opt.pauseAfterPointMs));
+}
+
+int Harness::run() {
+  m_out = m_opt.outDir;
+  const HostInfo host = hostInfo();
+  m_machine = m_opt.machine.empty() ? host.hostname : m_opt.machine;
+  m_cpuModel = host.cpuModel;
+  m_haveOiio = imageFormatSupported("x.exr") && imageFormatSupported("x.png");
+  m_table.load((m_out / kTableFile).string());
+  resolvePoints();
+  if (m_opt.list) {
+    listPoints();
+    return 0;
+  }
+  for (const std::string& n : m_notes) std::cerr << "rtbench: " << n << "\n";
+  for (const char* d : {"", "images", "heatmaps", "reference", "gbench"}) fs::create_directories(m_out / d);
+  loadManifest();
+  std::cerr << "rtbench: " << m_points.size() << " points, " << m_points.size() - m_todo.size()
+            << " already recorded in " << (m_out / kTableFile).string() << ", " << m_todo.size() << " to run\n";
+
+  if (!m_todo.empty()) {
+    const std::string stamp = [] {
+      std::string s = utcNow();
+      s.erase(std::remove(s.begin(), s.end(), ':'), s.end());
+      return s;
+    }();
+    const fs::path json = m_out / "gbench" / ("benchmark-" + stamp + ".json");
+    const fs::path partial = json.string() + ".partial";
+    std::vector<std::string> args = {"rtbench", "--benchmark_out=" + partial.string(), "--benchmark_out_format=json"};
+    for (const std::string& f : m_opt.benchmarkFlags) args.push_back(f);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    int argc = int(argv.size());
+    argv.push_back(nullptr);
+    benchmark::Initialize(&argc, argv.data());
+    if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) return 1;
+    benchmark::AddCustomContext("machine", m_machine);
+    benchmark::AddCustomContext("git_commit", m_manifest.value("git_commit", "unknown"));
+    for (std::size_t index : m_todo) {
+      const SweepPoint& p = m_points[index];
+      auto* b = benchmark::RegisterBenchmark(p.benchmarkName().c_str(),
+                                             [this, index](benchmark::State& s) { benchmarkPoint(s, index); });
+      b->Unit(benchmark::kMillisecond)->Repetitions(m_opt.repetitions);
+      if (m_opt.minTime > 0) b->MinTime(m_opt.minTime);
+      else b->Iterations(1);
+      if (isGpu(p.engine)) b->UseManualTime();
+      else b->UseRealTime();
+    }
+    RecordingReporter reporter(*this);
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+    benchmark::Shutdown();
+    std::error_code ec;
+    fs::rename(partial, json, ec);
+    m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::relative(json, m_out).string();
+  }
+  m_manifest["runs"][m_runIndex]["finished"] = utcNow();
+  m_manifest["runs"][m_runIndex]["ran"] = m_ran;
+  m_manifest["runs"][m_runIndex]["skipped"] = m_skipped;
+  m_manifest["runs"][m_runIndex]["errors"] = m_errors;
+  m_manifest["runs"][m_runIndex]["complete"] = true;
+  saveManifest();
+  std::cerr << "rtbench: measured " << m_ran << ", skipped by budget " << m_skipped << ", failed " << m_errors
+            << "; results in " << (m_out / kTableFile).string() << "\n";
+  return m_errors ? 1 : 0;
+}
+
+}  // namespace
+
+int runSweep(const RunOptions& options) {
+  try {
+    Harness h(options);
+    return h.run();
+  } catch (const Error& e) {
+    std::cerr << "rtbench: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace rtb::bench

@@ -1,0 +1,36 @@
+// The rtbench sweep: every point rendered in-process under Google Benchmark, its result appended to
+// the tidy CSV as soon as it is measured (so an interrupted sweep resumes where it stopped), images
+// and difference heatmaps written next to it, and manifest.json describing the run.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rtbench_sweep.h"
+
+namespace rtb::bench {
+
+struct RunOptions {
+  std::vector<Sweep> sweeps;
+  std::string outDir = "rtbench-out";
+  int repetitions = 3;
+  double minTime = 0.1;            // Google Benchmark minimum time per repetition, seconds
+  double maxSecondsPerPoint = 30;  // 0: no budget (and no pilot renders)
+  std::string machine;             // machine id in the CSV; empty: the host name
+  bool list = false;               // print the points and their state, run nothing
+  bool writeImages = true;
+  double heatmapMax = 0.25;        // difference that maps to the top of the heatmap colour ramp
+  int pauseAfterPointMs = 0;       // testing: sleep after each recorded point (to be killed there)
+  std::vector<std::string> benchmarkFlags;  // passed to Google Benchmark (--benchmark_*)
+  std::string commandLine;
+};
+
+// Runs (or lists) the sweep. Returns the process exit code: 0 when every point was measured or
+// skipped by the budget, 1 when a point failed or on a user error (reported on stderr).
+int runSweep(const RunOptions& options);
+
+// The file names inside an output folder.
+inline constexpr const char* kTableFile = "rtbench.csv";
+inline constexpr const char* kManifestFile = "manifest.json";
+
+}  // namespace rtb::bench

@@ -1,0 +1,328 @@
+#include "rtbench_sweep.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "rtb/error.h"
+
+namespace rtb::bench {
+namespace {
+
+using nlohmann::json;
+
+std::string formatFloat(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", double(v));
+  return buf;
+}
+
+std::string sanitize(const std::string& s) {
+  std::string out;
+  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.') ? c : '_';
+  return out;
+}
+
+std::uint32_t parseUint(const std::string& text, const std::string& flag) {
+  std::size_t used = 0;
+  unsigned long v = 0;
+  try {
+    v = std::stoul(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || text[0] == '-' || v > 0xffffffffUL)
+    throw Error(flag + ": expected a non-negative integer, got '" + text + "'");
+  return std::uint32_t(v);
+}
+
+std::pair<std::uint32_t, std::uint32_t> parseSize(const std::string& text, const std::string& flag) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) throw Error(flag + ": expected WIDTHxHEIGHT (e.g. 320x240), got '" + text + "'");
+  const std::uint32_t w = parseUint(text.substr(0, x), flag), h = parseUint(text.substr(x + 1), flag);
+  if (w == 0 || h == 0 || w > 16384 || h > 16384)
+    throw Error(flag + ": image size must be in [1, 16384] each way, got '" + text + "'");
+  return {w, h};
+}
+
+// JSON field readers: a scalar stands for a one-element list.
+std::vector<std::string> strings(const json& v, const std::string& where) {
+  std::vector<std::string> out;
+  if (v.is_string()) return {v.get<std::string>()};
+  if (!v.is_array()) throw Error(where + ": expected a string or a list of strings");
+  for (const json& e : v) {
+    if (!e.is_string()) throw Error(where + ": expected a string or a list of strings");
+    out.push_back(e.get<std::string>());
+  }
+  return out;
+}
+
+std::vector<std::uint32_t> uints(const json& v, const std::string& where) {
+  std::vector<std::uint32_t> out;
+  const json list = v.is_array() ? v : json::array({v});
+  for (const json& e : list) {
+    if (!e.is_number_unsigned()) throw Error(where + ": expected a non-negative integer or a list of them");
+    out.push_back(e.get<std::uint32_t>());
+  }
+  return out;
+}
+
+void applyReference(const json& v, ReferenceSpec& ref, const std::string& where) {
+  if (v.is_boolean()) {
+    ref.enabled = v.get<bool>();
+    return;
+  }
+  if (!v.is_object()) throw Error(where + ": expected false or an object {engine, spp, depth, offset}");
+  for (const auto& [k, e] : v.items()) {
+    const std::string at = where + "." + k;
+    if (k == "enabled") {
+      if (!e.is_boolean()) throw Error(at + ": expected true or false");
+      ref.enabled = e.get<bool>();
+    } else if (k == "engine") {
+      if (!e.is_string()) throw Error(at + ": expected an engine name");
+      ref.engine = e.get<std::string>();
+    } else if (k == "spp") {
+      ref.spp = uints(e, at).at(0);
+    } else if (k == "depth") {
+      ref.maxDepth = uints(e, at).at(0);
+    } else if (k == "offset") {
+      if (!e.is_string()) throw Error(at + ": expected \"bias\" or \"robust\"");
+      ref.offset = parseOffset(e.get<std::string>(), at);
+    } else if (k == "min_weight") {
+      if (!e.is_number() || e.get<double>() < 0 || e.get<double>() > 1) throw Error(at + ": expected a number in [0, 1]");
+      ref.minWeight = e.get<float>();
+    } else {
+      throw Error(at + ": unknown key (expected enabled, engine, spp, depth, offset, min_weight)");
+    }
+  }
+}
+
+void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool allowRunOptions) {
+  for (const auto& [k, v] : obj.items()) {
+    const std::string at = where + ": " + k;
+    if (k == "scenes") s.scenes = strings(v, at);
+    else if (k == "engines") s.engines = strings(v, at);
+    else if (k == "sizes") {
+      s.sizes.clear();
+      for (const std::string& t : strings(v, at)) s.sizes.push_back(parseSize(t, at));
+    } else if (k == "depths") s.depths = uints(v, at);
+    else if (k == "spp") s.spp = uints(v, at);
+    else if (k == "threads") s.threads = uints(v, at);
+    else if (k == "offsets") {
+      s.offsets.clear();
+      for (const std::string& t : strings(v, at)) s.offsets.push_back(parseOffset(t, at));
+    } else if (k == "bias") {
+      if (!v.is_number() || !(v.get<double>() >= 0)) throw Error(at + ": expected a number >= 0");
+      s.bias = v.get<float>();
+    } else if (k == "seed") s.seed = uints(v, at).at(0);
+    else if (k == "reference") applyReference(v, s.reference, at);
+    else if (k == "comment") continue;
+    else if (allowRunOptions && (k == "sweeps" || k == "repetitions" || k == "max_seconds_per_point" ||
+                                 k == "min_time"))
+      continue;
+    else
+      throw Error(at + ": unknown key (expected scenes, engines, sizes, depths, spp, threads, offsets, "
+                       "bias, seed, reference" +
+                  std::string(allowRunOptions ? ", sweeps, repetitions, max_seconds_per_point, min_time" : "") + ")");
+  }
+  for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()}, {"sizes", s.sizes.empty()},
+                                    {"depths", s.depths.empty()}, {"spp", s.spp.empty()},
+                                    {"threads", s.threads.empty()}, {"offsets", s.offsets.empty()}})
+    if (empty) throw Error(where + ": " + name + " must not be empty");
+  for (std::uint32_t v : s.spp)
+    if (v == 0) throw Error(where + ": spp must be >= 1");
+}
+
+}  // namespace
+
+RenderSettings SweepPoint::settings() const {
+  RenderSettings s;
+  s.width = width, s.height = height, s.spp = spp, s.maxDepth = maxDepth;
+  s.bias = bias, s.seed = seed, s.offset = offset;
+  return s;
+}
+
+std::string SweepPoint::key() const {
+  std::ostringstream o;
+  o << "scene=" << scene << ";engine=" << engine << ";size=" << width << "x" << height << ";spp=" << spp
+    << ";depth=" << maxDepth << ";offset=" << offsetName(offset) << ";threads=" << threads
+    << ";bias=" << formatFloat(bias) << ";seed=" << seed;
+  return o.str();
+}
+
+std::string SweepPoint::benchmarkName() const {
+  std::ostringstream o;
+  o << scene << "/" << engine << "/" << width << "x" << height << "/spp:" << spp << "/depth:" << maxDepth
+    << "/" << offsetName(offset) << "/threads:" << threads;
+  if (bias != 0.001f) o << "/bias:" << formatFloat(bias);
+  if (seed != 0) o << "/seed:" << seed;
+  return o.str();
+}
+
+std::string SweepPoint::fileStem() const {
+  std::ostringstream o;
+  o << sanitize(scene) << "_" << sanitize(engine) << "_" << width << "x" << height << "_s" << spp << "_d"
+    << maxDepth << "_" << offsetName(offset) << "_t" << threads << "_" << fnv1aHex(key()).substr(0, 8);
+  return o.str();
+}
+
+SweepFile parseSweepJson(const std::string& text, const std::string& where) {
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(where + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  if (!doc.is_object()) throw Error(where + ": expected a JSON object");
+  SweepFile file;
+  Sweep base;
+  applySweepFields(doc, base, where, true);
+  if (doc.contains("repetitions")) {
+    if (!doc["repetitions"].is_number_unsigned() || doc["repetitions"].get<int>() < 1)
+      throw Error(where + ": repetitions: expected an integer >= 1");
+    file.repetitions = doc["repetitions"].get<int>();
+  }
+  for (const char* k : {"max_seconds_per_point", "min_time"})
+    if (doc.contains(k)) {
+      if (!doc[k].is_number() || doc[k].get<double>() < 0)
+        throw Error(where + ": " + k + ": expected a number >= 0");
+      (std::string(k) == "min_time" ? file.minTime : file.maxSecondsPerPoint) = doc[k].get<double>();
+    }
+  if (doc.contains("sweeps")) {
+    if (!doc["sweeps"].is_array() || doc["sweeps"].empty())
+      throw Error(where + ": sweeps: expected a non-empty list of objects");
+    for (std::size_t i = 0; i < doc["sweeps"].size(); ++i) {
+      const json& e = doc["sweeps"][i];
+      const std::string at = where + ": sweeps[" + std::to_string(i) + "]";
+      if (!e.is_object()) throw Error(at + ": expected an object");
+      Sweep s = base;
+      applySweepFields(e, s, at, false);
+      file.sweeps.push_back(s);
+    }
+  } else {
+    file.sweeps.push_back(base);
+  }
+  return file;
+}
+
+SweepFile loadSweepFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open sweep file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseSweepJson(text.str(), path);
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> parseSizes(const std::string& text, const std::string& flag) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+  for (const std::string& t : parseStringList(text)) out.push_back(parseSize(t, flag));
+  if (out.empty()) throw Error(flag + ": expected WIDTHxHEIGHT[,WIDTHxHEIGHT...]");
+  return out;
+}
+
+std::vector<std::uint32_t> parseUintList(const std::string& text, const std::string& flag) {
+  std::vector<std::uint32_t> out;
+  for (const std::string& t : parseStringList(text)) out.push_back(parseUint(t, flag));
+  if (out.empty()) throw Error(flag + ": expected a comma-separated list of integers");
+  return out;
+}
+
+std::vector<std::string> parseStringList(const std::string& text) {
+  std::vector<std::string> out;
+  std::string cur;
+  std::istringstream in(text);
+  while (std::getline(in, cur, ','))
+    if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+OffsetMode parseOffset(const std::string& text, const std::string& flag) {
+  if (text == "bias") return OffsetMode::Bias;
+  if (text == "robust") return OffsetMode::Robust;
+  throw Error(flag + ": expected offset mode 'bias' or 'robust', got '" + text + "'");
+}
+
+const char* offsetName(OffsetMode mode) { return mode == OffsetMode::Robust ? "robust" : "bias"; }
+
+RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::uint32_t height) {
+  RenderSettings s;
+  s.width = width, s.height = height;
+  s.spp = sweep.reference.spp ? sweep.reference.spp : 4 * *std::max_element(sweep.spp.begin(), sweep.spp.end());
+  s.maxDepth = sweep.reference.maxDepth
+                   ? sweep.reference.maxDepth
+                   : std::max<std::uint32_t>(32, *std::max_element(sweep.depths.begin(), sweep.depths.end()));
+  s.offset = sweep.reference.offset;
+  s.bias = sweep.bias, s.seed = sweep.seed;
+  return s;
+}
+
+std::vector<SweepPoint> expandSweeps(const std::vector<Sweep>& sweeps, const EngineResolver& resolver) {
+  std::vector<SweepPoint> points;
+  std::set<std::string> seen;
+  for (Sweep sw : sweeps) {
+    std::sort(sw.depths.begin(), sw.depths.end());
+    std::sort(sw.spp.begin(), sw.spp.end());
+    std::vector<std::string> engines;
+    for (const std::string& spec : sw.engines)
+      for (const std::string& e : resolver.expand(spec))
+        if (std::find(engines.begin(), engines.end(), e) == engines.end()) engines.push_back(e);
+    // Naive first: every other engine's agreement error is measured against its images.
+    std::stable_partition(engines.begin(), engines.end(), [](const std::string& e) { return e == "naive"; });
+    for (const std::string& scene : sw.scenes)
+      for (const std::string& engine : engines)
+        for (std::uint32_t t : sw.threads)
+          for (const auto& [w, h] : sw.sizes)
+            for (OffsetMode off : sw.offsets)
+              for (std::uint32_t d : sw.depths)
+                for (std::uint32_t spp : sw.spp) {
+                  SweepPoint p;
+                  p.scene = scene, p.engine = engine, p.width = w, p.height = h, p.spp = spp, p.maxDepth = d;
+                  p.offset = off, p.threads = resolver.normalizeThreads(engine, t), p.bias = sw.bias;
+                  p.seed = sw.seed;
+                  if (sw.reference.enabled) {
+                    p.reference = referenceSettings(sw, w, h);
+                    p.referenceEngine = sw.reference.engine;
+                    p.referenceMinWeight = sw.reference.minWeight;
+                  }
+                  if (seen.insert(p.key()).second) points.push_back(p);
+                }
+  }
+  // Group by scene, keeping the first-seen order, so each scene is loaded and built once per engine.
+  std::vector<std::string> sceneOrder;
+  for (const SweepPoint& p : points)
+    if (std::find(sceneOrder.begin(), sceneOrder.end(), p.scene) == sceneOrder.end()) sceneOrder.push_back(p.scene);
+  std::stable_sort(points.begin(), points.end(), [&](const SweepPoint& a, const SweepPoint& b) {
+    auto rank = [&](const SweepPoint& p) {
+      return std::pair(std::find(sceneOrder.begin(), sceneOrder.end(), p.scene) - sceneOrder.begin(),
+                       p.engine == "naive" ? 0 : 1);
+    };
+    return rank(a) < rank(b);
+  });
+  return points;
+}
+
+std::string fnv1aHex(const std::string& bytes) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string referenceHash(const std::string& scene, const RenderSettings& s, float minWeight) {
+  std::ostringstream o;
+  o << "rtbench-reference-v1;scene=" << scene << ";size=" << s.width << "x" << s.height << ";spp=" << s.spp
+    << ";depth=" << s.maxDepth << ";offset=" << offsetName(s.offset) << ";bias=" << formatFloat(s.bias)
+    << ";seed=" << s.seed;
+  if (minWeight > 0) o << ";min_weight=" << formatFloat(minWeight);
+  return fnv1aHex(o.str());
+}
+
+}  // namespace rtb::bench

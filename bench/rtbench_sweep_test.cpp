@@ -1,0 +1,138 @@
+#include "rtbench_sweep.h"
+
+#include <gtest/gtest.h>
+
+#include "rtb/error.h"
+
+namespace rtb::bench {
+namespace {
+
+EngineResolver testResolver() {
+  EngineResolver r;
+  r.expand = [](const std::string& spec) {
+    if (spec == "all") return std::vector<std::string>{"naive", "embree"};
+    return std::vector<std::string>{spec};
+  };
+  r.normalizeThreads = [](const std::string& e, std::uint32_t t) { return e == "naive" ? 1u : t; };
+  return r;
+}
+
+TEST(Sweep, DefaultsCoverTheDepthAndSppGrid) {
+  const Sweep s;
+  EXPECT_EQ(s.depths, (std::vector<std::uint32_t>{0, 1, 2, 3, 5, 10, 16, 32}));
+  EXPECT_EQ(s.spp, (std::vector<std::uint32_t>{1, 4, 16, 64}));
+  EXPECT_EQ(s.scenes, std::vector<std::string>{"pen-glass"});
+  EXPECT_EQ(expandSweeps({s}, testResolver()).size(), 2u * 8 * 4);
+}
+
+TEST(Sweep, ExpansionPutsNaiveFirstAndCollapsesThreads) {
+  Sweep s;
+  s.engines = {"embree", "naive"};
+  s.threads = {1, 2};
+  s.depths = {0, 1};
+  s.spp = {1};
+  const auto points = expandSweeps({s}, testResolver());
+  // naive: threads collapse to 1 -> 2 points; embree: 2 threads x 2 depths.
+  ASSERT_EQ(points.size(), 6u);
+  EXPECT_EQ(points[0].engine, "naive");
+  EXPECT_EQ(points[1].engine, "naive");
+  EXPECT_EQ(points[2].engine, "embree");
+  EXPECT_EQ(points[0].threads, 1u);
+}
+
+TEST(Sweep, DuplicatesAcrossSweepsAppearOnce) {
+  Sweep a, b;
+  a.engines = b.engines = {"naive"};
+  a.depths = {0, 1};
+  b.depths = {1, 2};
+  a.spp = b.spp = {1};
+  EXPECT_EQ(expandSweeps({a, b}, testResolver()).size(), 3u);
+}
+
+TEST(Sweep, KeyNamesEverySetting) {
+  SweepPoint p;
+  p.scene = "pen-glass:tess=2", p.engine = "embree", p.width = 32, p.height = 24, p.spp = 4, p.maxDepth = 5;
+  p.threads = 2;
+  EXPECT_EQ(p.key(), "scene=pen-glass:tess=2;engine=embree;size=32x24;spp=4;depth=5;offset=bias;threads=2;bias=0.00100000005;seed=0");
+  EXPECT_EQ(p.benchmarkName(), "pen-glass:tess=2/embree/32x24/spp:4/depth:5/bias/threads:2");
+  SweepPoint q = p;
+  q.offset = OffsetMode::Robust;
+  EXPECT_NE(p.key(), q.key());
+  EXPECT_NE(p.fileStem(), q.fileStem());
+  EXPECT_EQ(p.fileStem().find_first_of(":=/;"), std::string::npos);
+}
+
+TEST(Sweep, ReferenceSettingsGoBeyondTheSweep) {
+  Sweep s;
+  s.spp = {1, 8};
+  s.depths = {2, 40};
+  RenderSettings r = referenceSettings(s, 64, 48);
+  EXPECT_EQ(r.spp, 32u);
+  EXPECT_EQ(r.maxDepth, 40u);
+  s.depths = {3};
+  EXPECT_EQ(referenceSettings(s, 64, 48).maxDepth, 32u);
+  s.reference.spp = 100;
+  EXPECT_EQ(referenceSettings(s, 64, 48).spp, 100u);
+}
+
+TEST(Sweep, ReferenceHashDependsOnSceneAndEverySetting) {
+  RenderSettings s;
+  s.width = 64, s.height = 48, s.spp = 16, s.maxDepth = 32;
+  const std::string h = referenceHash("pen-glass", s, 0.0f);
+  EXPECT_EQ(h.size(), 16u);
+  EXPECT_EQ(h, referenceHash("pen-glass", s, 0.0f));
+  EXPECT_NE(h, referenceHash("pen-glass", s, 1e-5f));
+  EXPECT_NE(h, referenceHash("pen-glass:tess=2", s, 0.0f));
+  for (auto change : std::vector<void (*)(RenderSettings&)>{
+           [](RenderSettings& r) { r.spp = 17; }, [](RenderSettings& r) { r.maxDepth = 31; },
+           [](RenderSettings& r) { r.width = 65; }, [](RenderSettings& r) { r.seed = 1; },
+           [](RenderSettings& r) { r.bias = 0.002f; }, [](RenderSettings& r) { r.offset = OffsetMode::Robust; }}) {
+    RenderSettings t = s;
+    change(t);
+    EXPECT_NE(h, referenceHash("pen-glass", t, 0.0f));
+  }
+  EXPECT_EQ(fnv1aHex(""), "cbf29ce484222325");  // FNV-1a 64 offset basis
+  EXPECT_EQ(fnv1aHex("a"), "af63dc4c8601ec8c");
+}
+
+TEST(Sweep, ParsesAFileWithSubSweepsAndRunOptions) {
+  const SweepFile f = parseSweepJson(R"({
+    "engines": ["naive"], "sizes": ["32x24"], "spp": [1], "repetitions": 2, "max_seconds_per_point": 5,
+    "sweeps": [ {"depths": [0, 1]},
+                {"scenes": ["pen-glass:tess=1", "pen-glass:tess=2"], "depths": 3, "reference": false} ]
+  })", "test.json");
+  ASSERT_EQ(f.sweeps.size(), 2u);
+  EXPECT_EQ(*f.repetitions, 2);
+  EXPECT_EQ(*f.maxSecondsPerPoint, 5.0);
+  EXPECT_EQ(f.sweeps[0].depths, (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(f.sweeps[0].sizes[0], (std::pair<std::uint32_t, std::uint32_t>{32, 24}));
+  EXPECT_TRUE(f.sweeps[0].reference.enabled);
+  EXPECT_FALSE(f.sweeps[1].reference.enabled);
+  EXPECT_EQ(f.sweeps[1].scenes.size(), 2u);
+  EXPECT_EQ(f.sweeps[1].engines, std::vector<std::string>{"naive"});
+  EXPECT_EQ(expandSweeps(f.sweeps, testResolver()).size(), 4u);
+}
+
+TEST(Sweep, RejectsMistakesWithTheirLocation) {
+  auto message = [](const std::string& text) {
+    try {
+      parseSweepJson(text, "s.json");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(R"({"depth": [1]})").find("s.json: depth: unknown key"), std::string::npos);
+  EXPECT_NE(message(R"({"sizes": ["32by24"]})").find("WIDTHxHEIGHT"), std::string::npos);
+  EXPECT_NE(message(R"({"spp": [0]})").find("spp must be >= 1"), std::string::npos);
+  EXPECT_NE(message(R"({"depths": [-1]})").find("non-negative integer"), std::string::npos);
+  EXPECT_NE(message(R"({"offsets": ["fuzzy"]})").find("'bias' or 'robust'"), std::string::npos);
+  EXPECT_NE(message(R"({"sweeps": [{"repetitions": 2}]})").find("sweeps[0]: repetitions: unknown key"), std::string::npos);
+  EXPECT_NE(message("{not json").find("not valid JSON"), std::string::npos);
+  EXPECT_THROW(parseSizes("0x10", "--sizes"), Error);
+  EXPECT_THROW(parseUintList("1,x", "--depths"), Error);
+  EXPECT_EQ(parseUintList("0,1,32", "--depths"), (std::vector<std::uint32_t>{0, 1, 32}));
+}
+
+}  // namespace
+}  // namespace rtb::bench

@@ -1,0 +1,138 @@
+#include "rtbench_table.h"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "rtb/error.h"
+#include "rtb/image.h"
+
+namespace rtb::bench {
+
+const std::vector<std::string>& tableColumns() {
+  static const std::vector<std::string> kColumns = {
+      // identity and outcome
+      "key", "status", "note", "machine", "timestamp",
+      // settings
+      "scene", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
+      "offset", "bias", "seed", "threads", "threads_used",
+      // timing statistics over the repetitions (per render, milliseconds)
+      "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev",
+      "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms",
+      // rays
+      "rays_primary", "rays_reflection", "rays_refraction", "rays_shadow", "rays_total", "mrays_per_s",
+      // error against the reference
+      "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_rmse", "ref_psnr", "ref_max_abs",
+      "ref_mean_abs", "ref_flip",
+      // agreement with the naive engine at the same settings
+      "naive_rmse", "naive_psnr", "naive_max_abs", "naive_mean_abs", "naive_flip", "naive_rays_match",
+      // files
+      "nonfinite_pixels", "image", "heatmap_ref", "heatmap_naive"};
+  return kColumns;
+}
+
+namespace {
+
+std::string escape(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string out = "\"";
+  for (char c : v) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+}  // namespace
+
+std::vector<std::vector<std::string>> ResultTable::parseCsv(const std::string& text, const std::string& where) {
+  std::vector<std::vector<std::string>> records;
+  std::vector<std::string> record;
+  std::string field;
+  bool quoted = false, fieldStarted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true, fieldStarted = true;
+    } else if (c == ',') {
+      record.push_back(field), field.clear(), fieldStarted = true;
+    } else if (c == '\n' || c == '\r') {
+      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+      if (fieldStarted || !field.empty() || !record.empty()) record.push_back(field);
+      if (!record.empty()) records.push_back(record);
+      record.clear(), field.clear(), fieldStarted = false;
+    } else {
+      field += c, fieldStarted = true;
+    }
+  }
+  if (quoted) throw Error(where + ": unterminated quoted field");
+  if (fieldStarted || !field.empty() || !record.empty()) {
+    record.push_back(field);
+    records.push_back(record);
+  }
+  return records;
+}
+
+void ResultTable::load(const std::string& path) {
+  m_rows.clear();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;
+  std::ostringstream text;
+  text << in.rdbuf();
+  const auto records = parseCsv(text.str(), path);
+  if (records.empty()) return;
+  const std::vector<std::string>& header = records[0];
+  if (header != tableColumns())
+    throw Error(path + ": its columns are not those of this rtbench version; move it away or use another --out");
+  for (std::size_t r = 1; r < records.size(); ++r) {
+    if (records[r].size() != header.size())
+      throw Error(path + ": row " + std::to_string(r + 1) + " has " + std::to_string(records[r].size()) +
+                  " fields, expected " + std::to_string(header.size()));
+    Row row;
+    for (std::size_t c = 0; c < header.size(); ++c) row[header[c]] = records[r][c];
+    upsert(row);
+  }
+}
+
+std::string ResultTable::toCsv() const {
+  std::ostringstream o;
+  const auto& cols = tableColumns();
+  for (std::size_t c = 0; c < cols.size(); ++c) o << (c ? "," : "") << cols[c];
+  o << "\n";
+  for (const Row& row : m_rows) {
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const auto it = row.find(cols[c]);
+      o << (c ? "," : "") << escape(it == row.end() ? std::string() : it->second);
+    }
+    o << "\n";
+  }
+  return o.str();
+}
+
+void ResultTable::save(const std::string& path) const { writeFileAtomic(path, toCsv()); }
+
+const Row* ResultTable::find(const std::string& key) const {
+  for (const Row& row : m_rows)
+    if (row.at("key") == key) return &row;
+  return nullptr;
+}
+
+void ResultTable::upsert(const Row& row) {
+  const auto& cols = tableColumns();
+  for (const auto& [name, value] : row) RTB_CHECK(std::find(cols.begin(), cols.end(), name) != cols.end());
+  RTB_CHECK(row.count("key") && !row.at("key").empty());
+  Row full;
+  for (const std::string& c : cols) {
+    const auto it = row.find(c);
+    full[c] = it == row.end() ? std::string() : it->second;
+  }
+  for (Row& existing : m_rows)
+    if (existing.at("key") == full.at("key")) {
+      existing = full;
+      return;
+    }
+  m_rows.push_back(full);
+}
+
+}  // namespace rtb::bench

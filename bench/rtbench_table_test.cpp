@@ -1,0 +1,84 @@
+#include "rtbench_table.h"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "rtb/error.h"
+
+namespace rtb::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path tempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("rtbench_table_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(ResultTable, SchemaHasSettingsStatisticsCountersAndErrors) {
+  const auto& c = tableColumns();
+  for (const char* name : {"key", "status", "machine", "scene", "engine", "width", "height", "spp", "max_depth",
+                           "offset", "threads", "time_ms_mean", "time_ms_median", "time_ms_stddev", "build_ms",
+                           "render_ms", "wall_ms", "rays_primary", "rays_reflection", "rays_refraction",
+                           "rays_shadow", "mrays_per_s", "ref_rmse", "ref_psnr", "ref_max_abs", "ref_mean_abs",
+                           "ref_flip", "naive_rmse", "naive_psnr", "naive_flip", "predicted_s", "image"})
+    EXPECT_NE(std::find(c.begin(), c.end(), name), c.end()) << name;
+  EXPECT_EQ(std::set<std::string>(c.begin(), c.end()).size(), c.size());
+}
+
+TEST(ResultTable, UpsertReplacesInPlaceAndNeverDuplicates) {
+  ResultTable t;
+  t.upsert({{"key", "a"}, {"status", "skipped"}});
+  t.upsert({{"key", "b"}, {"status", "ok"}});
+  t.upsert({{"key", "a"}, {"status", "ok"}, {"note", "ran later"}});
+  ASSERT_EQ(t.rows().size(), 2u);
+  EXPECT_EQ(t.rows()[0].at("key"), "a");
+  EXPECT_EQ(t.rows()[0].at("status"), "ok");
+  EXPECT_EQ(t.rows()[0].at("note"), "ran later");
+  EXPECT_EQ(t.find("b")->at("status"), "ok");
+  EXPECT_EQ(t.find("c"), nullptr);
+}
+
+TEST(ResultTable, RoundTripsQuotesCommasAndNewlines) {
+  const fs::path dir = tempDir("roundtrip");
+  ResultTable t;
+  t.upsert({{"key", "scene=x;engine=naive"}, {"note", "a, \"quoted\"\nsecond line"}, {"ref_psnr", "inf"}});
+  t.save((dir / "t.csv").string());
+  ResultTable u;
+  u.load((dir / "t.csv").string());
+  ASSERT_EQ(u.rows().size(), 1u);
+  EXPECT_EQ(u.rows()[0], t.rows()[0]);
+  // Saving leaves no temporary file behind.
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u);
+  fs::remove_all(dir);
+}
+
+TEST(ResultTable, MissingFileIsEmptyAndForeignSchemaIsRefused) {
+  const fs::path dir = tempDir("schema");
+  ResultTable t;
+  t.load((dir / "absent.csv").string());
+  EXPECT_TRUE(t.rows().empty());
+  std::ofstream((dir / "other.csv").string()) << "a,b\n1,2\n";
+  EXPECT_THROW(t.load((dir / "other.csv").string()), Error);
+  fs::remove_all(dir);
+}
+
+TEST(ResultTable, ParsesCsvCorners) {
+  const auto r = ResultTable::parseCsv("a,\"b,c\",\"d\"\"e\"\r\n,,\n", "x");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0], (std::vector<std::string>{"a", "b,c", "d\"e"}));
+  EXPECT_EQ(r[1], (std::vector<std::string>{"", "", ""}));
+  EXPECT_THROW(ResultTable::parseCsv("\"open", "x"), Error);
+}
+
+}  // namespace
+}  // namespace rtb::bench

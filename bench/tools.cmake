@@ -1,0 +1,7 @@
+# Tools around the engines: rt-compare (image error measures) and rtbench-stability (numerical
+# stability at the extremes; needs the harness's engine registry, rtb_bench_core).
+add_executable(rt-compare ${CMAKE_CURRENT_LIST_DIR}/rt_compare.cpp)
+target_link_libraries(rt-compare PRIVATE rtb_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(rtbench-stability ${CMAKE_CURRENT_LIST_DIR}/stability.cpp)
+target_link_libraries(rtbench-stability PRIVATE rtb_bench_core CLI11::CLI11)
