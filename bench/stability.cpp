@@ -34,8 +34,19 @@ struct Csv {
   template <class... T>
   void row(const T&... v) {
     std::string sep;
-    ((rows << sep << v, sep = ","), ...);
+    ((rows << sep << field(v), sep = ","), ...);
     rows << "\n";
+  }
+  // RFC 4180: a field holding a comma or a quote is quoted (scene specs such as "a:scale=1,shift=0").
+  template <class T>
+  static std::string field(const T& v) {
+    std::ostringstream o;
+    o << v;
+    std::string f = o.str();
+    if (f.find_first_of(",\"\n") == std::string::npos) return f;
+    std::string q = "\"";
+    for (char c : f) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
   }
   void save() const {
     writeFileAtomic(path, rows.str());

@@ -5,3 +5,10 @@ target_link_libraries(rt-compare PRIVATE rtb_common CLI11::CLI11 nlohmann_json::
 
 add_executable(rtbench-stability ${CMAKE_CURRENT_LIST_DIR}/stability.cpp)
 target_link_libraries(rtbench-stability PRIVATE rtb_bench_core CLI11::CLI11)
+
+if(RTB_FUZZ)
+  add_executable(sweep_file_fuzz ${CMAKE_CURRENT_LIST_DIR}/sweep_file_fuzz.cpp)
+  target_link_libraries(sweep_file_fuzz PRIVATE rtb_bench_core)
+  target_compile_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
+endif()

@@ -1,0 +1,177 @@
+#!/usr/bin/env python3
+"""Plots and README for the stability study of bench/stability.cpp (rtbench-stability).
+
+usage: scripts/plot_stability.py DIR   (DIR holds offsets.csv, depth.csv, convergence.csv,
+min_weight.csv, specialize.csv, watertight.csv; writes DIR/*.png and DIR/README.md)
+Every number in the README is read from the CSVs.
+"""
+import csv
+import math
+import pathlib
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def rows(d, name):
+    p = d / name
+    if not p.exists():
+        return []
+    with p.open() as f:
+        return list(csv.DictReader(f))
+
+
+def offsets_plot(d, r, out):
+    if not r:
+        return None
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    series = {}
+    for x in r:
+        if float(x["shift"]) != 0:
+            continue
+        series.setdefault((x["engine"], x["offset"]), []).append((float(x["scale"]), 100 * float(x["bad_fraction"])))
+    for (eng, off), pts in sorted(series.items()):
+        pts.sort()
+        ax.plot([p[0] for p in pts], [max(p[1], 1e-3) for p in pts], "o-" if off == "bias" else "s--",
+                label=f"{eng}, {off}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("scene scale (pen-glass scaled about the origin; bias stays 0.001)")
+    ax.set_ylabel("bad pixels (% off the double robust reference by > 0.1)")
+    ax.set_title("Self-intersection: bias vs robust offsets across scale (0 plotted at 1e-3 %)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "offsets_vs_scale.png", dpi=110)
+    plt.close(fig)
+    return "offsets_vs_scale.png"
+
+
+def depth_plot(d, r, out):
+    if not r:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    by = {}
+    for x in r:
+        by.setdefault(x["engine"], []).append((int(x["max_depth"]), int(x["reflection"]), int(x["analytic_reflection"])))
+    for eng, pts in sorted(by.items()):
+        pts.sort()
+        ax.plot([p[0] for p in pts], [max(p[1], 1) for p in pts], "o", label=eng, alpha=0.7)
+    pts = sorted(next(iter(by.values())))
+    ax.plot([p[0] for p in pts], [max(p[2], 1) for p in pts], "k-", label="analytic W*H*depth")
+    ax.set_yscale("log")
+    ax.set_xlabel("max_depth")
+    ax.set_ylabel("reflection rays")
+    ax.set_title("mirror-box: every ray reaches max_depth")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "depth_rays.png", dpi=110)
+    plt.close(fig)
+    return "depth_rays.png"
+
+
+def convergence_plot(d, r, out):
+    if not r:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    by, slopes = {}, {}
+    for x in r:
+        if x["spp"] == "slope":
+            slopes[x["engine"]] = float(x["rmse"])
+        else:
+            by.setdefault(x["engine"], []).append((int(x["spp"]), float(x["rmse"])))
+    for eng, pts in sorted(by.items()):
+        pts.sort()
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"{eng} (slope {slopes.get(eng, float('nan')):.3f})")
+    pts = sorted(next(iter(by.values())))
+    ax.loglog([p[0] for p in pts], [pts[0][1] * math.sqrt(pts[0][0] / p[0]) for p in pts], "k:", label="1/sqrt(spp)")
+    ax.set_xlabel("spp")
+    ax.set_ylabel("RMSE vs high-spp reference")
+    ax.set_title("still-life (diffuse only): convergence")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=110)
+    plt.close(fig)
+    return "convergence.png"
+
+
+def min_weight_plot(d, r, out):
+    if not r:
+        return None
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    by = {}
+    for x in r:
+        by.setdefault(x["engine"], []).append((float(x["render_seconds"]), float(x["rmse"]), x["min_weight"]))
+    for eng, pts in sorted(by.items()):
+        ax.plot([p[0] for p in pts], [max(p[1], 1e-6) for p in pts], "o-", label=eng)
+        for t, e, w in pts:
+            ax.annotate(w, (t, max(e, 1e-6)), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("render seconds")
+    ax.set_ylabel("RMSE vs min-weight 0 (0 plotted at 1e-6)")
+    ax.set_title("pen-glass: --min-weight as a speed-accuracy knob")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "min_weight.png", dpi=110)
+    plt.close(fig)
+    return "min_weight.png"
+
+
+def table(header, body):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    return "\n".join(lines)
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    d = pathlib.Path(sys.argv[1])
+    off, dep, conv, mw, spec, wt = (rows(d, n) for n in
+                                    ("offsets.csv", "depth.csv", "convergence.csv", "min_weight.csv", "specialize.csv", "watertight.csv"))
+    plots = [p for p in (offsets_plot(d, off, d), depth_plot(d, dep, d), convergence_plot(d, conv, d), min_weight_plot(d, mw, d)) if p]
+    md = ["# Stability at the extremes (generated by scripts/plot_stability.py from the CSVs here)", "",
+          "Produced by `build/bench/rtbench-stability --out DIR` then `scripts/plot_stability.py DIR`.", ""]
+    if off:
+        md += ["## Self-intersection: bias vs robust offsets", "",
+               "Bad pixels: largest channel off the double-precision naive render with robust offsets at the same scale by more than 0.1.", "",
+               table(["scene", "engine", "offset", "bad pixels", "bad %", "rays / reference rays"],
+                     [[x["scene"], x["engine"], x["offset"], x["bad_pixels"], f'{100 * float(x["bad_fraction"]):.2f}',
+                       f'{int(x["rays"]) / max(1, int(x["reference_rays"])):.3f}'] for x in off]), ""]
+    if dep:
+        bad = [x for x in dep if x["reflection"] != x["analytic_reflection"]]
+        md += ["## Depth extremes (mirror-box)", "",
+               f"{len(dep)} renders from depth 0 to 128; reflection rays equal the analytic count in "
+               f"{len(dep) - len(bad)} of them.", "",
+               table(["engine", "max_depth", "reflection rays", "analytic", "seconds"],
+                     [[x["engine"], x["max_depth"], x["reflection"], x["analytic_reflection"], x["render_seconds"]] for x in dep]), ""]
+    if conv:
+        md += ["## Convergence (still-life, diffuse only)", "",
+               table(["engine", "fitted slope of log RMSE vs log spp (1/sqrt(spp): -0.5)"],
+                     [[x["engine"], x["rmse"]] for x in conv if x["spp"] == "slope"]), ""]
+    if mw:
+        md += ["## --min-weight (pen-glass, depth 10)", "",
+               table(["engine", "min weight", "rays", "seconds", "RMSE vs 0"],
+                     [[x["engine"], x["min_weight"], x["rays"], x["render_seconds"], x["rmse"]] for x in mw]), ""]
+    if spec:
+        md += ["## Vulkan specialization constants", "",
+               table(["engine", "scene", "specialized", "seconds"],
+                     [[x["engine"], x["scene"], x["specialize"], x["render_seconds"]] for x in spec]), ""]
+    if wt:
+        md += ["## Watertight triangle test (naive engine)", "",
+               table(["scene", "test", "rays", "reflection", "analytic reflection", "seconds"],
+                     [[x["scene"], x["test"], x["rays"], x["reflection"], x["analytic_reflection"], x["render_seconds"]] for x in wt]), ""]
+    md += [f"![{p}]({p})" for p in plots]
+    (d / "README.md").write_text("\n".join(md) + "\n")
+    print(f"wrote {d / 'README.md'} and {len(plots)} plots")
+
+
+if __name__ == "__main__":
+    main()
