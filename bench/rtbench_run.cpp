@@ -319,7 +319,11 @@ double Harness::predictSeconds(const std::string& engine, std::uint32_t threads,
       return estimate * scale;
     }
   }
-  const RenderResult r = engineFor(engine, threads, !isGpu(engine), minWeight).render(pilot, {});
+  Engine& e = engineFor(engine, threads, !isGpu(engine), minWeight);
+  // A GPU driver may compile the pipeline's shaders lazily, at their first dispatch (lavapipe does:
+  // over a second on this machine, inside the timestamps); that render warms up, the second is timed.
+  if (isGpu(engine)) e.render(pilot, {});
+  const RenderResult r = e.render(pilot, {});
   series[s.maxDepth] = std::max(r.renderSeconds, 1e-7);
   return series[s.maxDepth] * scale;
 }
