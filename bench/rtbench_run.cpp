@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -12,6 +14,11 @@
 #include <optional>
 #include <sstream>
 #include <thread>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
@@ -31,6 +38,55 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+// SIGINT and SIGTERM end the sweep at once, like SIGKILL would: every recorded point is already in
+// the CSV (written by temp file and rename), so there is nothing to flush; the handler only says so.
+char g_interruptMessage[512] = "rtbench: interrupted\n";
+extern "C" void onInterrupt(int sig) {
+  const ssize_t n = ::write(2, g_interruptMessage, std::strlen(g_interruptMessage));
+  (void)n;
+  ::_exit(128 + sig);
+}
+
+void installInterruptHandlers(const fs::path& table) {
+  std::snprintf(g_interruptMessage, sizeof g_interruptMessage,
+                "\nrtbench: interrupted; finished points are in %s; run the same command again to continue\n",
+                table.c_str());
+  struct sigaction sa {};
+  sa.sa_handler = onInterrupt;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
+}
+
+// One rtbench per output folder: an advisory lock held for the process's life (the kernel drops it
+// when the process dies, however it dies).
+int lockOutputFolder(const fs::path& out) {
+  const fs::path lock = out / ".rtbench.lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(lock.string() + ": cannot create the lock file: " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    throw Error(out.string() + ": another rtbench is writing this folder; wait for it or choose another --out");
+  }
+  return fd;
+}
+
+// Temp files of writes cut off by a kill (".NAME.tmpN" beside their target, Google Benchmark's
+// ".partial" JSON): never results, removed before the sweep goes on. Safe under the folder lock.
+int removeStaleTempFiles(const fs::path& out) {
+  int removed = 0;
+  for (const char* d : {"", "images", "heatmaps", "reference", "gbench"}) {
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(out / d, ec)) {
+      const std::string name = e.path().filename().string();
+      const bool temp = (name.size() > 1 && name[0] == '.' && name.find(".tmp") != std::string::npos) ||
+                        (name.size() > 8 && name.ends_with(".partial"));
+      if (temp && e.is_regular_file() && fs::remove(e.path(), ec)) ++removed;
+    }
+  }
+  return removed;
+}
 
 std::string num(double v, int digits = 6) {
   if (std::isnan(v)) return "nan";
@@ -135,6 +191,7 @@ class Harness {
 
   RunOptions m_opt;
   fs::path m_out;
+  int m_lockFd = -1;  // held until the process exits
   std::string m_machine;
   ResultTable m_table;
   json m_manifest;
@@ -674,6 +731,10 @@ int Harness::run() {
   }
   for (const std::string& n : m_notes) std::cerr << "rtbench: " << n << "\n";
   for (const char* d : {"", "images", "heatmaps", "reference", "gbench"}) fs::create_directories(m_out / d);
+  m_lockFd = lockOutputFolder(m_out);
+  if (const int stale = removeStaleTempFiles(m_out))
+    std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";
+  installInterruptHandlers(m_out / kTableFile);
   loadManifest();
   std::cerr << "rtbench: " << m_points.size() << " points, " << m_points.size() - m_todo.size()
             << " already recorded in " << (m_out / kTableFile).string() << ", " << m_todo.size() << " to run\n";

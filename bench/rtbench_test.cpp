@@ -9,7 +9,9 @@
 
 #include <chrono>
 #include <filesystem>
+#include <random>
 #include <fstream>
+#include <iostream>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -129,6 +131,100 @@ TEST(Rtbench, ResumesAfterSigkillWithoutLosingOrDuplicatingRows) {
   EXPECT_FALSE(manifest["runs"][0]["complete"].get<bool>());
   EXPECT_TRUE(manifest["runs"][1]["complete"].get<bool>());
   EXPECT_EQ(manifest["runs"][2]["to_run"].get<int>(), 0);
+  fs::remove_all(out);
+}
+
+// Columns that hold measured time (or what follows from it) and may differ between two runs.
+bool isTimingColumn(const std::string& c) {
+  return c == "timestamp" || c == "predicted_s" || c == "iterations" || c == "build_ms" || c == "render_ms" ||
+         c == "wall_ms" || c == "mrays_per_s" || c.rfind("time_ms_", 0) == 0;
+}
+
+TEST(Rtbench, RepeatedSigintSigtermAndSigkillLoseNothing) {
+  // The reference: one uninterrupted run of the sweep.
+  const fs::path clean = tempDir("kill_clean"), killed = tempDir("kill_killed");
+  auto sweep = [](const fs::path& out) {
+    auto a = tinySweep(out, "0,1,2,3,4");
+    a[7] = "1,2";  // --spp
+    a.insert(a.end(), {"--reference-spp", "2", "--reference-depth", "5"});
+    return a;
+  };
+  ASSERT_EQ(runRtbench(sweep(clean), clean / "log.txt"), 0) << readFile(clean / "log.txt");
+  const ResultTable expected = readTable(clean);
+  ASSERT_EQ(expected.rows().size(), 10u);
+
+  // The same sweep, signalled at random moments until a run gets to finish. The delays grow with
+  // each try, so runs get further each time; the seed is printed to replay a failure.
+  const unsigned seed = std::random_device{}();
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  std::mt19937 rng(seed);
+  const int signals[] = {SIGINT, SIGTERM, SIGKILL};
+  int interrupted = 0, attempts = 0, exitCode = -1;
+  for (; attempts < 40 && exitCode != 0; ++attempts) {
+    const pid_t pid = start(sweep(killed), killed / "log.txt");
+    const int delayMs = std::uniform_int_distribution<int>(10, 80 + 40 * attempts)(rng);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(delayMs);
+    int status = 0;
+    bool exited = false;
+    while (std::chrono::steady_clock::now() < until && !(exited = waitpid(pid, &status, WNOHANG) == pid))
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    if (exited) {
+      exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      ASSERT_EQ(exitCode, 0) << readFile(killed / "log.txt");
+      break;
+    }
+    const int sig = signals[attempts % 3];
+    kill(pid, sig);
+    exitCode = finish(pid);
+    if (exitCode == 0) break;  // it finished before the signal landed
+    EXPECT_EQ(exitCode, 128 + sig) << readFile(killed / "log.txt");
+    ++interrupted;
+    // Between runs the folder holds only whole files: the CSV always parses.
+    EXPECT_NO_THROW(readTable(killed)) << "after signal " << sig;
+  }
+  if (exitCode != 0) {
+    ASSERT_EQ(runRtbench(sweep(killed), killed / "log.txt"), 0) << readFile(killed / "log.txt");
+  }
+  std::cout << "interrupted " << interrupted << " times in " << attempts << " runs\n";
+  EXPECT_GE(interrupted, 3) << "the signals never landed mid-run: the test proved nothing";
+  const std::string log = readFile(killed / "log.txt");
+  EXPECT_NE(log.find("rtbench: interrupted; finished points are in"), std::string::npos) << log;
+
+  // The final table: the same points with the same settings, rays and errors, once each.
+  const ResultTable got = readTable(killed);
+  ASSERT_EQ(got.rows().size(), expected.rows().size());
+  for (const Row& want : expected.rows()) {
+    const Row* have = got.find(want.at("key"));
+    ASSERT_NE(have, nullptr) << want.at("key");
+    for (const auto& [column, value] : want) {
+      if (isTimingColumn(column)) continue;
+      EXPECT_EQ(have->at(column), value) << want.at("key") << " column " << column;
+    }
+    EXPECT_TRUE(fs::exists(killed / have->at("image")));
+  }
+  for (const auto& e : fs::recursive_directory_iterator(killed)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << e.path();
+    EXPECT_FALSE(name.ends_with(".partial")) << e.path();
+  }
+  fs::remove_all(clean);
+  fs::remove_all(killed);
+}
+
+TEST(Rtbench, RefusesAFolderAnotherRunIsWriting) {
+  const fs::path out = tempDir("lock");
+  auto slow = tinySweep(out, "0,1");
+  slow.insert(slow.end(), {"--no-reference", "--pause-after-point-ms", "60000"});
+  const pid_t pid = start(slow, out / "log1.txt");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (readTable(out).rows().empty() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(runRtbench(tinySweep(out, "0,1"), out / "log2.txt"), 1);
+  EXPECT_NE(readFile(out / "log2.txt").find("another rtbench is writing this folder"), std::string::npos)
+      << readFile(out / "log2.txt");
+  kill(pid, SIGTERM);
+  EXPECT_EQ(finish(pid), 128 + SIGTERM);
+  EXPECT_EQ(readTable(out).rows().size(), 1u);
   fs::remove_all(out);
 }
 

@@ -6,8 +6,12 @@
 //   depth.csv        mirror-box at max_depth 0..128: rays against the analytic count, time
 //   convergence.csv  RMSE vs spp on a diffuse-only scene against a high-spp reference; slope fit
 //   min_weight.csv   the --min-weight cutoff as a speed-accuracy knob on pen-glass
-//   specialize.csv   Vulkan specialization constants on and off, per scene
+//   specialize.csv   specialization on and off, per scene: Vulkan specialization constants, CPU
+//                    integrator template variants
 //   watertight.csv   Moeller-Trumbore vs the watertight test in the naive engine (cost, leaks)
+//   geometry.csv     thin glass walls (pen-glass:wall=0.2..2e-6) and coincident surfaces (the
+//                    glass's bottom on the floor, lift=0), bias vs robust, every engine: bad pixels
+//                    against the double-precision robust reference and against naive (same offset)
 // Usage: rtbench-stability --out DIR [--engines all|naive,embree,...] [--quick]
 #include <algorithm>
 #include <cmath>
@@ -60,7 +64,9 @@ struct Rendered {
   std::string error;
 };
 
-Rendered renderWith(const std::string& engine, EngineOptions opts, const std::string& scene, const RenderSettings& st) {
+// Renders `timed` times (the fastest is kept: timings here are noisy) after any GPU warm-up.
+Rendered renderWith(const std::string& engine, EngineOptions opts, const std::string& scene, const RenderSettings& st,
+                    int timed = 1) {
   Rendered out;
   try {
     auto e = bench::createEngine(engine, opts);
@@ -69,6 +75,10 @@ Rendered renderWith(const std::string& engine, EngineOptions opts, const std::st
     // GPU engines compile pipelines and warm caches on their first render: time the second.
     if (engine.rfind("vulkan", 0) == 0) e->render(st, {});
     out.r = e->render(st, {});
+    for (int k = 1; k < timed; ++k) {
+      RenderResult again = e->render(st, {});
+      if (again.renderSeconds < out.r.renderSeconds) out.r = std::move(again);
+    }
     out.ok = true;
   } catch (const Error& err) {
     out.error = err.what();
@@ -198,20 +208,27 @@ void minWeightStudy(const std::vector<std::string>& engines, const std::string& 
 }
 
 void specializeStudy(const std::vector<std::string>& engines, const std::string& dir, bool quick) {
-  Csv csv(dir + "/specialize.csv", "engine,scene,specialize,render_seconds,rays");
-  RenderSettings st;
-  st.width = quick ? 64 : 320, st.height = quick ? 47 : 234, st.spp = quick ? 1 : 4, st.maxDepth = 10;
+  Csv csv(dir + "/specialize.csv", "engine,scene,width,height,spp,specialize,render_seconds,rays,same_image");
   for (const std::string& e : engines) {
-    if (e.rfind("vulkan", 0) != 0) continue;
+    if (e == "naive-double") continue;
+    // The naive engine is ~100x slower than the others: a smaller image, the same ratio question.
+    const bool slow = e.rfind("naive", 0) == 0;
+    RenderSettings st;
+    st.width = quick ? 64 : slow ? 96 : 320, st.height = quick ? 47 : slow ? 70 : 234;
+    st.spp = quick || slow ? 1 : 4, st.maxDepth = 10;
     for (const char* scene : {"still-life", "mirror-box", "pen-glass"}) {
+      Image specialized;
       for (bool spec : {true, false}) {
         EngineOptions o;
         o.specialize = spec;
         o.countRays = false;
-        const Rendered r = renderWith(e, o, scene, st);
+        const Rendered r = renderWith(e, o, scene, st, quick ? 1 : 3);
         if (!r.ok) break;
-        csv.row(e, scene, spec ? 1 : 0, fmt(r.r.renderSeconds), r.r.rays.total());
-        std::printf("%-12s %-16s specialize %d: %.4f s\n", scene, e.c_str(), spec, r.r.renderSeconds);
+        if (spec) specialized = r.r.image;
+        const bool same = compareImages(r.r.image, specialized).maxAbs == 0;
+        csv.row(e, scene, st.width, st.height, st.spp, spec ? 1 : 0, fmt(r.r.renderSeconds), r.r.rays.total(), same ? 1 : 0);
+        std::printf("%-12s %-16s specialize %d: %.4f s%s\n", scene, e.c_str(), spec, r.r.renderSeconds,
+                    same ? "" : "  (image differs!)");
       }
     }
   }
@@ -243,6 +260,47 @@ void watertightStudy(const std::string& dir, bool quick) {
   csv.save();
 }
 
+void geometryStudy(const std::vector<std::string>& engines, const std::string& dir, bool quick) {
+  Csv csv(dir + "/geometry.csv",
+          "scene,wall,lift,engine,offset,bad_pixels,bad_fraction,bad_vs_naive,rays,reference_rays,naive_rays");
+  RenderSettings st;
+  st.width = quick ? 64 : 120, st.height = quick ? 47 : 88, st.spp = 1, st.maxDepth = 10;
+  struct Shape {
+    double wall, lift;
+  };
+  std::vector<Shape> shapes = {{0.2, 0.01}, {0.02, 0.01}, {2e-3, 0.01}, {2e-4, 0.01}, {2e-5, 0.01}, {2e-6, 0.01},
+                               {0.2, 1e-3}, {0.2, 1e-4}, {0.2, 0}};
+  if (quick) shapes = {{0.2, 0.01}, {2e-4, 0.01}, {0.2, 0}};
+  for (const Shape& g : shapes) {
+    const std::string scene = "pen-glass:wall=" + fmt(g.wall) + ",lift=" + fmt(g.lift);
+    RenderSettings rs = st;
+    rs.offset = OffsetMode::Robust;
+    EngineOptions dbl;
+    dbl.doublePrecision = true;
+    const Rendered ref = renderWith("naive-double", dbl, scene, rs);
+    if (!ref.ok) throw Error("reference render failed: " + ref.error);
+    for (OffsetMode mode : {OffsetMode::Bias, OffsetMode::Robust}) {
+      RenderSettings s = st;
+      s.offset = mode;
+      const char* m = mode == OffsetMode::Bias ? "bias" : "robust";
+      const Rendered naive = renderWith("naive", EngineOptions{}, scene, s);
+      for (const std::string& e : engines) {
+        const Rendered r = e == "naive" ? naive : renderWith(e, EngineOptions{}, scene, s);
+        if (!r.ok || !naive.ok) {
+          std::printf("%-36s %-16s %-7s skipped: %s\n", scene.c_str(), e.c_str(), m, (r.ok ? naive : r).error.c_str());
+          continue;
+        }
+        const std::uint64_t bad = badPixels(r.r.image, ref.r.image), vsNaive = badPixels(r.r.image, naive.r.image);
+        csv.row(scene, fmt(g.wall), fmt(g.lift), e, m, bad, fmt(double(bad) / double(r.r.image.pixelCount())), vsNaive,
+                r.r.rays.total(), ref.r.rays.total(), naive.r.rays.total());
+        std::printf("%-36s %-16s %-7s %8llu bad px, %6llu vs naive\n", scene.c_str(), e.c_str(), m,
+                    (unsigned long long)bad, (unsigned long long)vsNaive);
+      }
+    }
+  }
+  csv.save();
+}
+
 }  // namespace
 }  // namespace rtb
 
@@ -253,7 +311,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   app.add_option("--out", out, "Output folder for the CSVs")->required();
   app.add_option("--engines", engineList, "Comma-separated engines, or all");
-  app.add_option("--only", only, "Run only these studies: offsets depth convergence min_weight specialize watertight");
+  app.add_option("--only", only, "Run only these studies: offsets depth convergence min_weight specialize watertight geometry");
   app.add_flag("--quick", quick, "Small sizes (for tests)");
   try {
     app.parse(argc, argv);
@@ -290,6 +348,7 @@ int main(int argc, char** argv) {
     if (want("min_weight")) rtb::minWeightStudy(usable, out, quick);
     if (want("specialize")) rtb::specializeStudy(usable, out, quick);
     if (want("watertight")) rtb::watertightStudy(out, quick);
+    if (want("geometry")) rtb::geometryStudy(usable, out, quick);
     return 0;
   } catch (const rtb::Error& e) {
     std::fprintf(stderr, "rtbench-stability: error: %s\n", e.what());

@@ -10,12 +10,52 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "rtb/render.h"
 #include "rtb/scene.h"
 #include "rtb/shading.h"
 
 namespace rtb {
+
+// CPU template specialization, the counterpart of the Vulkan engine's specialization constants:
+// an integrator instantiated without a feature keeps no code for it (the branches are compile-time
+// constants, so the optimizer drops them). A scene's variant is the
+// smallest compiled one that covers every feature it uses (featureVariant), so the image and the
+// ray counts never change; EngineOptions::specialize = false takes the full variant.
+namespace features {
+inline constexpr unsigned kMirror = 1, kDielectric = 2, kLights = 4, kStripes = 8;
+inline constexpr unsigned kAll = kMirror | kDielectric | kLights | kStripes;
+inline constexpr unsigned kDiffuseOnly = kLights | kStripes;          // e.g. still-life
+inline constexpr unsigned kNoDielectric = kMirror | kLights | kStripes;  // e.g. mirror-box
+}  // namespace features
+
+inline unsigned sceneFeatureBits(const SceneFeatures& f) {
+  using namespace features;
+  return (f.mirror ? kMirror : 0u) | (f.dielectric ? kDielectric : 0u) | (f.lights() ? kLights : 0u) |
+         (f.stripes ? kStripes : 0u);
+}
+
+// The compiled variant for a scene: the first of kDiffuseOnly, kNoDielectric, kAll holding all its bits.
+inline unsigned featureVariant(const SceneFeatures& f, bool specialize) {
+  using namespace features;
+  const unsigned need = sceneFeatureBits(f);
+  if (!specialize) return kAll;
+  for (unsigned v : {kDiffuseOnly, kNoDielectric})
+    if ((need & ~v) == 0) return v;
+  return kAll;
+}
+
+// Calls fn(std::integral_constant<unsigned, V>{}) for the compiled variant V == variant.
+template <class Fn>
+decltype(auto) withFeatureVariant(unsigned variant, Fn&& fn) {
+  using namespace features;
+  switch (variant) {
+    case kDiffuseOnly: return fn(std::integral_constant<unsigned, kDiffuseOnly>{});
+    case kNoDielectric: return fn(std::integral_constant<unsigned, kNoDielectric>{});
+    default: return fn(std::integral_constant<unsigned, kAll>{});
+  }
+}
 
 template <class Real>
 struct Hit {
@@ -24,7 +64,7 @@ struct Hit {
   Real b1 = 0, b2 = 0;  // barycentric weights of vertices 1 and 2
 };
 
-template <class Real, class Intersector>
+template <class Real, class Intersector, unsigned Features = features::kAll>
 class WhittedIntegrator {
  public:
   using S = Shading<Real>;
@@ -97,13 +137,14 @@ class WhittedIntegrator {
     switch (m.type) {
       case MaterialType::Diffuse: {
         vec3r albedo(m.albedo);
-        if (m.pattern == Pattern::Stripes) {
+        if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
           const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]),
                                            vec2r(m_scene.uv[t3 + 2]), hit.b1, hit.b2);
           const glm::vec2 cs = stripeCosSin(m);
           albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
         }
         vec3r sum(0);
+        if constexpr ((Features & features::kLights) == 0) return sum;
         for (const Light& light : m_scene.lights) {
           vec3r travel, e = vec3r(light.color) * Real(light.intensity);
           Real tMax = std::numeric_limits<Real>::infinity();
@@ -127,6 +168,7 @@ class WhittedIntegrator {
         return sum;
       }
       case MaterialType::Mirror: {
+        if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
         const vec3r tint(m.albedo);
         const Real w = weight * std::max(tint.x, std::max(tint.y, tint.z));
         if (w < Real(m_minWeight)) return vec3r(0);
@@ -135,6 +177,7 @@ class WhittedIntegrator {
         return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, Kind::Reflection, w, rays);
       }
       case MaterialType::Dielectric: {
+        if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
         const auto f = S::dielectricInterface(d, n, Real(m.ior));
         const bool outside = dot(d, n) < Real(0);
         vec3r refr(0), refl(0);

@@ -47,3 +47,13 @@ target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
 rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp LIBS rtb_vulkan rtb_naive)
+
+# The GLSL contract math on the device, against the C++ tables (shading_probe.comp).
+rtb_compile_shader(shading_probe.comp shading_probe_comp)
+add_custom_target(rtb_probe_shader DEPENDS ${RTB_SPIRV_DIR}/shading_probe_comp.h)
+rtb_add_test(rtb_shading_probe_test SOURCES shading_probe_test.cpp LIBS rtb_vulkan)
+if(TARGET rtb_shading_probe_test)
+  add_dependencies(rtb_shading_probe_test rtb_probe_shader)
+  target_include_directories(rtb_shading_probe_test PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+  target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
+endif()

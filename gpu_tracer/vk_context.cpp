@@ -85,6 +85,7 @@ Instance createInstance(bool validation) {
     throw Error("Vulkan loader is version " + std::to_string(VK_API_VERSION_MAJOR(version)) + "." +
                 std::to_string(VK_API_VERSION_MINOR(version)) + "; rt-vulkan needs 1.2 or newer");
   std::vector<const char*> layers, extensions;
+  bool syncValidation = false;
   if (validation) {
     std::uint32_t n = 0;
     RTB_VK(vkEnumerateInstanceLayerProperties(&n, nullptr));
@@ -97,6 +98,17 @@ Instance createInstance(bool validation) {
                   "(Debian package vulkan-validationlayers)");
     layers.push_back("VK_LAYER_KHRONOS_validation");
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    // Synchronization validation (hazards between the trace, the clears and the read-backs) is
+    // on with the layer, unless RTB_SYNC_VALIDATION=0; it needs the layer's VK_EXT_validation_features.
+    const char* sync = std::getenv("RTB_SYNC_VALIDATION");
+    if (!(sync && std::strcmp(sync, "0") == 0)) {
+      RTB_VK(vkEnumerateInstanceExtensionProperties("VK_LAYER_KHRONOS_validation", &n, nullptr));
+      std::vector<VkExtensionProperties> layerExts(n);
+      RTB_VK(vkEnumerateInstanceExtensionProperties("VK_LAYER_KHRONOS_validation", &n, layerExts.data()));
+      for (const auto& e : layerExts)
+        if (std::strcmp(e.extensionName, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME) == 0) syncValidation = true;
+      if (syncValidation) extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+    }
   }
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "rtbench";
@@ -113,6 +125,14 @@ Instance createInstance(bool validation) {
   dm.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT;
   dm.pfnUserCallback = debugCallback;
   if (validation) ci.pNext = &dm;  // also covers vkCreateInstance / vkDestroyInstance themselves
+  const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = enables;
+  if (syncValidation) {
+    features.pNext = ci.pNext;
+    ci.pNext = &features;
+  }
   Instance inst;
   const VkResult r = vkCreateInstance(&ci, nullptr, &inst.instance);
   if (r == VK_ERROR_INCOMPATIBLE_DRIVER)

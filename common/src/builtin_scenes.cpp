@@ -206,20 +206,28 @@ void addStudio(Scene& s, int tess) {
   s.meshes.push_back(std::move(back));
 }
 
+// Parameters of the built-in scenes (name:key=value,...). wall and lift shape pen-glass only.
+struct BuiltinParams {
+  int tess = 1;
+  float wall = 0.2f;   // pen-glass: thickness of the glass's side wall (thin-wall studies)
+  float lift = 0.01f;  // pen-glass: gap under the glass; 0 makes its bottom coincide with the floor
+};
+
 // The default: a pen leaning in a glass on a striped studio backdrop (after Scratchapixel's lesson).
-Scene penGlass(int tess) {
+Scene penGlass(const BuiltinParams& prm) {
+  const int tess = prm.tess;
   Scene s;
   s.name = "pen-glass";
   addStudio(s, tess);
-  Mesh g = makeGlass(2.0f, 0.2f, 5.0f, 0.3f, tess);
+  Mesh g = makeGlass(2.0f, prm.wall, 5.0f, 0.3f, tess);
   g.material = addMaterial(s, glass("glass", 1.5f));
   // Lifted off the floor by 0.01 (10x the default bias): coincident surfaces would flicker.
-  g.objectToWorld = glm::translate(glm::mat4(1.0f), glm::vec3(0, 0.01f, 0));
+  g.objectToWorld = glm::translate(glm::mat4(1.0f), glm::vec3(0, prm.lift, 0));
   s.meshes.push_back(std::move(g));
   Mesh pen = makePen(0.25f, 0.6f, 7.5f, tess);
   pen.material = addMaterial(s, diffuse("pen", glm::vec3(0.8f, 0.3f, 0.08f)));
   // Tip resting on the inner bottom, leaning back-left across the glass and out over the rim.
-  const glm::vec3 tip(1.1f, 0.32f, 0.4f);
+  const glm::vec3 tip(1.1f, 0.31f + prm.lift, 0.4f);
   const glm::vec3 axis = glm::normalize(glm::vec3(-0.45f, 1.0f, -0.2f));
   glm::mat4 rot = glm::mat4(1.0f);
   const glm::vec3 y(0, 1, 0);
@@ -232,7 +240,8 @@ Scene penGlass(int tess) {
   return s;
 }
 
-Scene glasses(int tess) {
+Scene glasses(const BuiltinParams& prm) {
+  const int tess = prm.tess;
   Scene s;
   s.name = "glasses";
   addStudio(s, tess);
@@ -256,7 +265,7 @@ Scene glasses(int tess) {
 
 // A closed box of mirrors seen from inside: every ray bounces until max_depth, so the ray count is
 // known exactly (primary = W*H*spp, reflection = max_depth per primary).
-Scene mirrorBox(int /*tess*/) {
+Scene mirrorBox(const BuiltinParams& /*prm*/) {
   Scene s;
   s.name = "mirror-box";
   const glm::vec3 lo(-3, -2, -4), hi(3, 2, 4);
@@ -286,7 +295,8 @@ Scene mirrorBox(int /*tess*/) {
 
 // Diffuse surfaces only (no mirror, no dielectric): a pen, boxes and a column under a distant and
 // a point light. Primary and shadow rays only, at any max_depth.
-Scene stillLife(int tess) {
+Scene stillLife(const BuiltinParams& prm) {
+  const int tess = prm.tess;
   Scene s;
   s.name = "still-life";
   addStudio(s, tess);
@@ -317,7 +327,7 @@ Scene stillLife(int tess) {
 struct Builtin {
   const char* name;
   const char* description;
-  Scene (*make)(int tess);
+  Scene (*make)(const BuiltinParams& params);
 };
 
 const Builtin kBuiltins[] = {
@@ -357,8 +367,9 @@ bool isBuiltinScene(const std::string& spec) {
 Scene makeBuiltinScene(const std::string& spec) {
   const std::size_t colon = spec.find(':');
   const std::string name = spec.substr(0, colon);
-  int tess = 1;
+  BuiltinParams prm;
   float scale = 1, shift = 0;
+  bool penGlassOnly = false;
   if (colon != std::string::npos) {
     std::stringstream params(spec.substr(colon + 1));
     std::string kv;
@@ -370,7 +381,7 @@ Scene makeBuiltinScene(const std::string& spec) {
         long t = std::strtol(value.c_str(), &end, 10);
         if (value.empty() || *end != '\0' || t < 1 || t > 64)
           throw Error("scene '" + spec + "': tess must be an integer in [1, 64], got '" + value + "'");
-        tess = int(t);
+        prm.tess = int(t);
       } else if (key == "scale" || key == "shift") {
         const float v = std::strtof(value.c_str(), &end);
         if (value.empty() || *end != '\0' || !std::isfinite(v) || (key == "scale" && !(v >= 1e-8f && v <= 1e8f)) ||
@@ -378,14 +389,26 @@ Scene makeBuiltinScene(const std::string& spec) {
           throw Error("scene '" + spec + "': " + key + " must be a number" +
                       (key == "scale" ? " in [1e-8, 1e8]" : " in [-1e12, 1e12]") + ", got '" + value + "'");
         (key == "scale" ? scale : shift) = v;
+      } else if (key == "wall" || key == "lift") {
+        const float v = std::strtof(value.c_str(), &end);
+        const bool wall = key == "wall";
+        // The wall must leave an inner radius (outer radius 2); the lift keeps the glass under the camera.
+        if (value.empty() || *end != '\0' || !std::isfinite(v) || (wall ? !(v >= 1e-7f && v <= 1.5f) : !(v >= 0 && v <= 1)))
+          throw Error("scene '" + spec + "': " + key + " must be a number" + (wall ? " in [1e-7, 1.5]" : " in [0, 1]") +
+                      ", got '" + value + "'");
+        (wall ? prm.wall : prm.lift) = v;
+        penGlassOnly = true;
       } else {
-        throw Error("scene '" + spec + "': unknown parameter '" + key + "' (expected tess=N, scale=S, shift=D)");
+        throw Error("scene '" + spec + "': unknown parameter '" + key +
+                    "' (expected tess=N, scale=S, shift=D; for pen-glass also wall=W, lift=L)");
       }
     }
   }
+  if (penGlassOnly && name != "pen-glass")
+    throw Error("scene '" + spec + "': wall and lift are parameters of pen-glass only");
   for (const Builtin& b : kBuiltins) {
     if (name == b.name) {
-      Scene s = b.make(tess);
+      Scene s = b.make(prm);
       if (scale != 1 || shift != 0) transformScene(s, scale, shift);
       if (colon != std::string::npos) s.name = spec;
       validateScene(s, "built-in scene '" + spec + "'");

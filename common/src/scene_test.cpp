@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "rtb/error.h"
 #include "rtb/scene.h"
 #include "rtb/scene_loaders.h"
@@ -96,6 +98,47 @@ TEST(BuiltinScenes, TessellationScalesTheTriangleCount) {
   EXPECT_THROW(makeBuiltinScene("pen-glass:tess=x"), Error);
   EXPECT_THROW(makeBuiltinScene("pen-glass:size=2"), Error);
   EXPECT_THROW(makeBuiltinScene("no-such-scene"), Error);
+}
+
+// wall= and lift= reshape pen-glass's glass only: its wall spans radii 2 - wall to 2 and its lowest
+// point sits at y = lift in world space (lift 0: on the floor plane y = 0, coincident surfaces).
+TEST(BuiltinScenes, PenGlassWallAndLiftShapeTheGlass) {
+  auto glassOf = [](const Scene& s) -> const Mesh& {
+    for (const Mesh& m : s.meshes)
+      if (m.name == "glass") return m;
+    throw Error("no glass");
+  };
+  for (float wall : {0.2f, 0.002f, 1e-5f}) {
+    for (float lift : {0.01f, 0.0f}) {
+      const std::string spec = "pen-glass:wall=" + std::to_string(wall) + ",lift=" + std::to_string(lift);
+      SCOPED_TRACE(spec);
+      const Scene s = makeBuiltinScene(spec);
+      const Mesh& g = glassOf(s);
+      float minR = 1e9f, maxR = 0, minY = 1e9f;
+      for (const glm::vec3& p : g.positions) {
+        const glm::vec3 w = glm::vec3(g.objectToWorld * glm::vec4(p, 1.0f));
+        const float r = std::hypot(p.x, p.z);
+        // Between the inner bottom (y 0.3) and the rim (y 5) there are only wall vertices.
+        if (p.y > 0.31f && p.y < 4.99f) minR = std::min(minR, r), maxR = std::max(maxR, r);
+        minY = std::min(minY, w.y);
+      }
+      EXPECT_NEAR(maxR, 2.0f, 1e-6f);
+      EXPECT_NEAR(maxR - minR, std::stof(std::to_string(wall)), 1e-6f);
+      EXPECT_EQ(minY, std::stof(std::to_string(lift)));
+    }
+  }
+  // The defaults are the plain scene, bit for bit.
+  const Scene a = makeBuiltinScene("pen-glass"), b = makeBuiltinScene("pen-glass:wall=0.2,lift=0.01");
+  ASSERT_EQ(a.meshes.size(), b.meshes.size());
+  for (std::size_t k = 0; k < a.meshes.size(); ++k) {
+    EXPECT_EQ(a.meshes[k].positions, b.meshes[k].positions);
+    EXPECT_EQ(a.meshes[k].objectToWorld, b.meshes[k].objectToWorld);
+  }
+  EXPECT_THROW(makeBuiltinScene("pen-glass:wall=0"), Error);
+  EXPECT_THROW(makeBuiltinScene("pen-glass:wall=2"), Error);
+  EXPECT_THROW(makeBuiltinScene("pen-glass:lift=-1"), Error);
+  EXPECT_THROW(makeBuiltinScene("pen-glass:lift=nan"), Error);
+  EXPECT_THROW(makeBuiltinScene("mirror-box:wall=0.1"), Error);
 }
 
 TEST(BuiltinScenes, AllAreValidWithTheLessonDefaults) {

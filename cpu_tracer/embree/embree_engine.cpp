@@ -92,6 +92,7 @@ class EmbreeEngine final : public Engine {
     tbb::task_arena arena{int(m_threads)};
     arena.execute([&] { m_isect.emplace(*m_device, scene, build); });
     m_scene = &scene;
+    m_variant = featureVariant(analyzeScene(scene), m_options.specialize);
     m_buildSeconds = secondsSince(t0);
   }
 
@@ -105,8 +106,6 @@ class EmbreeEngine final : public Engine {
     r.buildSeconds = m_buildSeconds;
     r.image = Image(settings.width, settings.height);
 
-    const WhittedIntegrator<float, EmbreeIntersector> integrator(*m_scene, *m_isect, settings,
-                                                                 m_options.minWeight);
     const std::uint32_t tile = m_config.tileSize;
     const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
     const std::uint32_t tiles = tilesX * tilesY;
@@ -116,19 +115,23 @@ class EmbreeEngine final : public Engine {
 
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-        RayCounts& rays = counts.local();
-        for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
-          const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-          integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
-                                std::min(y0 + tile, settings.height), r.image, rays);
-          if (progress) {
-            std::lock_guard<std::mutex> lock(progressMutex);
-            const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
-            if (percent > lastPercent) progress(double(tilesDone) / tiles), lastPercent = percent;
+    withFeatureVariant(m_variant, [&](auto variant) {
+      const WhittedIntegrator<float, EmbreeIntersector, variant.value> integrator(*m_scene, *m_isect, settings,
+                                                                                  m_options.minWeight);
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+          RayCounts& rays = counts.local();
+          for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
+            const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+            integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
+                                  std::min(y0 + tile, settings.height), r.image, rays);
+            if (progress) {
+              std::lock_guard<std::mutex> lock(progressMutex);
+              const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
+              if (percent > lastPercent) progress(double(tilesDone) / tiles), lastPercent = percent;
+            }
           }
-        }
+        });
       });
     });
     for (const RayCounts& c : counts) r.rays += c;
@@ -153,6 +156,7 @@ class EmbreeEngine final : public Engine {
   std::optional<EmbreeIntersector> m_isect;  // destroyed before m_device (declared after it)
   const FlatScene* m_scene = nullptr;
   double m_buildSeconds = 0;
+  unsigned m_variant = features::kAll;
 };
 
 }  // namespace

@@ -169,6 +169,22 @@ TEST(EmbreeEngine, DeterministicAcrossThreadsTilesAndShadowModes) {
   }
 }
 
+TEST(EmbreeEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
+  for (const auto& b : builtinScenes()) {
+    SCOPED_TRACE(b.name);
+    const Scene scene = makeBuiltinScene(b.name);
+    const FlatScene flat = flatten(scene);
+    RenderResult r[2];
+    for (int spec = 0; spec < 2; ++spec) {
+      EngineOptions o;
+      o.specialize = spec == 1;
+      r[spec] = renderWith(*makeEmbreeEngine(o), flat, settingsFor(scene, 80, 58, 2, 10));
+    }
+    EXPECT_EQ(r[0].image.rgb, r[1].image.rgb);
+    EXPECT_EQ(r[0].rays.total(), r[1].rays.total());
+  }
+}
+
 TEST(EmbreeEngine, ReportsBvhSize) {
   const Scene scene = makeBuiltinScene("pen-glass");
   const FlatScene flat = flatten(scene);

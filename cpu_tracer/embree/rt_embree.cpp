@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
     cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, 4096u));
     cli->add_flag("--robust-build", o.robustBuild,
                   "Build the BVH with RTC_SCENE_FLAG_ROBUST (no accuracy-reducing optimizations)");
+    cli->add_flag("!--no-specialize", o.specialize,
+                  "Run the integrator variant with every material and light branch instead of the scene's own");
   };
   return rtb::runCli(argc, argv, spec);
 }

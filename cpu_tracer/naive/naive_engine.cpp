@@ -30,6 +30,7 @@ class NaiveEngine final : public Engine {
     const auto t0 = Clock::now();
     m_scene = &scene;
     m_isect.emplace(scene);
+    m_variant = featureVariant(analyzeScene(scene), m_options.specialize);
     m_buildSeconds = secondsSince(t0);
   }
 
@@ -41,12 +42,14 @@ class NaiveEngine final : public Engine {
     r.threads = 1;
     r.buildSeconds = m_buildSeconds;
     r.image = Image(settings.width, settings.height);
-    WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>> integrator(*m_scene, *m_isect, settings,
-                                                               m_options.minWeight);
-    for (std::uint32_t j = 0; j < settings.height; ++j) {
-      integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
-      if (progress) progress(double(j + 1) / settings.height);
-    }
+    withFeatureVariant(m_variant, [&](auto variant) {
+      const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
+          *m_scene, *m_isect, settings, m_options.minWeight);
+      for (std::uint32_t j = 0; j < settings.height; ++j) {
+        integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
+        if (progress) progress(double(j + 1) / settings.height);
+      }
+    });
     r.renderSeconds = secondsSince(t0);
     r.wallSeconds = r.renderSeconds + m_buildSeconds;
     return r;
@@ -57,6 +60,7 @@ class NaiveEngine final : public Engine {
   const FlatScene* m_scene = nullptr;
   std::optional<NaiveIntersector<Real, Watertight>> m_isect;
   double m_buildSeconds = 0;
+  unsigned m_variant = features::kAll;
 };
 
 }  // namespace

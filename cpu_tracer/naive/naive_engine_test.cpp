@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include "naive/naive_engine.h"
+#include "integrator.h"
 #include "naive/naive_reference.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
@@ -93,6 +94,34 @@ TEST(NaiveEngine, FloatAndDoubleAgreeClosely) {
 
 // The multi-threaded, disk-cached reference other engines' tests compare against is the naive
 // engine's output bit for bit, fresh and from the cache.
+// CPU template specialization: each built-in scene gets the smallest integrator variant covering
+// its features, and that variant renders exactly what the full one renders.
+TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("still-life")), true), features::kDiffuseOnly);
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("mirror-box")), true), features::kNoDielectric);
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("pen-glass")), true), features::kAll);
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("still-life")), false), features::kAll);
+  for (const auto& b : builtinScenes()) {
+    SCOPED_TRACE(b.name);
+    const FlatScene flat = flatten(loadScene(b.name));
+    const unsigned need = sceneFeatureBits(analyzeScene(flat));
+    EXPECT_EQ(need & ~featureVariant(analyzeScene(flat), true), 0u);  // the variant covers the scene
+    RenderResult r[2];
+    for (int spec = 0; spec < 2; ++spec) {
+      EngineOptions o;
+      o.specialize = spec == 1;
+      auto e = makeNaiveEngine(o);
+      e->build(flat);
+      RenderSettings st = small(10, 2);
+      st.width = 32, st.height = 24;
+      r[spec] = e->render(st, {});
+    }
+    EXPECT_EQ(r[0].image.rgb, r[1].image.rgb);
+    EXPECT_EQ(r[0].rays.total(), r[1].rays.total());
+    EXPECT_EQ(r[0].rays.shadow, r[1].rays.shadow);
+  }
+}
+
 TEST(NaiveReference, EqualsTheNaiveEngineExactly) {
   RenderSettings st = small(10, 2);
   st.width = 40, st.height = 30;

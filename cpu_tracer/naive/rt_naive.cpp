@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
         ->each([&o](const std::string& v) { o.doublePrecision = v == "double"; });
     cli->add_flag("--watertight", o.watertight,
                   "Watertight triangle test (Woop, Benthin, Wald 2013) instead of Moeller-Trumbore");
+    cli->add_flag("!--no-specialize", o.specialize,
+                  "Run the integrator variant with every material and light branch instead of the scene's own");
   };
   return rtb::runCli(argc, argv, spec);
 }

@@ -48,7 +48,8 @@ struct EngineOptions {
   bool watertight = false;       // naive engine: Woop-Benthin-Wald triangle test (--watertight)
   std::string mode = "auto";     // vulkan: auto | query | pipeline
   int device = -1;               // vulkan: device index, -1 = first with ray tracing
-  bool specialize = true;        // vulkan: specialization constants from scene features
+  bool specialize = true;        // compile only the scene's features: Vulkan specialization constants,
+                                 // CPU integrator template variants (--no-specialize)
   bool countRays = true;         // vulkan: ray counters (timing runs turn them off)
   bool robustBuild = false;      // embree: RTC_SCENE_FLAG_ROBUST
   float minWeight = 0.0f;        // skip secondary branches whose path weight falls below it

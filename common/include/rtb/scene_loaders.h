@@ -40,7 +40,9 @@ struct BuiltinSceneInfo {
 };
 std::vector<BuiltinSceneInfo> builtinScenes();
 bool isBuiltinScene(const std::string& spec);
-// spec = name[:key=value[,key=value]]; keys: tess (>= 1, scales the triangle count ~ tess^2).
+// spec = name[:key=value[,key=value]]; keys: tess (>= 1, scales the triangle count ~ tess^2),
+// scale and shift (the whole scene, for self-intersection studies), and for pen-glass wall (glass
+// wall thickness, default 0.2) and lift (gap under the glass, default 0.01; 0 = coincident).
 Scene makeBuiltinScene(const std::string& spec);
 
 }  // namespace rtb
