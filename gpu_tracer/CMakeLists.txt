@@ -57,3 +57,10 @@ if(TARGET rtb_shading_probe_test)
   target_include_directories(rtb_shading_probe_test PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
+
+# rt-vulkan without a loader, a driver or a device, and with the device lost mid-render.
+rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS)
+if(TARGET rtb_rt_vulkan_test)
+  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
+  add_dependencies(rtb_rt_vulkan_test rt-vulkan)
+endif()

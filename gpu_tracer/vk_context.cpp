@@ -137,7 +137,7 @@ Instance createInstance(bool validation) {
   const VkResult r = vkCreateInstance(&ci, nullptr, &inst.instance);
   if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
     throw Error("no Vulkan driver: vkCreateInstance found no installable client driver (ICD)");
-  RTB_VK(r);
+  if (r < 0) throwVkError(r, "vkCreateInstance");
   loadInstanceFunctions(inst.instance);
   if (validation && vkCreateDebugUtilsMessengerEXT)
     RTB_VK(vkCreateDebugUtilsMessengerEXT(inst.instance, &dm, nullptr, &inst.messenger));
@@ -209,6 +209,8 @@ std::vector<DeviceInfo> Context::listDevices() {
 }
 
 Context::Context(int deviceIndex) {
+  if (const char* fault = std::getenv("RTB_VK_FAULT"); fault && std::strncmp(fault, "device-lost:", 12) == 0)
+    m_faultAtSubmit = std::strtoull(fault + 12, nullptr, 10);
   Instance inst = createInstance(validationRequested());
   instance = inst.instance;
   m_messenger = inst.messenger;
@@ -382,7 +384,7 @@ Buffer Context::createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, Memory
   if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
     throw Error("Vulkan: out of " + std::string(r == VK_ERROR_OUT_OF_DEVICE_MEMORY ? "GPU" : "host") +
                 " memory allocating " + std::to_string((req.size + (1 << 20) - 1) >> 20) + " MiB for " + what);
-  RTB_VK(r);
+  if (r < 0) throwVkError(r, "vkAllocateMemory");
   RTB_VK(vkBindBufferMemory(device, b.handle, b.memory, 0));
   if (mp.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)
     RTB_VK(vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped));
@@ -425,9 +427,10 @@ void Context::submitAndWait(const std::function<void(VkCommandBuffer)>& record) 
   RTB_VK(vkResetFences(device, 1, &m_fence));
   RTB_VK(vkQueueSubmit(queue, 1, &si, m_fence));
   // Submits are sized to a fraction of a second; minutes without completion means a hung device.
-  const VkResult r = vkWaitForFences(device, 1, &m_fence, VK_TRUE, 300ull * 1000 * 1000 * 1000);
+  VkResult r = vkWaitForFences(device, 1, &m_fence, VK_TRUE, 300ull * 1000 * 1000 * 1000);
   if (r == VK_TIMEOUT) throw Error("Vulkan: a GPU submit did not finish within 300 s (hung device?)");
-  RTB_VK(r);
+  if (r == VK_SUCCESS && ++m_submits == m_faultAtSubmit) r = VK_ERROR_DEVICE_LOST;  // injected (tests)
+  if (r < 0) throwVkError(r, "vkWaitForFences");
 }
 
 double Context::ticksToSeconds(std::uint64_t begin, std::uint64_t end) const {

@@ -88,6 +88,9 @@ class Context {
   VkCommandPool m_pool = VK_NULL_HANDLE;
   VkCommandBuffer m_cmd = VK_NULL_HANDLE;
   VkFence m_fence = VK_NULL_HANDLE;
+  // Fault injection for the tests of error handling: RTB_VK_FAULT=device-lost:N makes the N-th
+  // submit (counted from 1) report VK_ERROR_DEVICE_LOST once it has completed.
+  std::uint64_t m_submits = 0, m_faultAtSubmit = 0;
 };
 
 // RAII for the handful of other Vulkan objects the engine owns.

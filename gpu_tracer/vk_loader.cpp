@@ -1,5 +1,7 @@
 #include "vk_loader.h"
 
+#include <cstdlib>
+
 #include <dlfcn.h>
 
 #include <mutex>
@@ -23,8 +25,19 @@ std::string g_loadError;
 
 void loadLoader() {
   std::call_once(g_loadOnce, [] {
-    void* lib = dlopen("libvulkan.so.1", RTLD_NOW | RTLD_LOCAL);
-    if (!lib) lib = dlopen("libvulkan.so", RTLD_NOW | RTLD_LOCAL);
+    // RTB_VULKAN_LOADER names a loader to use instead of the system's (a test, or a custom build).
+    const char* chosen = std::getenv("RTB_VULKAN_LOADER");
+    void* lib = nullptr;
+    if (chosen && *chosen) {
+      lib = dlopen(chosen, RTLD_NOW | RTLD_LOCAL);
+      if (!lib) {
+        g_loadError = std::string("no Vulkan loader: RTB_VULKAN_LOADER=") + chosen + " cannot be opened";
+        return;
+      }
+    } else {
+      lib = dlopen("libvulkan.so.1", RTLD_NOW | RTLD_LOCAL);
+      if (!lib) lib = dlopen("libvulkan.so", RTLD_NOW | RTLD_LOCAL);
+    }
     if (!lib) {
       g_loadError = "no Vulkan loader: libvulkan.so.1 not found (install libvulkan1, or use the GPU "
                     "bundle's run.sh)";

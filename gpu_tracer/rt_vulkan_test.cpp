@@ -1,0 +1,107 @@
+// rt-vulkan's hostile-environment rows (README, "Hostile input"): no Vulkan loader, no driver, a
+// device index that does not exist, and a device lost mid-render (injected with RTB_VK_FAULT). Each
+// must be one line on stderr, exit code 1 and no output file.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ProcessResult {
+  int code = -1;
+  std::string output;
+};
+
+// Runs rt-vulkan through the shell with `env` prefixed, stderr folded into the output.
+ProcessResult rtVulkan(const std::string& env, const std::string& args) {
+  const std::string cmd = env + " " + RT_VULKAN_EXE + " " + args + " 2>&1";
+  ProcessResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  while (fgets(buf.data(), int(buf.size()), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n + (!s.empty() && s.back() != '\n');
+}
+
+fs::path outFile(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("rt_vulkan_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove(p);
+  return p;
+}
+
+bool deviceAvailable(std::string& why) {
+  const ProcessResult r = rtVulkan("", "--list-devices");
+  why = r.output;
+  return r.code == 0 && (r.output.find("ray query yes") != std::string::npos ||
+                         r.output.find("ray-tracing pipeline yes") != std::string::npos);
+}
+
+TEST(RtVulkan, NoLoaderIsOneLine) {
+  const fs::path out = outFile("noloader.pfm");
+  const ProcessResult r = rtVulkan("RTB_VULKAN_LOADER=/nonexistent/libvulkan.so.1", "--width 8 --height 6 -q --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("no Vulkan loader"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(RtVulkan, NoDriverIsOneLine) {
+  const fs::path out = outFile("nodriver.pfm");
+  const ProcessResult r = rtVulkan("VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json RTB_VALIDATION=0",
+                         "--width 8 --height 6 -q --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("no Vulkan driver"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(RtVulkan, MissingDeviceIndexIsOneLine) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const fs::path out = outFile("nodevice.pfm");
+  const ProcessResult r = rtVulkan("RTB_VALIDATION=0", "--device 99 --width 8 --height 6 -q --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("--device 99: there are only"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  // The first submits upload the scene and build the acceleration structures; a long render's
+  // later ones trace. Losing the device at any of them must end the same way.
+  for (int submit : {1, 4, 12}) {
+    SCOPED_TRACE("device lost at submit " + std::to_string(submit));
+    const fs::path out = outFile("lost" + std::to_string(submit) + ".pfm");
+    const ProcessResult r = rtVulkan("RTB_VK_FAULT=device-lost:" + std::to_string(submit),
+                           "--width 160 --height 117 --spp 16 --depth 3 -q --out " + out.string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find("device lost in vkWaitForFences (VK_ERROR_DEVICE_LOST)"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // And without the fault the same command renders.
+  const fs::path out = outFile("ok.pfm");
+  const ProcessResult r = rtVulkan("", "--width 160 --height 117 --spp 16 --depth 3 -q --out " + out.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out));
+  fs::remove(out);
+}
+
+}  // namespace
