@@ -2,7 +2,8 @@
 # Installs what is missing, builds everything, runs every test (CTest, output on failure).
 # Usage: scripts/test.sh [--no-setup] [--sanitize] [--fuzz SECONDS]
 #   --sanitize      also build the CPU engines, loaders and harness with AddressSanitizer and
-#                   UndefinedBehaviorSanitizer (preset asan-ubsan) and run their tests
+#                   UndefinedBehaviorSanitizer (preset asan-ubsan) and run their tests (all but
+#                   five large render comparisons, which the release build runs: CMakePresets.json)
 #   --fuzz SECONDS  also run each libFuzzer target for SECONDS (scripts/fuzz.sh)
 # Environment: BUILD_DIR (default build), JOBS (default 2).
 set -euo pipefail

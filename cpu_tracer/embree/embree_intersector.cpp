@@ -83,7 +83,15 @@ void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
     m_stats.triangles += count;
     if (caster) m_stats.casterTriangles += count;
 
-    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Our reference, dropped on every way out (a failed upload throws; attached scenes keep their own).
+    struct GeometryRef {
+      RTCGeometry g;
+      ~GeometryRef() {
+        if (g) rtcReleaseGeometry(g);
+      }
+    } ref{rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE)};
+    device.throwIfError("geometry creation");
+    RTCGeometry g = ref.g;
     // Embree-allocated buffers are padded for its 16-byte vertex loads, which a std::vector of
     // vec3 is not; FlatScene is a triangle soup, hence 3 vertices and identity indices per triangle.
     auto* v = static_cast<float*>(
@@ -99,7 +107,6 @@ void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
     rtcAttachGeometryByID(m_scene, g, m);
     if (caster && !masks) rtcAttachGeometryByID(shadowScene, g, m);
     anyCaster |= caster;
-    rtcReleaseGeometry(g);  // the scenes hold it
   }
   device.throwIfError("geometry upload");
   m_stats.bufferBytes = std::uint64_t(device.bytesInUse() - bytesBefore);
