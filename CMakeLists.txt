@@ -82,11 +82,15 @@ function(rtb_add_test name)
   if(NOT RTB_WITH_TESTS)
     return()
   endif()
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  # COST: ctest starts costlier tests first (-j2: the longest ones should not start last).
+  cmake_parse_arguments(T "" "COST" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_COST)
+    set(T_COST 0)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "RTB_TEST_CACHE=${PROJECT_BINARY_DIR}/test-cache")
+    PROPERTIES ENVIRONMENT "RTB_TEST_CACHE=${PROJECT_BINARY_DIR}/test-cache" COST ${T_COST})
 endfunction()
 
 add_subdirectory(common)

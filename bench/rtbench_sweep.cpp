@@ -170,20 +170,33 @@ std::string SweepPoint::fileStem() const {
   return o.str();
 }
 
+namespace {
+SweepFile parseSweepDocument(const std::string& text, const std::string& where);
+}  // namespace
+
+// Every failure of the JSON library, not only syntax errors (a number too large for a double is
+// out_of_range; a wrongly typed value is a type_error), becomes one rtb::Error naming the file.
+// Found by the sweep_file fuzzer ("9E999999" terminated rtbench); regression inputs in
+// bench/fuzz_regressions/.
 SweepFile parseSweepJson(const std::string& text, const std::string& where) {
-  json doc;
   try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+    return parseSweepDocument(text, where);
+  } catch (const json::exception& e) {
     throw Error(where + ": not valid JSON (" + std::string(e.what()) + ")");
   }
+}
+
+namespace {
+SweepFile parseSweepDocument(const std::string& text, const std::string& where) {
+  const json doc = json::parse(text);
   if (!doc.is_object()) throw Error(where + ": expected a JSON object");
   SweepFile file;
   Sweep base;
   applySweepFields(doc, base, where, true);
   if (doc.contains("repetitions")) {
-    if (!doc["repetitions"].is_number_unsigned() || doc["repetitions"].get<int>() < 1)
-      throw Error(where + ": repetitions: expected an integer >= 1");
+    if (!doc["repetitions"].is_number_unsigned() || doc["repetitions"].get<std::uint64_t>() < 1 ||
+        doc["repetitions"].get<std::uint64_t>() > 1000)
+      throw Error(where + ": repetitions: expected an integer in [1, 1000]");
     file.repetitions = doc["repetitions"].get<int>();
   }
   for (const char* k : {"max_seconds_per_point", "min_time"})
@@ -208,6 +221,7 @@ SweepFile parseSweepJson(const std::string& text, const std::string& where) {
   }
   return file;
 }
+}  // namespace
 
 SweepFile loadSweepFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

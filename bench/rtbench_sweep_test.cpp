@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <sstream>
+
+#include <fstream>
+
+#include <filesystem>
+
 #include "rtb/error.h"
 
 namespace rtb::bench {
@@ -129,9 +135,29 @@ TEST(Sweep, RejectsMistakesWithTheirLocation) {
   EXPECT_NE(message(R"({"offsets": ["fuzzy"]})").find("'bias' or 'robust'"), std::string::npos);
   EXPECT_NE(message(R"({"sweeps": [{"repetitions": 2}]})").find("sweeps[0]: repetitions: unknown key"), std::string::npos);
   EXPECT_NE(message("{not json").find("not valid JSON"), std::string::npos);
+  // Numbers the JSON library cannot hold are its out_of_range, not a parse_error (a fuzzer find).
+  EXPECT_NE(message(R"({"spp": [9E999999]})").find("s.json: not valid JSON"), std::string::npos);
+  EXPECT_NE(message(R"({"repetitions": 4294967297})").find("repetitions: expected an integer in [1, 1000]"),
+            std::string::npos);
   EXPECT_THROW(parseSizes("0x10", "--sizes"), Error);
   EXPECT_THROW(parseUintList("1,x", "--depths"), Error);
   EXPECT_EQ(parseUintList("0,1,32", "--depths"), (std::vector<std::uint32_t>{0, 1, 32}));
+}
+
+// Every input the sweep_file fuzzer crashed on, committed in bench/fuzz_regressions/: each must now
+// be rejected with one rtb::Error (anything else escaping fails the test).
+TEST(Sweep, FuzzerFindsAreRejectedCleanly) {
+  const std::filesystem::path dir = std::filesystem::path(RTB_SOURCE_DIR) / "bench" / "fuzz_regressions";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().filename().string().rfind("sweep_file-", 0) != 0) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    EXPECT_THROW(parseSweepJson(text.str(), e.path().string()), Error) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 1);
 }
 
 }  // namespace

@@ -112,7 +112,8 @@ TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
       o.specialize = spec == 1;
       auto e = makeNaiveEngine(o);
       e->build(flat);
-      RenderSettings st = small(10, 2);
+      // Depth 4 reaches every material branch; deeper only multiplies the glass trees.
+      RenderSettings st = small(4, 2);
       st.width = 32, st.height = 24;
       r[spec] = e->render(st, {});
     }
