@@ -42,7 +42,8 @@ mkdir -p "$out"
 # The commit the results belong to (the binary records its configure-time commit as a fallback).
 if [ -z "${RTB_GIT_COMMIT:-}" ] && command -v git >/dev/null && git -C "$root" rev-parse HEAD >/dev/null 2>&1; then
   RTB_GIT_COMMIT=$(git -C "$root" rev-parse HEAD)
-  git -C "$root" diff --quiet HEAD -- 2>/dev/null || RTB_GIT_COMMIT="$RTB_GIT_COMMIT-dirty"
+  # results/ is this script's output, not an input of the binary: changes there do not make it dirty.
+  git -C "$root" diff --quiet HEAD -- . ':(exclude)results' 2>/dev/null || RTB_GIT_COMMIT="$RTB_GIT_COMMIT-dirty"
   export RTB_GIT_COMMIT
 fi
 
