@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Reproduces results/MACHINE/stability/: every study of rtbench-stability (bench/stability.cpp)
+# with the given engines, then the plots and README (scripts/plot_stability.py).
+# usage: scripts/reproduce_stability.sh MACHINE [ENGINES]
+#   ENGINES  comma-separated (default naive,embree,vulkan:query,vulkan:pipeline; engines this build
+#            or machine lacks are skipped with the reason)
+#   RTBENCH_STABILITY=path  the binary (default build/bench/rtbench-stability, or bin/ of a bundle)
+set -euo pipefail
+machine=${1:?usage: scripts/reproduce_stability.sh MACHINE [ENGINES]}
+engines=${2:-naive,embree,vulkan:query,vulkan:pipeline}
+root=$(cd "$(dirname "$0")/.." && pwd)
+exe=${RTBENCH_STABILITY:-}
+for c in "$root/build/bench/rtbench-stability" "$root/bin/rtbench-stability"; do
+  if [ -z "$exe" ] && [ -x "$c" ]; then exe=$c; fi
+done
+[ -n "$exe" ] || { echo "reproduce_stability: no rtbench-stability (build it: cmake --build build --target rtbench-stability)" >&2; exit 1; }
+out=$root/results/$machine/stability
+mkdir -p "$out"
+"$exe" --out "$out" --engines "$engines" 2>&1 | tee "$out/log.txt"
+py=${PYTHON:-}
+for c in python3 /usr/bin/python3; do
+  if [ -z "$py" ] && command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py=$c; fi
+done
+if [ -n "$py" ]; then "$py" "$root/scripts/plot_stability.py" "$out"; else echo "reproduce_stability: no python3 with matplotlib; CSVs in $out"; fi
