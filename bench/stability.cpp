@@ -86,6 +86,17 @@ Rendered renderWith(const std::string& engine, EngineOptions opts, const std::st
   return out;
 }
 
+// The reference of the self-intersection and geometry studies: the naive engine in double precision
+// with robust offsets (ULP-scaled, so far below any float engine's offset) at the same settings.
+Rendered doubleRobustReference(const std::string& scene, RenderSettings st) {
+  st.offset = OffsetMode::Robust;
+  EngineOptions dbl;
+  dbl.doublePrecision = true;
+  Rendered ref = renderWith("naive-double", dbl, scene, st);
+  if (!ref.ok) throw Error("reference render failed: " + ref.error);
+  return ref;
+}
+
 // Pixels whose largest channel differs from the reference by more than 0.1: acne (self-shadowing
 // or self-hits) and leaks (rays escaping through a wall they should have hit) both show so.
 std::uint64_t badPixels(const Image& a, const Image& ref) { return compareImages(a, ref, 0.1).pixelsOver; }
@@ -108,12 +119,7 @@ void offsetsStudy(const std::vector<std::string>& engines, const std::string& di
   std::printf("%-28s %-16s %-7s %10s\n", "scene", "engine", "offset", "bad px");
   for (const Place& p : places) {
     const std::string scene = "pen-glass:scale=" + fmt(p.scale) + ",shift=" + fmt(p.shift);
-    RenderSettings rs = st;
-    rs.offset = OffsetMode::Robust;
-    EngineOptions dbl;
-    dbl.doublePrecision = true;
-    const Rendered ref = renderWith("naive-double", dbl, scene, rs);
-    if (!ref.ok) throw Error("reference render failed: " + ref.error);
+    const Rendered ref = doubleRobustReference(scene, st);
     for (const std::string& e : engines) {
       for (OffsetMode mode : {OffsetMode::Bias, OffsetMode::Robust}) {
         RenderSettings s = st;
@@ -273,12 +279,7 @@ void geometryStudy(const std::vector<std::string>& engines, const std::string& d
   if (quick) shapes = {{0.2, 0.01}, {2e-4, 0.01}, {0.2, 0}};
   for (const Shape& g : shapes) {
     const std::string scene = "pen-glass:wall=" + fmt(g.wall) + ",lift=" + fmt(g.lift);
-    RenderSettings rs = st;
-    rs.offset = OffsetMode::Robust;
-    EngineOptions dbl;
-    dbl.doublePrecision = true;
-    const Rendered ref = renderWith("naive-double", dbl, scene, rs);
-    if (!ref.ok) throw Error("reference render failed: " + ref.error);
+    const Rendered ref = doubleRobustReference(scene, st);
     for (OffsetMode mode : {OffsetMode::Bias, OffsetMode::Robust}) {
       RenderSettings s = st;
       s.offset = mode;

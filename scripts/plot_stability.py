@@ -25,30 +25,38 @@ def rows(d, name):
         return list(csv.DictReader(f))
 
 
-def offsets_plot(d, r, out):
-    if not r:
-        return None
+def bad_pixels_plot(r, xkey, xlabel, title, out, name, marks=()):
+    """Bad-pixel % per (engine, offset mode) against r[xkey], log-log; marks: (x, y, label) lines."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     series = {}
     for x in r:
-        if float(x["shift"]) != 0:
-            continue
-        series.setdefault((x["engine"], x["offset"]), []).append((float(x["scale"]), 100 * float(x["bad_fraction"])))
+        series.setdefault((x["engine"], x["offset"]), []).append((float(x[xkey]), 100 * float(x["bad_fraction"])))
     for (eng, off), pts in sorted(series.items()):
         pts.sort()
         ax.plot([p[0] for p in pts], [max(p[1], 1e-3) for p in pts], "o-" if off == "bias" else "s--",
                 label=f"{eng}, {off}")
+    for mx, my, label in marks:
+        ax.axvline(mx, color="grey", lw=0.8, ls=":")
+        ax.text(mx, my, " " + label, fontsize=8, color="grey")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("scene scale (pen-glass scaled about the origin; bias stays 0.001)")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("bad pixels (% off the double robust reference by > 0.1)")
-    ax.set_title("Self-intersection: bias vs robust offsets across scale (0 plotted at 1e-3 %)")
+    ax.set_title(title + " (0 plotted at 1e-3 %)")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "offsets_vs_scale.png", dpi=110)
+    fig.savefig(out / name, dpi=110)
     plt.close(fig)
-    return "offsets_vs_scale.png"
+    return name
+
+
+def offsets_plot(d, r, out):
+    unshifted = [x for x in r if float(x["shift"]) == 0]
+    if not unshifted:
+        return None
+    return bad_pixels_plot(unshifted, "scale", "scene scale (pen-glass scaled about the origin; bias stays 0.001)",
+                           "Self-intersection: bias vs robust offsets across scale", out, "offsets_vs_scale.png")
 
 
 def depth_plot(d, r, out):
@@ -129,30 +137,10 @@ def geometry_plot(d, r, out):
     thin = [x for x in r if float(x["lift"]) == 0.01]
     if not thin:
         return None
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    series = {}
-    for x in thin:
-        series.setdefault((x["engine"], x["offset"]), []).append((float(x["wall"]), 100 * float(x["bad_fraction"])))
-    for (eng, off), pts in sorted(series.items()):
-        pts.sort()
-        ax.plot([p[0] for p in pts], [max(p[1], 1e-3) for p in pts], "o-" if off == "bias" else "s--",
-                label=f"{eng}, {off}")
-    ax.axvline(0.001, color="grey", lw=0.8, ls=":")
-    ax.text(0.001, 2e-3, " bias 0.001", fontsize=8, color="grey")
     ulp256 = 256 * 2.0 ** -22  # 256 float ULPs at the glass's radius 2 (the robust offset's step there)
-    ax.axvline(ulp256, color="grey", lw=0.8, ls=":")
-    ax.text(ulp256, 2e-2, " 256 ULP at r=2", fontsize=8, color="grey")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("glass wall thickness (pen-glass:wall=W; glass radius 2)")
-    ax.set_ylabel("bad pixels (% off the double robust reference by > 0.1)")
-    ax.set_title("Thin walls: bias vs robust offsets (0 plotted at 1e-3 %)")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "thin_walls.png", dpi=110)
-    plt.close(fig)
-    return "thin_walls.png"
+    return bad_pixels_plot(thin, "wall", "glass wall thickness (pen-glass:wall=W; glass radius 2)",
+                           "Thin walls: bias vs robust offsets", out, "thin_walls.png",
+                           marks=((0.001, 2e-3, "bias 0.001"), (ulp256, 2e-2, "256 ULP at r=2")))
 
 
 def specialize_rows(spec):
