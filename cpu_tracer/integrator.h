@@ -20,9 +20,11 @@ namespace rtb {
 
 // CPU template specialization, the counterpart of the Vulkan engine's specialization constants:
 // an integrator instantiated without a feature keeps no code for it (the branches are compile-time
-// constants, so the optimizer drops them). A scene's variant is the
-// smallest compiled one that covers every feature it uses (featureVariant), so the image and the
-// ray counts never change; EngineOptions::specialize = false takes the full variant.
+// constants, so the optimizer drops them). A scene's variant is the smallest compiled one that
+// covers every feature it uses (featureVariant), so the image and the ray counts never change;
+// EngineOptions::specialize = false takes the full variant. Measured in
+// results/cpu-2core/stability: it buys little on CPUs (Embree mirror-box 1.14x, naive still-life
+// 0.84x from code layout), unlike the Vulkan constants on lavapipe (still-life 1.23x).
 namespace features {
 inline constexpr unsigned kMirror = 1, kDielectric = 2, kLights = 4, kStripes = 8;
 inline constexpr unsigned kAll = kMirror | kDielectric | kLights | kStripes;
