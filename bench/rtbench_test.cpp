@@ -146,7 +146,9 @@ TEST(Rtbench, RepeatedSigintSigtermAndSigkillLoseNothing) {
   auto sweep = [](const fs::path& out) {
     auto a = tinySweep(out, "0,1,2,3,4");
     a[7] = "1,2";  // --spp
-    a.insert(a.end(), {"--reference-spp", "2", "--reference-depth", "5"});
+    // The reference engine pinned: "auto" picks the fastest by timing, which may differ between the
+    // two folders (and so differ in the last digits of every error column).
+    a.insert(a.end(), {"--reference-spp", "2", "--reference-depth", "5", "--reference-engine", "naive"});
     return a;
   };
   ASSERT_EQ(runRtbench(sweep(clean), clean / "log.txt"), 0) << readFile(clean / "log.txt");
