@@ -25,6 +25,16 @@ def rows(d, name):
         return list(csv.DictReader(f))
 
 
+def finish(fig, ax, out, name, which):
+    """Legend, grid, layout; saves out/name and returns name (the README links it)."""
+    ax.legend(fontsize=8)
+    ax.grid(True, which=which, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
 def bad_pixels_plot(r, xkey, xlabel, title, out, name, marks=()):
     """Bad-pixel % per (engine, offset mode) against r[xkey], log-log; marks: (x, y, label) lines."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -43,12 +53,7 @@ def bad_pixels_plot(r, xkey, xlabel, title, out, name, marks=()):
     ax.set_xlabel(xlabel)
     ax.set_ylabel("bad pixels (% off the double robust reference by > 0.1)")
     ax.set_title(title + " (0 plotted at 1e-3 %)")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return name
+    return finish(fig, ax, out, name, which="both")
 
 
 def offsets_plot(d, r, out):
@@ -75,12 +80,7 @@ def depth_plot(d, r, out):
     ax.set_xlabel("max_depth")
     ax.set_ylabel("reflection rays")
     ax.set_title("mirror-box: every ray reaches max_depth")
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "depth_rays.png", dpi=110)
-    plt.close(fig)
-    return "depth_rays.png"
+    return finish(fig, ax, out, "depth_rays.png", which="major")
 
 
 def convergence_plot(d, r, out):
@@ -101,12 +101,7 @@ def convergence_plot(d, r, out):
     ax.set_xlabel("spp")
     ax.set_ylabel("RMSE vs high-spp reference")
     ax.set_title("still-life (diffuse only): convergence")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "convergence.png", dpi=110)
-    plt.close(fig)
-    return "convergence.png"
+    return finish(fig, ax, out, "convergence.png", which="both")
 
 
 def min_weight_plot(d, r, out):
@@ -125,12 +120,7 @@ def min_weight_plot(d, r, out):
     ax.set_xlabel("render seconds")
     ax.set_ylabel("RMSE vs min-weight 0 (0 plotted at 1e-6)")
     ax.set_title("pen-glass: --min-weight as a speed-accuracy knob")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "min_weight.png", dpi=110)
-    plt.close(fig)
-    return "min_weight.png"
+    return finish(fig, ax, out, "min_weight.png", which="both")
 
 
 def geometry_plot(d, r, out):
