@@ -415,13 +415,27 @@ const Image* Harness::referenceFor(std::size_t index) {
     return &it->second;
   }
   const fs::path file = m_out / "reference" / (hash + ".pfm");
+  // The sidecar <hash>.json holds the reference's record and is written after the image: it is the
+  // commit marker of the cache, so a run killed between the image and the manifest still knows which
+  // engine rendered it, and an image without its sidecar is rendered again.
+  const fs::path sidecar = m_out / "reference" / (hash + ".json");
   json& entry = m_manifest["references"][hash];
-  if (fs::exists(file)) {
-    m_references[hash] = readImage(file.string());
-    entry["last_used"] = utcNow();
-    st.referenceEngine = entry.value("engine", "");
-    std::cerr << "rtbench: reference " << hash << " for " << p.scene << " from the cache\n";
-    return &m_references[hash];
+  if (fs::exists(file) && fs::exists(sidecar)) {
+    json record;
+    try {
+      std::ifstream in(sidecar);
+      record = json::parse(in);
+    } catch (const json::exception&) {
+      record = json();
+    }
+    if (record.is_object() && record.value("engine", "") != "") {
+      m_references[hash] = readImage(file.string());
+      entry = record;
+      entry["last_used"] = utcNow();
+      st.referenceEngine = entry.value("engine", "");
+      std::cerr << "rtbench: reference " << hash << " for " << p.scene << " from the cache\n";
+      return &m_references[hash];
+    }
   }
   std::string engine = p.referenceEngine;
   json candidates = json::object();
@@ -459,6 +473,7 @@ const Image* Harness::referenceFor(std::size_t index) {
            {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
            {"file", "reference/" + hash + ".pfm"}, {"rendered", utcNow()}, {"last_used", utcNow()}};
   if (!candidates.empty()) entry["pilot_predicted_seconds"] = candidates;
+  writeFileAtomic(sidecar.string(), entry.dump(2) + "\n");
   saveManifest();
   st.referenceEngine = r.engine;
   return &(m_references[hash] = r.image);

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flip.h"
+#include "rtb/image.h"
 #include "rtb/metrics.h"
 #include "rtbench_table.h"
 
@@ -314,6 +315,26 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
   EXPECT_NE(readFile(out / "log2.txt").find("from the cache"), std::string::npos);
   EXPECT_EQ(fs::last_write_time(refFile), stamp);
   EXPECT_EQ(readTable(out).rows().size(), 6u);
+
+  // A run killed after the reference's files but before the manifest (the window the kill test hit
+  // under ASan): the sidecar record restores the entry, so new rows still name the engine.
+  json cut = json::parse(readFile(out / "manifest.json"));
+  const std::string engine = cut["references"][hash]["engine"];
+  cut["references"] = json::object();
+  writeFileAtomic((out / "manifest.json").string(), cut.dump());
+  args[5] = "0,1,2,3";
+  ASSERT_EQ(runRtbench(args, out / "log3.txt"), 0) << readFile(out / "log3.txt");
+  EXPECT_NE(readFile(out / "log3.txt").find("from the cache"), std::string::npos);
+  EXPECT_EQ(json::parse(readFile(out / "manifest.json"))["references"][hash]["engine"], engine);
+  for (const Row& r : readTable(out).rows()) EXPECT_EQ(r.at("ref_engine"), engine) << r.at("key");
+
+  // Killed between the image and its sidecar: the image is not trusted and is rendered again.
+  fs::remove(out / "reference" / (hash + ".json"));
+  args[5] = "0,1,2,3,4";
+  ASSERT_EQ(runRtbench(args, out / "log4.txt"), 0) << readFile(out / "log4.txt");
+  EXPECT_NE(readFile(out / "log4.txt").find("rendering the reference"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "reference" / (hash + ".json")));
+  EXPECT_EQ(readTable(out).rows().size(), 10u);
   fs::remove_all(out);
 }
 
