@@ -326,7 +326,8 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
   ASSERT_EQ(runRtbench(args, out / "log3.txt"), 0) << readFile(out / "log3.txt");
   EXPECT_NE(readFile(out / "log3.txt").find("from the cache"), std::string::npos);
   EXPECT_EQ(json::parse(readFile(out / "manifest.json"))["references"][hash]["engine"], engine);
-  for (const Row& r : readTable(out).rows()) EXPECT_EQ(r.at("ref_engine"), engine) << r.at("key");
+  const ResultTable resumed = readTable(out);
+  for (const Row& r : resumed.rows()) EXPECT_EQ(r.at("ref_engine"), engine) << r.at("key");
 
   // Killed between the image and its sidecar: the image is not trusted and is rendered again.
   fs::remove(out / "reference" / (hash + ".json"));

@@ -4,7 +4,7 @@
 #pragma once
 
 #include <cstdint>
-#include <cstring>
+#include <bit>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -24,16 +24,8 @@ using real = float;
 using vec2r = glm::vec2;
 using vec3r = glm::vec3;
 using realbits = std::int32_t;
-inline realbits realToBits(real x) {
-  realbits b;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
-inline real bitsToReal(realbits b) {
-  real x;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
-}
+inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }
+inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }
 using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::max, glm::min, glm::normalize,
     glm::sqrt;
 #undef RTB_SHADING_CAMERA
@@ -51,16 +43,8 @@ using real = double;
 using vec2r = glm::dvec2;
 using vec3r = glm::dvec3;
 using realbits = std::int64_t;
-inline realbits realToBits(real x) {
-  realbits b;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
-inline real bitsToReal(realbits b) {
-  real x;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
-}
+inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }
+inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }
 using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::max, glm::min, glm::normalize,
     glm::sqrt;
 #undef RTB_SHADING_CAMERA
