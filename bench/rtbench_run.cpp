@@ -417,16 +417,23 @@ const Image* Harness::referenceFor(std::size_t index) {
   const fs::path file = m_out / "reference" / (hash + ".pfm");
   // The sidecar <hash>.json holds the reference's record and is written after the image: it is the
   // commit marker of the cache, so a run killed between the image and the manifest still knows which
-  // engine rendered it, and an image without its sidecar is rendered again.
+  // engine rendered it, and an image with no record is rendered again. Folders written before the
+  // sidecar existed have the record in the manifest only (saved after the image): it is trusted too,
+  // and copied into a sidecar.
   const fs::path sidecar = m_out / "reference" / (hash + ".json");
   json& entry = m_manifest["references"][hash];
-  if (fs::exists(file) && fs::exists(sidecar)) {
+  if (fs::exists(file)) {
     json record;
     try {
       std::ifstream in(sidecar);
-      record = json::parse(in);
+      if (in) record = json::parse(in);
     } catch (const json::exception&) {
       record = json();
+    }
+    if (!(record.is_object() && record.value("engine", "") != "") && entry.is_object() &&
+        entry.value("engine", "") != "") {
+      record = entry;
+      writeFileAtomic(sidecar.string(), record.dump(2) + "\n");
     }
     if (record.is_object() && record.value("engine", "") != "") {
       m_references[hash] = readImage(file.string());

@@ -329,13 +329,24 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
   const ResultTable resumed = readTable(out);
   for (const Row& r : resumed.rows()) EXPECT_EQ(r.at("ref_engine"), engine) << r.at("key");
 
-  // Killed between the image and its sidecar: the image is not trusted and is rendered again.
-  fs::remove(out / "reference" / (hash + ".json"));
+  // A folder from before the sidecar (the record in the manifest only): trusted, sidecar written.
+  const fs::path sidecar = out / "reference" / (hash + ".json");
+  fs::remove(sidecar);
   args[5] = "0,1,2,3,4";
   ASSERT_EQ(runRtbench(args, out / "log4.txt"), 0) << readFile(out / "log4.txt");
-  EXPECT_NE(readFile(out / "log4.txt").find("rendering the reference"), std::string::npos);
-  EXPECT_TRUE(fs::exists(out / "reference" / (hash + ".json")));
-  EXPECT_EQ(readTable(out).rows().size(), 10u);
+  EXPECT_NE(readFile(out / "log4.txt").find("from the cache"), std::string::npos);
+  EXPECT_EQ(json::parse(readFile(sidecar))["engine"], engine);
+
+  // Killed between the image and its sidecar, so no record anywhere: rendered again.
+  fs::remove(sidecar);
+  cut = json::parse(readFile(out / "manifest.json"));
+  cut["references"] = json::object();
+  writeFileAtomic((out / "manifest.json").string(), cut.dump());
+  args[5] = "0,1,2,3,4,5";
+  ASSERT_EQ(runRtbench(args, out / "log5.txt"), 0) << readFile(out / "log5.txt");
+  EXPECT_NE(readFile(out / "log5.txt").find("rendering the reference"), std::string::npos);
+  EXPECT_TRUE(fs::exists(sidecar));
+  EXPECT_EQ(readTable(out).rows().size(), 12u);
   fs::remove_all(out);
 }
 
