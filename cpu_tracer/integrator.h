@@ -23,8 +23,9 @@ namespace rtb {
 // constants, so the optimizer drops them). A scene's variant is the smallest compiled one that
 // covers every feature it uses (featureVariant), so the image and the ray counts never change;
 // EngineOptions::specialize = false takes the full variant. Measured in
-// results/cpu-2core/stability: it buys little on CPUs (Embree mirror-box 1.14x, naive still-life
-// 0.84x from code layout), unlike the Vulkan constants on lavapipe (still-life 1.23x).
+// results/cpu-2core/stability (instructions by callgrind, timings too noisy on 2 shared cores): it
+// buys little on CPUs (render instructions full/specialized: Embree still-life 1.17x, every other
+// CPU case within 1.2%), unlike the Vulkan constants on lavapipe (1.15-1.25x in time).
 namespace features {
 inline constexpr unsigned kMirror = 1, kDielectric = 2, kLights = 4, kStripes = 8;
 inline constexpr unsigned kAll = kMirror | kDielectric | kLights | kStripes;
@@ -120,8 +121,12 @@ class WhittedIntegrator {
     return S::offsetBias(p, n, side, Real(m_settings.bias));
   }
 
-  vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, Kind kind, Real weight,
-              RayCounts& rays) const {
+  // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
+  // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
+  // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
+  // ray on still-life (callgrind), the "specialized is slower" of results/cpu-2core/stability.
+  [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, Kind kind, Real weight,
+                                RayCounts& rays) const {
     if (depth > m_settings.maxDepth) return m_background;
     count(kind, rays);
     Hit<Real> hit;

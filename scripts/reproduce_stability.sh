@@ -5,6 +5,7 @@
 #   ENGINES  comma-separated (default naive,embree,vulkan:query,vulkan:pipeline; engines this build
 #            or machine lacks are skipped with the reason)
 #   RTBENCH_STABILITY=path  the binary (default build/bench/rtbench-stability, or bin/ of a bundle)
+#   RTB_CALLGRIND=0         skip scripts/callgrind_specialize.sh (about 4 minutes under valgrind)
 set -euo pipefail
 machine=${1:?usage: scripts/reproduce_stability.sh MACHINE [ENGINES]}
 engines=${2:-naive,embree,vulkan:query,vulkan:pipeline}
@@ -17,6 +18,13 @@ done
 out=$root/results/$machine/stability
 mkdir -p "$out"
 "$exe" --out "$out" --engines "$engines" 2>&1 | tee "$out/log.txt"
+# Instruction counts of the CPU engines with and without specialization (needs valgrind and the
+# build/ CPU engines; RTB_CALLGRIND=0 skips it).
+if [ "${RTB_CALLGRIND:-1}" != 0 ] && command -v valgrind >/dev/null && [ -x "$root/build/cpu_tracer/embree/rt-embree" ]; then
+  "$root/scripts/callgrind_specialize.sh" "$out/specialize_callgrind.csv"
+else
+  echo "reproduce_stability: callgrind specialization counts skipped (no valgrind, no build/ CPU engines, or RTB_CALLGRIND=0)"
+fi
 py=${PYTHON:-}
 for c in python3 /usr/bin/python3; do
   if [ -z "$py" ] && command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py=$c; fi
