@@ -72,11 +72,14 @@ int lockOutputFolder(const fs::path& out) {
   return fd;
 }
 
+// The output folder and its subfolders (created by run(), swept by removeStaleTempFiles).
+constexpr const char* kOutputFolders[] = {"", "images", "heatmaps", "reference", "gbench"};
+
 // Temp files of writes cut off by a kill (".NAME.tmpN" beside their target, Google Benchmark's
 // ".partial" JSON): never results, removed before the sweep goes on. Safe under the folder lock.
 int removeStaleTempFiles(const fs::path& out) {
   int removed = 0;
-  for (const char* d : {"", "images", "heatmaps", "reference", "gbench"}) {
+  for (const char* d : kOutputFolders) {
     std::error_code ec;
     for (const fs::directory_entry& e : fs::directory_iterator(out / d, ec)) {
       const std::string name = e.path().filename().string();
@@ -423,6 +426,7 @@ const Image* Harness::referenceFor(std::size_t index) {
   const fs::path sidecar = m_out / "reference" / (hash + ".json");
   json& entry = m_manifest["references"][hash];
   if (fs::exists(file)) {
+    auto namesEngine = [](const json& r) { return r.is_object() && r.value("engine", "") != ""; };
     json record;
     try {
       std::ifstream in(sidecar);
@@ -430,12 +434,11 @@ const Image* Harness::referenceFor(std::size_t index) {
     } catch (const json::exception&) {
       record = json();
     }
-    if (!(record.is_object() && record.value("engine", "") != "") && entry.is_object() &&
-        entry.value("engine", "") != "") {
+    if (!namesEngine(record) && namesEngine(entry)) {
       record = entry;
       writeFileAtomic(sidecar.string(), record.dump(2) + "\n");
     }
-    if (record.is_object() && record.value("engine", "") != "") {
+    if (namesEngine(record)) {
       m_references[hash] = readImage(file.string());
       entry = record;
       entry["last_used"] = utcNow();
@@ -752,7 +755,7 @@ int Harness::run() {
     return 0;
   }
   for (const std::string& n : m_notes) std::cerr << "rtbench: " << n << "\n";
-  for (const char* d : {"", "images", "heatmaps", "reference", "gbench"}) fs::create_directories(m_out / d);
+  for (const char* d : kOutputFolders) fs::create_directories(m_out / d);
   m_lockFd = lockOutputFolder(m_out);
   if (const int stale = removeStaleTempFiles(m_out))
     std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";

@@ -2,11 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <sstream>
-
-#include <fstream>
-
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "rtb/error.h"
 

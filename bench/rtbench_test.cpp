@@ -9,9 +9,9 @@
 
 #include <chrono>
 #include <filesystem>
-#include <random>
 #include <fstream>
 #include <iostream>
+#include <random>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -318,10 +318,13 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
 
   // A run killed after the reference's files but before the manifest (the window the kill test hit
   // under ASan): the sidecar record restores the entry, so new rows still name the engine.
-  json cut = json::parse(readFile(out / "manifest.json"));
-  const std::string engine = cut["references"][hash]["engine"];
-  cut["references"] = json::object();
-  writeFileAtomic((out / "manifest.json").string(), cut.dump());
+  const std::string engine = json::parse(readFile(out / "manifest.json"))["references"][hash]["engine"];
+  auto forgetReferencesInManifest = [&] {
+    json cut = json::parse(readFile(out / "manifest.json"));
+    cut["references"] = json::object();
+    writeFileAtomic((out / "manifest.json").string(), cut.dump());
+  };
+  forgetReferencesInManifest();
   args[5] = "0,1,2,3";
   ASSERT_EQ(runRtbench(args, out / "log3.txt"), 0) << readFile(out / "log3.txt");
   EXPECT_NE(readFile(out / "log3.txt").find("from the cache"), std::string::npos);
@@ -339,9 +342,7 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
 
   // Killed between the image and its sidecar, so no record anywhere: rendered again.
   fs::remove(sidecar);
-  cut = json::parse(readFile(out / "manifest.json"));
-  cut["references"] = json::object();
-  writeFileAtomic((out / "manifest.json").string(), cut.dump());
+  forgetReferencesInManifest();
   args[5] = "0,1,2,3,4,5";
   ASSERT_EQ(runRtbench(args, out / "log5.txt"), 0) << readFile(out / "log5.txt");
   EXPECT_NE(readFile(out / "log5.txt").find("rendering the reference"), std::string::npos);

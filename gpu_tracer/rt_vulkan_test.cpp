@@ -44,6 +44,16 @@ fs::path outFile(const std::string& name) {
   return p;
 }
 
+// The contract of every row: exit code 1, one line on stderr containing `needle`, no output file.
+::testing::AssertionResult failsInOneLine(const ProcessResult& r, const std::string& needle, const fs::path& out) {
+  if (r.code != 1) return ::testing::AssertionFailure() << "exit code " << r.code << ", expected 1:\n" << r.output;
+  if (lines(r.output) != 1) return ::testing::AssertionFailure() << lines(r.output) << " lines, expected 1:\n" << r.output;
+  if (r.output.find(needle) == std::string::npos)
+    return ::testing::AssertionFailure() << "no '" << needle << "' in:\n" << r.output;
+  if (fs::exists(out)) return ::testing::AssertionFailure() << out << " was written";
+  return ::testing::AssertionSuccess();
+}
+
 bool deviceAvailable(std::string& why) {
   const ProcessResult r = rtVulkan("", "--list-devices");
   why = r.output;
@@ -54,20 +64,14 @@ bool deviceAvailable(std::string& why) {
 TEST(RtVulkan, NoLoaderIsOneLine) {
   const fs::path out = outFile("noloader.pfm");
   const ProcessResult r = rtVulkan("RTB_VULKAN_LOADER=/nonexistent/libvulkan.so.1", "--width 8 --height 6 -q --out " + out.string());
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_EQ(lines(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("no Vulkan loader"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(failsInOneLine(r, "no Vulkan loader", out));
 }
 
 TEST(RtVulkan, NoDriverIsOneLine) {
   const fs::path out = outFile("nodriver.pfm");
   const ProcessResult r = rtVulkan("VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json RTB_VALIDATION=0",
                          "--width 8 --height 6 -q --out " + out.string());
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_EQ(lines(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("no Vulkan driver"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(failsInOneLine(r, "no Vulkan driver", out));
 }
 
 TEST(RtVulkan, MissingDeviceIndexIsOneLine) {
@@ -75,10 +79,7 @@ TEST(RtVulkan, MissingDeviceIndexIsOneLine) {
   if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
   const fs::path out = outFile("nodevice.pfm");
   const ProcessResult r = rtVulkan("RTB_VALIDATION=0", "--device 99 --width 8 --height 6 -q --out " + out.string());
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_EQ(lines(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("--device 99: there are only"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(failsInOneLine(r, "--device 99: there are only", out));
 }
 
 TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
@@ -91,10 +92,7 @@ TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
     const fs::path out = outFile("lost" + std::to_string(submit) + ".pfm");
     const ProcessResult r = rtVulkan("RTB_VK_FAULT=device-lost:" + std::to_string(submit),
                            "--width 160 --height 117 --spp 16 --depth 3 -q --out " + out.string());
-    EXPECT_EQ(r.code, 1) << r.output;
-    EXPECT_EQ(lines(r.output), 1) << r.output;
-    EXPECT_NE(r.output.find("device lost in vkWaitForFences (VK_ERROR_DEVICE_LOST)"), std::string::npos) << r.output;
-    EXPECT_FALSE(fs::exists(out));
+    EXPECT_TRUE(failsInOneLine(r, "device lost in vkWaitForFences (VK_ERROR_DEVICE_LOST)", out));
   }
   // And without the fault the same command renders.
   const fs::path out = outFile("ok.pfm");

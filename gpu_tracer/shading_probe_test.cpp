@@ -68,22 +68,9 @@ std::optional<std::vector<ProbeOut>> runProbe(const std::vector<ProbeIn>& in, st
   RTB_VK(vkCreateDescriptorSetLayout(dev, &lci, nullptr, &rawSetLayout));
   DescriptorSetLayout setLayout(dev, rawSetLayout);
 
-  VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(std::uint32_t)};
-  VkPipelineLayoutCreateInfo plci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-  plci.setLayoutCount = 1;
-  plci.pSetLayouts = &rawSetLayout;
-  plci.pushConstantRangeCount = 1;
-  plci.pPushConstantRanges = &push;
-  VkPipelineLayout rawLayout;
-  RTB_VK(vkCreatePipelineLayout(dev, &plci, nullptr, &rawLayout));
-  PipelineLayout layout(dev, rawLayout);
-
-  VkShaderModuleCreateInfo smci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-  smci.codeSize = sizeof shading_probe_comp;
-  smci.pCode = shading_probe_comp;
-  VkShaderModule rawModule;
-  RTB_VK(vkCreateShaderModule(dev, &smci, nullptr, &rawModule));
-  ShaderModule module(dev, rawModule);
+  const PipelineLayout layout =
+      pipelineLayout(dev, rawSetLayout, VkPushConstantRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(std::uint32_t)});
+  const ShaderModule module = shaderModule(dev, shading_probe_comp);
   VkComputePipelineCreateInfo cci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
   cci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   cci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;

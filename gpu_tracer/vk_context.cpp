@@ -438,6 +438,26 @@ double Context::ticksToSeconds(std::uint64_t begin, std::uint64_t end) const {
   return double((end - begin) & mask) * double(timestampPeriod) * 1e-9;
 }
 
+ShaderModule shaderModule(VkDevice dev, const std::uint32_t* code, std::size_t words) {
+  VkShaderModuleCreateInfo ci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  ci.codeSize = words * sizeof(std::uint32_t);
+  ci.pCode = code;
+  VkShaderModule m;
+  RTB_VK(vkCreateShaderModule(dev, &ci, nullptr, &m));
+  return ShaderModule(dev, m);
+}
+
+PipelineLayout pipelineLayout(VkDevice dev, VkDescriptorSetLayout set, const VkPushConstantRange& push) {
+  VkPipelineLayoutCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  ci.setLayoutCount = 1;
+  ci.pSetLayouts = &set;
+  ci.pushConstantRangeCount = 1;
+  ci.pPushConstantRanges = &push;
+  VkPipelineLayout layout;
+  RTB_VK(vkCreatePipelineLayout(dev, &ci, nullptr, &layout));
+  return PipelineLayout(dev, layout);
+}
+
 void destroyPipeline(VkDevice d, VkPipeline p) { vkDestroyPipeline(d, p, nullptr); }
 void destroyPipelineLayout(VkDevice d, VkPipelineLayout p) { vkDestroyPipelineLayout(d, p, nullptr); }
 void destroyDescriptorSetLayout(VkDevice d, VkDescriptorSetLayout p) { vkDestroyDescriptorSetLayout(d, p, nullptr); }

@@ -2,6 +2,7 @@
 // buffers with their own memory, one queue, one-shot submissions with a fence, timestamp queries.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -137,5 +138,15 @@ using DescriptorPool = Handle<VkDescriptorPool, destroyDescriptorPool>;
 using ShaderModule = Handle<VkShaderModule, destroyShaderModule>;
 using QueryPool = Handle<VkQueryPool, destroyQueryPool>;
 using AccelerationStructure = Handle<VkAccelerationStructureKHR, destroyAccelerationStructure>;
+
+// A shader module from SPIR-V compiled into the binary (the arrays of gpu_tracer/spirv/*.h).
+ShaderModule shaderModule(VkDevice dev, const std::uint32_t* code, std::size_t words);
+template <std::size_t N>
+ShaderModule shaderModule(VkDevice dev, const std::uint32_t (&code)[N]) {
+  return shaderModule(dev, code, N);
+}
+
+// A pipeline layout of one descriptor set layout and one push-constant range.
+PipelineLayout pipelineLayout(VkDevice dev, VkDescriptorSetLayout set, const VkPushConstantRange& push);
 
 }  // namespace rtb::vk

@@ -39,16 +39,6 @@ static_assert(std::uint32_t(OffsetMode::Robust) == gpu::kOffsetRobust);
 constexpr double kSubmitTargetSeconds = 0.2;
 constexpr std::uint64_t kFirstSubmitSamples = 16384;  // pixel-samples
 
-template <std::size_t N>
-ShaderModule shaderModule(VkDevice dev, const std::uint32_t (&code)[N]) {
-  VkShaderModuleCreateInfo ci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-  ci.codeSize = N * sizeof(std::uint32_t);
-  ci.pCode = code;
-  VkShaderModule m;
-  RTB_VK(vkCreateShaderModule(dev, &ci, nullptr, &m));
-  return ShaderModule(dev, m);
-}
-
 VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
 
 class VulkanEngine final : public Engine {
@@ -214,15 +204,7 @@ class VulkanEngine final : public Engine {
     VkDescriptorSetLayout setLayout;
     RTB_VK(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout));
     m_setLayout = DescriptorSetLayout(dev, setLayout);
-    VkPushConstantRange pc{m_stages, 0, sizeof(gpu::BatchPush)};
-    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    pli.setLayoutCount = 1;
-    pli.pSetLayouts = &setLayout;
-    pli.pushConstantRangeCount = 1;
-    pli.pPushConstantRanges = &pc;
-    VkPipelineLayout layout;
-    RTB_VK(vkCreatePipelineLayout(dev, &pli, nullptr, &layout));
-    m_layout = PipelineLayout(dev, layout);
+    m_layout = pipelineLayout(dev, setLayout, VkPushConstantRange{m_stages, 0, sizeof(gpu::BatchPush)});
     const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 1},
                                           {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
                                           {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, gpu::kBindingCount - 2}};

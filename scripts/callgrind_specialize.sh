@@ -2,8 +2,8 @@
 # Instructions executed by the CPU engines' render with and without template specialization,
 # counted by callgrind: deterministic, so unlike timings on a shared machine a 1% difference is real.
 # The render's count is the whole run's minus a 1x1 run's of the same command (start-up, scene
-# generation, BVH build), so start-up (about 0.9 G instructions, most of it the dynamic linker
-# binding OpenImageIO's dependencies) drops out.
+# generation, BVH build), so start-up (about 1.0 G instructions, most of it the dynamic linker
+# binding the 263 shared libraries OpenImageIO pulls in) drops out.
 # usage: scripts/callgrind_specialize.sh OUT.csv   (needs valgrind; takes about 4 minutes)
 set -euo pipefail
 out=${1:?usage: scripts/callgrind_specialize.sh OUT.csv}

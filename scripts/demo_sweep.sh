@@ -10,10 +10,8 @@ out=out/demo/sweep
 "$build/bench/rtbench" --engines all --scenes pen-glass --sizes 96x70 --depths 0,3,10 --spp 1,4 \
   --repetitions 2 --min-time 0 --max-seconds-per-point 20 --reference-spp 16 --reference-depth 16 \
   --out "$out" --machine demo >"$out.log" 2>&1 || { tail -5 "$out.log"; exit 1; }
-py=""
-for c in python3 /usr/bin/python3; do
-  command -v "$c" >/dev/null && "$c" -c "import matplotlib, numpy" 2>/dev/null && { py=$c; break; }
-done
+. scripts/plot_python.sh
+py=$(plot_python)
 [ -n "$py" ] || { echo "demo: no python3 with matplotlib; the sweep is in $out/rtbench.csv"; exit 0; }
 "$py" scripts/plot.py "$out" --readme --default-depth 10 --default-spp 1 >/dev/null
 echo

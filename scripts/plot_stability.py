@@ -133,32 +133,34 @@ def geometry_plot(d, r, out):
                            marks=((0.001, 2e-3, "bias 0.001"), (ulp256, 2e-2, "256 ULP at r=2")))
 
 
-def specialize_rows(spec):
-    """(engine, scene, seconds specialized, seconds full, ratio, same image) per engine and scene."""
+def specialize_pairs(r):
+    """(engine, scene, specialized row, full row) for every engine and scene measured both ways."""
     by = {}
-    for x in spec:
+    for x in r:
         by.setdefault((x["engine"], x["scene"]), {})[x["specialize"]] = x
+    return [(eng, scene, v["1"], v["0"]) for (eng, scene), v in by.items() if "1" in v and "0" in v]
+
+
+def ratio(full, specialized):
+    return f"{full / specialized:.3f}" if specialized > 0 else "n/a"
+
+
+def specialize_rows(spec):
+    """(engine, scene, size, seconds specialized, seconds full, ratio, same image) per engine and scene."""
     out = []
-    for (eng, scene), v in by.items():
-        if "1" in v and "0" in v:
-            on, off = float(v["1"]["render_seconds"]), float(v["0"]["render_seconds"])
-            same = v["0"].get("same_image", "")
-            out.append([eng, scene, f"{v['1'].get('width', '?')}x{v['1'].get('height', '?')}", f"{on:.4g}", f"{off:.4g}",
-                        f"{off / on:.3f}" if on > 0 else "n/a", {"1": "yes", "0": "NO"}.get(same, "?")])
+    for eng, scene, on, off in specialize_pairs(spec):
+        t_on, t_off = float(on["render_seconds"]), float(off["render_seconds"])
+        out.append([eng, scene, f"{on.get('width', '?')}x{on.get('height', '?')}", f"{t_on:.4g}", f"{t_off:.4g}",
+                    ratio(t_off, t_on), {"1": "yes", "0": "NO"}.get(off.get("same_image", ""), "?")])
     return out
 
 
 def callgrind_rows(cg):
     """(engine, scene, size, render instructions specialized, full, full / specialized) per engine and scene."""
-    by = {}
-    for x in cg:
-        by.setdefault((x["engine"], x["scene"]), {})[x["specialize"]] = x
     out = []
-    for (eng, scene), v in by.items():
-        if "1" in v and "0" in v:
-            on, off = int(v["1"]["instructions_render"]), int(v["0"]["instructions_render"])
-            out.append([eng, scene, f"{v['1']['width']}x{v['1']['height']}", f"{on:,}", f"{off:,}",
-                        f"{off / on:.3f}" if on > 0 else "n/a"])
+    for eng, scene, on, off in specialize_pairs(cg):
+        n_on, n_off = int(on["instructions_render"]), int(off["instructions_render"])
+        out.append([eng, scene, f"{on['width']}x{on['height']}", f"{n_on:,}", f"{n_off:,}", ratio(n_off, n_on)])
     return out
 
 

@@ -51,12 +51,8 @@ echo "reproduce: $rtbench --sweep $sweep --out $out --machine $machine $*" >&2
 status=0
 "$rtbench" --sweep "$sweep" --out "$out" --machine "$machine" "$@" || status=$?
 
-py=${PYTHON:-}
-if [ -z "$py" ]; then
-  for c in python3 /usr/bin/python3; do
-    if command -v "$c" >/dev/null && "$c" -c "import matplotlib, numpy" 2>/dev/null; then py=$c; break; fi
-  done
-fi
+. "$here/plot_python.sh"
+py=$(plot_python)
 if [ -n "$py" ]; then
   "$py" "$here/plot.py" "$out" --readme
 else

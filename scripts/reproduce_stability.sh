@@ -6,6 +6,7 @@
 #            or machine lacks are skipped with the reason)
 #   RTBENCH_STABILITY=path  the binary (default build/bench/rtbench-stability, or bin/ of a bundle)
 #   RTB_CALLGRIND=0         skip scripts/callgrind_specialize.sh (about 4 minutes under valgrind)
+#   PYTHON=python3          the interpreter for the plots (default: the first with matplotlib and numpy)
 set -euo pipefail
 machine=${1:?usage: scripts/reproduce_stability.sh MACHINE [ENGINES]}
 engines=${2:-naive,embree,vulkan:query,vulkan:pipeline}
@@ -25,8 +26,6 @@ if [ "${RTB_CALLGRIND:-1}" != 0 ] && command -v valgrind >/dev/null && [ -x "$ro
 else
   echo "reproduce_stability: callgrind specialization counts skipped (no valgrind, no build/ CPU engines, or RTB_CALLGRIND=0)"
 fi
-py=${PYTHON:-}
-for c in python3 /usr/bin/python3; do
-  if [ -z "$py" ] && command -v "$c" >/dev/null && "$c" -c "import matplotlib" 2>/dev/null; then py=$c; fi
-done
+. "$root/scripts/plot_python.sh"
+py=$(plot_python)
 if [ -n "$py" ]; then "$py" "$root/scripts/plot_stability.py" "$out"; else echo "reproduce_stability: no python3 with matplotlib; CSVs in $out"; fi

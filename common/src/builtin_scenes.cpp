@@ -376,27 +376,28 @@ Scene makeBuiltinScene(const std::string& spec) {
     while (std::getline(params, kv, ',')) {
       const std::size_t eq = kv.find('=');
       const std::string key = kv.substr(0, eq), value = eq == std::string::npos ? "" : kv.substr(eq + 1);
-      char* end = nullptr;
+      // A number in [lo, hi] (NaN and infinities fail the range); the error gives the range as written.
+      auto number = [&](float lo, float hi, const char* range) {
+        char* end = nullptr;
+        const float v = std::strtof(value.c_str(), &end);
+        if (value.empty() || *end != '\0' || !(v >= lo && v <= hi))
+          throw Error("scene '" + spec + "': " + key + " must be a number in " + range + ", got '" + value + "'");
+        return v;
+      };
       if (key == "tess") {
+        char* end = nullptr;
         long t = std::strtol(value.c_str(), &end, 10);
         if (value.empty() || *end != '\0' || t < 1 || t > 64)
           throw Error("scene '" + spec + "': tess must be an integer in [1, 64], got '" + value + "'");
         prm.tess = int(t);
-      } else if (key == "scale" || key == "shift") {
-        const float v = std::strtof(value.c_str(), &end);
-        if (value.empty() || *end != '\0' || !std::isfinite(v) || (key == "scale" && !(v >= 1e-8f && v <= 1e8f)) ||
-            std::abs(v) > 1e12f)
-          throw Error("scene '" + spec + "': " + key + " must be a number" +
-                      (key == "scale" ? " in [1e-8, 1e8]" : " in [-1e12, 1e12]") + ", got '" + value + "'");
-        (key == "scale" ? scale : shift) = v;
+      } else if (key == "scale") {
+        scale = number(1e-8f, 1e8f, "[1e-8, 1e8]");
+      } else if (key == "shift") {
+        shift = number(-1e12f, 1e12f, "[-1e12, 1e12]");
       } else if (key == "wall" || key == "lift") {
-        const float v = std::strtof(value.c_str(), &end);
-        const bool wall = key == "wall";
         // The wall must leave an inner radius (outer radius 2); the lift keeps the glass under the camera.
-        if (value.empty() || *end != '\0' || !std::isfinite(v) || (wall ? !(v >= 1e-7f && v <= 1.5f) : !(v >= 0 && v <= 1)))
-          throw Error("scene '" + spec + "': " + key + " must be a number" + (wall ? " in [1e-7, 1.5]" : " in [0, 1]") +
-                      ", got '" + value + "'");
-        (wall ? prm.wall : prm.lift) = v;
+        if (key == "wall") prm.wall = number(1e-7f, 1.5f, "[1e-7, 1.5]");
+        else prm.lift = number(0.0f, 1.0f, "[0, 1]");
         penGlassOnly = true;
       } else {
         throw Error("scene '" + spec + "': unknown parameter '" + key +

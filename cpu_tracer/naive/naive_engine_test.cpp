@@ -92,8 +92,6 @@ TEST(NaiveEngine, FloatAndDoubleAgreeClosely) {
   EXPECT_NEAR(double(f.rays.total()), double(d.rays.total()), 0.01 * double(d.rays.total()));
 }
 
-// The multi-threaded, disk-cached reference other engines' tests compare against is the naive
-// engine's output bit for bit, fresh and from the cache.
 // CPU template specialization: each built-in scene gets the smallest integrator variant covering
 // its features, and that variant renders exactly what the full one renders.
 TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
@@ -123,6 +121,8 @@ TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
   }
 }
 
+// The multi-threaded, disk-cached reference other engines' tests compare against is the naive
+// engine's output bit for bit, fresh and from the cache.
 TEST(NaiveReference, EqualsTheNaiveEngineExactly) {
   RenderSettings st = small(10, 2);
   st.width = 40, st.height = 30;
