@@ -95,8 +95,10 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
     } else if (k == "min_weight") {
       if (!e.is_number() || e.get<double>() < 0 || e.get<double>() > 1) throw Error(at + ": expected a number in [0, 1]");
       ref.minWeight = e.get<float>();
+    } else if (k == "seed") {
+      ref.seed = uints(e, at).at(0);
     } else {
-      throw Error(at + ": unknown key (expected enabled, engine, spp, depth, offset, min_weight)");
+      throw Error(at + ": unknown key (expected enabled, engine, spp, depth, offset, min_weight, seed)");
     }
   }
 }
@@ -270,7 +272,7 @@ RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::u
                    ? sweep.reference.maxDepth
                    : std::max<std::uint32_t>(32, *std::max_element(sweep.depths.begin(), sweep.depths.end()));
   s.offset = sweep.reference.offset;
-  s.bias = sweep.bias, s.seed = sweep.seed;
+  s.bias = sweep.bias, s.seed = sweep.reference.seed.value_or(sweep.seed);
   return s;
 }
 

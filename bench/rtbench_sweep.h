@@ -47,6 +47,9 @@ struct ReferenceSpec {
   // pruning, a glass's Whitted ray tree grows ~1.5x per depth level; at 1e-5 pen-glass changes by
   // < 2e-4 per pixel at depth 16 while tracing ~25x fewer rays.
   float minWeight = 1e-5f;
+  // The reference's own sampling seed, so that its samples are independent of those of the images
+  // it grades (DESIGN §6); unset: the sweep's seed.
+  std::optional<std::uint32_t> seed;
 };
 
 // A cross product of settings. An empty engine list, or "all", means every engine in the build.

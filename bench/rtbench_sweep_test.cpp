@@ -77,6 +77,13 @@ TEST(Sweep, ReferenceSettingsGoBeyondTheSweep) {
   EXPECT_EQ(referenceSettings(s, 64, 48).maxDepth, 32u);
   s.reference.spp = 100;
   EXPECT_EQ(referenceSettings(s, 64, 48).spp, 100u);
+  // Its own seed, when given, so its samples are not those of the images it grades.
+  EXPECT_EQ(referenceSettings(s, 64, 48).seed, s.seed);
+  s.reference.seed = 7;
+  EXPECT_EQ(referenceSettings(s, 64, 48).seed, 7u);
+  const SweepFile f = parseSweepJson(R"({"sweeps": [{"reference": {"spp": 64, "seed": 12345}}]})", "t.json");
+  EXPECT_EQ(referenceSettings(f.sweeps.at(0), 64, 48).seed, 12345u);
+  EXPECT_THROW(parseSweepJson(R"({"sweeps": [{"reference": {"seed": -1}}]})", "t.json"), Error);
 }
 
 TEST(Sweep, ReferenceHashDependsOnSceneAndEverySetting) {

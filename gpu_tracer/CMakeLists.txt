@@ -59,7 +59,7 @@ if(TARGET rtb_shading_probe_test)
 endif()
 
 # rt-vulkan without a loader, a driver or a device, and with the device lost mid-render.
-rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS)
+rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS nlohmann_json::nlohmann_json)
 if(TARGET rtb_rt_vulkan_test)
   target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
   add_dependencies(rtb_rt_vulkan_test rt-vulkan)

@@ -4,9 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -100,6 +104,35 @@ TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(fs::exists(out));
   fs::remove(out);
+}
+
+// The cold-start breakdown of --stats (scripts/cold_start.py stacks it): every phase of the process
+// is there, none negative, together no longer than the process's wall time as the parent saw it,
+// and the engine's own phases lie inside the CLI phase that runs them.
+TEST(RtVulkan, StatsBreakDownTheColdStart) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const fs::path stats = outFile("phases.json");
+  const auto t0 = std::chrono::steady_clock::now();
+  const ProcessResult r = rtVulkan("", "--width 32 --height 24 --spp 2 --depth 3 -q --stats " + stats.string());
+  const double outer = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(stats));
+  const auto& p = j.at("phases_seconds");
+  double sum = 0;
+  for (const char* name : {"startup", "parse", "scene", "engine_create", "flatten", "build", "render", "image_write"}) {
+    ASSERT_TRUE(p.contains(name)) << name << " missing in " << p.dump();
+    EXPECT_GE(p[name].get<double>(), 0.0) << name;
+    sum += p[name].get<double>();
+  }
+  EXPECT_LE(sum, outer + 0.02) << p.dump();  // startup has the 10 ms resolution of /proc/self/stat
+  EXPECT_LE(j.at("phase_device_seconds").get<double>(), p["engine_create"].get<double>());
+  EXPECT_LE(j.at("phase_upload_seconds").get<double>(), p["build"].get<double>());
+  EXPECT_GT(j.at("phase_pipeline_seconds").get<double>(), 0.0);  // the first render compiles its pipeline
+  EXPECT_LE(j.at("phase_pipeline_seconds").get<double>() + j.at("phase_readback_seconds").get<double>(),
+            p["render"].get<double>());
+  EXPECT_LE(j.at("render_seconds").get<double>(), p["render"].get<double>());
+  fs::remove(stats);
 }
 
 }  // namespace

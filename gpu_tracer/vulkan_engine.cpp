@@ -43,7 +43,9 @@ VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * 
 
 class VulkanEngine final : public Engine {
  public:
-  explicit VulkanEngine(const EngineOptions& options) : m_options(options), m_ctx(options.device) {
+  explicit VulkanEngine(const EngineOptions& options)
+      : m_options(options), m_created(Clock::now()), m_ctx(options.device) {
+    m_deviceSeconds = secondsSince(m_created);
     const auto& info = m_ctx.info;
     if (options.mode == "query") {
       if (!info.rayQuery)
@@ -116,7 +118,9 @@ class VulkanEngine final : public Engine {
     const FlatScene& scene = *m_scene;
     const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
 
+    const auto tPipeline = Clock::now();
     const VkPipeline pipeline = pipelineFor(settings);
+    const double pipelineSeconds = secondsSince(tPipeline);
     prepareFrame(settings, pixels);
 
     RenderResult r;
@@ -153,6 +157,7 @@ class VulkanEngine final : public Engine {
     }
 
     // Read back the sums and the counters; the mean is formed here as the CPU engines form it.
+    const auto tReadback = Clock::now();
     const VkDeviceSize accumBytes = pixels * 3 * sizeof(float);
     Buffer readback = m_ctx.createBuffer(accumBytes + 8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                          MemoryKind::HostVisible, "image readback");
@@ -174,7 +179,17 @@ class VulkanEngine final : public Engine {
     r.rays.refraction = counter(gpu::kRayRefraction);
     r.rays.shadow = counter(gpu::kRayShadow);
     (void)scene;
+    const double readbackSeconds = secondsSince(tReadback);
     r.wallSeconds = secondsSince(t0);
+    // Where a cold start goes (scripts/cold_start.py): device creation happens once per engine, the
+    // pipeline compiles on the first render of each specialization, the rest on every render.
+    r.extra = {{"phase_device_seconds", m_deviceSeconds},
+               {"phase_upload_seconds", m_buildStats.uploadMs * 1e-3},
+               {"phase_blas_seconds", m_accel->stats().blasSeconds},
+               {"phase_compact_seconds", m_accel->stats().compactSeconds},
+               {"phase_tlas_seconds", m_accel->stats().tlasSeconds},
+               {"phase_pipeline_seconds", pipelineSeconds},
+               {"phase_readback_seconds", readbackSeconds}};
     return r;
   }
 
@@ -435,6 +450,8 @@ class VulkanEngine final : public Engine {
   }
 
   EngineOptions m_options;
+  Clock::time_point m_created;
+  double m_deviceSeconds = 0;
   Context m_ctx;
   bool m_query = true;
   VkShaderStageFlags m_stages = 0;

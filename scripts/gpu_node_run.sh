@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
-# Everything measured on a GPU node in one lease, from the bundle of scripts/gpu_bundle.sh
-# (carried as out/gpu-bundle, with .gl/ holding Debian's libglvnd0 libglx0 libegl1 libgl1 libopengl0
-# libgles2 libvulkan1 packages: apt-get download them here): the Vulkan engine's figures (scripts/gpu_vulkan_figures.sh), then
-# the GPU sweep (bench/sweeps/gpu.json) into results/MACHINE through scripts/reproduce.sh.
-# Packs them into DEST as vulkan.tgz and results.tgz (a lease returns few files).
+# Everything measured on a GPU node in one lease, from the bundle of scripts/gpu_bundle.sh (carried
+# as out/gpu-bundle, with .gl/ holding Debian's libglvnd0 libglx0 libegl1 libgl1 libopengl0 libgles2
+# libvulkan1 packages: apt-get download them here). Rehearse it here first, against lavapipe:
+#   RTB_SWEEP=bench/sweeps/gpu_rehearsal.json scripts/gpu_node_run.sh rehearsal /tmp/dest 60
+#
 # usage: scripts/gpu_node_run.sh MACHINE DEST [SWEEP_SECONDS]
-# RTB_STAGES picks what runs (default "figures sweep"): figures (scripts/gpu_vulkan_figures.sh),
-# probe (the GLSL shading tables, rtb_shading_probe_test), stability (rtbench-stability's GPU rows
-# into results/MACHINE/stability), sweep (the rtbench sweep).
+# RTB_STAGES picks what runs, in this order (default "probe coldstart stability sweep"):
+#   figures    scripts/gpu_vulkan_figures.sh (vulkan_bench and a few renders) -> DEST/vulkan.tgz
+#   probe      the GLSL shading tables on this driver (rtb_shading_probe_test) -> glsl_shading_probe.txt
+#   coldstart  scripts/cold_start.py: one process per render, phase by phase -> cold_start.csv
+#   stability  rtbench-stability's studies (RTB_STUDIES), each bounded by RTB_STUDY_SECONDS (default 120)
+#              -> stability/
+#   sweep      the rtbench sweep (RTB_SWEEP, default bench/sweeps/gpu.json), stopped with SIGINT after
+#              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again
+# Every stage adds to results/MACHINE and repacks DEST/results.tgz at once, so a call cut off at its
+# limit still returns what finished; each line of progress starts with "gpu_node_run [elapsed s]".
 set -uo pipefail
 cd "$(dirname "$0")/.."
 machine=${1:?usage: gpu_node_run.sh MACHINE DEST [SWEEP_SECONDS]}
@@ -15,37 +22,73 @@ dest=${2:?usage: gpu_node_run.sh MACHINE DEST [SWEEP_SECONDS]}
 budget=${3:-360}
 bundle=$PWD/out/gpu-bundle
 [ -x "$bundle/run.sh" ] || { echo "gpu_node_run: no bundle at $bundle (scripts/gpu_bundle.sh)" >&2; exit 1; }
-nproc; free -g | head -2
+mkdir -p "$dest"
+t0=$(date +%s)
+say() { echo "gpu_node_run [$(($(date +%s) - t0)) s] $*"; }
+results=results/$machine
+pack() {
+  tar czf "$dest/results.tgz.partial" "$results" && mv "$dest/results.tgz.partial" "$dest/results.tgz"
+  say "packed $results into $dest/results.tgz ($(du -sh "$dest/results.tgz" | cut -f1)): $*"
+}
+say "host: $(nproc) cores, $(free -g | awk '/Mem:/ {print $2}') GiB"
 # libglvnd for NVIDIA's Vulkan driver, from Debian packages carried in .gl/ (see run.sh).
-if [ -d .gl ]; then
+if [ -d .gl ] && ! ldconfig -p | grep -q 'libGLdispatch.so.0 '; then
   for f in .gl/*.deb; do dpkg -x "$f" /; done
   ldconfig
 fi
-stages=" ${RTB_STAGES:-figures sweep} "
+stages=" ${RTB_STAGES:-probe coldstart stability sweep} "
 scratch=$(mktemp -d)
-mkdir -p "results/$machine"
+mkdir -p "$results"
+"$bundle/run.sh" rt-vulkan --list-devices 2>&1 | tee "$results/devices.txt"
+nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.sm,clocks.max.sm --format=csv 2>/dev/null |
+  tee -a "$results/devices.txt"
+
 if [[ $stages == *" figures "* ]]; then
   scripts/gpu_vulkan_figures.sh "$bundle" "$scratch/vulkan" pipeline
   tar czf "$dest/vulkan.tgz" -C "$scratch" vulkan
+  say "figures done"
 fi
 if [[ $stages == *" probe "* ]]; then
-  "$bundle/run.sh" rtb_shading_probe_test 2>&1 | tee "results/$machine/glsl_shading_probe.txt"
-  echo "gpu_node_run: probe exit ${PIPESTATUS[0]}"
+  timeout 120 "$bundle/run.sh" rtb_shading_probe_test 2>&1 | tee "$results/glsl_shading_probe.txt"
+  say "probe exit ${PIPESTATUS[0]}"
+  pack "probe"
+fi
+if [[ $stages == *" coldstart "* ]]; then
+  # Per engine the settings it can afford: Vulkan up to depth 16 and 64 spp, Embree to 4 spp, naive
+  # (one thread, every triangle per ray) at its own small size.
+  rm -f "$results/cold_start.csv"
+  size=${RTB_COLD_SIZE:-1024x747}
+  for e in ${RTB_COLD_ENGINES:-vulkan embree naive}; do
+    case $e in
+      vulkan) configs=${RTB_COLD_VULKAN:-0:1,5:1,10:1,16:1,10:64} ;;
+      embree) configs=${RTB_COLD_EMBREE:-0:1,5:1,10:1,10:4} ;;
+      *) configs=${RTB_COLD_NAIVE:-0:1,5:1} ;;
+    esac
+    timeout 200 python3 scripts/cold_start.py "$machine" "$results/cold_start.csv" --append --runner "$bundle/run.sh" \
+      --engines "$e" --size "$size" --naive-size 160x117 --configs "$configs" --timeout 60
+    say "coldstart $e exit $?"
+  done
+  pack "coldstart"
 fi
 if [[ $stages == *" stability "* ]]; then
   engines=${RTB_STABILITY_ENGINES:-embree,vulkan:pipeline}
-  "$bundle/run.sh" rtbench-stability --out "results/$machine/stability" --engines "$engines" \
-    --only offsets depth convergence min_weight specialize geometry 2>&1 | tee "$scratch/stability.log"
-  echo "gpu_node_run: stability exit ${PIPESTATUS[0]}"
-  cp "$scratch/stability.log" "results/$machine/stability/log.txt" 2>/dev/null || true
+  mkdir -p "$results/stability"
+  for study in ${RTB_STUDIES:-offsets depth convergence min_weight specialize geometry}; do
+    timeout --signal=INT "${RTB_STUDY_SECONDS:-120}" "$bundle/run.sh" rtbench-stability --out "$results/stability" \
+      --engines "$engines" --only "$study" 2>&1 | tee -a "$results/stability/log.txt"
+    say "stability $study exit ${PIPESTATUS[0]}"
+  done
+  pack "stability"
 fi
 if [[ $stages == *" sweep "* ]]; then
   # rtbench through run.sh, so it finds the NVIDIA Vulkan driver.
   printf '#!/bin/sh\nexec "%s/run.sh" rtbench "$@"\n' "$bundle" >"$scratch/rtbench"
   chmod +x "$scratch/rtbench"
-  RTBENCH=$scratch/rtbench RTBENCH_SWEEP=bench/sweeps/gpu.json timeout --signal=INT "$budget" \
-    scripts/reproduce.sh "$machine" --no-images
-  echo "gpu_node_run: sweep exit $?"
+  RTBENCH=$scratch/rtbench RTBENCH_SWEEP=${RTB_SWEEP:-bench/sweeps/gpu.json} RTB_NO_PLOT=1 \
+    timeout --signal=INT "$budget" scripts/reproduce.sh "$machine" --no-images 2>&1 | tee "$scratch/sweep.log"
+  status=${PIPESTATUS[0]}
+  cp "$scratch/sweep.log" "$results/sweep_log_$(date -u +%Y%m%dT%H%M%SZ).txt"
+  say "sweep exit $status (124 or 130: stopped at the budget; run again to continue)"
+  pack "sweep"
 fi
-tar czf "$dest/results.tgz" "results/$machine"
 ls -la "$dest"

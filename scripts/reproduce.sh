@@ -9,6 +9,7 @@
 #   RTBENCH_SWEEP=file the sweep (default bench/sweeps/canonical.json)
 #   RTB_RESULTS_DIR=d  the output folder (default results/MACHINE)
 #   PYTHON=python3     an interpreter with matplotlib and numpy (default: the first that has them)
+#   RTB_NO_PLOT=1      skip the plots and README (a GPU node: plot here afterwards with scripts/plot.py)
 # Works from a GPU bundle folder (bin/rtbench, scripts/, bench/sweeps/) without OpenImageIO: images
 # are then PFM/PPM and plot.py reads those.
 set -euo pipefail
@@ -53,7 +54,9 @@ status=0
 
 . "$here/plot_python.sh"
 py=$(plot_python)
-if [ -n "$py" ]; then
+if [ "${RTB_NO_PLOT:-0}" = 1 ]; then
+  echo "reproduce: plots skipped (RTB_NO_PLOT=1); draw them with: scripts/plot.py $out --readme" >&2
+elif [ -n "$py" ]; then
   "$py" "$here/plot.py" "$out" --readme
 else
   echo "reproduce: no python3 with matplotlib and numpy here; plot later with: scripts/plot.py $out --readme" >&2

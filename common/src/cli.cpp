@@ -1,6 +1,7 @@
 #include "rtb/cli.h"
 
 #include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -9,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -28,6 +31,26 @@ std::uint64_t availableMemoryBytes() {
     f.ignore(256, '\n');
   }
   return std::uint64_t(1) << 62;
+}
+
+// Seconds from the process's start (exec) to now: the dynamic linker, library constructors and
+// static initialization before main(). /proc/self/stat field 22 is the start in clock ticks since
+// boot (10 ms resolution at the usual USER_HZ of 100); negative when it cannot be read.
+double secondsSinceProcessStart() {
+  std::ifstream f("/proc/self/stat");
+  std::string stat((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::size_t close = stat.rfind(')');  // the command name may hold spaces and parentheses
+  if (close == std::string::npos) return -1;
+  std::istringstream fields(stat.substr(close + 1));
+  std::string field;
+  for (int i = 3; i <= 22 && fields >> field; ++i)
+    if (i == 22) {
+      timespec now{};
+      if (::clock_gettime(CLOCK_BOOTTIME, &now) != 0) return -1;
+      const double start = std::stod(field) / double(::sysconf(_SC_CLK_TCK));
+      return std::max(0.0, double(now.tv_sec) + now.tv_nsec * 1e-9 - start);
+    }
+  return -1;
 }
 
 class ProgressBar {
@@ -86,7 +109,7 @@ void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& wh
 }
 
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
-                      const RenderResult& r) {
+                      const RenderResult& r, const std::vector<std::pair<std::string, double>>& phases) {
   nlohmann::ordered_json j;
   j["scene"] = sceneSpec;
   j["engine"] = r.engine;
@@ -104,10 +127,23 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["mrays_per_second"] = r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0;
   j["non_finite_values"] = r.image.nonFiniteCount();
   for (const auto& [key, value] : r.extra) j[key] = value;
+  if (!phases.empty()) {
+    nlohmann::ordered_json p = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : phases) p[key] = value;
+    j["phases_seconds"] = p;
+  }
   return j.dump(2) + "\n";
 }
 
 int runCli(int argc, char** argv, const CliSpec& spec) {
+  // Wall time of each step of the process, for cold-start breakdowns (scripts/cold_start.py).
+  std::vector<std::pair<std::string, double>> phases{{"startup", secondsSinceProcessStart()}};
+  auto tPhase = std::chrono::steady_clock::now();
+  auto phase = [&](const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    phases.emplace_back(name, std::chrono::duration<double>(now - tPhase).count());
+    tPhase = now;
+  };
   CLI::App app(spec.description, spec.program);
   app.set_version_flag("--version", "rtbench 0.1.0");
   std::string sceneSpec = "pen-glass", out, stats, offset;
@@ -158,6 +194,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       const auto dir = std::filesystem::path(stats).parent_path();
       if (!dir.empty() && !std::filesystem::is_directory(dir)) throw Error("--stats " + stats + ": folder '" + dir.string() + "' does not exist");
     }
+    phase("parse");
     Scene scene = loadScene(sceneSpec);
     RenderSettings s = scene.settings;
     if (width) s.width = *width;
@@ -169,19 +206,25 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
     checkRenderSettings(s);
     const SceneFeatures features = analyzeScene(scene);
+    phase("scene");
     auto engine = spec.factory(options);
+    phase("engine_create");
     checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
                 std::uint64_t(maxMemoryMiB * 1048576.0),
                 "scene '" + sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
                     std::to_string(s.width) + "x" + std::to_string(s.height));
     const FlatScene flat = flatten(scene);
+    phase("flatten");
     engine->build(flat);
+    phase("build");
     ProgressBar bar(!quiet && ::isatty(2));
     const auto t0 = std::chrono::steady_clock::now();
     RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
     if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    phase("render");
     if (!out.empty()) writeImage(r.image, out, WriteOptions{srgb});
-    if (!stats.empty()) writeFileAtomic(stats, statsJson(sceneSpec, s, features, r));
+    phase("image_write");
+    if (!stats.empty()) writeFileAtomic(stats, statsJson(sceneSpec, s, features, r, phases));
     if (!quiet) {
       std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
                    spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,

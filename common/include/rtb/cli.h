@@ -5,6 +5,8 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "rtb/render.h"
 
@@ -28,9 +30,11 @@ struct CliSpec {
 int runCli(int argc, char** argv, const CliSpec& spec);
 
 // The stats JSON written by --stats (and read by the harness): scene, settings, triangles,
-// rays by kind, build and render seconds, Mrays/s.
+// rays by kind, build and render seconds, Mrays/s; `phases` (name, wall seconds) become
+// "phases_seconds", the CLI's cold-start breakdown (startup = exec to main).
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings,
-                      const SceneFeatures& features, const RenderResult& result);
+                      const SceneFeatures& features, const RenderResult& result,
+                      const std::vector<std::pair<std::string, double>>& phases = {});
 
 // Refuses absurd settings (size, spp, depth, bias) with one rtb::Error line.
 void checkRenderSettings(const RenderSettings& s);
