@@ -101,3 +101,17 @@ endif()
 if(RTB_WITH_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The scripts that turn results into tables (standard-library Python, so any python3 will do).
+if(RTB_WITH_TESTS)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_FOUND)
+    add_test(NAME Scripts.CrossMachineTable COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine_test.py)
+    add_test(NAME Results.ReadmeMatchesTheCommittedResults
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine.py --check)
+    add_test(NAME Scripts.ColdStartBreaksDownARender
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start.py test
+                     ${PROJECT_BINARY_DIR}/cold_start_test.csv --bin-dir ${PROJECT_BINARY_DIR} --engines naive
+                     --naive-size 8x6 --configs 0:1,2:2 --runs 1)
+  endif()
+endif()

@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""Tests of scripts/cross_machine.py on a results folder made here, whose answers are known."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import cross_machine  # noqa: E402
+
+COLUMNS = ["key", "status", "scene", "engine", "width", "height", "spp", "max_depth", "threads", "time_ms_median",
+           "predicted_s", "rays_total", "mrays_per_s"]
+
+
+def row(engine, w, h, spp, depth, status="ok", ms="", pred="", rays="", rate=""):
+    return {"key": f"{engine}/{w}x{h}/{spp}/{depth}", "status": status, "scene": "pen-glass", "engine": engine,
+            "width": w, "height": h, "spp": spp, "max_depth": depth, "threads": 0, "time_ms_median": ms,
+            "predicted_s": pred, "rays_total": rays, "mrays_per_s": rate}
+
+
+def write_csv(path, rows):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+
+
+class CrossMachine(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="rtb_xm_")
+        # The reference machine: naive measured by rt-naive --stats, Embree measured, Vulkan predicted.
+        write_csv(os.path.join(self.dir, "cpu-2core", "headline", "rtbench.csv"), [
+            row("embree", 1024, 747, 1, 10, ms="2000", rays="20000000", rate="10"),
+            row("vulkan:query", 1024, 747, 1, 10, status="skipped", pred="40"),
+        ])
+        with open(os.path.join(self.dir, "cpu-2core", "naive_pen-glass_1024x747_spp1_depth10.json"), "w") as fh:
+            json.dump({"engine": "naive", "scene": "pen-glass", "threads": 1, "render_seconds": 400.0,
+                       "rays": {"total": 20000000},
+                       "settings": {"width": 1024, "height": 747, "spp": 1, "max_depth": 10}}, fh)
+        # A GPU node: Vulkan measured; naive only at a small size, so its time comes from its rate.
+        write_csv(os.path.join(self.dir, "gpu", "rtbench.csv"), [
+            row("vulkan:pipeline", 1024, 747, 1, 10, ms="20", rays="20000000", rate="1000"),
+            row("naive", 160, 117, 4, 10, ms="8000", rays="400000", rate="0.05"),
+            row("naive", 160, 117, 1, 10, ms="2000", rays="100000", rate="0.04"),
+        ])
+        self.text = cross_machine.build(self.dir)
+
+    def line(self, machine, spp, engine):
+        for l in self.text.splitlines():
+            if l.startswith(f"| {machine} | {spp} | {engine} |"):
+                return [c.strip() for c in l.strip("|").split("|")]
+        self.fail(f"no line for {machine} {spp} {engine}:\n{self.text}")
+
+    def test_measured_predicted_and_from_rate(self):
+        naive = self.line("cpu-2core", 1, "naive")
+        self.assertEqual(naive[3], "400 s")
+        self.assertIn("rt-naive --stats", naive[7])
+        emb = self.line("cpu-2core", 1, "embree")
+        self.assertEqual(emb[3], "2 s")
+        self.assertEqual(emb[4], "10")          # 20 M rays / 2 s
+        self.assertEqual(emb[5], "200")         # 400 s / 2 s
+        vk = self.line("cpu-2core", 1, "vulkan")
+        self.assertEqual(vk[3], "40 s")
+        self.assertIn("predicted", vk[7])
+        # The node's naive: 20 M rays (counted by Vulkan there) at the largest small point's 0.05 Mrays/s.
+        gnaive = self.line("gpu", 1, "naive")
+        self.assertEqual(gnaive[3], "400 s")
+        self.assertIn("from rate at 160x117 spp 4", gnaive[7])
+        gvk = self.line("gpu", 1, "vulkan")
+        self.assertEqual(gvk[3], "0.02 s")
+        self.assertEqual(gvk[5], "2e+04")       # 400 s / 0.02 s on the same machine
+        self.assertEqual(gvk[6], "2e+04")       # and over cpu-2core's naive
+        self.assertIn("not measured", self.line("gpu", 64, "embree")[7])
+
+    def test_check_mode(self):
+        out = os.path.join(self.dir, "README.md")
+        script = os.path.join(HERE, "cross_machine.py")
+        self.assertEqual(subprocess.run([sys.executable, script, self.dir, "--check"]).returncode, 1)
+        self.assertEqual(subprocess.run([sys.executable, script, self.dir]).returncode, 0)
+        self.assertEqual(subprocess.run([sys.executable, script, self.dir, "--check"]).returncode, 0)
+        with open(out) as fh:
+            self.assertEqual(fh.read(), self.text)
+
+
+if __name__ == "__main__":
+    unittest.main()
