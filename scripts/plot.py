@@ -362,6 +362,9 @@ def other_results(results):
         out += ["## GLSL shading tables on this device", "",
                 "`glsl_shading_probe.txt`: `rtb_shading_probe_test` (the shaders' Fresnel, refraction, offsets and "
                 "PCG evaluated on the device against the C++ float and double tables).", ""]
+    if os.path.exists(os.path.join(results, "micro_benchmarks.md")):
+        out += ["## Micro-benchmarks", "", "[micro_benchmarks.md](micro_benchmarks.md): `vulkan_bench` and "
+                "`rtb_engines_bench` figures measured on this machine before the harness ran here.", ""]
     if os.path.exists(os.path.join(results, "stability", "README.md")):
         out += ["## Stability", "", "[stability/README.md](stability/README.md): `rtbench-stability` on this machine.", ""]
     return out
