@@ -93,6 +93,20 @@ function(rtb_add_test name)
     PROPERTIES ENVIRONMENT "RTB_TEST_CACHE=${PROJECT_BINARY_DIR}/test-cache" COST ${T_COST})
 endfunction()
 
+# MD5 over the contents of the given files, in order: the code version that keys caches of rendered
+# images (the tests' naive references, rtbench's rows and references). CMake runs again when any of
+# the files changes, so the hash compiled into a binary is that of the sources it was built from.
+function(rtb_source_hash var)
+  set(_all "")
+  foreach(f IN LISTS ARGN)
+    file(MD5 ${f} _h)
+    string(APPEND _all ${_h})
+  endforeach()
+  string(MD5 _all "${_all}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ARGN})
+  set(${var} ${_all} PARENT_SCOPE)
+endfunction()
+
 add_subdirectory(common)
 add_subdirectory(cpu_tracer)
 if(RTB_WITH_VULKAN)

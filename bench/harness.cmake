@@ -42,13 +42,33 @@ if(RTB_GLSLANG_VALIDATOR)
     target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GLSLANG_VERSION="${_rtb_glslang}")
   endif()
 endif()
-execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse HEAD
-                OUTPUT_VARIABLE _rtb_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rtb_git)
-if(NOT _rtb_git EQUAL 0 OR NOT _rtb_commit)
-  set(_rtb_commit "unknown")
-endif()
-target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GIT_COMMIT="${_rtb_commit}"
+# The commit the binary is built from, with "-dirty" when tracked files (results/ aside) differ
+# from it: regenerated at every build (a commit or an edit needs no configure), rewritten only when
+# it changes.
+set(_rtb_generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(rtbench_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${_rtb_generated}/rtbench_git_commit.h
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+  BYPRODUCTS ${_rtb_generated}/rtbench_git_commit.h
+  VERBATIM)
+add_dependencies(rtb_bench_core rtbench_git_commit)
+target_include_directories(rtb_bench_core PRIVATE ${_rtb_generated})
+
+# The code version every row and reference is keyed on: the sources that change images or timings
+# (scene model and loaders, shading, integrator, engines, shaders, the error metrics), tests and
+# command-line front ends left out.
+file(GLOB_RECURSE _rtb_code_sources CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/common/include/*.h ${PROJECT_SOURCE_DIR}/common/shading/*
+  ${PROJECT_SOURCE_DIR}/common/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_tracer/*.h ${PROJECT_SOURCE_DIR}/cpu_tracer/*.cpp
+  ${PROJECT_SOURCE_DIR}/gpu_tracer/*.h ${PROJECT_SOURCE_DIR}/gpu_tracer/*.cpp ${PROJECT_SOURCE_DIR}/gpu_tracer/shaders/*
+  ${CMAKE_CURRENT_SOURCE_DIR}/flip.cpp ${CMAKE_CURRENT_SOURCE_DIR}/flip.h)
+list(FILTER _rtb_code_sources EXCLUDE REGEX "(_test\\.cpp|/rt_[a-z]+\\.cpp|/cli\\.cpp)$")
+list(SORT _rtb_code_sources)
+rtb_source_hash(_rtb_code_version ${_rtb_code_sources})
+string(SUBSTRING ${_rtb_code_version} 0 16 _rtb_code_version)
+target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_CODE_VERSION="${_rtb_code_version}"
                                                   RTBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+string(JOIN "|" _rtb_code_list ${_rtb_code_sources})
 
 add_executable(rtbench rtbench.cpp)
 target_link_libraries(rtbench PRIVATE rtb_bench_core CLI11::CLI11)
@@ -62,5 +82,6 @@ rtb_add_test(rtb_bench_test
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)
-  target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>" RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>" RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                    RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
 endif()

@@ -51,8 +51,13 @@ int main(int argc, char** argv) {
   app.add_option("--heatmap-max", opt.heatmapMax, "Difference shown at the top of the heatmap colour ramp")->capture_default_str();
   app.add_flag("--no-images", noImages, "Do not write images and heatmaps");
   app.add_flag("--list", opt.list, "Print the sweep points and whether each is recorded already; run nothing");
+  app.add_flag("--remeasure", opt.remeasure,
+               "Measure again the rows of the folder that another code version, machine, scene content or reference "
+               "settings made (without it such a folder is refused)");
+  app.add_option("--code-version-for-testing", opt.codeVersion, "Testing: stand in for the build's code version")->group("");
   app.add_flag("--list-engines", listEngines, "Print the engines of this build");
   app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")->group("");
+  app.add_option("--wait-before-lock", opt.waitBeforeLock, "Testing: wait for this file before locking the folder")->group("");
   app.footer("Google Benchmark flags (--benchmark_filter=..., --benchmark_format=...) are passed through.");
   try {
     int n = int(args.size());
@@ -66,8 +71,8 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  // A mistake inside a sweep file is a user error (1); a bad flag value a command-line error (2).
   try {
-    Sweep base;
     if (!sweepFile.empty()) {
       SweepFile file = loadSweepFile(sweepFile);
       opt.sweeps = file.sweeps;
@@ -75,8 +80,13 @@ int main(int argc, char** argv) {
       if (file.maxSecondsPerPoint) opt.maxSecondsPerPoint = *file.maxSecondsPerPoint;
       if (file.minTime) opt.minTime = *file.minTime;
     } else {
-      opt.sweeps = {base};
+      opt.sweeps = {Sweep{}};
     }
+  } catch (const rtb::Error& e) {
+    std::cerr << "rtbench: " << e.what() << "\n";
+    return 1;
+  }
+  try {
     for (Sweep& s : opt.sweeps) {
       if (!engines.empty()) s.engines = parseStringList(engines);
       if (!scenes.empty()) s.scenes = parseStringList(scenes);

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rtbench_engines.h"
+#include "rtbench_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
 
 namespace rtb::bench {
 namespace {
@@ -70,12 +71,6 @@ std::string hostAndBuildJson() {
   json libs = json::object();
   for (const auto& [name, version] : libraryVersions()) libs[name] = version;
   j["libraries"] = libs;
-  const char* commitEnv = std::getenv("RTB_GIT_COMMIT");
-#ifdef RTBENCH_GIT_COMMIT
-  const std::string builtCommit = RTBENCH_GIT_COMMIT;
-#else
-  const std::string builtCommit = "unknown";
-#endif
   j["build"] = {
       {"compiler", std::string(
 #if defined(__clang__)
@@ -87,10 +82,25 @@ std::string hostAndBuildJson() {
 #ifdef RTBENCH_BUILD_TYPE
       {"build_type", RTBENCH_BUILD_TYPE},
 #endif
-      {"git_commit_at_configure", builtCommit},
+      {"commit", buildCommit()},
+      {"code_version", builtCodeVersion()},
   };
-  j["git_commit"] = commitEnv && *commitEnv ? std::string(commitEnv) : builtCommit;
   return j.dump();
+}
+
+std::string buildCommit() {
+  const std::string built = RTBENCH_GIT_COMMIT;
+  if (built != "unknown") return built;
+  const char* env = std::getenv("RTB_GIT_COMMIT");
+  return env && *env ? std::string(env) : built;
+}
+
+std::string builtCodeVersion() {
+#ifdef RTBENCH_CODE_VERSION
+  return RTBENCH_CODE_VERSION;
+#else
+  return "unknown";
+#endif
 }
 
 std::string vulkaninfoSummaryJson() {

@@ -21,6 +21,13 @@ std::string hostAndBuildJson();
 // text, or "{}" when the tool is missing or prints nothing useful.
 std::string vulkaninfoSummaryJson();
 
+// The commit this binary was built from, "-dirty" when tracked files differed from it; when the
+// build knew none (no git), $RTB_GIT_COMMIT, else "unknown".
+std::string buildCommit();
+// Hash of the sources that change images or timings (bench/harness.cmake lists them): rows and
+// references of one code version are never mixed with another's.
+std::string builtCodeVersion();
+
 // UTC time as 2024-01-31T12:34:56Z.
 std::string utcNow();
 

@@ -151,9 +151,18 @@ struct PointState {
   std::string referenceHash, referenceEngine;
   RenderSettings referenceSettings;
   std::string naiveRaysMatch;
+  std::string naiveNote;    // why the naive image was rendered again, if it was
   std::size_t nonFinite = 0;
-  std::string imagePath, heatmapRefPath, heatmapNaivePath;
+  std::string imagePath, imageChecksum, heatmapRefPath, heatmapNaivePath;
 };
+
+// The naive engine's point at the same settings: the agreement baseline of `p`.
+SweepPoint naiveCounterpart(const SweepPoint& p) {
+  SweepPoint n = p;
+  n.engine = "naive";
+  n.threads = normalizeThreads("naive", p.threads);
+  return n;
+}
 
 class Harness;
 
@@ -176,7 +185,10 @@ class Harness {
 
  private:
   void resolvePoints();
+  void hashScenes();
+  void checkResume();
   void listPoints() const;
+  void listTodo();
   void loadManifest();
   void saveManifest();
   void benchmarkPoint(benchmark::State& state, std::size_t index);
@@ -187,7 +199,7 @@ class Harness {
   double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                         float minWeight, std::string& how);
   const Image* referenceFor(std::size_t index);
-  const Image* naiveImageFor(const SweepPoint& p);
+  const Image* naiveImageFor(const SweepPoint& p, PointState& st);
   std::string writeRender(const Image& image, const std::string& stem);
   std::string writeHeatmap(const Image& a, const Image& b, const std::string& stem);
   bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
@@ -195,7 +207,7 @@ class Harness {
   RunOptions m_opt;
   fs::path m_out;
   int m_lockFd = -1;  // held until the process exits
-  std::string m_machine;
+  std::string m_machine, m_commit, m_codeVersion;
   ResultTable m_table;
   json m_manifest;
   std::size_t m_runIndex = 0;
@@ -203,7 +215,8 @@ class Harness {
   std::vector<PointState> m_state;
   std::vector<std::size_t> m_todo;
   std::map<std::string, std::size_t> m_byName;
-  std::vector<std::string> m_notes;
+  std::vector<std::pair<std::string, std::string>> m_notes;  // (engine spec, note)
+  std::map<std::string, std::string> m_sceneHashes;  // scene spec -> sceneContentHash; empty: did not load
   int m_ran = 0, m_skipped = 0, m_errors = 0;
   bool m_vulkanRecorded = false;
   bool m_haveOiio = false;
@@ -236,7 +249,7 @@ void Harness::resolvePoints() {
     for (const std::string& e : expandEngineSpec(spec)) {
       const EngineInfo* info = findEngine(e);
       if (!info->built) {
-        const std::string note = e + ": skipped, " + info->note;
+        const std::pair<std::string, std::string> note{e, "skipped, " + info->note};
         if (std::find(m_notes.begin(), m_notes.end(), note) == m_notes.end()) m_notes.push_back(note);
         continue;
       }
@@ -248,7 +261,7 @@ void Harness::resolvePoints() {
             vulkanUsable[e] = true;
           } catch (const Error& err) {
             vulkanUsable[e] = false;
-            m_notes.push_back(e + ": skipped, no usable device (" + err.what() + ")");
+            m_notes.push_back({e, std::string("skipped, no usable device (") + err.what() + ")"});
           }
         }
         if (!vulkanUsable[e]) continue;
@@ -259,16 +272,74 @@ void Harness::resolvePoints() {
   };
   resolver.normalizeThreads = normalizeThreads;
   m_points = expandSweeps(m_opt.sweeps, resolver);
+  for (SweepPoint& p : m_points) p.machine = m_machine;
   m_state.assign(m_points.size(), PointState{});
+  for (std::size_t i = 0; i < m_points.size(); ++i) m_byName[m_points[i].benchmarkName()] = i;
+}
+
+// Scenes by content: each scene of the sweep loaded once up front and hashed, so that rows of a
+// scene file (or a mesh it names) since edited are told apart. One that does not load is left to
+// its points, which record the error.
+void Harness::hashScenes() {
+  for (const SweepPoint& p : m_points) {
+    if (m_sceneHashes.count(p.scene)) continue;
+    try {
+      m_sceneHashes[p.scene] = sceneContentHash(flatten(loadScene(p.scene)));
+    } catch (const Error&) {
+      m_sceneHashes[p.scene] = "";
+    }
+  }
+}
+
+// Nothing is silently reused: a row measured by another code version or on another machine, or
+// a row of one of this sweep's points with other reference settings or scene content, refuses the
+// run (one line naming what differs) unless --remeasure drops those rows to measure them again.
+void Harness::checkResume() {
+  std::map<std::string, std::size_t> bySettings;
+  for (std::size_t i = 0; i < m_points.size(); ++i) bySettings[m_points[i].settingsKey()] = i;
+  std::vector<std::string> stale, what;
+  auto differs = [&](const std::string& d) {
+    if (std::find(what.begin(), what.end(), d) == what.end()) what.push_back(d);
+  };
+  for (const Row& row : m_table.rows()) {
+    bool bad = false;
+    auto mark = [&](const std::string& d) { differs(d), bad = true; };
+    if (row.at("code_version") != m_codeVersion)
+      mark("code version " + row.at("code_version") + " (this build: " + m_codeVersion + ")");
+    if (row.at("machine") != m_machine) mark("machine " + row.at("machine") + " (this run: " + m_machine + ")");
+    if (auto it = bySettings.find(settingsKeyOf(row.at("key"))); it != bySettings.end()) {
+      const SweepPoint& p = m_points[it->second];
+      if (referencePartOf(row.at("key")) != referencePartOf(p.key()))
+        mark("reference settings " + referencePartOf(row.at("key")) + " (this run: " + referencePartOf(p.key()) + ")");
+      const std::string& h = m_sceneHashes[p.scene];
+      if (!h.empty() && row.at("scene_hash") != h)
+        mark("scene content of " + p.scene + " " + row.at("scene_hash") + " (now: " + h + ")");
+    }
+    if (bad) stale.push_back(row.at("key"));
+  }
+  if (stale.empty()) return;
+  std::string list;
+  for (std::size_t i = 0; i < what.size() && i < 3; ++i) list += (i ? "; " : "") + what[i];
+  if (what.size() > 3) list += "; and " + std::to_string(what.size() - 3) + " more";
+  const std::string table = (m_out / kTableFile).string();
+  if (!m_opt.remeasure)
+    throw Error(table + ": " + std::to_string(stale.size()) + " row(s) measured with other settings: " + list +
+                "; add --remeasure to measure them again (rows of points not in this sweep are dropped), or use "
+                "another --out");
+  for (const std::string& key : stale) m_table.erase(key);
+  std::cerr << "rtbench: --remeasure: dropped " << stale.size() << " row(s) of " << list
+            << "; this sweep's points among them are measured again\n";
+}
+
+void Harness::listTodo() {
   for (std::size_t i = 0; i < m_points.size(); ++i) {
-    m_byName[m_points[i].benchmarkName()] = i;
     const Row* row = m_table.find(m_points[i].key());
     if (!row || row->at("status") != "ok") m_todo.push_back(i);
   }
 }
 
 void Harness::listPoints() const {
-  for (const std::string& n : m_notes) std::cout << "note: " << n << "\n";
+  for (const auto& [spec, n] : m_notes) std::cout << "note: " << spec << ": " << n << "\n";
   std::size_t done = 0;
   for (std::size_t i = 0; i < m_points.size(); ++i) {
     const Row* row = m_table.find(m_points[i].key());
@@ -289,10 +360,31 @@ void Harness::loadManifest() {
     } catch (const json::parse_error&) {
       throw Error(path.string() + ": not valid JSON; move it away to start a new manifest");
     }
+    // Valid JSON of the wrong shape is refused up front (a wrongly typed field would otherwise
+    // abort every later run on a JSON type error).
+    const std::string away = "; move it away to start a new manifest";
+    if (!m_manifest.is_object()) throw Error(path.string() + ": expected a JSON object, found " + m_manifest.type_name() + away);
+    for (const auto& [field, array] : std::initializer_list<std::pair<const char*, bool>>{
+             {"runs", true}, {"engines", false}, {"references", false}, {"scenes", false}, {"host", false},
+             {"build", false}, {"libraries", false}, {"gpu", false}}) {
+      if (!m_manifest.contains(field)) continue;
+      const json& v = m_manifest[field];
+      if (array ? !v.is_array() : !v.is_object())
+        throw Error(path.string() + ": \"" + field + "\" should be " + (array ? "a list" : "an object") + ", is " +
+                    v.type_name() + away);
+      for (const auto& [k, e] : v.items())
+        if (std::string(field) != "host" && std::string(field) != "build" && std::string(field) != "libraries" &&
+            std::string(field) != "gpu" && !e.is_object())
+          throw Error(path.string() + ": \"" + field + "\" entry " + k + " should be an object, is " + e.type_name() + away);
+    }
   }
   if (!m_manifest.is_object()) m_manifest = json::object();
   const json hb = json::parse(hostAndBuildJson());
   for (const auto& [k, v] : hb.items()) m_manifest[k] = v;
+  // The build of this run (code version as the harness keys on it); one commit per run, in "runs".
+  m_manifest["build"]["commit"] = m_commit;
+  m_manifest["build"]["code_version"] = m_codeVersion;
+  m_manifest.erase("git_commit");
   m_manifest["machine"] = m_machine;
   m_manifest["generator"] = "rtbench";
   if (!m_manifest.contains("created")) m_manifest["created"] = utcNow();
@@ -303,17 +395,18 @@ void Harness::loadManifest() {
     j["built"] = e.built;
     if (!e.note.empty()) j["note"] = e.note;
   }
-  for (const std::string& n : m_notes) {
-    const std::string spec = n.substr(0, n.find(':'));
-    engines[spec]["note"] = n.substr(n.find(':') + 2);
-  }
+  for (const auto& [spec, n] : m_notes) engines[spec]["note"] = n;
   m_manifest["engines"] = engines;
   if (!m_manifest.contains("references")) m_manifest["references"] = json::object();
   if (!m_manifest.contains("scenes")) m_manifest["scenes"] = json::object();
   if (!m_manifest.contains("runs")) m_manifest["runs"] = json::array();
-  json run = {{"started", utcNow()}, {"command", m_opt.commandLine}, {"points", m_points.size()},
+  json run = {{"started", utcNow()}, {"commit", m_commit}, {"code_version", m_codeVersion}, {"machine", m_machine},
+              {"command", m_opt.commandLine}, {"points", m_points.size()},
               {"to_run", m_todo.size()}, {"repetitions", m_opt.repetitions}, {"min_time_s", m_opt.minTime},
               {"max_seconds_per_point", m_opt.maxSecondsPerPoint}, {"complete", false}};
+  if (const char* checkout = std::getenv("RTB_GIT_COMMIT"); checkout && *checkout && checkout != m_commit)
+    run["checkout_commit"] = checkout;  // scripts/reproduce.sh's view of the tree, when it is not the build's
+  if (m_opt.remeasure) run["remeasure"] = true;
   m_manifest["runs"].push_back(run);
   m_runIndex = m_manifest["runs"].size() - 1;
   saveManifest();
@@ -410,7 +503,7 @@ const Image* Harness::referenceFor(std::size_t index) {
   PointState& st = m_state[index];
   if (!p.reference) return nullptr;
   const RenderSettings& rs = *p.reference;
-  const std::string hash = referenceHash(p.scene, rs, p.referenceMinWeight);
+  const std::string hash = referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, rs, p.referenceMinWeight);
   st.referenceHash = hash;
   st.referenceSettings = rs;
   if (auto it = m_references.find(hash); it != m_references.end()) {
@@ -422,11 +515,13 @@ const Image* Harness::referenceFor(std::size_t index) {
   // commit marker of the cache, so a run killed between the image and the manifest still knows which
   // engine rendered it, and an image with no record is rendered again. Folders written before the
   // sidecar existed have the record in the manifest only (saved after the image): it is trusted too,
-  // and copied into a sidecar.
+  // and copied into a sidecar. Either way the image must match the checksum its record holds.
   const fs::path sidecar = m_out / "reference" / (hash + ".json");
   json& entry = m_manifest["references"][hash];
   if (fs::exists(file)) {
-    auto namesEngine = [](const json& r) { return r.is_object() && r.value("engine", "") != ""; };
+    auto namesEngine = [](const json& r) {
+      return r.is_object() && r.value("engine", "") != "" && r.value("checksum", "") != "";
+    };
     json record;
     try {
       std::ifstream in(sidecar);
@@ -438,8 +533,20 @@ const Image* Harness::referenceFor(std::size_t index) {
       record = entry;
       writeFileAtomic(sidecar.string(), record.dump(2) + "\n");
     }
+    Image cached;
     if (namesEngine(record)) {
-      m_references[hash] = readImage(file.string());
+      try {
+        cached = readImage(file.string());
+      } catch (const Error&) {
+      }
+      if (imageChecksum(cached) != record.value("checksum", "")) {
+        std::cerr << "rtbench: " << fs::relative(file, m_out).string()
+                  << " does not match its recorded checksum (changed since it was rendered); rendering it again\n";
+        record = json();
+      }
+    }
+    if (namesEngine(record)) {
+      m_references[hash] = std::move(cached);
       entry = record;
       entry["last_used"] = utcNow();
       st.referenceEngine = entry.value("engine", "");
@@ -476,9 +583,12 @@ const Image* Harness::referenceFor(std::size_t index) {
     srgb.srgb = true;
     writeImage(r.image, (m_out / "reference" / (hash + ".png")).string(), srgb);
   }
-  entry = {{"scene", p.scene}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
+  entry = {{"scene", p.scene}, {"scene_hash", m_sceneHashes[p.scene]}, {"code_version", m_codeVersion},
+           {"commit", m_commit}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
            {"height", rs.height}, {"spp", rs.spp}, {"max_depth", rs.maxDepth}, {"offset", offsetName(rs.offset)},
-           {"bias", rs.bias}, {"seed", rs.seed}, {"min_weight", p.referenceMinWeight},
+           {"bias", rs.bias}, {"seed", rs.seed},
+           {"seed_from", "referenceSeed(" + std::to_string(p.seed) + "): an independent sample stream"},
+           {"min_weight", p.referenceMinWeight}, {"checksum", imageChecksum(r.image)},
            {"render_seconds", r.renderSeconds},
            {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
            {"file", "reference/" + hash + ".pfm"}, {"rendered", utcNow()}, {"last_used", utcNow()}};
@@ -489,17 +599,43 @@ const Image* Harness::referenceFor(std::size_t index) {
   return &(m_references[hash] = r.image);
 }
 
-const Image* Harness::naiveImageFor(const SweepPoint& p) {
-  SweepPoint n = p;
-  n.engine = "naive";
-  n.threads = normalizeThreads("naive", p.threads);
+// The naive engine's image at p's settings: from memory, or the naive row's file when it matches
+// the checksum recorded with it; a missing or altered file is rendered again (and rewritten), and
+// p's row says so.
+const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
+  const SweepPoint n = naiveCounterpart(p);
   const std::string key = n.key();
   if (auto it = m_naiveImages.find(key); it != m_naiveImages.end()) return &it->second;
   const Row* row = m_table.find(key);
-  if (!row || row->at("status") != "ok" || row->at("image").empty()) return nullptr;
-  const fs::path file = m_out / row->at("image");
-  if (!fs::exists(file)) return nullptr;
-  return &(m_naiveImages[key] = readImage(file.string()));
+  if (!row || row->at("status") != "ok") return nullptr;
+  const std::string rel = row->at("image");
+  const fs::path file = m_out / rel;
+  std::string problem;
+  Image stored;
+  if (rel.empty()) {
+    problem = "was not written (--no-images)";
+  } else if (!fs::exists(file)) {
+    problem = "is missing";
+  } else {
+    try {
+      stored = readImage(file.string());
+    } catch (const Error&) {
+    }
+    if (imageChecksum(stored) != row->at("image_checksum"))
+      problem = "does not match its recorded checksum (changed since it was recorded)";
+  }
+  if (problem.empty()) return &(m_naiveImages[key] = std::move(stored));
+
+  std::cerr << "rtbench: naive image " << (rel.empty() ? key : rel) << " " << problem << "; rendering it again\n";
+  st.naiveNote = "naive image rendered again: it " + problem;
+  RenderResult r = engineFor(n.engine, n.threads, true).render(n.settings(), {});
+  if (!rel.empty() && m_opt.writeImages) {
+    Row fixed = *row;
+    fixed["image"] = writeRender(r.image, n.fileStem());
+    fixed["image_checksum"] = fileChecksum((m_out / fixed["image"]).string());
+    m_table.upsert(fixed);
+  }
+  return &(m_naiveImages[key] = std::move(r.image));
 }
 
 void Harness::prepare(std::size_t index) {
@@ -547,19 +683,20 @@ void Harness::measure(std::size_t index) {
   st.measured = true;
   st.nonFinite = st.image.nonFiniteCount();
   const std::string stem = p.fileStem();
-  if (m_opt.writeImages) st.imagePath = writeRender(st.image, stem);
+  if (m_opt.writeImages) {
+    st.imagePath = writeRender(st.image, stem);
+    st.imageChecksum = fileChecksum((m_out / st.imagePath).string());
+  }
   if (const Image* ref = referenceFor(index)) {
     st.vsReference = measureError(*ref, st.image);
     if (m_opt.writeImages) st.heatmapRefPath = writeHeatmap(*ref, st.image, stem + "_vs_ref");
   }
   if (p.engine == "naive") {
     m_naiveImages[p.key()] = st.image;
-  } else if (const Image* naive = naiveImageFor(p)) {
+  } else if (const Image* naive = naiveImageFor(p, st)) {
     st.vsNaive = measureError(*naive, st.image);
     if (m_opt.writeImages) st.heatmapNaivePath = writeHeatmap(*naive, st.image, stem + "_vs_naive");
-    SweepPoint n = p;
-    n.engine = "naive", n.threads = 1;
-    const Row* row = m_table.find(n.key());
+    const Row* row = m_table.find(naiveCounterpart(p).key());
     if (row && st.raysKnown) {
       const bool same = row->at("rays_primary") == std::to_string(st.rays.primary) &&
                         row->at("rays_reflection") == std::to_string(st.rays.reflection) &&
@@ -646,8 +783,11 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   Row row;
   row["key"] = p.key();
   row["machine"] = m_machine;
+  row["commit"] = m_commit;
+  row["code_version"] = m_codeVersion;
   row["timestamp"] = utcNow();
   row["scene"] = p.scene;
+  row["scene_hash"] = m_sceneHashes[p.scene];
   row["triangles"] = st.triangles ? std::to_string(st.triangles) : "";
   row["engine"] = p.engine;
   row["engine_name"] = st.engineName;
@@ -668,6 +808,9 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
     row["ref_engine"] = st.referenceEngine;
     row["ref_spp"] = std::to_string(p.reference->spp);
     row["ref_depth"] = std::to_string(p.reference->maxDepth);
+    row["ref_seed"] = std::to_string(p.reference->seed);
+    row["ref_offset"] = offsetName(p.reference->offset);
+    row["ref_min_weight"] = num(p.referenceMinWeight, 9);
   }
 
   const bool failed = std::any_of(runs.begin(), runs.end(), [](const auto& r) { return r.error_occurred; });
@@ -698,6 +841,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
     std::string note;
     if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
     if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
+    if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
     row["note"] = note;
     row["repetitions"] = std::to_string(runs.size());
     row["iterations"] = num(iterations, 12);
@@ -720,6 +864,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
     row["naive_rays_match"] = st.naiveRaysMatch;
     row["nonfinite_pixels"] = std::to_string(st.nonFinite);
     row["image"] = st.imagePath;
+    row["image_checksum"] = st.imageChecksum;
     row["heatmap_ref"] = st.heatmapRefPath;
     row["heatmap_naive"] = st.heatmapNaivePath;
     ++m_ran;
@@ -746,17 +891,30 @@ int Harness::run() {
   m_out = m_opt.outDir;
   const HostInfo host = hostInfo();
   m_machine = m_opt.machine.empty() ? host.hostname : m_opt.machine;
+  m_commit = buildCommit();
+  m_codeVersion = m_opt.codeVersion.empty() ? builtCodeVersion() : m_opt.codeVersion;
   m_cpuModel = host.cpuModel;
   m_haveOiio = imageFormatSupported("x.exr") && imageFormatSupported("x.png");
-  m_table.load((m_out / kTableFile).string());
-  resolvePoints();
   if (m_opt.list) {
+    m_table.load((m_out / kTableFile).string());
+    resolvePoints();
     listPoints();
     return 0;
   }
-  for (const std::string& n : m_notes) std::cerr << "rtbench: " << n << "\n";
   for (const char* d : kOutputFolders) fs::create_directories(m_out / d);
+  if (!m_opt.waitBeforeLock.empty()) {
+    writeFileAtomic(m_opt.waitBeforeLock + ".waiting", "");
+    while (!fs::exists(m_opt.waitBeforeLock)) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  // The lock comes before the table is read: a run that read it first could write a stale copy
+  // over the rows of a run that held the lock meanwhile.
   m_lockFd = lockOutputFolder(m_out);
+  m_table.load((m_out / kTableFile).string());
+  resolvePoints();
+  hashScenes();
+  checkResume();
+  listTodo();
+  for (const auto& [spec, n] : m_notes) std::cerr << "rtbench: " << spec << ": " << n << "\n";
   if (const int stale = removeStaleTempFiles(m_out))
     std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";
   installInterruptHandlers(m_out / kTableFile);
@@ -781,7 +939,8 @@ int Harness::run() {
     benchmark::Initialize(&argc, argv.data());
     if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) return 1;
     benchmark::AddCustomContext("machine", m_machine);
-    benchmark::AddCustomContext("git_commit", m_manifest.value("git_commit", "unknown"));
+    benchmark::AddCustomContext("git_commit", m_commit);
+    benchmark::AddCustomContext("code_version", m_codeVersion);
     for (std::size_t index : m_todo) {
       const SweepPoint& p = m_points[index];
       auto* b = benchmark::RegisterBenchmark(p.benchmarkName().c_str(),
@@ -818,6 +977,9 @@ int runSweep(const RunOptions& options) {
     return h.run();
   } catch (const Error& e) {
     std::cerr << "rtbench: " << e.what() << "\n";
+    return 1;
+  } catch (const json::exception& e) {
+    std::cerr << "rtbench: " << kManifestFile << " or a reference record: " << e.what() << "\n";
     return 1;
   }
 }

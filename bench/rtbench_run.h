@@ -18,15 +18,23 @@ struct RunOptions {
   double maxSecondsPerPoint = 30;  // 0: no budget (and no pilot renders)
   std::string machine;             // machine id in the CSV; empty: the host name
   bool list = false;               // print the points and their state, run nothing
+  // Rows of the folder that another code version, machine, scene content or reference settings
+  // made refuse the run; with remeasure they are dropped and their points measured again.
+  bool remeasure = false;
+  std::string codeVersion;         // testing: stands in for the build's code version; empty: the build's
   bool writeImages = true;
   double heatmapMax = 0.25;        // difference that maps to the top of the heatmap colour ramp
   int pauseAfterPointMs = 0;       // testing: sleep after each recorded point (to be killed there)
+  // Testing: before taking the folder lock, create this path + ".waiting" and wait until the path
+  // exists (so a test can let another run go first at exactly that moment).
+  std::string waitBeforeLock;
   std::vector<std::string> benchmarkFlags;  // passed to Google Benchmark (--benchmark_*)
   std::string commandLine;
 };
 
 // Runs (or lists) the sweep. Returns the process exit code: 0 when every point was measured or
-// skipped by the budget, 1 when a point failed or on a user error (reported on stderr).
+// skipped by the budget, 1 when a point failed or on a user error (one line on stderr), e.g. a
+// folder whose rows another code version, machine, scene content or reference settings measured.
 int runSweep(const RunOptions& options);
 
 // The file names inside an output folder.

@@ -146,12 +146,33 @@ RenderSettings SweepPoint::settings() const {
   return s;
 }
 
-std::string SweepPoint::key() const {
+std::string SweepPoint::settingsKey() const {
   std::ostringstream o;
   o << "scene=" << scene << ";engine=" << engine << ";size=" << width << "x" << height << ";spp=" << spp
     << ";depth=" << maxDepth << ";offset=" << offsetName(offset) << ";threads=" << threads
     << ";bias=" << formatFloat(bias) << ";seed=" << seed;
   return o.str();
+}
+
+std::string SweepPoint::key() const {
+  std::ostringstream o;
+  o << settingsKey() << ";reference=";
+  if (reference)
+    o << "engine:" << referenceEngine << ",spp:" << reference->spp << ",depth:" << reference->maxDepth
+      << ",offset:" << offsetName(reference->offset) << ",min_weight:" << formatFloat(referenceMinWeight)
+      << ",seed:" << reference->seed;
+  else
+    o << "none";
+  o << ";machine=" << machine;
+  return o.str();
+}
+
+std::string settingsKeyOf(const std::string& key) { return key.substr(0, key.rfind(";reference=")); }
+
+std::string referencePartOf(const std::string& key) {
+  const auto b = key.rfind(";reference="), e = key.rfind(";machine=");
+  if (b == std::string::npos || e == std::string::npos || e < b) return "";
+  return key.substr(b + 11, e - b - 11);
 }
 
 std::string SweepPoint::benchmarkName() const {
@@ -270,8 +291,14 @@ RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::u
                    ? sweep.reference.maxDepth
                    : std::max<std::uint32_t>(32, *std::max_element(sweep.depths.begin(), sweep.depths.end()));
   s.offset = sweep.reference.offset;
-  s.bias = sweep.bias, s.seed = sweep.seed;
+  s.bias = sweep.bias, s.seed = referenceSeed(sweep.seed);
   return s;
+}
+
+std::uint32_t referenceSeed(std::uint32_t sweepSeed) {
+  const std::string h = fnv1aHex("rtbench-reference-seed;" + std::to_string(sweepSeed));
+  const auto s = std::uint32_t(std::stoul(h.substr(8), nullptr, 16));
+  return s == sweepSeed ? s + 1 : s;
 }
 
 std::vector<SweepPoint> expandSweeps(const std::vector<Sweep>& sweeps, const EngineResolver& resolver) {
@@ -319,20 +346,76 @@ std::vector<SweepPoint> expandSweeps(const std::vector<Sweep>& sweeps, const Eng
   return points;
 }
 
-std::string fnv1aHex(const std::string& bytes) {
+namespace {
+
+struct Fnv1a {
   std::uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
+  void add(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
   }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  template <class T>
+  void addVector(const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    add(&n, sizeof n);
+    add(v.data(), v.size() * sizeof(T));
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+  }
+};
+
+}  // namespace
+
+std::string fnv1aHex(const std::string& bytes) {
+  Fnv1a f;
+  f.add(bytes.data(), bytes.size());
+  return f.hex();
 }
 
-std::string referenceHash(const std::string& scene, const RenderSettings& s, float minWeight) {
+std::string imageChecksum(const Image& image) {
+  Fnv1a f;
+  const std::uint32_t size[2] = {image.width, image.height};
+  f.add(size, sizeof size);
+  f.addVector(image.rgb);
+  return f.hex();
+}
+
+std::string fileChecksum(const std::string& path) {
+  try {
+    return imageChecksum(readImage(path));
+  } catch (const Error&) {
+    return "";
+  }
+}
+
+std::string sceneContentHash(const FlatScene& s) {
+  // Field by field (never a struct's bytes: padding is not content).
+  static_assert(sizeof(glm::vec3) == 12 && sizeof(glm::vec2) == 8);
+  Fnv1a f;
+  f.addVector(s.p), f.addVector(s.n), f.addVector(s.uv);
+  f.addVector(s.triMesh), f.addVector(s.meshFirstTri), f.addVector(s.meshMaterial);
+  for (const Material& m : s.materials) {
+    const std::uint32_t type = std::uint32_t(m.type), pattern = std::uint32_t(m.pattern), shadow = m.castsShadow;
+    f.add(&type, 4), f.add(&m.albedo, 12), f.add(&pattern, 4), f.add(&m.stripeAngleDeg, 4);
+    f.add(&m.stripeScale, 4), f.add(&m.ior, 4), f.add(&shadow, 4);
+  }
+  for (const Light& l : s.lights) {
+    const std::uint32_t type = std::uint32_t(l.type);
+    f.add(&type, 4), f.add(&l.direction, 12), f.add(&l.position, 12), f.add(&l.color, 12), f.add(&l.intensity, 4);
+  }
+  f.add(&s.camPos, 12), f.add(&s.camRight, 12), f.add(&s.camUp, 12), f.add(&s.camBack, 12);
+  f.add(&s.fovDeg, 4), f.add(&s.background, 12);
+  return f.hex();
+}
+
+std::string referenceHash(const std::string& scene, const std::string& sceneHash, const std::string& codeVersion,
+                          const RenderSettings& s, float minWeight) {
   std::ostringstream o;
-  o << "rtbench-reference-v1;scene=" << scene << ";size=" << s.width << "x" << s.height << ";spp=" << s.spp
+  o << "rtbench-reference-v2;scene=" << scene << ";content=" << sceneHash << ";code=" << codeVersion
+    << ";size=" << s.width << "x" << s.height << ";spp=" << s.spp
     << ";depth=" << s.maxDepth << ";offset=" << offsetName(s.offset) << ";bias=" << formatFloat(s.bias)
     << ";seed=" << s.seed;
   if (minWeight > 0) o << ";min_weight=" << formatFloat(minWeight);

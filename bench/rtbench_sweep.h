@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rtb/image.h"
 #include "rtb/scene.h"
 
 namespace rtb::bench {
@@ -21,14 +22,18 @@ struct SweepPoint {
   std::uint32_t threads = 0;  // as requested (0: all cores); 1 for single-threaded engines
   float bias = 0.001f;
   std::uint32_t seed = 0;
-  // The reference this point is compared with (not part of the key); empty: none.
+  // The reference this point is compared with; empty: none.
   std::optional<RenderSettings> reference;
   std::string referenceEngine = "auto";
   float referenceMinWeight = 0.0f;
+  std::string machine;  // the machine id the row is recorded under
 
   RenderSettings settings() const;
-  // Identity of the point in the CSV: every field, in a fixed order. Two points are the same
-  // measurement exactly when their keys are equal.
+  // What is rendered and timed: scene, engine and render settings, in a fixed order.
+  std::string settingsKey() const;
+  // Identity of the point in the CSV: settingsKey() plus every other setting that changes its row
+  // (the reference settings and the machine). Two points are the same measurement exactly when
+  // their keys are equal.
   std::string key() const;
   // Google Benchmark name, e.g. "pen-glass/embree/320x240/spp:4/depth:5/bias/threads:0".
   std::string benchmarkName() const;
@@ -94,12 +99,30 @@ struct EngineResolver {
 // and depths and spp ascend (cheaper points first: their pilots bound the costlier ones).
 std::vector<SweepPoint> expandSweeps(const std::vector<Sweep>& sweeps, const EngineResolver& resolver);
 
-// Reference render settings for a scene at one size, from every sweep that uses that scene.
-RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::uint32_t height);
+// The parts of a key() (as recorded in a CSV row): its settingsKey(), its reference settings
+// ("none" or "engine:auto,spp:...") and its machine.
+std::string settingsKeyOf(const std::string& key);
+std::string referencePartOf(const std::string& key);
 
-// Content hash of (scene, settings, pruning): the reference image's cache name. 16 hex digits
-// (FNV-1a 64).
-std::string referenceHash(const std::string& scene, const RenderSettings& settings, float minWeight);
+// Reference render settings for a scene at one size, from every sweep that uses that scene. The
+// seed is referenceSeed(sweep.seed): the reference draws samples independent of the images it grades
+// (with the sweep's seed an spp-2 image's samples would be among the spp-8 reference's).
+RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::uint32_t height);
+std::uint32_t referenceSeed(std::uint32_t sweepSeed);
+
+// Content hash of (scene spec, scene content, code version, settings, pruning): the reference
+// image's cache name. 16 hex digits (FNV-1a 64).
+std::string referenceHash(const std::string& scene, const std::string& sceneHash, const std::string& codeVersion,
+                          const RenderSettings& settings, float minWeight);
 std::string fnv1aHex(const std::string& bytes);
+// FNV-1a 64 of an image's size and pixels (16 hex digits). Of the pixels, not the file's bytes: an
+// EXR writer's metadata differs from one write to the next.
+std::string imageChecksum(const Image& image);
+// imageChecksum of the image in a file; empty when it cannot be read.
+std::string fileChecksum(const std::string& path);
+// FNV-1a 64 of what the engines trace (geometry, materials, lights, camera, background), so that a
+// scene file or a mesh it names edited in place is another scene, and a file merely rewritten
+// (whitespace, comments) is not.
+std::string sceneContentHash(const FlatScene& scene);
 
 }  // namespace rtb::bench

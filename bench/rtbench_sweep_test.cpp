@@ -4,12 +4,19 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "rtb/error.h"
+#include "rtb/image.h"
+#include "rtb/scene_loaders.h"
 
 namespace rtb::bench {
 namespace {
+
+namespace fs = std::filesystem;
 
 EngineResolver testResolver() {
   EngineResolver r;
@@ -57,7 +64,22 @@ TEST(Sweep, KeyNamesEverySetting) {
   SweepPoint p;
   p.scene = "pen-glass:tess=2", p.engine = "embree", p.width = 32, p.height = 24, p.spp = 4, p.maxDepth = 5;
   p.threads = 2;
-  EXPECT_EQ(p.key(), "scene=pen-glass:tess=2;engine=embree;size=32x24;spp=4;depth=5;offset=bias;threads=2;bias=0.00100000005;seed=0");
+  p.machine = "box";
+  EXPECT_EQ(p.settingsKey(), "scene=pen-glass:tess=2;engine=embree;size=32x24;spp=4;depth=5;offset=bias;threads=2;bias=0.00100000005;seed=0");
+  EXPECT_EQ(p.key(), p.settingsKey() + ";reference=none;machine=box");
+  EXPECT_EQ(settingsKeyOf(p.key()), p.settingsKey());
+  EXPECT_EQ(referencePartOf(p.key()), "none");
+  // The reference settings and the machine change the row, so they are in the key.
+  SweepPoint r = p;
+  Sweep sw;
+  r.reference = referenceSettings(sw, 32, 24);
+  EXPECT_NE(r.key(), p.key());
+  EXPECT_EQ(referencePartOf(r.key()), "engine:auto,spp:256,depth:32,offset:bias,min_weight:0,seed:" +
+                                          std::to_string(referenceSeed(0)));
+  SweepPoint m = r;
+  m.machine = "other";
+  EXPECT_NE(m.key(), r.key());
+  EXPECT_EQ(settingsKeyOf(m.key()), settingsKeyOf(r.key()));
   EXPECT_EQ(p.benchmarkName(), "pen-glass:tess=2/embree/32x24/spp:4/depth:5/bias/threads:2");
   SweepPoint q = p;
   q.offset = OffsetMode::Robust;
@@ -77,26 +99,66 @@ TEST(Sweep, ReferenceSettingsGoBeyondTheSweep) {
   EXPECT_EQ(referenceSettings(s, 64, 48).maxDepth, 32u);
   s.reference.spp = 100;
   EXPECT_EQ(referenceSettings(s, 64, 48).spp, 100u);
+  // Its own sample stream: a seed derived from the sweep's, never the sweep's.
+  for (std::uint32_t seed : {0u, 1u, 7u, 0xffffffffu}) {
+    s.seed = seed;
+    EXPECT_NE(referenceSettings(s, 64, 48).seed, seed);
+    EXPECT_EQ(referenceSettings(s, 64, 48).seed, referenceSeed(seed));
+  }
+  EXPECT_NE(referenceSeed(0), referenceSeed(1));
 }
 
 TEST(Sweep, ReferenceHashDependsOnSceneAndEverySetting) {
   RenderSettings s;
   s.width = 64, s.height = 48, s.spp = 16, s.maxDepth = 32;
-  const std::string h = referenceHash("pen-glass", s, 0.0f);
+  auto hash = [](const std::string& scene, const RenderSettings& r, float w, const std::string& content = "c0",
+                 const std::string& code = "v0") { return referenceHash(scene, content, code, r, w); };
+  const std::string h = hash("pen-glass", s, 0.0f);
   EXPECT_EQ(h.size(), 16u);
-  EXPECT_EQ(h, referenceHash("pen-glass", s, 0.0f));
-  EXPECT_NE(h, referenceHash("pen-glass", s, 1e-5f));
-  EXPECT_NE(h, referenceHash("pen-glass:tess=2", s, 0.0f));
+  EXPECT_EQ(h, hash("pen-glass", s, 0.0f));
+  EXPECT_NE(h, hash("pen-glass", s, 1e-5f));
+  EXPECT_NE(h, hash("pen-glass:tess=2", s, 0.0f));
+  EXPECT_NE(h, hash("pen-glass", s, 0.0f, "c1")) << "keyed by scene content";
+  EXPECT_NE(h, hash("pen-glass", s, 0.0f, "c0", "v1")) << "keyed by code version";
   for (auto change : std::vector<void (*)(RenderSettings&)>{
            [](RenderSettings& r) { r.spp = 17; }, [](RenderSettings& r) { r.maxDepth = 31; },
            [](RenderSettings& r) { r.width = 65; }, [](RenderSettings& r) { r.seed = 1; },
            [](RenderSettings& r) { r.bias = 0.002f; }, [](RenderSettings& r) { r.offset = OffsetMode::Robust; }}) {
     RenderSettings t = s;
     change(t);
-    EXPECT_NE(h, referenceHash("pen-glass", t, 0.0f));
+    EXPECT_NE(h, hash("pen-glass", t, 0.0f));
   }
   EXPECT_EQ(fnv1aHex(""), "cbf29ce484222325");  // FNV-1a 64 offset basis
   EXPECT_EQ(fnv1aHex("a"), "af63dc4c8601ec8c");
+}
+
+TEST(Sweep, SceneContentHashSeesEveryInputAndFileChecksumEveryByte) {
+  const FlatScene a = flatten(makeBuiltinScene("pen-glass"));
+  const std::string h = sceneContentHash(a);
+  EXPECT_EQ(h, sceneContentHash(flatten(makeBuiltinScene("pen-glass"))));
+  for (auto change : std::vector<void (*)(FlatScene&)>{
+           [](FlatScene& s) { s.p[7].y += 1e-6f; }, [](FlatScene& s) { s.n[3].x = -s.n[3].x; },
+           [](FlatScene& s) { s.uv[0].x = 0.5f; }, [](FlatScene& s) { s.materials[0].albedo.r *= 0.5f; },
+           [](FlatScene& s) { s.materials.back().ior = 1.33f; }, [](FlatScene& s) { s.lights[0].intensity *= 2; },
+           [](FlatScene& s) { s.camPos.z += 0.1f; }, [](FlatScene& s) { s.fovDeg = 40; },
+           [](FlatScene& s) { s.background.g = 0; }}) {
+    FlatScene b = a;
+    change(b);
+    EXPECT_NE(sceneContentHash(b), h);
+  }
+  const fs::path f = fs::temp_directory_path() / ("rtbench_checksum_" + std::to_string(::getpid()) + ".pfm");
+  Image img(4, 3);
+  img.rgb[5] = 0.25f;
+  writeImage(img, f.string());
+  const std::string c = fileChecksum(f.string());
+  EXPECT_EQ(c, imageChecksum(img));
+  img.rgb[5] = std::nextafter(0.25f, 1.0f);
+  EXPECT_NE(imageChecksum(img), c);
+  writeImage(img, f.string());
+  EXPECT_EQ(fileChecksum(f.string()), imageChecksum(img));
+  EXPECT_NE(imageChecksum(Image(3, 4)), imageChecksum(Image(4, 3)));
+  fs::remove(f);
+  EXPECT_EQ(fileChecksum(f.string()), "");
 }
 
 TEST(Sweep, ParsesAFileWithSubSweepsAndRunOptions) {

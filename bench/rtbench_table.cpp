@@ -13,8 +13,10 @@ const std::vector<std::string>& tableColumns() {
   static const std::vector<std::string> kColumns = {
       // identity and outcome
       "key", "status", "note", "machine", "timestamp",
+      // provenance: the build that measured the row
+      "commit", "code_version",
       // settings
-      "scene", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
+      "scene", "scene_hash", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
       "offset", "bias", "seed", "threads", "threads_used",
       // timing statistics over the repetitions (per render, milliseconds)
       "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev",
@@ -22,12 +24,12 @@ const std::vector<std::string>& tableColumns() {
       // rays
       "rays_primary", "rays_reflection", "rays_refraction", "rays_shadow", "rays_total", "mrays_per_s",
       // error against the reference
-      "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_rmse", "ref_psnr", "ref_max_abs",
+      "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_seed", "ref_offset", "ref_min_weight", "ref_rmse", "ref_psnr", "ref_max_abs",
       "ref_mean_abs", "ref_flip",
       // agreement with the naive engine at the same settings
       "naive_rmse", "naive_psnr", "naive_max_abs", "naive_mean_abs", "naive_flip", "naive_rays_match",
       // files
-      "nonfinite_pixels", "image", "heatmap_ref", "heatmap_naive"};
+      "nonfinite_pixels", "image", "image_checksum", "heatmap_ref", "heatmap_naive"};
   return kColumns;
 }
 
@@ -80,11 +82,21 @@ void ResultTable::load(const std::string& path) {
   if (!in) return;
   std::ostringstream text;
   text << in.rdbuf();
+  // Every save ends with a newline: a file that does not was cut short, maybe inside a field that
+  // would still parse.
+  if (!text.str().empty() && text.str().back() != '\n')
+    throw Error(path + ": ends inside a row (truncated); restore it or move it away");
   const auto records = parseCsv(text.str(), path);
   if (records.empty()) return;
   const std::vector<std::string>& header = records[0];
-  if (header != tableColumns())
-    throw Error(path + ": its columns are not those of this rtbench version; move it away or use another --out");
+  if (header != tableColumns()) {
+    std::string missing;
+    for (const std::string& c : tableColumns())
+      if (std::find(header.begin(), header.end(), c) == header.end()) missing += (missing.empty() ? "" : ", ") + c;
+    throw Error(path + ": written by another rtbench version" +
+                (missing.empty() ? std::string() : " (no column " + missing + ")") +
+                ", so its rows cannot be resumed; move it away or use another --out");
+  }
   for (std::size_t r = 1; r < records.size(); ++r) {
     if (records[r].size() != header.size())
       throw Error(path + ": row " + std::to_string(r + 1) + " has " + std::to_string(records[r].size()) +
@@ -116,6 +128,13 @@ const Row* ResultTable::find(const std::string& key) const {
   for (const Row& row : m_rows)
     if (row.at("key") == key) return &row;
   return nullptr;
+}
+
+bool ResultTable::erase(const std::string& key) {
+  const auto it = std::find_if(m_rows.begin(), m_rows.end(), [&](const Row& r) { return r.at("key") == key; });
+  if (it == m_rows.end()) return false;
+  m_rows.erase(it);
+  return true;
 }
 
 void ResultTable::upsert(const Row& row) {

@@ -17,7 +17,7 @@ using Row = std::map<std::string, std::string>;
 class ResultTable {
  public:
   // Loads `path` if it exists (a missing file is an empty table). Throws rtb::Error when the file
-  // is not a table of this schema.
+  // is not a table of this schema or was cut short (does not end with a newline).
   void load(const std::string& path);
   // Writes the table to `path` atomically. Throws rtb::Error on I/O failure.
   void save(const std::string& path) const;
@@ -26,6 +26,8 @@ class ResultTable {
   // Inserts the row, or replaces the row with the same key in place. Unknown columns are a
   // programming error.
   void upsert(const Row& row);
+  // Removes the row with this key; false when there is none.
+  bool erase(const std::string& key);
   const std::vector<Row>& rows() const { return m_rows; }
 
   std::string toCsv() const;

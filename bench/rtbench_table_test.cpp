@@ -72,6 +72,51 @@ TEST(ResultTable, MissingFileIsEmptyAndForeignSchemaIsRefused) {
   fs::remove_all(dir);
 }
 
+TEST(ResultTable, ATableOfAnOlderRtbenchIsRefusedNamingWhatItLacks) {
+  const fs::path dir = tempDir("older");
+  std::string header;
+  for (const std::string& c : tableColumns())
+    if (c != "commit" && c != "code_version") header += (header.empty() ? "" : ",") + c;
+  std::ofstream((dir / "old.csv").string()) << header << "\n";
+  ResultTable t;
+  try {
+    t.load((dir / "old.csv").string());
+    ADD_FAILURE() << "loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no column commit, code_version"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(ResultTable, EraseRemovesOneRow) {
+  ResultTable t;
+  t.upsert({{"key", "a"}});
+  t.upsert({{"key", "b"}});
+  EXPECT_TRUE(t.erase("a"));
+  EXPECT_FALSE(t.erase("a"));
+  ASSERT_EQ(t.rows().size(), 1u);
+  EXPECT_EQ(t.rows()[0].at("key"), "b");
+}
+
+// README.md's column dictionary names every column of the table, with its unit, once.
+TEST(ResultTable, TheReadmeDocumentsEveryColumn) {
+  std::ifstream in(std::string(RTB_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in);
+  std::set<std::string> documented;
+  bool inDictionary = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("#", 0) == 0) inDictionary = line.find("rtbench.csv column dictionary") != std::string::npos;
+    if (inDictionary && line.rfind("| `", 0) == 0) {
+      const auto e = line.find('`', 3);
+      const std::string name = line.substr(3, e - 3);
+      EXPECT_TRUE(documented.insert(name).second) << name << " documented twice";
+    }
+  }
+  for (const std::string& c : tableColumns()) EXPECT_TRUE(documented.count(c)) << c << " is not in README.md's column dictionary";
+  for (const std::string& d : documented)
+    EXPECT_NE(std::find(tableColumns().begin(), tableColumns().end(), d), tableColumns().end()) << d << " is no column";
+}
+
 TEST(ResultTable, ParsesCsvCorners) {
   const auto r = ResultTable::parseCsv("a,\"b,c\",\"d\"\"e\"\r\n,,\n", "x");
   ASSERT_EQ(r.size(), 2u);

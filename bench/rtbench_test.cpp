@@ -39,8 +39,9 @@ fs::path tempDir(const std::string& name) {
   return d;
 }
 
-// Starts rtbench with `args`, its output going to `log`. Returns the child's pid.
-pid_t start(const std::vector<std::string>& args, const fs::path& log) {
+// Starts rtbench with `args`, its output going to `log`, with `extraEnv` ("NAME=value") added to
+// this process's environment. Returns the child's pid.
+pid_t start(const std::vector<std::string>& args, const fs::path& log, const std::vector<std::string>& extraEnv = {}) {
   std::vector<std::string> all = {RTBENCH_EXE};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -50,8 +51,13 @@ pid_t start(const std::vector<std::string>& args, const fs::path& log) {
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<std::string> env = extraEnv;
+  for (char** e = environ; *e; ++e) env.push_back(*e);
+  std::vector<char*> envp;
+  for (std::string& e : env) envp.push_back(e.data());
+  envp.push_back(nullptr);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
   EXPECT_EQ(rc, 0) << "cannot start " << RTBENCH_EXE;
   return pid;
@@ -63,7 +69,9 @@ int finish(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
-int runRtbench(const std::vector<std::string>& args, const fs::path& log) { return finish(start(args, log)); }
+int runRtbench(const std::vector<std::string>& args, const fs::path& log, const std::vector<std::string>& env = {}) {
+  return finish(start(args, log, env));
+}
 
 std::string readFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -299,8 +307,10 @@ TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
   EXPECT_TRUE(bench["benchmarks"][0].contains("Mrays"));
 
   const json manifest = json::parse(readFile(out / "manifest.json"));
-  for (const char* k : {"host", "libraries", "build", "git_commit", "engines", "references", "runs"})
+  for (const char* k : {"host", "libraries", "build", "engines", "references", "runs"})
     EXPECT_TRUE(manifest.contains(k)) << k;
+  EXPECT_EQ(manifest["build"]["commit"], t.rows()[0].at("commit"));
+  EXPECT_EQ(manifest["build"]["code_version"], t.rows()[0].at("code_version"));
   EXPECT_FALSE(manifest["host"]["cpu_model"].get<std::string>().empty());
   ASSERT_EQ(manifest["references"].size(), 1u);
   const std::string hash = manifest["references"].begin().key();
@@ -369,6 +379,304 @@ TEST(Rtbench, BadFlagsFailWithOneLine) {
   EXPECT_NE(readFile(out / "log.txt").find("--sizes: expected WIDTHxHEIGHT"), std::string::npos);
   EXPECT_NE(runRtbench({"--engines", "warp-drive", "--out", out.string()}, out / "log.txt"), 0);
   EXPECT_NE(readFile(out / "log.txt").find("unknown engine 'warp-drive'"), std::string::npos);
+  fs::remove_all(out);
+}
+
+// The last non-empty line of a log (the one-line error of a refused run).
+std::string lastLine(const fs::path& log) {
+  std::istringstream in(readFile(log));
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
+TEST(RtbenchProvenance, EveryRowCarriesCommitCodeVersionAndMachineAndEveryRunHasItsEntry) {
+  const fs::path out = tempDir("provenance");
+  auto args = tinySweep(out, "0");
+  args.push_back("--no-reference");
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  args[5] = "0,1";
+  ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("machine"), "test-machine");
+    EXPECT_GE(r.at("commit").size(), 7u) << r.at("commit");
+    EXPECT_EQ(r.at("code_version").size(), 16u) << r.at("code_version");
+    EXPECT_EQ(r.at("code_version").find_first_not_of("0123456789abcdef"), std::string::npos);
+    EXPECT_NE(r.at("key").find("machine=test-machine"), std::string::npos) << r.at("key");
+  }
+  const json manifest = json::parse(readFile(out / "manifest.json"));
+  EXPECT_FALSE(manifest.contains("git_commit")) << "one commit for the folder is overwritten by every run";
+  ASSERT_EQ(manifest["runs"].size(), 2u);
+  for (const json& run : manifest["runs"]) {
+    EXPECT_EQ(run["commit"], t.rows()[0].at("commit"));
+    EXPECT_EQ(run["code_version"], t.rows()[0].at("code_version"));
+    EXPECT_TRUE(run.contains("started") && run.contains("finished"));
+  }
+  EXPECT_EQ(manifest["runs"][0]["points"], 1);
+  EXPECT_EQ(manifest["runs"][1]["points"], 2);
+  fs::remove_all(out);
+}
+
+// A rebuild after a change to a shading, integrator or engine source gives another code version
+// (RTBENCH_CODE_VERSION); --code-version-for-testing stands in for that rebuild.
+TEST(RtbenchProvenance, ResumeWithAnotherCodeVersionIsRefusedOrRemeasuredNeverMixed) {
+  const fs::path out = tempDir("codeversion");
+  auto args = tinySweep(out, "0,1");
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  auto as = [&](const std::string& version) {
+    auto a = args;
+    a.insert(a.end(), {"--code-version-for-testing", version});
+    return a;
+  };
+  ASSERT_EQ(runRtbench(as("00000000000000aa"), out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const std::string before = readFile(out / "rtbench.csv");
+  const std::string oldRef = readTable(out).rows()[0].at("ref_hash");
+
+  // A new point makes the run want to resume: refused, naming the code versions; nothing written.
+  auto more = as("00000000000000bb");
+  more[5] = "0,1,2";
+  EXPECT_EQ(runRtbench(more, out / "log2.txt"), 1);
+  const std::string refusal = lastLine(out / "log2.txt");
+  EXPECT_NE(refusal.find("code version 00000000000000aa"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("00000000000000bb"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("--remeasure"), std::string::npos) << refusal;
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+
+  // --remeasure measures the old points again, with a reference of the new code version.
+  more.push_back("--remeasure");
+  ASSERT_EQ(runRtbench(more, out / "log3.txt"), 0) << readFile(out / "log3.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 3u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("code_version"), "00000000000000bb") << r.at("key");
+    EXPECT_NE(r.at("ref_hash"), oldRef) << "the reference cache is keyed on the code version";
+  }
+  EXPECT_NE(readFile(out / "log3.txt").find("rendering the reference"), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorAndEngineSources) {
+  const std::string files = RTBENCH_CODE_VERSION_FILES;
+  const fs::path root = RTB_SOURCE_DIR;
+  std::vector<fs::path> must = {root / "cpu_tracer/integrator.h", root / "cpu_tracer/naive/naive_engine.cpp",
+                                root / "cpu_tracer/embree/embree_engine.cpp", root / "gpu_tracer/vulkan_engine.cpp",
+                                root / "gpu_tracer/shaders/integrator.glsl.h", root / "common/src/scene.cpp"};
+  for (const auto& e : fs::directory_iterator(root / "common/shading")) must.push_back(e.path());
+  for (const fs::path& f : must) {
+    if (!fs::exists(f)) continue;  // an engine left out of this build
+    EXPECT_NE(files.find(f.lexically_normal().string()), std::string::npos) << f << " is not in the code version";
+  }
+  EXPECT_EQ(files.find("_test.cpp"), std::string::npos) << "tests do not change images or timings";
+}
+
+TEST(RtbenchProvenance, ResumeWithOtherReferenceSettingsOrMachineIsRefused) {
+  const fs::path out = tempDir("refsettings");
+  auto args = tinySweep(out, "0,1");
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const std::string before = readFile(out / "rtbench.csv");
+
+  auto otherRef = args;
+  *(std::find(otherRef.begin(), otherRef.end(), "--reference-spp") + 1) = "4";
+  EXPECT_EQ(runRtbench(otherRef, out / "log2.txt"), 1);
+  EXPECT_NE(lastLine(out / "log2.txt").find("reference"), std::string::npos) << lastLine(out / "log2.txt");
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+
+  auto otherMachine = args;
+  *(std::find(otherMachine.begin(), otherMachine.end(), "--machine") + 1) = "another-machine";
+  EXPECT_EQ(runRtbench(otherMachine, out / "log3.txt"), 1);
+  EXPECT_NE(lastLine(out / "log3.txt").find("machine test-machine"), std::string::npos) << lastLine(out / "log3.txt");
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+
+  otherRef.push_back("--remeasure");
+  ASSERT_EQ(runRtbench(otherRef, out / "log4.txt"), 0) << readFile(out / "log4.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) EXPECT_EQ(r.at("ref_spp"), "4");
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, AnEditedMeshOfASceneFileIsNotReusedFromTheCache) {
+  const fs::path out = tempDir("scenefile");
+  const fs::path scene = out / "scene";
+  fs::create_directories(scene);
+  std::ofstream(scene / "quad.geo") << "1\n4\n0 1 2 3\n-2 0 -2  2 0 -2  2 0 2  -2 0 2\n"
+                                    << "0 1 0  0 1 0  0 1 0  0 1 0\n0 0  1 0  1 1  0 1\n";
+  std::ofstream(scene / "scene.json") << R"({"camera": {"eye": [0, 2, 4], "target": [0, 0, 0], "fov": 40},
+    "materials": {"floor": {"type": "diffuse", "albedo": [0.8, 0.8, 0.8]}},
+    "meshes": [{"file": "quad.geo", "material": "floor"}],
+    "lights": [{"type": "distant", "direction": [0, -1, -1], "intensity": 2}]})";
+  auto args = tinySweep(out, "0");
+  args.insert(args.end(), {"--scenes", (scene / "scene.json").string(), "--reference-spp", "2", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const Row first = readTable(out).rows().at(0);
+  EXPECT_EQ(first.at("scene_hash").size(), 16u);
+
+  // The mesh named by the scene file changes at the same path: the rows are of another scene now.
+  std::ofstream(scene / "quad.geo") << "1\n4\n0 1 2 3\n-2 0 -2  2 0 -2  2 1 2  -2 1 2\n"
+                                    << "0 1 0  0 1 0  0 1 0  0 1 0\n0 0  1 0  1 1  0 1\n";
+  EXPECT_EQ(runRtbench(args, out / "log2.txt"), 1);
+  EXPECT_NE(lastLine(out / "log2.txt").find("scene"), std::string::npos) << lastLine(out / "log2.txt");
+  args.push_back("--remeasure");
+  ASSERT_EQ(runRtbench(args, out / "log3.txt"), 0) << readFile(out / "log3.txt");
+  const Row again = readTable(out).rows().at(0);
+  EXPECT_NE(again.at("scene_hash"), first.at("scene_hash"));
+  EXPECT_NE(again.at("ref_hash"), first.at("ref_hash"));
+  EXPECT_NE(readFile(out / "log3.txt").find("rendering the reference"), std::string::npos);
+
+  // Run again as it was: nothing differs now, nothing to do.
+  args.pop_back();
+  EXPECT_EQ(runRtbench(args, out / "log4.txt"), 0) << readFile(out / "log4.txt");
+  EXPECT_NE(readFile(out / "log4.txt").find("0 to run"), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, AlteredOrMissingCachedImagesAreRenderedAgainAndSaySo) {
+  const fs::path out = tempDir("checksums");
+  auto args = tinySweep(out, "0,1");
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "3", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const ResultTable first = readTable(out);
+  ASSERT_EQ(first.rows().size(), 2u);
+  const Row& d0 = first.rows()[0];
+  const Row& d1 = first.rows()[1];
+  for (const Row& r : first.rows()) EXPECT_EQ(r.at("image_checksum").size(), 16u);
+
+  // Random bytes over the reference's pixels; the depth-0 image copied over the depth-1 image; the
+  // depth-0 image deleted.
+  const fs::path ref = out / "reference" / (d0.at("ref_hash") + ".pfm");
+  {
+    std::fstream f(ref, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(-400, std::ios::end);
+    std::mt19937 rng(1);
+    for (int i = 0; i < 400; ++i) f.put(char(rng()));
+  }
+  fs::copy_file(out / d0.at("image"), out / d1.at("image"), fs::copy_options::overwrite_existing);
+  fs::remove(out / d0.at("image"));
+
+  args[1] = "naive,naive-double";
+  ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  const std::string log = readFile(out / "log2.txt");
+  EXPECT_NE(log.find("does not match its recorded checksum"), std::string::npos) << log;
+  EXPECT_NE(log.find("is missing"), std::string::npos) << log;
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 4u);
+  for (const Row& r : t.rows()) {
+    if (r.at("engine") != "naive-double") continue;
+    SCOPED_TRACE(r.at("key"));
+    const Row& naive = r.at("max_depth") == "0" ? d0 : d1;
+    EXPECT_TRUE(std::isfinite(std::stod(r.at("ref_rmse"))));
+    EXPECT_NEAR(std::stod(r.at("ref_rmse")), std::stod(naive.at("ref_rmse")), 1e-3);
+    ASSERT_FALSE(r.at("naive_rmse").empty());
+    EXPECT_LT(std::stod(r.at("naive_rmse")), 1e-3);
+    EXPECT_EQ(r.at("naive_rays_match"), "yes");
+    EXPECT_NE(r.at("note").find("naive image"), std::string::npos) << r.at("note");
+  }
+  // The naive images are restored, and match the checksums of their rows.
+  EXPECT_TRUE(fs::exists(out / d0.at("image")));
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, ACsvTruncatedInsideItsLastFieldIsRefused) {
+  const fs::path out = tempDir("truncated");
+  auto args = tinySweep(out, "0");
+  args[1] = "naive,naive-double";  // the last row is naive-double's: its last field (heatmap_naive) is set
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  std::string csv = readFile(out / "rtbench.csv");
+  ASSERT_TRUE(csv.ends_with(".png\n") || csv.ends_with(".ppm\n")) << csv.substr(csv.size() - 40);
+  csv.resize(csv.size() - 3);
+  writeFileAtomic((out / "rtbench.csv").string(), csv);
+  EXPECT_EQ(runRtbench(args, out / "log2.txt"), 1);
+  EXPECT_NE(lastLine(out / "log2.txt").find("truncated"), std::string::npos) << lastLine(out / "log2.txt");
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, AManifestOfWrongTypesIsOneClearLine) {
+  const fs::path out = tempDir("manifesttypes");
+  auto args = tinySweep(out, "0");
+  args.push_back("--no-reference");
+  for (const char* bad : {R"({"runs": 5})", R"({"engines": "x"})", R"({"references": [1]})", R"([1, 2])"}) {
+    SCOPED_TRACE(bad);
+    fs::remove_all(out);
+    fs::create_directories(out);
+    writeFileAtomic((out / "manifest.json").string(), bad);
+    EXPECT_EQ(runRtbench(args, out / "log.txt"), 1) << readFile(out / "log.txt");
+    EXPECT_NE(lastLine(out / "log.txt").find("manifest.json"), std::string::npos) << readFile(out / "log.txt");
+  }
+  fs::remove_all(out);
+}
+
+TEST(Rtbench, ASkippedEngineNoteIsFiledUnderItsFullName) {
+  const fs::path out = tempDir("notes");
+  ASSERT_EQ(runRtbench({"--list-engines"}, out / "engines.txt"), 0);
+  if (readFile(out / "engines.txt").find("vulkan:query  (") != std::string::npos ||
+      readFile(out / "engines.txt").find("vulkan:query") == std::string::npos)
+    GTEST_SKIP() << "this rtbench has no Vulkan engine";
+  auto args = tinySweep(out, "0");
+  args[1] = "naive,vulkan:query";
+  args.push_back("--no-reference");
+  // No Vulkan driver: vulkan:query is skipped with a note.
+  ASSERT_EQ(runRtbench(args, out / "log.txt", {"VK_ICD_FILENAMES=/nonexistent/icd.json",
+                                                "VK_DRIVER_FILES=/nonexistent/icd.json"}),
+            0)
+      << readFile(out / "log.txt");
+  const json engines = json::parse(readFile(out / "manifest.json"))["engines"];
+  ASSERT_TRUE(engines.contains("vulkan:query")) << engines.dump();
+  EXPECT_EQ(engines["vulkan:query"].value("note", "").rfind("skipped", 0), 0u) << engines.dump();
+  EXPECT_EQ(engines["vulkan"].value("note", "").find("query"), std::string::npos) << engines.dump();
+  fs::remove_all(out);
+}
+
+TEST(Rtbench, AnErrorInsideASweepFileExitsOneAndABadFlagTwo) {
+  const fs::path out = tempDir("exitcodes");
+  writeFileAtomic((out / "bad.json").string(), R"({"depths": "deep"})");
+  EXPECT_EQ(runRtbench({"--sweep", (out / "bad.json").string(), "--out", out.string()}, out / "log1.txt"), 1);
+  EXPECT_NE(lastLine(out / "log1.txt").find("bad.json: depths"), std::string::npos) << readFile(out / "log1.txt");
+  EXPECT_EQ(runRtbench({"--depths", "x", "--out", out.string()}, out / "log2.txt"), 2);
+  EXPECT_EQ(runRtbench({"--no-such-flag", "--out", out.string()}, out / "log3.txt"), 2);
+  fs::remove_all(out);
+}
+
+TEST(Rtbench, TwoRunsOnOneFolderLoseNoRows) {
+  const fs::path out = tempDir("tworuns");
+  auto a = tinySweep(out, "0,1");
+  a.push_back("--no-reference");
+  auto b = tinySweep(out, "2,3");
+  b.push_back("--no-reference");
+  // B starts, then waits just before it would take the folder lock; A runs from start to end
+  // meanwhile; then B goes on. B must not write a table that has lost A's rows.
+  const fs::path gate = out / "gate";
+  b.insert(b.end(), {"--wait-before-lock", gate.string()});
+  const pid_t pb = start(b, out / "logb.txt");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!fs::exists(gate.string() + ".waiting") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(fs::exists(gate.string() + ".waiting")) << readFile(out / "logb.txt");
+  ASSERT_EQ(runRtbench(a, out / "loga.txt"), 0) << readFile(out / "loga.txt");
+  ASSERT_EQ(readTable(out).rows().size(), 2u);
+  writeFileAtomic(gate.string(), "");
+  ASSERT_EQ(finish(pb), 0) << readFile(out / "logb.txt");
+  EXPECT_EQ(readTable(out).rows().size(), 4u) << readFile(out / "rtbench.csv");
+  fs::remove_all(out);
+}
+
+TEST(Rtbench, TheReferenceDrawsIndependentSamples) {
+  const fs::path out = tempDir("refseed");
+  // A point at exactly the reference's settings: with the same samples it would be the reference.
+  auto args = tinySweep(out, "3");
+  args[7] = "2";  // --spp
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "3", "--reference-engine", "naive",
+                           "--reference-min-weight", "0"});
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  const Row r = readTable(out).rows().at(0);
+  EXPECT_GT(std::stod(r.at("ref_rmse")), 1e-4) << "the reference repeats the samples of the image it grades";
+  EXPECT_NE(r.at("ref_seed"), r.at("seed"));
+  const json ref = json::parse(readFile(out / "reference" / (r.at("ref_hash") + ".json")));
+  EXPECT_EQ(std::to_string(ref["seed"].get<std::uint32_t>()), r.at("ref_seed"));
   fs::remove_all(out);
 }
 

@@ -70,8 +70,10 @@ class VulkanEngine final : public Engine {
 
   void build(const FlatScene& scene) override {
     const auto t0 = Clock::now();
+    // Nothing of the scene before survives a build that throws: no statistics, no render.
+    m_built = false;
+    m_scene = nullptr;
     m_accel.reset();
-    m_scene = &scene;
     m_features = analyzeScene(scene);
     const std::size_t tris = scene.triangleCount();
     if (tris == 0) throw Error("vulkan: the scene has no triangles");
@@ -105,12 +107,15 @@ class VulkanEngine final : public Engine {
     const AccelStats& a = m_accel->stats();
     m_buildStats = {a.blasSeconds * 1e3, a.compactSeconds * 1e3, a.tlasSeconds * 1e3, upload * 1e3,
                     a.blasBytes,         a.compactedBytes,       a.tlasBytes,         a.blasCount, tris};
+    m_scene = &scene;
     m_built = true;
+    // The whole build() as in the CPU engines: uploads, acceleration structures and their waits.
+    m_buildSeconds = secondsSince(t0);
   }
 
   RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
-    RTB_CHECK(m_scene != nullptr && m_accel.has_value());
     const auto t0 = Clock::now();
+    if (!m_built) throw Error("vulkan: no scene is built (render() needs a successful build() first)");
     if (settings.width == 0 || settings.height == 0 || settings.spp == 0)
       throw Error("vulkan: width, height and spp must be at least 1");
     const FlatScene& scene = *m_scene;
@@ -122,7 +127,7 @@ class VulkanEngine final : public Engine {
     RenderResult r;
     r.engine = name();
     r.device = m_ctx.info.name;
-    r.buildSeconds = m_accel->stats().totalSeconds();
+    r.buildSeconds = m_buildSeconds;
 
     // Bounded submits: a band of rows of one sample, or whole frames of several samples.
     std::uint32_t k = 0, row = 0;
@@ -452,6 +457,7 @@ class VulkanEngine final : public Engine {
   std::optional<SceneAccel> m_accel;
   Buffer m_frame, m_accum, m_counters;
   VulkanBuildStats m_buildStats;
+  double m_buildSeconds = 0;
   bool m_built = false;
 };
 

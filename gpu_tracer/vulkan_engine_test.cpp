@@ -8,12 +8,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <optional>
 #include <thread>
 
+#include "naive/naive_engine.h"
 #include "naive/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
@@ -266,6 +268,95 @@ TEST(VulkanEngine, SpecializationAndCountersDoNotChangeTheImage) {
   EXPECT_EQ(c.rays.total(), 0u);
   EXPECT_GT(a.rays.refraction, 0u);
   EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+}
+
+// A build that fails leaves no state of the scene before it: no build statistics, and a render is
+// a clear error instead of a CHECK.
+TEST(VulkanEngine, AFailedBuildLeavesNothingOfThePreviousScene) {
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) continue;
+    const FlatScene good = emptyView();
+    engine->build(good);
+    ASSERT_NE(vulkanBuildStats(*engine), nullptr);
+    const FlatScene none;
+    EXPECT_THROW(engine->build(none), Error);
+    EXPECT_EQ(vulkanBuildStats(*engine), nullptr) << "statistics of the scene before";
+    RenderSettings s;
+    s.width = 4, s.height = 3;
+    try {
+      engine->render(s, {});
+      ADD_FAILURE() << mode << ": rendered without a built scene";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("build"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// buildSeconds covers the whole build() (buffer uploads included), wallSeconds the whole render()
+// call and never the build: the same meaning as in the CPU engines.
+TEST(VulkanEngine, BuildSecondsIncludeUploadsAndWallSecondsTheRenderCallOnly) {
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) continue;
+    const FlatScene flat = flatten(makeBuiltinScene("pen-glass"));
+    engine->build(flat);
+    const VulkanBuildStats* b = vulkanBuildStats(*engine);
+    ASSERT_NE(b, nullptr);
+    RenderSettings s;
+    s.width = 8, s.height = 6, s.maxDepth = 2;
+    engine->render(s, {});  // pipelines compiled
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderResult r = engine->render(s, {});
+    const double call = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_GE(r.buildSeconds * 1e3, b->uploadMs + b->blasMs + b->compactMs + b->tlasMs) << mode;
+    EXPECT_GT(b->uploadMs, 0.0);
+    EXPECT_LE(r.wallSeconds, call) << mode;
+    EXPECT_GE(r.wallSeconds, r.renderSeconds) << mode;
+  }
+}
+
+// The contract's hits are t in (0, tMax): a ray that starts on a triangle does not hit it at t = 0.
+// The camera sits inside a lit quad's plane; behind it, 5 units on, a second quad in its shadow.
+TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
+  FlatScene s;
+  const glm::vec3 q[4] = {{-10, -7, 0}, {13, -7, 0}, {13, 9, 0}, {-10, 9, 0}};
+  const int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
+  for (float z : {0.0f, -5.0f})
+    for (const auto& t : tris) {
+      for (int k = 0; k < 3; ++k) {
+        s.p.push_back(q[t[k]] + glm::vec3(0, 0, z));
+        s.n.push_back({0, 0, 1});
+        s.uv.push_back({0, 0});
+      }
+      s.triMesh.push_back(z == 0 ? 0 : 1);
+    }
+  s.meshFirstTri = {0, 2, 4};
+  s.meshMaterial = {0, 1};
+  Material red, grey;
+  red.albedo = {1, 0, 0};
+  grey.albedo = {0.5f, 0.5f, 0.5f};
+  s.materials = {red, grey};
+  Light l;
+  l.direction = {0, 0, -1};
+  s.lights = {l};
+  s.background = {0.25f, 0.5f, 0.75f};
+  RenderSettings st;
+  st.width = 8, st.height = 6, st.maxDepth = 1, st.bias = 0;
+  auto naive = makeNaiveEngine({});
+  naive->build(s);
+  const RenderResult want = naive->render(st, {});
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    Engine* engine = vulkanEngine(mode, reason);
+    if (!engine) continue;
+    engine->build(s);
+    const RenderResult got = engine->render(st, {});
+    EXPECT_EQ(compareImages(want.image, got.image).maxAbs, 0.0) << mode;
+    EXPECT_EQ(got.rays, want.rays) << mode;
+  }
 }
 
 TEST(VulkanEngine, BadModeIsAUserError) {

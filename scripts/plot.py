@@ -50,6 +50,18 @@ def colors(engines):
     return {e: cmap(i % 10) for i, e in enumerate(engine_sort(engines))}
 
 
+def reference_seed_note(rows):
+    """Whether the references drew their own samples (rows from before ref_seed shared the images' seed)."""
+    with_ref = [r for r in rows if r.get("ref_hash")]
+    if with_ref and all(r.get("ref_seed") for r in with_ref):
+        return ("References are rendered from their own sample stream (`ref_seed`), so the error against them "
+                "estimates the error against the truth.")
+    return ("These rows predate `ref_seed`: their references used the images' own seed, so an image's samples are "
+            "among its reference's and every `ref_*` figure is too flattering (on pen-glass 160x117 an spp-2 image "
+            "showed RMSE 0.0751 against a same-seed spp-8 reference, 0.0915 against an independent one, 0.0843 "
+            "against spp 256; see the top-level README).")
+
+
 def load(results):
     with open(os.path.join(results, "rtbench.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
@@ -368,7 +380,12 @@ def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
                          f"Vulkan {d.get('apiVersion', '?')})" for d in devs) or gpu.get("engine_device", "?")
         out.append(f"- GPU: {desc}")
     b = manifest.get("build", {})
-    out.append(f"- Build: {b.get('compiler', '?')}, {b.get('build_type', '?')}; commit `{manifest.get('git_commit', '?')}`")
+    commits = sorted({(r.get("commit"), r.get("code_version")) for r in rows if r.get("commit")})
+    if commits:
+        built = "; ".join(f"commit `{c}` (code version `{v}`)" for c, v in commits)
+    else:  # folders from before per-row provenance: one commit for the folder
+        built = f"commit `{manifest.get('git_commit', b.get('commit', '?'))}`"
+    out.append(f"- Build: {b.get('compiler', '?')}, {b.get('build_type', '?')}; {built}")
     libs = manifest.get("libraries", {})
     if libs:
         out.append("- Libraries: " + ", ".join(f"{k} {v}" for k, v in sorted(libs.items())))
@@ -389,7 +406,8 @@ def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
                 "render call, GPU: timestamp queries). Speedup is naive time / engine time at the same settings. "
                 "Error is against the reference image: " +
                 "; ".join(f"{e} at spp {s}, depth {d}" for e, s, d in refs) +
-                (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".", ""]
+                (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".",
+                "", reference_seed_note(rows), ""]
         out += ["## Fastest configuration per error level", ""]
         out += best_per_error(rows)
         n_ok = sum(1 for r in rows if r["status"] == "ok")

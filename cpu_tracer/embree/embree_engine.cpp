@@ -137,7 +137,6 @@ class EmbreeEngine final : public Engine {
     for (const RayCounts& c : counts) r.rays += c;
     m_device->throwIfError("rendering");
     r.renderSeconds = secondsSince(t0);
-    r.wallSeconds = r.renderSeconds + m_buildSeconds;
 
     const EmbreeBuildStats& s = m_isect->stats();
     r.extra = {{"bvh_bytes", double(s.bvhBytes)},
@@ -145,6 +144,7 @@ class EmbreeEngine final : public Engine {
                {"embree_buffer_bytes", double(s.bufferBytes)},
                {"embree_peak_bytes", double(s.peakBytes)},
                {"shadow_masks", s.masks ? 1.0 : 0.0}};
+    r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
   }
 

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <cmath>
 #include <cstring>
 #include <iostream>
@@ -71,6 +73,23 @@ void expectCountsNear(const RayCounts& a, const RayCounts& b, std::int64_t slack
 // the edge; Moeller-Trumbore is not watertight and the naive engine's ray slips through between the
 // two triangles, Embree's hits, and its hit point then sends a shadow ray. That one pixel is also
 // the only one over 1/255 (max abs 0.10).
+// wallSeconds is the whole render() call, never the BVH build as well (rtb/render.h).
+TEST(EmbreeEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
+  auto e = makeEmbreeEngine({});
+  const FlatScene flat = flatten(loadScene("pen-glass:tess=2"));
+  e->build(flat);
+  RenderSettings st;
+  st.width = 2, st.height = 1, st.maxDepth = 0;
+  for (int k = 0; k < 3; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderResult r = e->render(st, {});
+    const double call = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_GT(r.buildSeconds, 0.0);
+    EXPECT_LE(r.wallSeconds, call);
+    EXPECT_GE(r.wallSeconds, r.renderSeconds);
+  }
+}
+
 TEST(EmbreeEngine, PenGlassMatchesNaive) {
   const Scene scene = makeBuiltinScene("pen-glass");
   const Rendered r = renderBoth("pen-glass", settingsFor(scene, 160, 117, 4, 10));

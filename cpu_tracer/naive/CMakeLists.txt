@@ -8,13 +8,7 @@ file(GLOB _rtb_ref_sources CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/common/shading/*.h ${PROJECT_SOURCE_DIR}/common/include/rtb/*.h
   ${PROJECT_SOURCE_DIR}/common/src/builtin_scenes.cpp ${PROJECT_SOURCE_DIR}/common/src/scene.cpp
   ${PROJECT_SOURCE_DIR}/cpu_tracer/integrator.h ${CMAKE_CURRENT_SOURCE_DIR}/naive_intersector.h)
-set(_rtb_ref_hash "")
-foreach(f IN LISTS _rtb_ref_sources)
-  file(MD5 ${f} _h)
-  string(APPEND _rtb_ref_hash ${_h})
-endforeach()
-string(MD5 _rtb_ref_hash "${_rtb_ref_hash}")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_rtb_ref_sources})
+rtb_source_hash(_rtb_ref_hash ${_rtb_ref_sources})
 set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS RTB_REFERENCE_CODE_HASH="${_rtb_ref_hash}")
 
 add_executable(rt-naive rt_naive.cpp)

@@ -51,7 +51,7 @@ class NaiveEngine final : public Engine {
       }
     });
     r.renderSeconds = secondsSince(t0);
-    r.wallSeconds = r.renderSeconds + m_buildSeconds;
+    r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
   }
 

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -28,6 +29,24 @@ RenderSettings small(std::uint32_t depth, std::uint32_t spp = 1) {
   RenderSettings st;
   st.width = 80, st.height = 58, st.spp = spp, st.maxDepth = depth;
   return st;
+}
+
+// wallSeconds is the whole render() call as its caller times it, never the one-off build as well
+// (rtb/render.h; the same in every engine).
+TEST(NaiveEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
+  auto e = makeNaiveEngine({});
+  const FlatScene flat = flatten(loadScene("pen-glass:tess=2"));
+  e->build(flat);
+  RenderSettings st;
+  st.width = 2, st.height = 1, st.maxDepth = 0;
+  for (int k = 0; k < 3; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderResult r = e->render(st, {});
+    const double call = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_GT(r.buildSeconds, 0.0);
+    EXPECT_LE(r.wallSeconds, call);
+    EXPECT_GE(r.wallSeconds, r.renderSeconds);
+  }
 }
 
 TEST(NaiveEngine, DepthZeroTracesPrimaryAndShadowRaysOnly) {

@@ -47,6 +47,10 @@ layout(push_constant, scalar) uniform BatchBlock { BatchPush batch; };
 // The CPU's infinite tMax, kept finite (and far from FLT_MAX, so traversal arithmetic on it
 // cannot overflow): larger than any scene distance.
 const float kFar = 1.0e30;
+// The contract's hits are t in (0, tMax), as the CPU intersectors test; Vulkan accepts t >= tMin, so
+// tMin = 0 would accept a hit at the ray's origin. The smallest normal float, not a denormal, which
+// a device may flush to zero.
+const float kTMin = 1.17549435e-38;
 
 bool traceClosest(vec3 o, vec3 d, out HitRecord hit);
 bool traceOccluded(vec3 o, vec3 d, float tMax);

@@ -11,7 +11,7 @@ layout(local_size_x = kWorkgroupX, local_size_y = kWorkgroupY, local_size_z = 1)
 
 bool traceClosest(vec3 o, vec3 d, out HitRecord hit) {
   rayQueryEXT rq;
-  rayQueryInitializeEXT(rq, tlas, gl_RayFlagsOpaqueEXT, kMaskAll, o, 0.0, d, kFar);
+  rayQueryInitializeEXT(rq, tlas, gl_RayFlagsOpaqueEXT, kMaskAll, o, kTMin, d, kFar);
   while (rayQueryProceedEXT(rq)) {
   }
   if (rayQueryGetIntersectionTypeEXT(rq, true) == gl_RayQueryCommittedIntersectionNoneEXT) {
@@ -28,7 +28,7 @@ bool traceClosest(vec3 o, vec3 d, out HitRecord hit) {
 bool traceOccluded(vec3 o, vec3 d, float tMax) {
   rayQueryEXT rq;
   rayQueryInitializeEXT(rq, tlas, gl_RayFlagsOpaqueEXT | gl_RayFlagsTerminateOnFirstHitEXT,
-                        kMaskShadowCaster, o, 0.0, d, tMax);
+                        kMaskShadowCaster, o, kTMin, d, tMax);
   while (rayQueryProceedEXT(rq)) {
   }
   return rayQueryGetIntersectionTypeEXT(rq, true) != gl_RayQueryCommittedIntersectionNoneEXT;
