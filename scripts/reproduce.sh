@@ -39,7 +39,9 @@ sweep=${RTBENCH_SWEEP:-$root/bench/sweeps/canonical.json}
 out=${RTB_RESULTS_DIR:-$root/results/$machine}
 mkdir -p "$out"
 
-# The commit the results belong to (the binary records its configure-time commit as a fallback).
+# The checkout's commit: rows carry the commit the binary was built from; a run whose checkout
+# differs from it records this one too (manifest runs[].checkout_commit). A folder with rows of
+# another code version, machine or reference settings is refused; pass --remeasure to redo them.
 if [ -z "${RTB_GIT_COMMIT:-}" ] && command -v git >/dev/null && git -C "$root" rev-parse HEAD >/dev/null 2>&1; then
   RTB_GIT_COMMIT=$(git -C "$root" rev-parse HEAD)
   # results/ is this script's output, not an input of the binary: changes there do not make it dirty.
@@ -59,6 +61,6 @@ else
   echo "reproduce: no python3 with matplotlib and numpy here; plot later with: scripts/plot.py $out --readme" >&2
 fi
 if [ $status -ne 0 ]; then
-  echo "reproduce: rtbench reported failed points (status $status); see the 'error' rows of $out/rtbench.csv" >&2
+  echo "reproduce: rtbench exited with status $status: a refused folder (its message above) or failed points (the 'error' rows of $out/rtbench.csv)" >&2
 fi
 exit $status
