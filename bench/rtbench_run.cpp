@@ -188,7 +188,7 @@ class Harness {
   void hashScenes();
   void checkResume();
   void listPoints() const;
-  void listTodo();
+  void findTodo();
   void loadManifest();
   void saveManifest();
   void benchmarkPoint(benchmark::State& state, std::size_t index);
@@ -297,13 +297,13 @@ void Harness::hashScenes() {
 void Harness::checkResume() {
   std::map<std::string, std::size_t> bySettings;
   for (std::size_t i = 0; i < m_points.size(); ++i) bySettings[m_points[i].settingsKey()] = i;
-  std::vector<std::string> stale, what;
-  auto differs = [&](const std::string& d) {
-    if (std::find(what.begin(), what.end(), d) == what.end()) what.push_back(d);
-  };
+  std::vector<std::string> stale, what;  // rows to refuse, and how they differ (each way once)
   for (const Row& row : m_table.rows()) {
     bool bad = false;
-    auto mark = [&](const std::string& d) { differs(d), bad = true; };
+    auto mark = [&](const std::string& d) {
+      if (std::find(what.begin(), what.end(), d) == what.end()) what.push_back(d);
+      bad = true;
+    };
     if (row.at("code_version") != m_codeVersion)
       mark("code version " + row.at("code_version") + " (this build: " + m_codeVersion + ")");
     if (row.at("machine") != m_machine) mark("machine " + row.at("machine") + " (this run: " + m_machine + ")");
@@ -331,7 +331,7 @@ void Harness::checkResume() {
             << "; this sweep's points among them are measured again\n";
 }
 
-void Harness::listTodo() {
+void Harness::findTodo() {
   for (std::size_t i = 0; i < m_points.size(); ++i) {
     const Row* row = m_table.find(m_points[i].key());
     if (!row || row->at("status") != "ok") m_todo.push_back(i);
@@ -913,7 +913,7 @@ int Harness::run() {
   resolvePoints();
   hashScenes();
   checkResume();
-  listTodo();
+  findTodo();
   for (const auto& [spec, n] : m_notes) std::cerr << "rtbench: " << spec << ": " << n << "\n";
   if (const int stale = removeStaleTempFiles(m_out))
     std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";

@@ -28,9 +28,10 @@ struct RayCounts {
 struct RenderResult {
   Image image;
   RayCounts rays;
-  double buildSeconds = 0;   // acceleration structure / scene upload
-  double renderSeconds = 0;  // tracing only (GPU: from timestamp queries)
-  double wallSeconds = 0;    // whole render call, as the user waits for it
+  // The same intervals in every engine (README "rtbench.csv column dictionary"):
+  double buildSeconds = 0;   // the whole build() call: acceleration structures (GPU: and the buffer uploads)
+  double renderSeconds = 0;  // tracing only (CPU: the render call to the finished image; GPU: timestamp queries)
+  double wallSeconds = 0;    // the whole render() call as its caller waits for it; never the build
   std::string engine;        // e.g. "naive", "embree", "vulkan:pipeline"
   std::string device;        // CPU model or GPU name
   std::uint32_t threads = 1;
