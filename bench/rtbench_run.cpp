@@ -461,6 +461,16 @@ double Harness::predictSeconds(const std::string& engine, std::uint32_t threads,
   const double scale = double(s.width) * s.height * s.spp / (double(pilot.width) * pilot.height * pilot.spp);
   how.clear();
   if (auto it = series.find(s.maxDepth); it != series.end()) return it->second * scale;
+  // A deep pilot can itself take hours: climb to it through shallower pilots, so that the two
+  // nearest can stop it by extrapolation (a resumed sweep has pilots only for its unfinished points).
+  for (std::uint32_t d : {0u, 1u, 2u, 3u, 5u, 8u, 12u, 16u, 24u}) {
+    if (d >= s.maxDepth) break;
+    if (series.count(d)) continue;
+    RenderSettings shallower = s;
+    shallower.maxDepth = d;
+    std::string ignored;
+    predictSeconds(engine, threads, shallower, minWeight, ignored);
+  }
   auto below = series.lower_bound(s.maxDepth);
   if (std::distance(series.begin(), below) >= 2) {
     const auto b = std::prev(below), a = std::prev(b);

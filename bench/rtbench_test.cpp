@@ -265,6 +265,23 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
   fs::remove_all(out);
 }
 
+// A point deep enough that its own pilot would take long is predicted from shallower pilots even
+// when no shallower point is in the sweep (a resumed sweep has only its unfinished points): naive
+// pen-glass at 160x117 depth 16 (a 40x29 pilot of ~0.4 M rays, several seconds) is extrapolated.
+TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
+  const fs::path out = tempDir("deep");
+  const std::vector<std::string> args = {"--engines", "naive", "--sizes", "160x117", "--depths", "16", "--spp", "1",
+                                         "--repetitions", "1", "--min-time", "0", "--max-seconds-per-point", "1",
+                                         "--no-reference", "--no-images", "--out", out.string(), "--machine", "m"};
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 1u);
+  const Row& r = t.rows().front();
+  EXPECT_EQ(r.at("status"), "skipped");
+  EXPECT_NE(r.at("note").find("extrapolated from pilots at depths"), std::string::npos) << r.at("note");
+  fs::remove_all(out);
+}
+
 TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {
   const fs::path out = tempDir("csv");
   auto args = tinySweep(out, "0,2");
