@@ -15,7 +15,6 @@
 #include <optional>
 #include <thread>
 
-#include "naive/naive_engine.h"
 #include "naive/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
@@ -318,8 +317,13 @@ TEST(VulkanEngine, BuildSecondsIncludeUploadsAndWallSecondsTheRenderCallOnly) {
   }
 }
 
-// The contract's hits are t in (0, tMax): a ray that starts on a triangle does not hit it at t = 0.
-// The camera sits inside a lit quad's plane; behind it, 5 units on, a second quad in its shadow.
+// The contract's hits are t in (0, tMax), as the CPU intersectors test; Vulkan accepts t >= tMin.
+// The camera sits in the plane of a lit red quad that casts no shadow, 5 units before a grey one.
+// The centre ray of a 3x3 image is exactly (0, 0, -1), so its hit with the red quad is at exactly
+// t = 0: accepted (red) with tMin = 0 where a driver tests t >= tMin, rejected (grey) as on the CPU.
+// Only the centre pixel is compared: lavapipe computes the other rays' t a little above 0 and sees
+// the red quad there, which the CPU's exact t = 0 rejects (arithmetic, not tMin; lavapipe also
+// rejects an exact t = 0 with tMin = 0, so this test guards other drivers).
 TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
   FlatScene s;
   const glm::vec3 q[4] = {{-10, -7, 0}, {13, -7, 0}, {13, 9, 0}, {-10, 9, 0}};
@@ -337,6 +341,7 @@ TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
   s.meshMaterial = {0, 1};
   Material red, grey;
   red.albedo = {1, 0, 0};
+  red.castsShadow = false;
   grey.albedo = {0.5f, 0.5f, 0.5f};
   s.materials = {red, grey};
   Light l;
@@ -344,18 +349,14 @@ TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
   s.lights = {l};
   s.background = {0.25f, 0.5f, 0.75f};
   RenderSettings st;
-  st.width = 8, st.height = 6, st.maxDepth = 1, st.bias = 0;
-  auto naive = makeNaiveEngine({});
-  naive->build(s);
-  const RenderResult want = naive->render(st, {});
+  st.width = 3, st.height = 3, st.maxDepth = 1, st.bias = 0;
   for (const std::string mode : {"query", "pipeline"}) {
     std::string reason;
     Engine* engine = vulkanEngine(mode, reason);
     if (!engine) continue;
     engine->build(s);
-    const RenderResult got = engine->render(st, {});
-    EXPECT_EQ(compareImages(want.image, got.image).maxAbs, 0.0) << mode;
-    EXPECT_EQ(got.rays, want.rays) << mode;
+    const glm::vec3 c = engine->render(st, {}).image.at(1, 1);
+    EXPECT_EQ(c, glm::vec3(0.5f)) << mode << ": " << c.r << " " << c.g << " " << c.b << " (red: hit at t = 0)";
   }
 }
 
