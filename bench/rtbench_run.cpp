@@ -343,9 +343,14 @@ void Harness::listPoints() const {
   std::size_t done = 0;
   for (std::size_t i = 0; i < m_points.size(); ++i) {
     const Row* row = m_table.find(m_points[i].key());
-    const std::string status = row ? row->at("status") : "todo";
+    // A row of another code version is no result of this build: a run would refuse or re-measure it.
+    const std::string status = !row ? "todo" : row->at("code_version") != m_codeVersion ? "stale" : row->at("status");
     done += status == "ok";
-    std::cout << (status == "ok" ? "done    " : status == "skipped" ? "skipped " : status == "error" ? "error   " : "todo    ")
+    std::cout << (status == "ok"        ? "done    "
+                  : status == "skipped" ? "skipped "
+                  : status == "error"   ? "error   "
+                  : status == "stale"   ? "stale   "
+                                        : "todo    ")
               << m_points[i].benchmarkName() << "\n";
   }
   std::cout << m_points.size() << " points, " << done << " done, " << m_points.size() - done << " to run\n";

@@ -444,6 +444,12 @@ TEST(RtbenchProvenance, ResumeWithAnotherCodeVersionIsRefusedOrRemeasuredNeverMi
   EXPECT_NE(refusal.find("00000000000000bb"), std::string::npos) << refusal;
   EXPECT_NE(refusal.find("--remeasure"), std::string::npos) << refusal;
   EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+  auto list = more;
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list.txt"), 0);
+  EXPECT_NE(readFile(out / "list.txt").find("stale   pen-glass/naive/16x12/spp:1/depth:1"), std::string::npos)
+      << readFile(out / "list.txt");
+  EXPECT_NE(readFile(out / "list.txt").find("3 points, 0 done"), std::string::npos) << readFile(out / "list.txt");
 
   // --remeasure measures the old points again, with a reference of the new code version.
   more.push_back("--remeasure");
