@@ -1,5 +1,6 @@
 add_library(rtb_common
   src/error.cpp
+  src/files.cpp
   src/scene.cpp
   src/builtin_scenes.cpp
   src/geo_loader.cpp
@@ -13,7 +14,7 @@ add_library(rtb_common
 target_include_directories(rtb_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rtb_common
   PUBLIC glm::glm
-  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader CLI11::CLI11)
+  PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 if(RTB_WITH_OIIO)
   target_link_libraries(rtb_common PRIVATE OpenImageIO::OpenImageIO)
   target_compile_definitions(rtb_common PRIVATE RTB_WITH_OIIO=1)

@@ -393,7 +393,7 @@ Scene makeBuiltinScene(const std::string& spec) {
       } else if (key == "scale") {
         scale = number(1e-8f, 1e8f, "[1e-8, 1e8]");
       } else if (key == "shift") {
-        shift = number(-1e12f, 1e12f, "[-1e12, 1e12]");
+        shift = number(-1e11f, 1e11f, "[-1e11, 1e11]");
       } else if (key == "wall" || key == "lift") {
         // The wall must leave an inner radius (outer radius 2); the lift keeps the glass under the camera.
         if (key == "wall") prm.wall = number(1e-7f, 1.5f, "[1e-7, 1.5]");

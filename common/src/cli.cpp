@@ -3,32 +3,24 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
 namespace {
-
-std::uint64_t availableMemoryBytes() {
-  std::ifstream f("/proc/meminfo");
-  std::string key;
-  std::uint64_t kb = 0;
-  while (f >> key >> kb) {
-    if (key == "MemAvailable:") return kb * 1024;
-    f.ignore(256, '\n');
-  }
-  return std::uint64_t(1) << 62;
-}
 
 class ProgressBar {
  public:
@@ -76,14 +68,7 @@ std::uint64_t estimateSceneBytes(std::uint64_t triangles, const RenderSettings& 
   return mesh + flat + std::uint64_t(s.width) * s.height * 3 * sizeof(float) * 2;
 }
 
-void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what) {
-  const std::uint64_t avail = availableMemoryBytes();
-  const bool explicitLimit = limit != 0;
-  if (!explicitLimit) limit = avail;
-  if (bytes > limit)
-    throw Error(what + " needs about " + std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB, more than the " +
-                std::to_string(limit >> 20) + " MiB " + (explicitLimit ? "allowed by --max-memory" : "available"));
-}
+void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what) { MemoryBudget{limit}.check(bytes, what); }
 
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
                       const RenderResult& r) {
@@ -114,7 +99,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
   bool listScenes = false, quiet = false, srgb = false;
-  double maxMemoryMiB = 0;
+  std::optional<double> maxMemoryMiB;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
   app.add_option("--width", width, "Image width in pixels (default: the scene's)");
@@ -149,16 +134,16 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       return 0;
     }
     if (spec.preRun && spec.preRun()) return 0;
-    if (!out.empty()) {
+    // Every output is checked before any work, so a bad path does not cost a render.
+    if (app.count("--out")) {
+      checkOutputPath(out, "--out " + out);
       if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
-      const auto dir = std::filesystem::path(out).parent_path();
-      if (!dir.empty() && !std::filesystem::is_directory(dir)) throw Error("--out " + out + ": folder '" + dir.string() + "' does not exist");
     }
-    if (!stats.empty()) {
-      const auto dir = std::filesystem::path(stats).parent_path();
-      if (!dir.empty() && !std::filesystem::is_directory(dir)) throw Error("--stats " + stats + ": folder '" + dir.string() + "' does not exist");
-    }
-    Scene scene = loadScene(sceneSpec);
+    if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
+    // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
+    const MemoryBudget budget{
+        maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18)) : 0};
+    Scene scene = loadScene(sceneSpec, budget);
     RenderSettings s = scene.settings;
     if (width) s.width = *width;
     if (height) s.height = *height;
@@ -170,8 +155,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     checkRenderSettings(s);
     const SceneFeatures features = analyzeScene(scene);
     auto engine = spec.factory(options);
-    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
-                std::uint64_t(maxMemoryMiB * 1048576.0),
+    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s), budget.bytes,
                 "scene '" + sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
                     std::to_string(s.width) + "x" + std::to_string(s.height));
     const FlatScene flat = flatten(scene);
@@ -180,19 +164,19 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     const auto t0 = std::chrono::steady_clock::now();
     RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
     if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!out.empty()) writeImage(r.image, out, WriteOptions{srgb});
-    if (!stats.empty()) writeFileAtomic(stats, statsJson(sceneSpec, s, features, r));
+    const std::size_t bad = r.image.nonFiniteCount();
+    if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
+    // Outputs are staged and committed together: a failure in any leaves every one untouched.
+    std::vector<StagedFile> outputs;
+    if (!out.empty()) outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb}));
+    if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r));
+    commitAll(outputs);
     if (!quiet) {
       std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
                    spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
                    r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
                    r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0,
                    out.empty() ? "" : " -> ", out.c_str());
-    }
-    const std::size_t bad = r.image.nonFiniteCount();
-    if (bad) {
-      std::fprintf(stderr, "%s: error: the image has %zu non-finite values\n", spec.program.c_str(), bad);
-      return 1;
     }
     return 0;
   } catch (const Error& e) {

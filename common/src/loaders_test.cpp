@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -167,6 +169,78 @@ TEST(SceneJson, RejectsBadDocumentsNamingTheField) {
     const std::string e = errorOf([&] { loadScene((d / "bad.json").string()); });
     EXPECT_NE(e.find(c.expect), std::string::npos) << "json: " << c.json << "\nerror: " << e;
   }
+}
+
+// README.md "Hostile input", second round: what the OBJ reader used to accept, wrap or misreport.
+TEST(ObjLoader, RefusesNonFiniteValuesAndIndicesThatDoNotFit) {
+  const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  const struct {
+    std::string text;
+    const char* expect;
+  } cases[] = {
+      {"v nan 0 -1\nv 1 0 -1\nv 0 1 -1\nf 1 2 3\n", "t.obj:1: vertex x must be finite"},
+      {"v 0 inf 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "t.obj:1: vertex y must be finite"},
+      {tri + "vn 0 0 nan\nf 1//1 2//1 3//1\n", "normal z must be finite"},
+      {tri + "f 1 2 4294967298\n", "t.obj:4: vertex index 4294967298 out of range (3 vertices)"},
+      {tri + "f 1 2 99999999999999999999\n", "vertex index '99999999999999999999' is not an integer that fits"},
+      {tri + "f 1 2 -5\n", "vertex index -5 out of range (3 vertices)"},
+      {tri + "f 1 2 0\n", "vertex index 0 out of range"},
+      {tri + "f 1 2\n", "a face needs at least 3 vertices"},
+      {tri + "f 1/1 2/1 3/1\n", "texture coordinate index 1 out of range (0 texture coordinates)"},
+      {tri + "f 1 2 x\n", "vertex index 'x' is not an integer"},
+      {"v 0 0\n", "a vertex needs x y z"},
+      {tri, "no faces"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = errorOf([&] { parseObj(c.text, "t.obj"); });
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.text << " -> '" << e << "'";
+  }
+  // Relative indices, quads, groups and comments still load.
+  const Mesh m = parseObj("# q\no a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\ng b\ns 1\nf -4 -3 -2 -1\n", "q.obj");
+  EXPECT_EQ(m.indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3}));
+}
+
+TEST(GeoLoader, RefusesNulTokensAndTrailingData) {
+  std::string nul = kQuadGeo;
+  nul[nul.rfind('1')] = '\0';  // the last st v: "\0" used to parse as 0
+  EXPECT_NE(errorOf([&] { parseGeo(nul, "n.geo"); }).find("expected st v (a number), got '?'"), std::string::npos)
+      << errorOf([&] { parseGeo(nul, "n.geo"); });
+  const std::string lead = std::string(1, '\0') + "1\n4\n0 1 2 3\n";  // "\01" used to be a face count of 0
+  EXPECT_NE(errorOf([&] { parseGeo(lead, "n.geo"); }).find("expected face count (an integer), got '?1'"), std::string::npos)
+      << errorOf([&] { parseGeo(lead, "n.geo"); });
+  const std::string e = errorOf([&] { parseGeo(std::string(kQuadGeo) + "0 0 7\n", "t.geo"); });
+  EXPECT_NE(e.find("3 tokens after the mesh"), std::string::npos) << e;
+}
+
+TEST(SceneJson, RefusesDuplicateKeysAndNulInMeshPaths) {
+  const fs::path d = tempDir();
+  std::ofstream(d / "quad.geo") << kQuadGeo;
+  const std::string cam = R"("camera": {"eye": [0, 1, 5], "target": [0, 0, 0]})";
+  const struct {
+    std::string text;
+    const char* expect;
+  } cases[] = {
+      {"{" + cam + R"(, "materials": {"m": {}, "m": {"albedo": [1, 0, 0]}}, "meshes": [{"file": "quad.geo", "material": "m"}]})",
+       "duplicate key 'm'"},
+      {"{" + cam + R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m", "smooth": true, "smooth": false}]})",
+       "duplicate key 'smooth'"},
+      {"{" + cam + R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo\u0000.geo", "material": "m"}]})",
+       "meshes[0].file: contains a NUL character"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = errorOf([&] { parseSceneJson(c.text, "s.json", d.string()); });
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.text << " -> '" << e << "'";
+  }
+}
+
+TEST(LoadScene, RefusesFoldersAndFifosAsMeshes) {
+  const fs::path d = tempDir();
+  fs::create_directories(d / "folder.geo");
+  fs::remove(d / "fifo.obj");
+  ASSERT_EQ(::mkfifo((d / "fifo.obj").c_str(), 0644), 0);
+  EXPECT_NE(errorOf([&] { loadScene((d / "folder.geo").string()); }).find("is a folder, not a regular file"), std::string::npos)
+      << errorOf([&] { loadScene((d / "folder.geo").string()); });
+  EXPECT_NE(errorOf([&] { loadScene((d / "fifo.obj").string()); }).find("is a FIFO, not a regular file"), std::string::npos);
 }
 
 TEST(LoadScene, AcceptsBuiltinsAndBareMeshes) {

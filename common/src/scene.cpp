@@ -9,8 +9,8 @@ namespace rtb {
 namespace {
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-// Coordinates beyond this overflow float in the intersection tests' cross products (~1e38).
-constexpr float kMaxCoordinate = 1e18f;
+// The coordinate limit of every engine (rtb/scene.h, kMaxCoordinate): checked for vertices in
+// object and world space, the camera and point lights.
 bool bounded(glm::vec3 v) {
   return std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
 }
@@ -21,6 +21,8 @@ bool finite(const glm::mat4& m) {
       if (!std::isfinite(m[c][r])) return false;
   return true;
 }
+
+const char* const kLimit = "1e12";
 
 }  // namespace
 
@@ -45,7 +47,7 @@ void validateScene(const Scene& s, const std::string& where) {
              " is out of range (" + std::to_string(m.positions.size()) + " vertices)");
     for (std::size_t k = 0; k < m.positions.size(); ++k)
       if (!finite(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is not finite");
-      else if (!bounded(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is beyond +-1e18");
+      else if (!bounded(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is beyond +-" + kLimit);
     if (!m.normals.empty() && m.normals.size() != m.indices.size())
       fail(name + ": " + std::to_string(m.normals.size()) + " normals for " + std::to_string(m.indices.size()) + " face-vertices");
     for (std::size_t k = 0; k < m.normals.size(); ++k)
@@ -55,6 +57,12 @@ void validateScene(const Scene& s, const std::string& where) {
     for (std::size_t k = 0; k < m.uvs.size(); ++k)
       if (!finite(m.uvs[k])) fail(name + ": uv " + std::to_string(k) + " is not finite");
     if (!finite(m.objectToWorld)) fail(name + ": transform is not finite");
+    // Engines trace the transformed vertices (flatten() computes them in float, as here).
+    for (std::size_t k = 0; k < m.positions.size(); ++k) {
+      const glm::vec3 w = glm::vec3(m.objectToWorld * glm::vec4(m.positions[k], 1.0f));
+      if (!finite(w) || !bounded(w))
+        fail(name + ": vertex " + std::to_string(k) + " is beyond +-" + kLimit + " once transformed to world space");
+    }
     tris += m.triangleCount();
   }
   if (tris == 0) fail("scene has no triangles");
@@ -77,9 +85,16 @@ void validateScene(const Scene& s, const std::string& where) {
       if (!std::isfinite(len) || std::abs(len - 1.0f) > 1e-3f) fail(name + ": direction must be a unit vector");
     } else if (!finite(l.position)) {
       fail(name + ": position is not finite");
+    } else if (!bounded(l.position)) {
+      fail(name + ": position is beyond +-" + kLimit);
     }
   }
   if (!finite(s.camera.cameraToWorld)) fail("camera transform is not finite");
+  // The camera position is every primary ray's origin, and its axes scale every direction.
+  const glm::mat4& c = s.camera.cameraToWorld;
+  if (!bounded(glm::vec3(c[3]))) fail("camera position is beyond +-" + std::string(kLimit));
+  if (!bounded(glm::vec3(c[0])) || !bounded(glm::vec3(c[1])) || !bounded(glm::vec3(c[2])))
+    fail("camera transform's axes are beyond +-" + std::string(kLimit));
   if (!(s.camera.fovDeg > 0 && s.camera.fovDeg < 180)) fail("camera fov must be in (0, 180) degrees");
   if (!finite(s.background)) fail("background is not finite");
 }

@@ -8,10 +8,9 @@
 
 #include "rtb/error.h"
 #include "rtb/scene_loaders.h"
+#include "rtb/strict_json.h"
 
 namespace rtb {
-
-std::string readTextFile(const std::string& path, std::size_t maxBytes);
 
 namespace {
 
@@ -106,10 +105,20 @@ Material readMaterial(const Reader& r, const std::string& name, const json& j, c
 
 }  // namespace
 
-Scene parseSceneJson(const std::string& text, const std::string& where, const std::string& baseDir) {
+namespace {
+
+std::uint64_t meshBytes(const Mesh& m) {
+  return m.positions.size() * sizeof(glm::vec3) + m.indices.size() * 4 + m.normals.size() * sizeof(glm::vec3) +
+         m.uvs.size() * sizeof(glm::vec2);
+}
+
+}  // namespace
+
+Scene parseSceneJson(const std::string& text, const std::string& where, const std::string& baseDir,
+                     const MemoryBudget& budget) {
   json doc;
   try {
-    doc = json::parse(text);
+    doc = parseJsonStrict(text, where);
   } catch (const json::parse_error& e) {
     throw Error(where + ": invalid JSON at byte " + std::to_string(e.byte) + ": " +
                 std::string(e.what()).substr(std::string(e.what()).find(':') + 1));
@@ -131,17 +140,21 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
   if (!doc.contains("meshes")) r.fail("meshes", "missing (an array of meshes)");
   const json& meshes = doc["meshes"];
   if (!meshes.is_array() || meshes.empty()) r.fail("meshes", "expected a non-empty array");
+  std::uint64_t used = 0;  // by the meshes loaded so far
   for (std::size_t k = 0; k < meshes.size(); ++k) {
     const std::string path = "meshes[" + std::to_string(k) + "]";
     const json& jm = meshes[k];
     r.onlyKeys(jm, path, {"file", "material", "transform", "smooth"});
     if (!jm.contains("file")) r.fail(path + ".file", "missing (a .geo or .obj path)");
-    std::filesystem::path file = r.string(jm["file"], path + ".file");
+    const std::string fileName = r.string(jm["file"], path + ".file");
+    // A NUL would end the name the system opens before the extension checked here.
+    if (fileName.find('\0') != std::string::npos) r.fail(path + ".file", "contains a NUL character");
+    std::filesystem::path file = fileName;
     if (file.is_relative()) file = std::filesystem::path(baseDir) / file;
     const std::string ext = file.extension().string();
     Mesh mesh;
-    if (ext == ".geo") mesh = loadGeo(file.string());
-    else if (ext == ".obj") mesh = loadObj(file.string());
+    if (ext == ".geo") mesh = loadGeo(file.string(), budget.minus(used));
+    else if (ext == ".obj") mesh = loadObj(file.string(), budget.minus(used));
     else r.fail(path + ".file", "expected a .geo or .obj file, got '" + file.string() + "'");
     if (!jm.contains("material")) r.fail(path + ".material", "missing (a name from materials)");
     const std::string mname = r.string(jm["material"], path + ".material");
@@ -151,6 +164,7 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
     if (!found) r.fail(path + ".material", "unknown material '" + mname + "'");
     if (jm.contains("transform")) mesh.objectToWorld = r.matrix(jm["transform"], path + ".transform");
     if (jm.contains("smooth")) mesh.smooth = r.boolean(jm["smooth"], path + ".smooth");
+    used += meshBytes(mesh);
     s.meshes.push_back(std::move(mesh));
   }
 
@@ -222,20 +236,20 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
   return s;
 }
 
-Scene loadSceneJson(const std::string& path) {
-  return parseSceneJson(readTextFile(path, std::size_t(64) << 20), path,
-                        std::filesystem::path(path).parent_path().string());
+Scene loadSceneJson(const std::string& path, const MemoryBudget& budget) {
+  const std::string text = readTextFile(path, std::size_t(64) << 20, budget);
+  return parseSceneJson(text, path, std::filesystem::path(path).parent_path().string(), budget.minus(text.size()));
 }
 
-Scene loadScene(const std::string& spec) {
+Scene loadScene(const std::string& spec, const MemoryBudget& budget) {
   if (isBuiltinScene(spec)) return makeBuiltinScene(spec);
   const std::string ext = std::filesystem::path(spec).extension().string();
-  if (ext == ".json") return loadSceneJson(spec);
+  if (ext == ".json") return loadSceneJson(spec, budget);
   if (ext == ".geo" || ext == ".obj") {
     // A bare mesh: grey diffuse under a distant light, framed from the front and above.
     Scene s;
     s.name = std::filesystem::path(spec).stem().string();
-    s.meshes.push_back(ext == ".geo" ? loadGeo(spec) : loadObj(spec));
+    s.meshes.push_back(ext == ".geo" ? loadGeo(spec, budget) : loadObj(spec, budget));
     Material m;
     m.name = "default";
     m.albedo = glm::vec3(0.8f);

@@ -5,8 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "embree/embree_device.h"
@@ -223,6 +230,54 @@ TEST(EmbreeEngine, MemoryMonitorStopsBuild) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("RTC_ERROR_OUT_OF_MEMORY"), std::string::npos) << e.what();
   }
+}
+
+// README.md "Hostile input": a camera beyond the coordinate limit is one error line from rt-embree,
+// not Embree's ray-validity assertion killing the process (and with it a whole rtbench sweep).
+TEST(RtEmbree, FarCameraIsAnErrorNotAnAbort) {
+  const std::string d = std::filesystem::temp_directory_path() / ("rtb_embree_far_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  std::ofstream(d + "/quad.geo") << "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
+  std::ofstream(d + "/far.json") << R"({"camera": {"eye": [0.5, 0.5, 2e18], "target": [0.5, 0.5, 0]}, "materials": )"
+                                    R"({"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})";
+  const std::string cmd = std::string(RTB_EMBREE_BIN) + " --quiet --width 8 --height 6 --scene " + d + "/far.json --out " +
+                          d + "/o.pfm 2>" + d + "/err";
+  const int status = std::system(cmd.c_str());
+  std::ifstream f(d + "/err");
+  const std::string err((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(status)) << "killed by a signal: " << err;
+  EXPECT_EQ(WEXITSTATUS(status), 1) << err;
+  EXPECT_NE(err.find("camera position is beyond +-1e12"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(std::filesystem::exists(d + "/o.pfm"));
+  std::filesystem::remove_all(d);
+}
+
+// At the coordinate limit Embree and the float naive engine draw the same pixels (kMaxCoordinate
+// holds in float for every engine).
+TEST(EmbreeEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
+  Scene s;
+  Mesh m;
+  const float L = kMaxCoordinate;
+  m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  s.meshes.push_back(m);
+  s.materials.push_back(Material{});
+  s.background = glm::vec3(1);  // no lights: black where hit, white where not
+  s.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
+  s.camera.fovDeg = 60;
+  validateScene(s, "limit");
+  const FlatScene flat = flatten(s);
+  RenderSettings st;
+  st.width = 16, st.height = 12, st.maxDepth = 0;
+  auto embree = makeEmbreeEngine({});
+  auto naive = makeNaiveEngine({});
+  const RenderResult a = renderWith(*embree, flat, st), b = renderWith(*naive, flat, st);
+  std::size_t litA = 0, litB = 0;
+  for (std::size_t k = 0; k < a.image.pixelCount(); ++k) litA += a.image.rgb[3 * k] == 0, litB += b.image.rgb[3 * k] == 0;
+  EXPECT_GT(litB, 0u);
+  EXPECT_EQ(litA, litB);
+  EXPECT_EQ(a.rays, b.rays);
 }
 
 TEST(EmbreeEngine, RefusesDoublePrecision) {

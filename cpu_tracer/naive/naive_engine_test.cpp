@@ -211,15 +211,15 @@ TEST(RtNaive, HostileInputTable) {
     std::string expect;  // in the one error line (empty: success)
   } rows[] = {
       {"--scene " + d + "/truncated.geo", 1, "too short"},
-      {"--scene " + d + "/garbage.geo", 1, "face count"},
-      {"--scene " + d + "/garbage.json", 1, "invalid JSON"},
+      {"--scene " + d + "/garbage.geo", 1, "not a text file (NUL byte at offset"},
+      {"--scene " + d + "/garbage.json", 1, "not a text file (NUL byte at offset"},
       {"--scene " + d + "/garbage.obj", 1, "garbage.obj"},
       {"--scene " + d + "/count31.geo", 1, "exceeds what the file holds"},
       {"--scene " + d + "/negative.geo", 1, "must be positive"},
       {"--scene " + d + "/index.obj", 1, "out of range"},
       {"--scene " + d + "/nan.geo", 1, "must be finite"},
       {"--scene " + d + "/inf-normal.geo", 1, "must be finite"},
-      {"--scene " + d + "/huge.geo", 1, "beyond +-1e18"},
+      {"--scene " + d + "/huge.geo", 1, "beyond +-1e12"},
       {"--scene " + d + "/degenerate.geo", 0, ""},
       {"--scene " + d + "/ior.json", 1, "number overflow"},
       {"--scene " + d + "/ior-text.json", 1, "expected a number"},

@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include "rtb/files.h"
+
 namespace rtb {
 
 struct Image {
@@ -37,10 +39,15 @@ struct WriteOptions {
 // (8-bit, like PNG: clamp(0,1)*255, no gamma unless srgb). Throws rtb::Error on failure, leaving no
 // partial file behind.
 void writeImage(const Image& image, const std::string& path, const WriteOptions& options = {});
-Image readImage(const std::string& path);
+Image readImage(const std::string& path);  // a regular file only (never a FIFO or device)
 bool imageFormatSupported(const std::string& path);  // can this build write that extension?
 
-// Atomically replace `path` with `bytes` (temp file in the same folder, fsync, rename).
-void writeFileAtomic(const std::string& path, const std::string& bytes);
+// The bytes writeImage would write (format from the extension), for outputs staged with others.
+std::string encodeImage(const Image& image, const std::string& path, const WriteOptions& options = {});
+// Decodes an image file's bytes, format from the extension of `path` (which names it in errors):
+// .pfm and .ppm/.pgm by our own readers, the rest through OpenImageIO from memory. Sizes come from
+// the header and are checked (2^28 pixels, the raster the file holds, the memory available) before
+// anything is allocated. Grey and grey+alpha images read as grey.
+Image decodeImage(const std::string& bytes, const std::string& path);
 
 }  // namespace rtb

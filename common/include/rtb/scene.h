@@ -79,8 +79,16 @@ struct Scene {
   RenderSettings settings;  // the scene's defaults; front ends override field by field
 };
 
-// Checks the invariants every engine relies on (indices in range, finite numbers, valid material
-// references, at least one triangle, normalized light directions). Throws rtb::Error naming the
+// The largest coordinate (object or world space, camera, point lights) any engine is given. Float
+// intersection tests multiply three coordinate differences (Moeller-Trumbore's t = e2.(tv x e1)/det,
+// the watertight test's e0*az): with coordinates up to 1e12 each difference is at most 2e12 and the
+// sum of six such products, ~5e37, stays below float's 3.4e38. Beyond ~7e12 the float naive engine
+// silently misses triangles that double, Embree and Vulkan still draw, and from ~1.8e18 Embree
+// aborts on its ray-validity assertion.
+constexpr float kMaxCoordinate = 1e12f;
+
+// Checks the invariants every engine relies on (indices in range, finite numbers within
+// kMaxCoordinate, valid material references, at least one triangle, normalized light directions). Throws rtb::Error naming the
 // first problem, prefixed by `where` (a file name or scene name).
 void validateScene(const Scene& scene, const std::string& where);
 
