@@ -25,6 +25,7 @@
 
 #include "flip.h"
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
 #include "rtb/render.h"
@@ -282,10 +283,10 @@ void Harness::listPoints() const {
 
 void Harness::loadManifest() {
   const fs::path path = m_out / kManifestFile;
-  std::ifstream in(path);
-  if (in) {
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
     try {
-      m_manifest = json::parse(in);
+      m_manifest = json::parse(readRegularFile(path.string(), std::uint64_t(1) << 30));
     } catch (const json::parse_error&) {
       throw Error(path.string() + ": not valid JSON; move it away to start a new manifest");
     }
@@ -744,6 +745,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
 
 int Harness::run() {
   m_out = m_opt.outDir;
+  if (m_out.empty()) throw Error("--out: empty folder name");
   const HostInfo host = hostInfo();
   m_machine = m_opt.machine.empty() ? host.hostname : m_opt.machine;
   m_cpuModel = host.cpuModel;
@@ -755,7 +757,14 @@ int Harness::run() {
     return 0;
   }
   for (const std::string& n : m_notes) std::cerr << "rtbench: " << n << "\n";
-  for (const char* d : kOutputFolders) fs::create_directories(m_out / d);
+  for (const char* d : kOutputFolders) {
+    std::error_code ec;
+    fs::create_directories(m_out / d, ec);
+    if (ec) throw Error("--out " + m_out.string() + ": cannot create folder '" + (m_out / d).string() + "': " + ec.message());
+    // create_directories succeeds on an existing folder it cannot write in: say so before any work.
+    if (::access((m_out / d).c_str(), W_OK | X_OK) != 0)
+      throw Error("--out " + m_out.string() + ": cannot write in folder '" + (m_out / d).string() + "': " + std::strerror(errno));
+  }
   m_lockFd = lockOutputFolder(m_out);
   if (const int stale = removeStaleTempFiles(m_out))
     std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";
@@ -772,7 +781,13 @@ int Harness::run() {
     }();
     const fs::path json = m_out / "gbench" / ("benchmark-" + stamp + ".json");
     const fs::path partial = json.string() + ".partial";
-    std::vector<std::string> args = {"rtbench", "--benchmark_out=" + partial.string(), "--benchmark_out_format=json"};
+    // A user's --benchmark_out replaces ours (Google Benchmark keeps the last): the manifest then
+    // names the user's file.
+    std::string userOut;
+    for (const std::string& f : m_opt.benchmarkFlags)
+      if (f.rfind("--benchmark_out=", 0) == 0) userOut = f.substr(std::strlen("--benchmark_out="));
+    std::vector<std::string> args = {"rtbench"};
+    if (userOut.empty()) args.insert(args.end(), {"--benchmark_out=" + partial.string(), "--benchmark_out_format=json"});
     for (const std::string& f : m_opt.benchmarkFlags) args.push_back(f);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -796,8 +811,12 @@ int Harness::run() {
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
     std::error_code ec;
-    fs::rename(partial, json, ec);
-    m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::relative(json, m_out).string();
+    if (userOut.empty()) {
+      fs::rename(partial, json, ec);
+      if (!ec) m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::relative(json, m_out).string();
+    } else if (fs::is_regular_file(userOut, ec)) {
+      m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::absolute(userOut).lexically_normal().string();
+    }
   }
   m_manifest["runs"][m_runIndex]["finished"] = utcNow();
   m_manifest["runs"][m_runIndex]["ran"] = m_ran;
@@ -817,6 +836,12 @@ int runSweep(const RunOptions& options) {
     Harness h(options);
     return h.run();
   } catch (const Error& e) {
+    std::cerr << "rtbench: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "rtbench: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {  // e.g. std::filesystem::filesystem_error: still one line
     std::cerr << "rtbench: " << e.what() << "\n";
     return 1;
   }

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
+#include "rtb/strict_json.h"
 
 namespace rtb::bench {
 namespace {
@@ -188,7 +190,7 @@ SweepFile parseSweepJson(const std::string& text, const std::string& where) {
 
 namespace {
 SweepFile parseSweepDocument(const std::string& text, const std::string& where) {
-  const json doc = json::parse(text);
+  const json doc = rtb::parseJsonStrict(text, where);
   if (!doc.is_object()) throw Error(where + ": expected a JSON object");
   SweepFile file;
   Sweep base;
@@ -224,11 +226,8 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
 }  // namespace
 
 SweepFile loadSweepFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open sweep file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parseSweepJson(text.str(), path);
+  // A regular file only: a FIFO would block the open forever.
+  return parseSweepJson(readTextFile(path, std::uint64_t(16) << 20), path);
 }
 
 std::vector<std::pair<std::uint32_t, std::uint32_t>> parseSizes(const std::string& text, const std::string& flag) {

@@ -1,10 +1,12 @@
 #include "rtbench_table.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/image.h"
 
 namespace rtb::bench {
@@ -76,11 +78,9 @@ std::vector<std::vector<std::string>> ResultTable::parseCsv(const std::string& t
 
 void ResultTable::load(const std::string& path) {
   m_rows.clear();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return;
-  std::ostringstream text;
-  text << in.rdbuf();
-  const auto records = parseCsv(text.str(), path);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  const auto records = parseCsv(readRegularFile(path, std::uint64_t(4) << 30), path);
   if (records.empty()) return;
   const std::vector<std::string>& header = records[0];
   if (header != tableColumns())

@@ -4,10 +4,13 @@
 #include <signal.h>
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -370,6 +373,140 @@ TEST(Rtbench, BadFlagsFailWithOneLine) {
   EXPECT_NE(runRtbench({"--engines", "warp-drive", "--out", out.string()}, out / "log.txt"), 0);
   EXPECT_NE(readFile(out / "log.txt").find("unknown engine 'warp-drive'"), std::string::npos);
   fs::remove_all(out);
+}
+
+// README.md "Hostile input", second round: an unusable --out is one error line (it used to be an
+// uncaught std::filesystem::error, i.e. an abort).
+TEST(Rtbench, UnusableOutputFoldersAreOneLineErrors) {
+  const fs::path d = tempDir("outdir");
+  std::ofstream(d / "afile") << "x";
+  for (const std::string& out : {(d / "afile" / "sub").string(), std::string()}) {
+    auto args = tinySweep(out, "0");
+    args.push_back("--no-reference");
+    fs::remove(d / "log.txt");
+    EXPECT_EQ(runRtbench(args, d / "log.txt"), 1) << "--out '" << out << "': " << readFile(d / "log.txt");
+    const std::string log = readFile(d / "log.txt");
+    EXPECT_NE(log.find("rtbench: --out"), std::string::npos) << log;
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  }
+  fs::remove_all(d);
+}
+
+// A sweep file that is a FIFO is refused at once instead of blocking in open() forever.
+TEST(Rtbench, FifoSweepFileIsRefusedWithoutWaiting) {
+  const fs::path d = tempDir("fifo");
+  ASSERT_EQ(::mkfifo((d / "sweep.json").c_str(), 0644), 0);
+  const pid_t pid = start({"--sweep", (d / "sweep.json").string(), "--out", (d / "out").string()}, d / "log.txt");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  int status = 0;
+  bool exited = false;
+  while (!exited && std::chrono::steady_clock::now() < deadline) {
+    exited = waitpid(pid, &status, WNOHANG) == pid;
+    if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (!exited) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+  }
+  EXPECT_TRUE(exited) << "rtbench blocked on the FIFO";
+  const std::string log = readFile(d / "log.txt");
+  EXPECT_NE(log.find("a FIFO, not a regular file"), std::string::npos) << log;
+  fs::remove_all(d);
+}
+
+// The manifest names the Google Benchmark JSON that exists: rtbench's own, or the user's
+// --benchmark_out (which used to leave it naming a file never written).
+TEST(Rtbench, ManifestNamesTheBenchmarkJsonThatWasWritten) {
+  const fs::path out = tempDir("gbout");
+  auto args = tinySweep(out, "0");
+  args.push_back("--no-reference");
+  args.push_back("--benchmark_out=" + (out / "mine.json").string());
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  const json m = json::parse(readFile(out / "manifest.json"));
+  const std::string named = m["runs"].back().value("benchmark_json", "");
+  ASSERT_FALSE(named.empty());
+  EXPECT_TRUE(fs::is_regular_file(out / named)) << named;
+  EXPECT_TRUE(fs::is_regular_file(out / "mine.json"));
+  fs::remove_all(out);
+}
+
+// A scene whose camera is beyond the coordinate limit fails its own points; the sweep goes on
+// (rt-embree used to die on Embree's ray-validity assertion, taking every later point with it).
+TEST(Rtbench, AFarCameraFailsItsPointNotTheSweep) {
+  const fs::path out = tempDir("far");
+  std::ofstream(out / "quad.geo") << "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
+  std::ofstream(out / "far.json") << R"({"camera": {"eye": [0.5, 0.5, 2e18], "target": [0.5, 0.5, 0]}, "materials": )"
+                                     R"({"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})";
+  auto args = tinySweep(out / "run", "0");
+  *(std::find(args.begin(), args.end(), "--engines") + 1) = "naive,embree";
+  args.insert(args.end(), {"--no-reference", "--scenes", (out / "far.json").string() + ",still-life"});
+  const int code = runRtbench(args, out / "log.txt");
+  const std::string log = readFile(out / "log.txt");
+  EXPECT_EQ(code, 1) << log;
+  const ResultTable t = readTable(out / "run");
+  std::size_t ok = 0, failed = 0;
+  for (const Row& r : t.rows()) {
+    if (r.at("scene") == "still-life") ok += r.at("status") == "ok";
+    else failed += r.at("status") == "error" && r.at("note").find("camera position is beyond +-1e12") != std::string::npos;
+  }
+  EXPECT_EQ(failed, t.rows().size() - ok) << log;
+  EXPECT_GE(ok, 1u) << log;
+  EXPECT_GE(failed, 1u) << log;
+  fs::remove_all(out);
+}
+
+// rt-compare: images that lie about themselves, or are not files, are one error line (they used
+// to be uncaught bad_alloc or ios_failure, or a read past the buffer).
+std::uint32_t crc32(const std::string& bytes) {
+  std::uint32_t c = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return ~c;
+}
+std::string be32(std::uint32_t v) {
+  return {char(v >> 24), char((v >> 16) & 0xff), char((v >> 8) & 0xff), char(v & 0xff)};
+}
+std::string pngChunk(const std::string& type, const std::string& data) {
+  return be32(std::uint32_t(data.size())) + type + data + be32(crc32(type + data));
+}
+// A PNG whose header claims w x h (colour type, bit depth) over a few bytes of data.
+std::string lyingPng(std::uint32_t w, std::uint32_t h, int depth, int colourType) {
+  const std::string ihdr = be32(w) + be32(h) + char(depth) + char(colourType) + std::string(3, '\0');
+  const std::string idat("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9);  // zlib of one zero byte
+  return std::string("\x89PNG\r\n\x1a\n", 8) + pngChunk("IHDR", ihdr) + pngChunk("IDAT", idat) + pngChunk("IEND", "");
+}
+
+TEST(RtCompare, HostileImagesAreOneLineErrors) {
+  const fs::path d = tempDir("compare");
+  rtb::Image a(2, 2);
+  rtb::writeImage(a, (d / "a.pfm").string());
+  std::ofstream(d / "huge.png", std::ios::binary) << lyingPng(65536, 65536, 8, 2);
+  std::ofstream(d / "rgba16.png", std::ios::binary) << lyingPng(20000, 20000, 16, 6);
+  std::ofstream(d / "scale-at-end.pfm", std::ios::binary) << "PF\n1 1\n-1" << std::string(45, '0');
+  fs::create_symlink("/dev/zero", d / "zero.pfm");
+  fs::create_directories(d / "dir.pfm");
+  const bool oiio = rtb::imageFormatSupported("x.png");
+  // Without AddressSanitizer (which reserves terabytes of address space) a 4 GB address-space limit
+  // turns an allocation the header asked for into a failure we can see.
+#if defined(__SANITIZE_ADDRESS__)
+  const std::string limit;
+#else
+  const std::string limit = "ulimit -v 4000000; ";
+#endif
+  for (const char* bad : {"huge.png", "rgba16.png", "scale-at-end.pfm", "zero.pfm", "dir.pfm"}) {
+    if (std::string(bad).ends_with(".png") && !oiio) continue;
+    const std::string cmd = limit + "timeout 60 " + std::string(RT_COMPARE_EXE) + " " + (d / bad).string() + " " +
+                            (d / "a.pfm").string() + " 2>" + (d / "err").string() + " >/dev/null";
+    const int status = std::system(("bash -c '" + cmd + "'").c_str());
+    const std::string err = readFile(d / "err");
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << bad << ": status " << status << ": " << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << bad << ": " << err;
+    EXPECT_NE(err.find(bad), std::string::npos) << bad << ": " << err;
+    EXPECT_EQ(err.find("terminate"), std::string::npos) << bad << ": " << err;
+  }
+  fs::remove_all(d);
 }
 
 // The error measures recorded per point, on images with known answers.

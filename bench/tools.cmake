@@ -2,6 +2,10 @@
 # stability at the extremes; needs the harness's engine registry, rtb_bench_core).
 add_executable(rt-compare ${CMAKE_CURRENT_LIST_DIR}/rt_compare.cpp)
 target_link_libraries(rt-compare PRIVATE rtb_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(TARGET rtb_bench_test)
+  target_compile_definitions(rtb_bench_test PRIVATE RT_COMPARE_EXE="$<TARGET_FILE:rt-compare>")
+  add_dependencies(rtb_bench_test rt-compare)
+endif()
 
 add_executable(rtbench-stability ${CMAKE_CURRENT_LIST_DIR}/stability.cpp)
 target_link_libraries(rtbench-stability PRIVATE rtb_bench_core CLI11::CLI11)
