@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fuzzes one loader with libFuzzer for a bounded time.
-# Usage: scripts/fuzz.sh TARGET SECONDS   TARGET: geo_loader | obj_loader | scene_json | sweep_file | all
+# Usage: scripts/fuzz.sh TARGET SECONDS   TARGET: geo_loader | obj_loader | scene_json | sweep_file | image_reader | all
 # Seeds come from our own scenes (rtb_fuzz_seeds); the growing corpus lives in out/fuzz/TARGET/;
 # crashes are written to out/fuzz/crashes/ and the script exits non-zero. A crash input belongs in
 # common/fuzz/regressions/TARGET/ (replayed by rtb_common_test's FuzzRegressions test).
@@ -12,17 +12,17 @@ build=${FUZZ_BUILD_DIR:-build-fuzz}
 command -v clang++-14 >/dev/null || { echo "fuzz: clang++-14 missing (scripts/setup.sh installs it)" >&2; exit 1; }
 if [ ! -f "$build/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRTB_FUZZ=ON \
-    -DRTB_WITH_EMBREE=OFF -DRTB_WITH_VULKAN=OFF -DRTB_WITH_OIIO=OFF -DRTB_WITH_BENCH=ON -DRTB_WITH_TESTS=OFF >/dev/null
+    -DRTB_WITH_EMBREE=OFF -DRTB_WITH_VULKAN=OFF -DRTB_WITH_OIIO=ON -DRTB_WITH_BENCH=ON -DRTB_WITH_TESTS=OFF >/dev/null
 fi
 targets=$target
-[ "$target" = all ] && targets="geo_loader obj_loader scene_json sweep_file"
+[ "$target" = all ] && targets="geo_loader obj_loader scene_json sweep_file image_reader"
 for t in $targets; do cmake --build "$build" -j "${JOBS:-2}" --target "${t}_fuzz" rtb_fuzz_seeds; done
 seeds=out/fuzz/seeds
 "$build/common/fuzz/rtb_fuzz_seeds" "$seeds" >/dev/null
 mkdir -p "$seeds/sweep" && cp bench/sweeps/*.json "$seeds/sweep/"
 mkdir -p out/fuzz/crashes
 for t in $targets; do
-  case $t in geo_loader) s=geo ;; obj_loader) s=obj ;; scene_json) s=json ;; sweep_file) s=sweep ;;
+  case $t in geo_loader) s=geo ;; obj_loader) s=obj ;; scene_json) s=json ;; sweep_file) s=sweep ;; image_reader) s=image ;;
     *) echo "fuzz: unknown target $t" >&2; exit 2 ;; esac
   corpus=out/fuzz/$t
   mkdir -p "$corpus"

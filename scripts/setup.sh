@@ -7,7 +7,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 # Build tools, libraries, test and benchmark frameworks, plotting.
 pkgs=(
   build-essential cmake ninja-build pkg-config git
-  libglm-dev nlohmann-json3-dev libtinyobjloader-dev libcli11-dev
+  libglm-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libembree-dev libtbb-dev
   libopenimageio-dev openimageio-tools

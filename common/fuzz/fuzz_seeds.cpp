@@ -1,9 +1,10 @@
 // Writes the fuzzers' seed corpora from our own scenes: rtb_fuzz_seeds OUT_DIR
-// (OUT_DIR/geo, OUT_DIR/obj, OUT_DIR/json).
+// (OUT_DIR/geo, OUT_DIR/obj, OUT_DIR/json, OUT_DIR/image: a format byte, then an image file).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 
+#include "rtb/image.h"
 #include "rtb/scene_loaders.h"
 
 int main(int argc, char** argv) {
@@ -13,7 +14,7 @@ int main(int argc, char** argv) {
   }
   namespace fs = std::filesystem;
   const fs::path out = argv[1];
-  for (const char* d : {"geo", "obj", "json"}) fs::create_directories(out / d);
+  for (const char* d : {"geo", "obj", "json", "image"}) fs::create_directories(out / d);
   int n = 0;
   for (const char* name : {"mirror-box", "still-life"}) {
     const rtb::Scene s = rtb::makeBuiltinScene(name);
@@ -34,6 +35,16 @@ int main(int argc, char** argv) {
  "render": {"width": 64, "height": 48, "spp": 4, "max_depth": 5, "bias": 0.01, "offset": "robust"}})";
   std::ofstream(out / "json" / "min.json") << R"({"camera": {"camera_to_world": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]},
  "materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})";
+  // The image reader's seeds: small images in every format this build writes, behind the byte
+  // image_reader_fuzz reads as the format (0 pfm, 1 ppm, 2 png, 3 exr).
+  rtb::Image img(5, 3);
+  for (std::size_t k = 0; k < img.rgb.size(); ++k) img.rgb[k] = float(k % 7) / 6.0f;
+  const char* const names[] = {"x.pfm", "x.ppm", "x.png", "x.exr"};
+  for (int f = 0; f < 4; ++f) {
+    if (!rtb::imageFormatSupported(names[f])) continue;
+    std::ofstream(out / "image" / (std::to_string(f) + fs::path(names[f]).extension().string()), std::ios::binary)
+        << char(f) << rtb::encodeImage(img, names[f]);
+  }
   std::printf("seeds: %d meshes, 2 scenes in %s\n", n, out.string().c_str());
   return 0;
 }

@@ -1,4 +1,4 @@
-// libFuzzer target: the OBJ loader (tinyobjloader plus our checks) must reject bad input with
+// libFuzzer target: the OBJ loader (our reader and its checks) must reject bad input with
 // rtb::Error, never crash.
 #include <cstddef>
 #include <cstdint>
