@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <string_view>
+#include <vector>
 
 #include "rtb/error.h"
 #include "rtb/files.h"
@@ -24,19 +25,17 @@ std::string printable(std::string_view t) {
   return s;
 }
 
-// Splits a line (comment removed) into whitespace-separated words.
-std::size_t splitWords(std::string_view line, std::string_view* words, std::size_t max) {
-  std::size_t n = 0, k = 0;
-  while (k < line.size()) {
+// Splits a line (comment removed) into whitespace-separated words, at most `max` + 1 of them (one
+// more than allowed tells the caller the line is too long).
+void splitWords(std::string_view line, std::vector<std::string_view>& words, std::size_t max) {
+  words.clear();
+  std::size_t k = 0;
+  while (k < line.size() && words.size() <= max) {
     while (k < line.size() && isBlank(line[k])) ++k;
     const std::size_t b = k;
     while (k < line.size() && !isBlank(line[k])) ++k;
-    if (k > b) {
-      if (n == max) return max + 1;
-      words[n++] = line.substr(b, k - b);
-    }
+    if (k > b) words.push_back(line.substr(b, k - b));
   }
-  return n;
 }
 
 template <class F>
@@ -94,18 +93,14 @@ class Parser {
 Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudget& budget) {
   // Pass 1: counts, for the memory estimate before anything is allocated.
   std::uint64_t nv = 0, nt = 0, nn = 0, corners = 0;
+  std::vector<std::string_view> w;
   forEachLine(text, [&](std::string_view l, std::size_t) {
-    std::string_view w[2];
-    const std::size_t n = splitWords(l, w, 1);
-    if (n == 0) return;
+    splitWords(l, w, 1025);
+    if (w.empty()) return;
     if (w[0] == "v") ++nv;
     else if (w[0] == "vt") ++nt;
     else if (w[0] == "vn") ++nn;
-    else if (w[0] == "f") {
-      std::string_view all[1026];
-      const std::size_t k = splitWords(l, all, 1025);
-      if (k > 3) corners += 3 * (std::min<std::size_t>(k, 1025) - 3);
-    }
+    else if (w[0] == "f" && w.size() > 3) corners += 3 * (std::min<std::size_t>(w.size(), 1025) - 3);
   });
   budget.check(nv * 12 + nt * 8 + nn * 12 + corners * (4 + 12 + 8), path + " (" + std::to_string(corners / 3) + " triangles)");
 
@@ -116,9 +111,10 @@ Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudg
   std::vector<Ref> refs;
   refs.reserve(corners);
   bool allNormals = true, allUvs = true;
+  std::vector<Ref> face;
   forEachLine(text, [&](std::string_view l, std::size_t line) {
-    std::string_view w[1026];
-    const std::size_t n = splitWords(l, w, 1025);
+    splitWords(l, w, 1025);
+    const std::size_t n = w.size();
     if (n == 0) return;
     if (w[0] == "v") {
       // x y z, optionally w or a colour r g b
@@ -135,7 +131,7 @@ Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudg
     } else if (w[0] == "f") {
       if (n < 4) p.fail(line, "a face needs at least 3 vertices");
       if (n > 1025) p.fail(line, "a face has more than 1024 vertices");
-      Ref face[1024];
+      face.clear();
       for (std::size_t k = 1; k < n; ++k) {
         const std::string_view s = w[k];
         const std::size_t a = s.find('/');
@@ -149,7 +145,7 @@ Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudg
         }
         allUvs = allUvs && r.t >= 0;
         allNormals = allNormals && r.n >= 0;
-        face[k - 1] = r;
+        face.push_back(r);
       }
       for (std::size_t k = 1; k + 1 < n - 1; ++k) {  // fan from the face's first vertex
         refs.push_back(face[0]);

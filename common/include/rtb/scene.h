@@ -82,9 +82,9 @@ struct Scene {
 // The largest coordinate (object or world space, camera, point lights) any engine is given. Float
 // intersection tests multiply three coordinate differences (Moeller-Trumbore's t = e2.(tv x e1)/det,
 // the watertight test's e0*az): with coordinates up to 1e12 each difference is at most 2e12 and the
-// sum of six such products, ~5e37, stays below float's 3.4e38. Beyond ~7e12 the float naive engine
-// silently misses triangles that double, Embree and Vulkan still draw, and from ~1.8e18 Embree
-// aborts on its ray-validity assertion.
+// sum of six such products, ~5e37, stays below float's 3.4e38. From ~4e12 (measured) the float naive
+// engine silently misses triangles that double, Embree and Vulkan still draw, and from ~1.8e18
+// Embree aborts on its ray-validity assertion.
 constexpr float kMaxCoordinate = 1e12f;
 
 // Checks the invariants every engine relies on (indices in range, finite numbers within
