@@ -389,6 +389,23 @@ TEST(Rtbench, UnusableOutputFoldersAreOneLineErrors) {
     EXPECT_NE(log.find("rtbench: --out"), std::string::npos) << log;
     EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
   }
+  // An empty folder the user cannot write in (root writes anywhere: run as nobody where we can).
+  if (::geteuid() == 0 && ::access("/usr/bin/setpriv", X_OK) == 0) {
+    fs::create_directories(d / "ro");
+    fs::permissions(d, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                           fs::perms::others_read | fs::perms::others_exec);
+    fs::permissions(d / "ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                                  fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+    std::string cmd = "/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups " + std::string(RTBENCH_EXE);
+    auto args = tinySweep(d / "ro", "0");
+    args.push_back("--no-reference");
+    for (const std::string& a : args) cmd += " '" + a + "'";
+    const int status = std::system((cmd + " >" + (d / "ro.log").string() + " 2>&1").c_str());
+    const std::string log = readFile(d / "ro.log");
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status << ": " << log;
+    EXPECT_NE(log.find("cannot write in folder"), std::string::npos) << log;
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  }
   fs::remove_all(d);
 }
 
