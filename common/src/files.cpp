@@ -69,10 +69,10 @@ std::string readRegularFile(const std::string& path, std::uint64_t maxBytes, boo
     throw Error(path + ": file is " + std::to_string(size) + " bytes, over the limit of " + std::to_string(maxBytes));
   if (budget) budget->check(size, path + " (" + std::to_string(size) + " bytes)");
   std::string data;
-  // Chunked, so a NUL is found before a huge (sparse) file is read whole; the reservation costs no
-  // memory until written.
+  // Chunked, so a NUL is found before a huge (sparse) file is read whole. The whole size is reserved
+  // only after the first chunk passed (under AddressSanitizer a reservation costs shadow memory).
   constexpr std::size_t kChunk = std::size_t(1) << 20;
-  data.reserve(size);
+  data.reserve(std::min<std::uint64_t>(size, kChunk));
   std::string chunk(std::min<std::uint64_t>(std::max<std::uint64_t>(size, 1), kChunk), '\0');
   while (data.size() < size) {
     const std::size_t want = std::min<std::size_t>(chunk.size(), std::size_t(size - data.size()));
@@ -87,6 +87,7 @@ std::string readRegularFile(const std::string& path, std::uint64_t maxBytes, boo
                     std::to_string(data.size() + std::size_t(static_cast<const char*>(nul) - chunk.data())) + ")");
     }
     data.append(chunk.data(), std::size_t(n));
+    if (data.capacity() < size) data.reserve(size);
   }
   return data;
 }
