@@ -1,10 +1,12 @@
 #include "rtbench_table.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/image.h"
 
 namespace rtb::bench {
@@ -78,15 +80,13 @@ std::vector<std::vector<std::string>> ResultTable::parseCsv(const std::string& t
 
 void ResultTable::load(const std::string& path) {
   m_rows.clear();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return;
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  const std::string text = readRegularFile(path, std::uint64_t(4) << 30);
   // Every save ends with a newline: a file that does not was cut short, maybe inside a field that
   // would still parse.
-  if (!text.str().empty() && text.str().back() != '\n')
-    throw Error(path + ": ends inside a row (truncated); restore it or move it away");
-  const auto records = parseCsv(text.str(), path);
+  if (!text.empty() && text.back() != '\n') throw Error(path + ": ends inside a row (truncated); restore it or move it away");
+  const auto records = parseCsv(text, path);
   if (records.empty()) return;
   const std::vector<std::string>& header = records[0];
   if (header != tableColumns()) {
