@@ -8,11 +8,13 @@ add_library(rtb_bench_core STATIC
   rtbench_table.cpp
   rtbench_engines.cpp
   rtbench_manifest.cpp
-  rtbench_run.cpp)
+  rtbench_run.cpp
+  rtbench_shard.cpp
+  rtbench_merge.cpp)
 target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rtb_bench_core
   PUBLIC rtb_common rtb_naive benchmark::benchmark
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 
 if(TARGET rtb_embree)
   target_link_libraries(rtb_bench_core PRIVATE rtb_embree)
@@ -59,6 +61,7 @@ target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
 
 rtb_add_test(rtb_bench_test
   SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
+          rtbench_shard_test.cpp rtbench_merge_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)

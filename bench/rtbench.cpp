@@ -2,6 +2,7 @@
 // image error per point (see rtbench_run.h). Flags override the sweep file, which overrides the
 // defaults (depth {0,1,2,3,5,10,16,32} x spp {1,4,16,64} on pen-glass).
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,11 +10,16 @@
 
 #include "rtb/error.h"
 #include "rtbench_engines.h"
+#include "rtbench_merge.h"
 #include "rtbench_run.h"
+#include "rtbench_shard.h"
 #include "rtbench_sweep.h"
 
 int main(int argc, char** argv) {
   using namespace rtb::bench;
+  // Subcommands: `rtbench plan ...` and `rtbench merge ...` (see rtbench_shard.h, rtbench_merge.h).
+  if (argc > 1 && std::string(argv[1]) == "plan") return runPlanCommand(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "merge") return runMergeCommand(argc - 1, argv + 1);
   // Google Benchmark's own flags pass through untouched.
   std::vector<std::string> benchmarkFlags;
   std::vector<char*> args;
@@ -25,10 +31,12 @@ int main(int argc, char** argv) {
   }
 
   CLI::App app{"rtbench: time, rays and image error of each engine across depth and spp sweeps"};
+  std::string shardText, planSource;
   std::string sweepFile, engines, scenes, sizes, depths, spp, threads, offsets, referenceEngine;
   int repetitions = 0, referenceSpp = -1, referenceDepth = -1;
   double maxSeconds = -1, minTime = -1, referenceMinWeight = -1;
   RunOptions opt;
+  std::optional<ShardSpec> shard;
   bool noImages = false, noReference = false, listEngines = false;
   app.add_option("--sweep", sweepFile, "JSON sweep file (see bench/sweeps/)")->check(CLI::ExistingFile);
   app.add_option("--engines", engines, "Comma-separated engines: all, naive, naive-double, embree, vulkan, vulkan:query, vulkan:pipeline");
@@ -52,6 +60,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-images", noImages, "Do not write images and heatmaps");
   app.add_flag("--list", opt.list, "Print the sweep points and whether each is recorded already; run nothing");
   app.add_flag("--list-engines", listEngines, "Print the engines of this build");
+  app.add_option("--shard", shardText, "Run only shard K of N of the sweep's points (K/N, 1 <= K <= N; see `rtbench plan`)");
+  app.add_option("--plan", planSource, "With --shard: balance shards by the predicted costs of a plan JSON or an earlier results folder");
   app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")->group("");
   app.footer("Google Benchmark flags (--benchmark_filter=..., --benchmark_format=...) are passed through.");
   try {
@@ -104,9 +114,26 @@ int main(int argc, char** argv) {
     opt.writeImages = !noImages;
     opt.benchmarkFlags = benchmarkFlags;
     opt.commandLine = commandLine;
+    if (!planSource.empty() && shardText.empty()) throw rtb::Error("--plan: only meaningful with --shard K/N");
+    if (!shardText.empty()) shard = parseShard(shardText);
   } catch (const rtb::Error& e) {
     std::cerr << "rtbench: " << e.what() << "\n";
     return 2;
+  }
+  if (shard) {
+    try {
+      const Plan plan = partition(planPoints(opt.sweeps), shard->count,
+                                  planSource.empty() ? Predictions{} : loadPredictions(planSource));
+      opt.shardKeys = shardKeys(plan, shard->index);
+      // Shards must grade against the same reference image: "auto" (the fastest by pilot timings)
+      // could pick different engines in different shards, so a shard fixes it.
+      for (Sweep& s : opt.sweeps)
+        if (s.reference.engine == "auto") s.reference.engine = findEngine("embree")->built ? "embree" : "naive";
+      if (!opt.list) recordShard(opt.outDir, *shard, plan, planSource);
+    } catch (const rtb::Error& e) {
+      std::cerr << "rtbench: " << e.what() << "\n";
+      return 1;
+    }
   }
   return runSweep(opt);
 }

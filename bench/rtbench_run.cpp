@@ -259,6 +259,8 @@ void Harness::resolvePoints() {
   };
   resolver.normalizeThreads = normalizeThreads;
   m_points = expandSweeps(m_opt.sweeps, resolver);
+  if (m_opt.shardKeys)
+    std::erase_if(m_points, [&](const SweepPoint& p) { return !m_opt.shardKeys->count(p.key()); });
   m_state.assign(m_points.size(), PointState{});
   for (std::size_t i = 0; i < m_points.size(); ++i) {
     m_byName[m_points[i].benchmarkName()] = i;

@@ -3,6 +3,8 @@
 // and difference heatmaps written next to it, and manifest.json describing the run.
 #pragma once
 
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,8 @@ struct RunOptions {
   int pauseAfterPointMs = 0;       // testing: sleep after each recorded point (to be killed there)
   std::vector<std::string> benchmarkFlags;  // passed to Google Benchmark (--benchmark_*)
   std::string commandLine;
+  // A shard (--shard K/N): only the points with these keys are listed, run and counted.
+  std::optional<std::set<std::string>> shardKeys;
 };
 
 // Runs (or lists) the sweep. Returns the process exit code: 0 when every point was measured or
