@@ -4,7 +4,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 
-# Build tools, libraries, test and benchmark frameworks, plotting.
+# Build tools, libraries, test and benchmark frameworks, plotting; Slurm and munge for the local
+# cluster of scripts/slurm/ (its tests).
 pkgs=(
   build-essential cmake ninja-build pkg-config git
   libglm-dev nlohmann-json3-dev libtinyobjloader-dev libcli11-dev
@@ -15,6 +16,7 @@ pkgs=(
   python3 python3-matplotlib python3-numpy
   clang-14 libclang-rt-14-dev
   valgrind
+  munge slurmctld slurmd slurm-client
 )
 
 sudo_=""

@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# Tests of the Slurm flow on a real local cluster (scripts/slurm/local_cluster.sh), started and
+# stopped within the test; a trap stops every daemon whatever happens.
+# usage: scripts/slurm/cluster_test.sh array-merge|requeue BUILD_DIR
+#   array-merge  a tiny sweep as a 4-task array plus the merge job gives the rows of a
+#                single-process run, apart from timing and node columns; plots are drawn
+#   requeue      a task requeued mid-run (scontrol requeue) resumes: no point lost or duplicated
+# Exit 77 (CTest: skipped) when the Slurm or munge binaries are absent, or not root.
+set -euo pipefail
+case_=${1:?usage: cluster_test.sh array-merge|requeue BUILD_DIR}
+build=$(realpath "${2:?usage: cluster_test.sh array-merge|requeue BUILD_DIR}")
+here=$(cd "$(dirname "$0")" && pwd)
+for b in munged slurmctld slurmd sbatch squeue scontrol; do
+  command -v "$b" >/dev/null || { echo "SKIP: $b not found (scripts/setup.sh installs munge and Slurm)"; exit 77; }
+done
+[ "$(id -u)" = 0 ] || { echo "SKIP: the local cluster needs root"; exit 77; }
+rtbench=$build/bench/rtbench
+work=$(mktemp -d "${TMPDIR:-/tmp}/rtb-slurm-test.XXXXXX")
+chmod 755 "$work"  # munged (the munge user) reaches its socket through it
+state=$work/cluster
+cleanup() {
+  bash "$here/local_cluster.sh" stop "$state" >/dev/null 2>&1 || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+bash "$here/local_cluster.sh" start "$state"
+export SLURM_CONF=$state/slurm.conf
+
+# Waits (bounded) until Slurm has forgotten nothing and runs nothing of ours.
+wait_idle() {
+  local limit=$1 i
+  for i in $(seq "$limit"); do
+    [ -z "$(squeue -h -o %i)" ] && return 0
+    sleep 1
+  done
+  squeue
+  fail "jobs still queued after ${limit}s"
+}
+
+# Prints rows that differ between two rtbench.csv files, ignoring the columns that may differ
+# between runs (timing, node, when); exits 1 if any.
+compare_rows() {
+  python3 - "$1" "$2" <<'EOF'
+import csv, sys
+ignore = {"timestamp", "machine", "device", "predicted_s", "iterations", "time_ms_mean", "time_ms_median",
+          "time_ms_stddev", "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms", "mrays_per_s"}
+def rows(p):
+    with open(p, newline="") as f:
+        r = list(csv.DictReader(f))
+    keys = [x["key"] for x in r]
+    assert len(keys) == len(set(keys)), f"{p}: duplicate keys"
+    return {x["key"]: x for x in r}
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+bad = 0
+if set(a) != set(b):
+    print("keys differ: only in first", sorted(set(a) - set(b)), "only in second", sorted(set(b) - set(a)))
+    bad = 1
+for k in sorted(set(a) & set(b)):
+    for c in a[k]:
+        if c not in ignore and a[k][c] != b[k][c]:
+            print(f"{k}: {c}: {a[k][c]!r} vs {b[k][c]!r}")
+            bad = 1
+print(f"{len(a)} rows compared")
+sys.exit(bad)
+EOF
+}
+
+sweep=$work/sweep.json
+case $case_ in
+array-merge)
+  cat >"$sweep" <<'EOF'
+{"engines": ["naive", "embree"], "scenes": ["pen-glass"], "sizes": ["32x24"], "depths": [0, 1, 3],
+ "spp": [1, 2], "repetitions": 1, "min_time": 0, "max_seconds_per_point": 60}
+EOF
+  out=$work/array
+  bash "$here/submit.sh" "$sweep" 4 "$out" --time 10 --rtbench "$rtbench" | tee "$work/submit.txt"
+  grep -q '^array_job=[0-9]' "$work/submit.txt" || fail "submit printed no array job id"
+  wait_idle 400
+  cat "$out/merge-report.txt"
+  grep -q "^complete: all 4 shards" "$out/merge-report.txt" || fail "the merge job did not report 4 complete shards"
+  for k in 1 2 3 4; do [ -s "$out/shard-$k-of-4/rtbench.csv" ] || fail "shard $k wrote no rows"; done
+  for p in time_vs_depth speedup_vs_naive error_vs_time; do
+    [ -s "$out/merged/plots/$p.png" ] || fail "no $p plot in the merged folder"
+  done
+  [ -s "$out/merged/README.md" ] || fail "no README in the merged folder"
+  python3 - "$out/merged/manifest.json" <<'EOF' || fail "the merged manifest does not list the 4 shards"
+import json, sys
+m = json.load(open(sys.argv[1]))
+shards = sorted(s["shard"]["shard"] for s in m["sources"])
+assert shards == ["1/4", "2/4", "3/4", "4/4"], shards
+assert all(s["node"] and s["commit"] and s["start"] and s["end"] for s in m["sources"])
+assert m["missing"] == {"shards": [], "points": []}, m["missing"]
+EOF
+  # The same points in one process (shards fix the reference engine to embree: so does this run).
+  "$rtbench" --sweep "$sweep" --reference-engine embree --out "$work/single" >"$work/single.log" 2>&1 ||
+    { cat "$work/single.log"; fail "the single-process run failed"; }
+  compare_rows "$out/merged/rtbench.csv" "$work/single/rtbench.csv" || fail "merged rows differ from a single-process run"
+  ;;
+requeue)
+  cat >"$sweep" <<'EOF'
+{"engines": ["naive"], "scenes": ["pen-glass"], "sizes": ["32x24"], "depths": [0, 1, 2, 3, 4, 5],
+ "spp": [1], "repetitions": 1, "min_time": 0, "max_seconds_per_point": 60}
+EOF
+  out=$work/array
+  # 2 s after each point: the task is surely mid-run when it is requeued.
+  bash "$here/submit.sh" "$sweep" 2 "$out" --time 10 --per-core --rtbench "$rtbench" \
+    --rtbench-args "--no-reference --pause-after-point-ms 2000" | tee "$work/submit.txt"
+  array=$(sed -n 's/^array_job=//p' "$work/submit.txt")
+  csv=$out/shard-1-of-2/rtbench.csv
+  for i in $(seq 300); do
+    [ -f "$csv" ] && [ "$(wc -l <"$csv")" -ge 2 ] && break
+    sleep 0.2
+  done
+  [ "$(wc -l <"$csv")" -ge 2 ] || fail "shard 1 recorded no point within 60 s"
+  cp "$csv" "$work/before.csv"
+  scontrol requeue "${array}_1"
+  # A requeued job waits for a begin time Slurm sets (about 2 minutes); start it now.
+  for i in $(seq 50); do
+    st=$(squeue -h -j "${array}_1" -o %T 2>/dev/null || true)
+    [ "$st" = PENDING ] && break
+    sleep 0.2
+  done
+  [ "$st" = PENDING ] || fail "task 1 is not pending after the requeue (state '$st')"
+  scontrol update JobId="${array}_1" StartTime=now
+  wait_idle 300
+  log=$out/logs/shard-1.log
+  grep -q "restart 1" "$log" || { cat "$log"; fail "task 1 did not run again after the requeue"; }
+  grep -qE "already recorded" "$log" || fail "no resume message in the log"
+  python3 - "$work/before.csv" "$csv" "$out/shard-1-of-2/shard.json" <<'EOF' || fail "the requeued shard lost or duplicated a point"
+import csv, json, sys
+before = list(csv.DictReader(open(sys.argv[1], newline="")))
+after = list(csv.DictReader(open(sys.argv[2], newline="")))
+keys = [r["key"] for r in after]
+assert len(keys) == len(set(keys)), "duplicate rows"
+assert set(keys) == set(json.load(open(sys.argv[3]))["keys"]), "rows are not the shard's points"
+assert all(r["status"] == "ok" for r in after)
+done = {r["key"]: r for r in after}
+# Points recorded before the requeue are kept as they were, not measured again.
+for r in before:
+    assert done[r["key"]]["timestamp"] == r["timestamp"], r["key"] + " was measured again"
+print(f"{len(before)} point(s) before the requeue kept, {len(after)} in all")
+EOF
+  grep -q "^complete: all 2 shards" "$out/merge-report.txt" || { cat "$out/merge-report.txt"; fail "merge incomplete"; }
+  n=$(python3 -c 'import csv,sys; print(len(list(csv.DictReader(open(sys.argv[1])))))' "$out/merged/rtbench.csv")
+  [ "$n" = 6 ] || fail "merged folder has $n rows, expected 6"
+  ;;
+*) fail "unknown case $case_" ;;
+esac
+echo "PASS: $case_"

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# One task of an rtbench job array: shard K of N of a sweep, K = SLURM_ARRAY_TASK_ID (1..N), into
+# its own results folder RTB_OUT/shard-K-of-N. A requeued task (node failure, scontrol requeue)
+# runs the same command again, and rtbench resumes the shard where it stopped.
+# Submitted by scripts/slurm/submit.sh, which sets:
+#   RTB_RTBENCH  the rtbench binary          RTB_SWEEP   the sweep file (a copy in RTB_OUT)
+#   RTB_OUT      the results folder          RTB_SHARDS  N
+#   RTB_PLAN     plan JSON (optional)        RTB_ARGS    more rtbench flags (optional, word-split)
+#SBATCH --job-name=rtbench-shard
+#SBATCH --requeue
+#SBATCH --open-mode=append
+set -euo pipefail
+k=${SLURM_ARRAY_TASK_ID:?run as a job array task (scripts/slurm/submit.sh)}
+n=${RTB_SHARDS:?RTB_SHARDS not set}
+out=$RTB_OUT/shard-$k-of-$n
+echo "rtbench shard $k/$n on $(hostname) at $(date -u +%FT%TZ): job ${SLURM_ARRAY_JOB_ID:-?}_$k," \
+  "restart ${SLURM_RESTART_COUNT:-0}, GPUs ${SLURM_JOB_GPUS:-none} (CUDA_VISIBLE_DEVICES=${CUDA_VISIBLE_DEVICES:-unset})"
+args=(--sweep "$RTB_SWEEP" --shard "$k/$n" --out "$out" --machine "${RTB_MACHINE:-$(hostname -s)}")
+[ -z "${RTB_PLAN:-}" ] || args+=(--plan "$RTB_PLAN")
+# shellcheck disable=SC2206  # RTB_ARGS is a flag list by design
+extra=(${RTB_ARGS:-})
+# rtbench and rt-vulkan pick the Vulkan device Slurm assigned (rtb/slurm_gpu.h) by themselves.
+exec "$RTB_RTBENCH" "${args[@]}" "${extra[@]}"

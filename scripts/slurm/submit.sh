@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Submits an rtbench sweep to Slurm: a job array of N shards (one `rtbench --shard K/N` per task)
+# and a merge job that runs after all of them (afterany), merges, plots and reports missing shards.
+# Prints the job ids and where the results will be.
+#
+# usage: scripts/slurm/submit.sh SWEEP.json N OUT [options] [-- more sbatch options]
+#   --partition P     --account A     --time T (each task; e.g. 2:00:00)
+#   --plan DIR|JSON   balance the shards by predicted cost: an earlier results folder or a plan
+#   --per-core        one task per core (no --exclusive) for points whose timings are not the object
+#   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names a vulkan engine)
+#   --rtbench PATH    the rtbench binary (default: build/bench/rtbench of this checkout)
+#   --rtbench-args "FLAGS"  more rtbench flags for every shard (e.g. "--repetitions 5")
+# Writes OUT/sweep.json (the sweep, frozen: a requeued task reruns the same partition),
+# OUT/plan.json and plan.txt, OUT/shard-K-of-N/ per task, OUT/logs/, and (merge job) OUT/merged/
+# with plots and README.md, and OUT/merge-report.txt.
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+usage() { sed -n '5,13p' "$0" >&2; exit 2; }
+[ $# -ge 3 ] || usage
+sweep=$1 shards=$2 out=$3
+shift 3
+[ -f "$sweep" ] || { echo "submit: $sweep: no such sweep file" >&2; exit 1; }
+[[ "$shards" =~ ^[1-9][0-9]*$ ]] || { echo "submit: N must be a positive integer, got '$shards'" >&2; exit 2; }
+rtbench=$repo/build/bench/rtbench plan="" gpu=auto percore=0 rtargs="" common=() extra=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    --partition|--account|--time) [ $# -ge 2 ] || usage; common+=("$1=$2"); shift ;;
+    --plan) [ $# -ge 2 ] || usage; plan=$2; shift ;;
+    --per-core) percore=1 ;;
+    --gpu) gpu=1 ;;
+    --no-gpu) gpu=0 ;;
+    --rtbench) [ $# -ge 2 ] || usage; rtbench=$2; shift ;;
+    --rtbench-args) [ $# -ge 2 ] || usage; rtargs=$2; shift ;;
+    --) shift; extra=("$@"); break ;;
+    *) echo "submit: unknown option $1" >&2; usage ;;
+  esac
+  shift
+done
+[ -x "$rtbench" ] || { echo "submit: $rtbench: no rtbench binary (build first, or pass --rtbench)" >&2; exit 1; }
+command -v sbatch >/dev/null || { echo "submit: sbatch not found (is this a Slurm login node?)" >&2; exit 1; }
+rtbench=$(realpath "$rtbench")
+mkdir -p "$out/logs"
+out=$(realpath "$out")
+if [ "$gpu" = auto ]; then
+  gpu=$(python3 -c '
+import json, sys
+s = json.load(open(sys.argv[1]))
+engines = list(s.get("engines", [])) + [e for x in s.get("sweeps", []) for e in x.get("engines", [])]
+print(1 if any(str(e).startswith("vulkan") for e in engines) else 0)' "$sweep")
+fi
+
+# Freeze the sweep and the plan in OUT: every task, requeued or not, partitions the same points.
+cp "$sweep" "$out/sweep.json"
+plan_args=()
+[ -z "$plan" ] || plan_args=(--from "$plan")
+"$rtbench" plan "$out/sweep.json" --shards "$shards" "${plan_args[@]}" --json "$out/plan.json" >"$out/plan.txt"
+placement=(--exclusive)
+[ $percore = 0 ] || placement=(--cpus-per-task=1)
+gres=()
+[ "$gpu" = 0 ] || gres=(--gres=gpu:1)
+
+export RTB_RTBENCH=$rtbench RTB_SWEEP=$out/sweep.json RTB_OUT=$out RTB_SHARDS=$shards RTB_REPO=$repo
+export RTB_ARGS=$rtargs RTB_PLAN=""
+[ -z "$plan" ] || RTB_PLAN=$out/plan.json
+array=$(sbatch --parsable --array=1-"$shards" --output="$out/logs/shard-%a.log" "${placement[@]}" \
+  "${gres[@]}" "${common[@]}" --export=ALL "${extra[@]}" "$repo/scripts/slurm/rtbench_array.sbatch")
+array=${array%%;*}
+merge=$(sbatch --parsable --dependency=afterany:"$array" --output="$out/logs/merge.log" --cpus-per-task=1 \
+  "${common[@]}" --export=ALL "${extra[@]}" "$repo/scripts/slurm/rtbench_merge.sbatch")
+merge=${merge%%;*}
+echo "array_job=$array"
+echo "merge_job=$merge"
+echo "submitted: $shards shard task(s) as job array $array ($([ $percore = 0 ] && echo exclusive nodes || echo one core each)$([ "$gpu" = 0 ] || echo ', 1 GPU each')), merge job $merge after them"
+echo "shards:  $out/shard-K-of-$shards/ (K = 1..$shards); logs in $out/logs/; plan in $out/plan.txt"
+echo "merged:  $out/merged/ (rtbench.csv, manifest.json, plots/, README.md); report in $out/merge-report.txt"
