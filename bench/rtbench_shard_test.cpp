@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "rtb/error.h"
+#include "rtb/slurm_gpu.h"
 #include "rtbench_table.h"
 
 namespace rtb::bench {
@@ -180,6 +181,31 @@ TEST(Shard, AFolderKeepsTheShardItWasStartedWith) {
   EXPECT_THROW(recordShard(dir.string(), {2, 2}, plan, ""), Error);
   EXPECT_THROW(recordShard(dir.string(), {1, 3}, partition(planPoints({s}), 3, {}), ""), Error);
   fs::remove_all(dir);
+}
+
+// The Vulkan device of a Slurm task (rtb/slurm_gpu.h, used by the Vulkan engine's device choice).
+TEST(SlurmGpu, MapsTheAssignedGpuToAVulkanDeviceIndex) {
+  auto with = [](std::map<std::string, std::string> vars) {
+    return [vars](const char* name) -> const char* {
+      const auto it = vars.find(name);
+      return it == vars.end() ? nullptr : it->second.c_str();
+    };
+  };
+  EXPECT_EQ(assignedVulkanDevice(with({}), 4), -1);                               // not under Slurm
+  EXPECT_EQ(assignedVulkanDevice(with({{"CUDA_VISIBLE_DEVICES", "2"}}), 4), -1);  // not from Slurm
+  // Devices not hidden: CUDA_VISIBLE_DEVICES holds the node-wide index.
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "2"}, {"CUDA_VISIBLE_DEVICES", "2"}}), 4), 2);
+  // Hidden by cgroups: the task's first (only) device, whatever its node-wide index.
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "3"}, {"CUDA_VISIBLE_DEVICES", "0"}}), 1), 0);
+  // An srun step's GPUs come before the job's.
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "1,3"}, {"SLURM_STEP_GPUS", "3"}}), 4), 3);
+  // No CUDA_VISIBLE_DEVICES (or UUIDs in it): by the count of visible devices.
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "3"}}), 4), 3);
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "3"}}), 1), 0);
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "1"}, {"CUDA_VISIBLE_DEVICES", "GPU-5e1f"}}), 4), 1);
+  // An explicit choice wins.
+  EXPECT_EQ(assignedVulkanDevice(with({{"SLURM_JOB_GPUS", "3"}, {"RTB_VULKAN_DEVICE", "1"}}), 4), 1);
+  EXPECT_EQ(assignedVulkanDevice(with({{"RTB_VULKAN_DEVICE", "0"}}), 2), 0);
 }
 
 }  // namespace

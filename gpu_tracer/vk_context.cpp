@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "rtb/error.h"
+#include "rtb/slurm_gpu.h"
 
 namespace rtb::vk {
 namespace {
@@ -217,6 +218,13 @@ Context::Context(int deviceIndex) {
   try {
     const auto pds = physicalDevices(instance);
     if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
+    // Under Slurm, the GPU the scheduler gave this task (rtb/slurm_gpu.h) unless one was named.
+    if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
+      if (assigned >= int(pds.size()))
+        throw Error("the GPU Slurm assigned maps to Vulkan device " + std::to_string(assigned) + " but there are only " +
+                    std::to_string(pds.size()) + " (set RTB_VULKAN_DEVICE to the right index)");
+      deviceIndex = assigned;
+    }
     if (deviceIndex >= int(pds.size()))
       throw Error("--device " + std::to_string(deviceIndex) + ": there are only " + std::to_string(pds.size()) +
                   " Vulkan devices (see --list-devices)");
