@@ -132,7 +132,9 @@ void publish(const fs::path& staged, const fs::path& out) {
 
 MergeReport mergeResults(const MergeOptions& opt) {
   if (opt.inputs.empty()) throw Error("merge: no input folders");
-  const fs::path out = opt.outDir;
+  // Absolute and without a trailing slash: the staging folder is named after OUT, beside it.
+  fs::path out = fs::absolute(opt.outDir).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();
   if (fs::exists(out)) {
     const json m = fs::exists(out / kManifestFile) ? readJson(out / kManifestFile) : json(nullptr);
     const bool merged = m.is_object() && m.value("generator", "") == "rtbench merge";
@@ -228,7 +230,7 @@ MergeReport mergeResults(const MergeOptions& opt) {
   }
 
   // Stage the merged folder beside OUT (same file system, so the final rename is atomic).
-  const fs::path parent = fs::absolute(out).parent_path();
+  const fs::path parent = out.parent_path();
   fs::create_directories(parent);
   const fs::path staged = parent / ("." + out.filename().string() + ".merge-" + std::to_string(::getpid()));
   fs::remove_all(staged);
@@ -244,9 +246,10 @@ MergeReport mergeResults(const MergeOptions& opt) {
       // The row's files: the image (and its sRGB sibling of the same stem) and the heatmaps.
       if (!row->at("image").empty()) {
         const fs::path image = row->at("image");
-        std::error_code ec;
-        for (const fs::directory_entry& e : fs::directory_iterator(in / image.parent_path(), ec))
-          if (e.path().stem() == image.stem()) copyInto(e.path(), staged / image.parent_path() / e.path().filename());
+        for (const char* ext : {".exr", ".png", ".pfm", ".ppm"}) {
+          const fs::path file = image.parent_path() / (image.stem().string() + ext);
+          if (fs::exists(in / file)) copyInto(in / file, staged / file);
+        }
       }
       for (const char* col : {"heatmap_ref", "heatmap_naive"})
         if (!row->at(col).empty() && fs::exists(in / row->at(col))) copyInto(in / row->at(col), staged / row->at(col));

@@ -96,7 +96,7 @@ TEST(Merge, DeduplicatesIdenticalPointsAndKeepsEachSourcesManifest) {
   // Merging the merge with another folder keeps the original sources, and replaces OUT whole.
   writeFolder(d / "c", {point("3", "2026-01-01T00:00:04Z")}, "REF", "node-c",
               {{"shard", "3/3"}, {"index", 3}, {"count", 3}, {"keys", {"3"}}});
-  const MergeReport r2 = mergeResults({(d / "out").string(), {(d / "out").string(), (d / "c").string()}, false});
+  const MergeReport r2 = mergeResults({(d / "out").string() + "/", {(d / "out").string(), (d / "c").string()}, false});
   EXPECT_EQ(r2.rows, 4u);
   EXPECT_TRUE(r2.missingShards.empty());
   std::ifstream mf2(d / "out" / "manifest.json");

@@ -78,7 +78,7 @@ EOF
   out=$work/array
   bash "$here/submit.sh" "$sweep" 4 "$out" --time 10 --rtbench "$rtbench" | tee "$work/submit.txt"
   grep -q '^array_job=[0-9]' "$work/submit.txt" || fail "submit printed no array job id"
-  wait_idle 400
+  wait_idle 300
   cat "$out/merge-report.txt"
   grep -q "^complete: all 4 shards" "$out/merge-report.txt" || fail "the merge job did not report 4 complete shards"
   for k in 1 2 3 4; do [ -s "$out/shard-$k-of-4/rtbench.csv" ] || fail "shard $k wrote no rows"; done
@@ -95,9 +95,12 @@ assert all(s["node"] and s["commit"] and s["start"] and s["end"] for s in m["sou
 assert m["missing"] == {"shards": [], "points": []}, m["missing"]
 EOF
   # The same points in one process (shards fix the reference engine to embree: so does this run).
-  "$rtbench" --sweep "$sweep" --reference-engine embree --out "$work/single" >"$work/single.log" 2>&1 ||
+  timeout 120 "$rtbench" --sweep "$sweep" --reference-engine embree --out "$work/single" >"$work/single.log" 2>&1 ||
     { cat "$work/single.log"; fail "the single-process run failed"; }
   compare_rows "$out/merged/rtbench.csv" "$work/single/rtbench.csv" || fail "merged rows differ from a single-process run"
+  # Every task reports the array's machine id (cluster-partition), not its node.
+  python3 -c 'import csv,sys; m={r["machine"] for r in csv.DictReader(open(sys.argv[1]))}; sys.exit(m!={"rtblocal-local"})' \
+    "$out/merged/rtbench.csv" || fail "shards did not share the machine id rtblocal-local"
   ;;
 requeue)
   cat >"$sweep" <<'EOF'
@@ -125,7 +128,7 @@ EOF
   done
   [ "$st" = PENDING ] || fail "task 1 is not pending after the requeue (state '$st')"
   scontrol update JobId="${array}_1" StartTime=now
-  wait_idle 300
+  wait_idle 240
   log=$out/logs/shard-1.log
   grep -q "restart 1" "$log" || { cat "$log"; fail "task 1 did not run again after the requeue"; }
   grep -qE "already recorded" "$log" || fail "no resume message in the log"

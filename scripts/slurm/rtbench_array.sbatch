@@ -6,6 +6,7 @@
 #   RTB_RTBENCH  the rtbench binary          RTB_SWEEP   the sweep file (a copy in RTB_OUT)
 #   RTB_OUT      the results folder          RTB_SHARDS  N
 #   RTB_PLAN     plan JSON (optional)        RTB_ARGS    more rtbench flags (optional, word-split)
+#   RTB_MACHINE  machine id of the rows (optional; default CLUSTER-PARTITION)
 #SBATCH --job-name=rtbench-shard
 #SBATCH --requeue
 #SBATCH --open-mode=append
@@ -15,7 +16,10 @@ n=${RTB_SHARDS:?RTB_SHARDS not set}
 out=$RTB_OUT/shard-$k-of-$n
 echo "rtbench shard $k/$n on $(hostname) at $(date -u +%FT%TZ): job ${SLURM_ARRAY_JOB_ID:-?}_$k," \
   "restart ${SLURM_RESTART_COUNT:-0}, GPUs ${SLURM_JOB_GPUS:-none} (CUDA_VISIBLE_DEVICES=${CUDA_VISIBLE_DEVICES:-unset})"
-args=(--sweep "$RTB_SWEEP" --shard "$k/$n" --out "$out" --machine "${RTB_MACHINE:-$(hostname -s)}")
+# One machine id for every task of the array (the node type, not the node: nodes of a partition
+# are alike); the node itself is in each shard's manifest. RTB_MACHINE overrides it.
+args=(--sweep "$RTB_SWEEP" --shard "$k/$n" --out "$out"
+  --machine "${RTB_MACHINE:-${SLURM_CLUSTER_NAME:-slurm}-${SLURM_JOB_PARTITION:-default}}")
 [ -z "${RTB_PLAN:-}" ] || args+=(--plan "$RTB_PLAN")
 # shellcheck disable=SC2206  # RTB_ARGS is a flag list by design
 extra=(${RTB_ARGS:-})

@@ -10,12 +10,13 @@
 #   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names a vulkan engine)
 #   --rtbench PATH    the rtbench binary (default: build/bench/rtbench of this checkout)
 #   --rtbench-args "FLAGS"  more rtbench flags for every shard (e.g. "--repetitions 5")
+#   --machine ID      machine id of the rows (default: CLUSTER-PARTITION of the tasks)
 # Writes OUT/sweep.json (the sweep, frozen: a requeued task reruns the same partition),
 # OUT/plan.json and plan.txt, OUT/shard-K-of-N/ per task, OUT/logs/, and (merge job) OUT/merged/
 # with plots and README.md, and OUT/merge-report.txt.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
-usage() { sed -n '5,13p' "$0" >&2; exit 2; }
+usage() { sed -n '6,15p' "$0" >&2; exit 2; }
 [ $# -ge 3 ] || usage
 sweep=$1 shards=$2 out=$3
 shift 3
@@ -31,6 +32,7 @@ while [ $# -gt 0 ]; do
     --no-gpu) gpu=0 ;;
     --rtbench) [ $# -ge 2 ] || usage; rtbench=$2; shift ;;
     --rtbench-args) [ $# -ge 2 ] || usage; rtargs=$2; shift ;;
+    --machine) [ $# -ge 2 ] || usage; export RTB_MACHINE=$2; shift ;;
     --) shift; extra=("$@"); break ;;
     *) echo "submit: unknown option $1" >&2; usage ;;
   esac
