@@ -8,11 +8,13 @@ add_library(rtb_bench_core STATIC
   rtbench_table.cpp
   rtbench_engines.cpp
   rtbench_manifest.cpp
-  rtbench_run.cpp)
+  rtbench_run.cpp
+  rtbench_shard.cpp
+  rtbench_merge.cpp)
 target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rtb_bench_core
   PUBLIC rtb_common rtb_naive benchmark::benchmark
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json CLI11::CLI11)
 
 if(TARGET rtb_embree)
   target_link_libraries(rtb_bench_core PRIVATE rtb_embree)
@@ -79,9 +81,23 @@ target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
 
 rtb_add_test(rtb_bench_test
   SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
+          rtbench_shard_test.cpp rtbench_merge_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)
   target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>" RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
+endif()
+
+# The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.
+# One cluster at a time (RESOURCE_LOCK): each test starts and stops its own.
+if(RTB_WITH_TESTS)
+  foreach(_case array-merge requeue)
+    set(_name Slurm.ArrayMergeEqualsSingleProcess)
+    if(_case STREQUAL "requeue")
+      set(_name Slurm.RequeuedTaskLosesAndDuplicatesNothing)
+    endif()
+    add_test(NAME ${_name} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/cluster_test.sh ${_case} ${PROJECT_BINARY_DIR})
+    set_tests_properties(${_name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK slurm_cluster COST 30)
+  endforeach()
 endif()
