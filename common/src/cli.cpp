@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <iterator>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -43,6 +45,26 @@ double secondsSinceProcessStart() {
       return std::max(0.0, double(now.tv_sec) + now.tv_nsec * 1e-9 - start);
     }
   return -1;
+}
+
+// CLI11's "arguments were not expected" says nothing of what was meant: a flag this engine refuses
+// gets its reason, a near miss gets the real flag; anything else keeps CLI11's words.
+std::string explainExtras(const CLI::App& app, const CliSpec& spec, const std::string& fallback) {
+  const std::vector<std::string> extras = app.remaining();
+  for (const std::string& x : extras) {
+    const std::string name = x.substr(0, x.find('='));
+    for (const auto& [flag, reason] : spec.refusedFlags)
+      if (name == flag) return flag + ": " + reason;
+  }
+  std::vector<std::string> known;
+  for (const CLI::Option* o : app.get_options())
+    for (const std::string& n : o->get_lnames()) known.push_back("--" + n);
+  for (const std::string& x : extras) {
+    if (x.size() < 2 || x[0] != '-' || std::isdigit(static_cast<unsigned char>(x[1]))) continue;
+    const std::string guess = closestFlag(x, known);
+    if (!guess.empty()) return "unknown option " + x.substr(0, x.find('=')) + "; did you mean " + guess + "?";
+  }
+  return fallback;
 }
 
 class ProgressBar {
@@ -120,6 +142,55 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   return j.dump(2) + "\n";
 }
 
+std::string closestFlag(const std::string& flag, const std::vector<std::string>& known) {
+  std::string name = flag.substr(0, flag.find('='));
+  name.erase(0, name.find_first_not_of('-'));
+  if (name.empty()) return "";
+  auto has = [&](const std::string& f) { return std::find(known.begin(), known.end(), f) != known.end(); };
+  // Names other renderers use for our flags: no edit distance links --samples to --spp.
+  static const std::pair<const char*, const char*> synonyms[] = {
+      {"samples", "spp"},    {"sample", "spp"},   {"samples-per-pixel", "spp"}, {"max-depth", "depth"},
+      {"maxdepth", "depth"}, {"bounces", "depth"}, {"output", "out"},           {"epsilon", "bias"}};
+  for (const auto& [alias, target] : synonyms)
+    if (name == alias && has(std::string("--") + target)) return std::string("--") + target;
+  std::string best;
+  std::size_t bestDistance = 3;  // more than two edits is a different word, not a typo
+  for (const std::string& k : known) {
+    const std::string kn = k.substr(k.find_first_not_of('-'));
+    std::vector<std::size_t> row(kn.size() + 1);  // Levenshtein distance, one row at a time
+    for (std::size_t j = 0; j <= kn.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= name.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= kn.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (name[i - 1] == kn[j - 1] ? 0 : 1)});
+        diagonal = up;
+      }
+    }
+    // Half the name or more changed (--x for --out) is no longer a resemblance.
+    if (row[kn.size()] < bestDistance && 2 * row[kn.size()] < std::max(name.size(), kn.size())) {
+      bestDistance = row[kn.size()];
+      best = k;
+    }
+  }
+  return best;
+}
+
+std::pair<std::uint32_t, std::uint32_t> resolveResolution(std::uint32_t sceneWidth, std::uint32_t sceneHeight,
+                                                          std::optional<std::uint32_t> width,
+                                                          std::optional<std::uint32_t> height) {
+  auto derive = [](std::uint32_t given, std::uint32_t along, std::uint32_t across) {
+    // A side out of range is not scaled, so checkRenderSettings names it beside the scene's other side.
+    if (given < 1 || given > 32768 || along == 0) return across;
+    return std::max<std::uint32_t>(1, std::uint32_t(std::llround(double(given) * across / along)));
+  };
+  if (width && height) return {*width, *height};
+  if (width) return {*width, derive(*width, sceneWidth, sceneHeight)};
+  if (height) return {derive(*height, sceneHeight, sceneWidth), *height};
+  return {sceneWidth, sceneHeight};
+}
+
 int runCli(int argc, char** argv, const CliSpec& spec) {
   // Wall time of each step of the process, for cold-start breakdowns (scripts/cold_start.py).
   std::vector<std::pair<std::string, double>> phases{{"startup", secondsSinceProcessStart()}};
@@ -138,11 +209,21 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
-  app.add_option("--width", width, "Image width in pixels (default: the scene's)");
-  app.add_option("--height", height, "Image height in pixels (default: the scene's)");
-  app.add_option("--spp", spp, "Samples per pixel (jittered; 1 = pixel centre)");
-  app.add_option("--depth", depth, "Maximum recursion depth (0 = primary and shadow rays only)");
-  app.add_option("--bias", bias, "Offset distance for --offset bias");
+  // The defaults are the scene's; built-in scenes (and JSON scenes without a "render" key) use these.
+  const RenderSettings d;
+  std::ostringstream biasText;
+  biasText << d.bias;
+  const std::string size = std::to_string(d.width) + "x" + std::to_string(d.height);
+  app.add_option("--width", width, "Image width in pixels (default: the scene's, " + size +
+                                       " for built-ins; alone, the height follows the scene's aspect)");
+  app.add_option("--height", height, "Image height in pixels (default: the scene's, " + size +
+                                         " for built-ins; alone, the width follows the scene's aspect)");
+  app.add_option("--spp", spp, "Samples per pixel (jittered; 1 = pixel centre; default: the scene's, " +
+                                   std::to_string(d.spp) + " for built-ins)");
+  app.add_option("--depth", depth, "Maximum recursion depth (0 = primary and shadow rays only; default: the scene's, " +
+                                       std::to_string(d.maxDepth) + " for built-ins)");
+  app.add_option("--bias", bias, "Offset distance for --offset bias (default: the scene's, " + biasText.str() +
+                                     " for built-ins)");
   app.add_option("--offset", offset, "Ray-origin offset mode: bias or robust")->check(CLI::IsMember({"bias", "robust"}));
   app.add_option("--seed", seed, "Sampling seed");
   app.add_option("--min-weight", options.minWeight, "Skip secondary branches whose path weight is below this (0: never)")
@@ -159,7 +240,9 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
+    std::string message = e.what();
+    if (dynamic_cast<const CLI::ExtrasError*>(&e)) message = explainExtras(app, spec, message);
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), message.c_str());
     return 2;
   }
   // A file-size limit (ulimit -f) or a full disk must fail the write with an error, not kill us.
@@ -182,8 +265,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("parse");
     Scene scene = loadScene(sceneSpec, budget);
     RenderSettings s = scene.settings;
-    if (width) s.width = *width;
-    if (height) s.height = *height;
+    std::tie(s.width, s.height) = resolveResolution(s.width, s.height, width, height);
     if (spp) s.spp = *spp;
     if (depth) s.maxDepth = *depth;
     if (bias) s.bias = *bias;

@@ -27,6 +27,29 @@ TEST(Cli, RefusesAbsurdSettings) {
   EXPECT_NO_THROW(checkRenderSettings(one));
 }
 
+TEST(Cli, ClosestFlagNamesSynonymsAndTypos) {
+  const std::vector<std::string> known = {"--help", "--scene", "--width", "--height", "--spp", "--depth", "--bias", "--out"};
+  EXPECT_EQ(closestFlag("--samples", known), "--spp");
+  EXPECT_EQ(closestFlag("--samples=4", known), "--spp");
+  EXPECT_EQ(closestFlag("--max-depth", known), "--depth");
+  EXPECT_EQ(closestFlag("--widht", known), "--width");
+  EXPECT_EQ(closestFlag("--heigth", known), "--height");
+  EXPECT_EQ(closestFlag("--no-such-flag", known), "");
+  EXPECT_EQ(closestFlag("--x", known), "");
+  EXPECT_EQ(closestFlag("--samples", {"--width"}), "");  // a synonym only names a flag that exists
+}
+
+TEST(Cli, OneSideKeepsTheSceneAspect) {
+  using WH = std::pair<std::uint32_t, std::uint32_t>;
+  EXPECT_EQ(resolveResolution(1024, 747, 160, std::nullopt), WH(160, 117));  // 116.7
+  EXPECT_EQ(resolveResolution(1024, 747, std::nullopt, 117), WH(160, 117));  // 160.4
+  EXPECT_EQ(resolveResolution(1024, 747, 16, std::nullopt), WH(16, 12));
+  EXPECT_EQ(resolveResolution(1024, 747, 1, std::nullopt), WH(1, 1));  // 0.7 is still one row
+  EXPECT_EQ(resolveResolution(1024, 747, 300, 200), WH(300, 200));
+  EXPECT_EQ(resolveResolution(1024, 747, std::nullopt, std::nullopt), WH(1024, 747));
+  EXPECT_EQ(resolveResolution(1024, 747, 0, std::nullopt), WH(0, 747));  // refused later, as before
+}
+
 TEST(Cli, StatsJsonHasTheRecordedFields) {
   RenderSettings s;
   SceneFeatures f;

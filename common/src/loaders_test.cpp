@@ -143,6 +143,24 @@ TEST(SceneJson, LoadsTheDocumentedExample) {
   EXPECT_EQ(s.materials[s.meshes[0].material].pattern, Pattern::Stripes);
 }
 
+// README.md "Errors and defaults" (issue 15): a syntax error is placed by line and column.
+TEST(SceneJson, SyntaxErrorGivesLineAndColumn) {
+  const fs::path d = tempDir();
+  const std::string path = (d / "syntax.json").string();
+  std::ofstream(path) << "{\n  \"name\": \"x\",\n  \"camera\": }\n";
+  EXPECT_EQ(errorOf([&] { loadScene(path); }),
+            path + ": invalid JSON at line 3, column 13: syntax error while parsing value - unexpected '}'; "
+                   "expected '[', '{', or a literal");
+  std::ofstream(path) << "{";  // the end of the file: the column after the last character
+  EXPECT_EQ(errorOf([&] { loadScene(path); }).substr(0, path.size() + 36), path + ": invalid JSON at line 1, column 2: ");
+}
+
+// README.md "Hostile input": a file that cannot be opened says why (the errno text).
+TEST(SceneJson, MissingFileGivesTheReason) {
+  const std::string path = (tempDir() / "absent.json").string();
+  EXPECT_EQ(errorOf([&] { loadScene(path); }), path + ": cannot open file: No such file or directory");
+}
+
 TEST(SceneJson, RejectsBadDocumentsNamingTheField) {
   const fs::path d = tempDir();
   std::ofstream(d / "quad.geo") << kQuadGeo;

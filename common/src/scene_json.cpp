@@ -1,4 +1,5 @@
 // The JSON scene format (schema in README.md, "Scene files") and loadScene().
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -120,8 +121,13 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
   try {
     doc = parseJsonStrict(text, where);
   } catch (const json::parse_error& e) {
-    throw Error(where + ": invalid JSON at byte " + std::to_string(e.byte) + ": " +
-                std::string(e.what()).substr(std::string(e.what()).find(':') + 1));
+    // nlohmann counts the characters read, the offending one last; a person looks for a line and column.
+    const std::size_t at = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    const std::size_t lineStart = at == 0 ? 0 : text.rfind('\n', at - 1) + 1;  // npos + 1 == 0
+    const std::size_t line = 1 + std::size_t(std::count(text.begin(), text.begin() + std::ptrdiff_t(at), '\n'));
+    throw Error(where + ": invalid JSON at line " + std::to_string(line) + ", column " +
+                std::to_string(at - lineStart + 1) + ": " +
+                std::string(e.what()).substr(std::string(e.what()).find(':') + 2));
   } catch (const json::exception& e) {  // e.g. a number too large for a double
     const std::string w = e.what();
     throw Error(where + ": invalid JSON: " + w.substr(w.find(']') + 2));

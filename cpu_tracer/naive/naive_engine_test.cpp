@@ -302,5 +302,51 @@ TEST(RtNaive, WritesImageAndStats) {
   EXPECT_EQ(runNaive("--list-scenes").code, 0);
 }
 
+// README.md "Errors and defaults" (issue 15): a flag rt-naive lacks or a near miss says what to use.
+TEST(RtNaive, ThreadsIsRefusedWithTheReason) {
+  const std::string line =
+      "rt-naive: error: --threads: rt-naive is single-threaded by design; use rt-embree --threads N for a "
+      "multi-threaded CPU render (see --help)\n";
+  for (const char* args : {"--threads 2", "--threads=2", "--spp 1 --threads 4"}) {
+    const CliRun r = runNaive(args);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_EQ(r.err, line) << args;
+  }
+}
+
+TEST(RtNaive, NearMissFlagSuggestsTheRealOne) {
+  CliRun r = runNaive("--samples 4");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "rt-naive: error: unknown option --samples; did you mean --spp? (see --help)\n");
+  r = runNaive("--widht 8");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "rt-naive: error: unknown option --widht; did you mean --width? (see --help)\n");
+  r = runNaive("--no-such-flag");  // nothing close: CLI11's own words
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err, "rt-naive: error: The following argument was not expected: --no-such-flag (see --help)\n");
+}
+
+TEST(RtNaive, OneSideKeepsTheSceneAspect) {
+  const std::string out = (std::filesystem::temp_directory_path() / ("rtb_aspect_" + std::to_string(::getpid()) + ".pfm")).string();
+  for (const char* side : {"--width 16", "--height 12"}) {  // pen-glass is 1024x747: 16x11.7, 16.4x12
+    const CliRun r = runNaive(std::string("--scene pen-glass ") + side + " --depth 0 --quiet --out " + out);
+    ASSERT_EQ(r.code, 0) << side << ": " << r.err;
+    const Image img = readImage(out);
+    EXPECT_EQ(img.width, 16u) << side;
+    EXPECT_EQ(img.height, 12u) << side;
+  }
+  std::filesystem::remove(out);
+}
+
+TEST(RtNaive, HelpShowsTheDefaults) {
+  const CliRun r = runShell(std::string(RTB_NAIVE_BIN) + " --help 1>&2");
+  EXPECT_EQ(r.code, 0);
+  for (const char* text : {"(jittered; 1 = pixel centre; default: the scene's, 1 for built-ins)",
+                           "(0 = primary and shadow rays only; default: the scene's, 10 for built-ins)",
+                           "Offset distance for --offset bias (default: the scene's, 0.001 for built-ins)",
+                           "(default: the scene's, 1024x747 for built-ins; alone, the height follows the scene's aspect)"})
+    EXPECT_NE(r.err.find(text), std::string::npos) << text << "\n" << r.err;
+}
+
 }  // namespace
 }  // namespace rtb

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,6 +24,9 @@ struct CliSpec {
   std::function<void(void* cliApp, EngineOptions& options)> addOptions;
   // Extra action flags such as --list-devices: return true when handled (the program then exits 0).
   std::function<bool()> preRun;
+  // Flags this engine refuses on purpose, with the reason shown instead of CLI11's "not expected"
+  // (rt-naive: --threads, since it is single-threaded by design).
+  std::vector<std::pair<std::string, std::string>> refusedFlags;
 };
 
 // Parses argv, loads the scene, renders, writes --out and --stats. Returns the process exit code:
@@ -35,6 +39,16 @@ int runCli(int argc, char** argv, const CliSpec& spec);
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings,
                       const SceneFeatures& features, const RenderResult& result,
                       const std::vector<std::pair<std::string, double>>& phases = {});
+
+// The option of `known` (long names with their dashes) that an unknown `flag` most likely meant:
+// a common synonym (--samples: --spp) or a typo within two edits; empty when none is close.
+std::string closestFlag(const std::string& flag, const std::vector<std::string>& known);
+
+// The image size for the --width/--height given (0: not given): one side alone keeps the scene's
+// aspect ratio, the other side rounded to the nearest pixel.
+std::pair<std::uint32_t, std::uint32_t> resolveResolution(std::uint32_t sceneWidth, std::uint32_t sceneHeight,
+                                                          std::optional<std::uint32_t> width,
+                                                          std::optional<std::uint32_t> height);
 
 // Refuses absurd settings (size, spp, depth, bias) with one rtb::Error line.
 void checkRenderSettings(const RenderSettings& s);
