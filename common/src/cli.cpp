@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <chrono>
 #include <cctype>
 #include <cmath>
@@ -67,6 +69,14 @@ std::string explainExtras(const CLI::App& app, const CliSpec& spec, const std::s
   return fallback;
 }
 
+// The float as the user wrote it (0.001, not 0.0010000000474974513): the shortest decimal that reads
+// back as the same float, as a double.
+double shortestDouble(float v) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::strtod(std::string(buf, end).c_str(), nullptr) : double(v);
+}
+
 class ProgressBar {
  public:
   explicit ProgressBar(bool enabled) : m_enabled(enabled), m_t0(std::chrono::steady_clock::now()) {}
@@ -123,7 +133,7 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["device"] = r.device;
   j["threads"] = r.threads;
   j["settings"] = {{"width", st.width}, {"height", st.height}, {"spp", st.spp}, {"max_depth", st.maxDepth},
-                   {"bias", st.bias}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+                   {"bias", shortestDouble(st.bias)}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
   j["triangles"] = f.triangles;
   j["features"] = f.describe();
   j["rays"] = {{"primary", r.rays.primary}, {"reflection", r.rays.reflection}, {"refraction", r.rays.refraction},
@@ -131,7 +141,11 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["build_seconds"] = r.buildSeconds;
   j["render_seconds"] = r.renderSeconds;
   j["wall_seconds"] = r.wallSeconds;
-  j["mrays_per_second"] = r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0;
+  // No rays counted (rt-vulkan --no-count-rays): no rate, rather than a rate of 0.
+  if (r.rays.total() > 0 && r.renderSeconds > 0)
+    j["mrays_per_second"] = double(r.rays.total()) / r.renderSeconds / 1e6;
+  else
+    j["mrays_per_second"] = nullptr;
   j["non_finite_values"] = r.image.nonFiniteCount();
   for (const auto& [key, value] : r.extra) j[key] = value;
   if (!phases.empty()) {

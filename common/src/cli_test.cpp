@@ -63,6 +63,11 @@ TEST(Cli, StatsJsonHasTheRecordedFields) {
   EXPECT_EQ(j["triangles"], 12);
   EXPECT_DOUBLE_EQ(j["mrays_per_second"].get<double>(), 15 / 0.5 / 1e6);
   EXPECT_EQ(j["settings"]["max_depth"], 10);
+  // The bias as given, not its float's binary expansion.
+  EXPECT_EQ(j["settings"]["bias"].dump(), "0.001");
+  // No rays counted: no rate (null), not 0 Mrays/s.
+  r.rays = RayCounts{};
+  EXPECT_TRUE(nlohmann::json::parse(statsJson("pen-glass", s, f, r))["mrays_per_second"].is_null());
 }
 
 }  // namespace
