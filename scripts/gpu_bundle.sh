@@ -7,6 +7,8 @@
 #         Vulkan driver (ICD) and no OpenImageIO (the bundle writes PFM/PPM)
 #   lib/vulkan/libvulkan.so.1   the Vulkan loader, used only when the host has none
 #   run.sh  finds the NVIDIA ICD and runs a program:  ./run.sh rt-vulkan --mode pipeline --out x.pfm
+# and OUT_DIR.tar.xz, the same folder packed (about 11 MiB against 49: Embree's library is most of it),
+# which is what travels to a node (scripts/gpu_node_run.sh unpacks it when the folder is missing).
 # The glibc and libstdc++ of Debian 12 are older than Ubuntu 24.04's, so those stay with the host.
 #
 # usage: scripts/gpu_bundle.sh [OUT_DIR]     (default out/gpu-bundle; build tree in out/gpu-bundle-build)
@@ -110,8 +112,11 @@ RUN
 chmod 755 "$out/run.sh"
 
 size_kib=$(du -sk "$out" | cut -f1)
-echo "gpu_bundle: $out: $(ls "$out/bin" | tr '\n' ' ')($((size_kib / 1024)) MiB)"
-if [ "$size_kib" -gt $((limit_mib * 1024)) ]; then
-  echo "gpu_bundle: bundle is $((size_kib / 1024)) MiB, over the ${limit_mib} MiB limit" >&2
+tar cf - -C "$(dirname "$out")" "$(basename "$out")" | xz -T"${RTB_JOBS:-2}" -6 >"$out.tar.xz.partial"
+mv "$out.tar.xz.partial" "$out.tar.xz"
+packed_kib=$(du -sk "$out.tar.xz" | cut -f1)
+echo "gpu_bundle: $out: $(ls "$out/bin" | tr '\n' ' ')($((size_kib / 1024)) MiB; $out.tar.xz $((packed_kib / 1024)) MiB)"
+if [ "$packed_kib" -gt $((limit_mib * 1024)) ]; then
+  echo "gpu_bundle: packed bundle is $((packed_kib / 1024)) MiB, over the ${limit_mib} MiB a device call carries" >&2
   exit 1
 fi

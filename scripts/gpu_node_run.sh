@@ -13,6 +13,8 @@
 #              -> stability/
 #   sweep      the rtbench sweep (RTB_SWEEP, default bench/sweeps/gpu.json), stopped with SIGINT after
 #              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again
+# RTB_CALL_SECONDS, when set, is the call's own limit: a study or the sweep is cut to end 45 s
+# before it, so the last pack always happens inside the call.
 # Every stage adds to results/MACHINE and repacks DEST/results.tgz at once, so a call cut off at its
 # limit still returns what finished; each line of progress starts with "gpu_node_run [elapsed s]".
 set -uo pipefail
@@ -21,10 +23,22 @@ machine=${1:?usage: gpu_node_run.sh MACHINE DEST [SWEEP_SECONDS]}
 dest=${2:?usage: gpu_node_run.sh MACHINE DEST [SWEEP_SECONDS]}
 budget=${3:-360}
 bundle=$PWD/out/gpu-bundle
+if [ ! -x "$bundle/run.sh" ] && [ -f "$bundle.tar.xz" ]; then
+  tar xJf "$bundle.tar.xz" -C "$(dirname "$bundle")"
+fi
 [ -x "$bundle/run.sh" ] || { echo "gpu_node_run: no bundle at $bundle (scripts/gpu_bundle.sh)" >&2; exit 1; }
 mkdir -p "$dest"
 t0=$(date +%s)
 say() { echo "gpu_node_run [$(($(date +%s) - t0)) s] $*"; }
+# Seconds a step may take: its own bound, cut so the call keeps 45 s for the last pack.
+bounded() {
+  local want=$1
+  [ -n "${RTB_CALL_SECONDS:-}" ] || { echo "$want"; return; }
+  local left=$((RTB_CALL_SECONDS - ($(date +%s) - t0) - 45))
+  [ "$left" -lt "$want" ] && want=$left
+  [ "$want" -lt 1 ] && want=1
+  echo "$want"
+}
 results=results/$machine
 pack() {
   tar czf "$dest/results.tgz.partial" "$results" && mv "$dest/results.tgz.partial" "$dest/results.tgz"
@@ -64,7 +78,7 @@ if [[ $stages == *" coldstart "* ]]; then
       embree) configs=${RTB_COLD_EMBREE:-0:1,5:1,10:1,10:4} ;;
       *) configs=${RTB_COLD_NAIVE:-0:1,5:1} ;;
     esac
-    timeout 200 python3 scripts/cold_start.py "$machine" "$results/cold_start.csv" --append --runner "$bundle/run.sh" \
+    timeout "$(bounded 200)" python3 scripts/cold_start.py "$machine" "$results/cold_start.csv" --append --runner "$bundle/run.sh" \
       --engines "$e" --size "$size" --naive-size 160x117 --configs "$configs" --timeout 60
     say "coldstart $e exit $?"
   done
@@ -74,7 +88,7 @@ if [[ $stages == *" stability "* ]]; then
   engines=${RTB_STABILITY_ENGINES:-embree,vulkan:pipeline}
   mkdir -p "$results/stability"
   for study in ${RTB_STUDIES:-offsets depth convergence min_weight specialize geometry}; do
-    timeout --signal=INT "${RTB_STUDY_SECONDS:-120}" "$bundle/run.sh" rtbench-stability --out "$results/stability" \
+    timeout --signal=INT "$(bounded "${RTB_STUDY_SECONDS:-120}")" "$bundle/run.sh" rtbench-stability --out "$results/stability" \
       --engines "$engines" --only "$study" 2>&1 | tee -a "$results/stability/log.txt"
     say "stability $study exit ${PIPESTATUS[0]}"
   done
@@ -85,7 +99,7 @@ if [[ $stages == *" sweep "* ]]; then
   printf '#!/bin/sh\nexec "%s/run.sh" rtbench "$@"\n' "$bundle" >"$scratch/rtbench"
   chmod +x "$scratch/rtbench"
   RTBENCH=$scratch/rtbench RTBENCH_SWEEP=${RTB_SWEEP:-bench/sweeps/gpu.json} RTB_NO_PLOT=1 \
-    timeout --signal=INT "$budget" scripts/reproduce.sh "$machine" --no-images 2>&1 | tee "$scratch/sweep.log"
+    timeout --signal=INT "$(bounded "$budget")" scripts/reproduce.sh "$machine" --no-images 2>&1 | tee "$scratch/sweep.log"
   status=${PIPESTATUS[0]}
   cp "$scratch/sweep.log" "$results/sweep_log_$(date -u +%Y%m%dT%H%M%SZ).txt"
   say "sweep exit $status (124 or 130: stopped at the budget; run again to continue)"
