@@ -35,6 +35,17 @@
 #include "rtbench_table.h"
 
 namespace rtb::bench {
+
+RenderSettings pilotSettings(bool gpu, const RenderSettings& point) {
+  RenderSettings pilot = point;
+  if (!gpu) {
+    pilot.width = std::max<std::uint32_t>(4, point.width / 4);
+    pilot.height = std::max<std::uint32_t>(3, point.height / 4);
+  }
+  pilot.spp = 1;
+  return pilot;
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -451,17 +462,16 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
   return *it->second;
 }
 
-// One render's predicted time, from a pilot render at a quarter of the width and height and one
-// sample per pixel, scaled by pixels x samples (rays per sample barely depend on where in the pixel
-// it lands). A whitted tree through glass grows geometrically with depth, so a pilot can itself be
+// One render's predicted time, from a pilot render at one sample per pixel, scaled by pixels x
+// samples (rays per sample barely depend on where in the pixel it lands). CPU pilots are a quarter
+// of the width and height; GPU pilots keep the full size, because a GPU's time is far from linear in
+// pixels below a few million rays: on the H100 a 256x186 pilot at depth 10 took 20 ms against 22 ms
+// for 1024x747, so a quarter-size pilot predicted 14x too long and skipped points that fit. A whitted tree through glass grows geometrically with depth, so a pilot can itself be
 // too long: pilots of one configuration are kept per depth, and when the two nearest lower depths
 // extrapolate to a pilot over the pilot limit the extrapolation is the prediction (`how` says so).
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
-  RenderSettings pilot = s;
-  pilot.width = std::max<std::uint32_t>(4, s.width / 4);
-  pilot.height = std::max<std::uint32_t>(3, s.height / 4);
-  pilot.spp = 1;
+  const RenderSettings pilot = pilotSettings(isGpu(engine), s);
   std::ostringstream key;
   key << engine << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|"
       << s.bias << "|" << s.seed << "|" << minWeight;

@@ -41,6 +41,10 @@ struct RunOptions {
 // folder whose rows another code version, machine, scene content or reference settings measured.
 int runSweep(const RunOptions& options);
 
+// The pilot render that predicts a point's time (one sample per pixel; a quarter of the width and
+// height on the CPU, the full size on a GPU: see predictSeconds in rtbench_run.cpp).
+RenderSettings pilotSettings(bool gpu, const RenderSettings& point);
+
 // The file names inside an output folder.
 inline constexpr const char* kTableFile = "rtbench.csv";
 inline constexpr const char* kManifestFile = "manifest.json";

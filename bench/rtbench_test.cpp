@@ -25,6 +25,7 @@
 #include "flip.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtbench_run.h"
 #include "rtbench_table.h"
 
 extern char** environ;
@@ -283,6 +284,28 @@ TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
   EXPECT_EQ(r.at("status"), "skipped");
   EXPECT_NE(r.at("note").find("extrapolated from pilots at depths"), std::string::npos) << r.at("note");
   fs::remove_all(out);
+}
+
+// The pilot's time is scaled by pixels x spp. That holds on a CPU at a quarter of the size, not on a
+// GPU, whose small renders leave it idle: GPU pilots keep the point's size (and its depth and seed).
+TEST(Rtbench, GpuPilotsKeepTheFullSizeCpuPilotsAQuarter) {
+  rtb::RenderSettings point;
+  point.width = 1024, point.height = 747, point.spp = 64, point.maxDepth = 10, point.seed = 9;
+  const rtb::RenderSettings cpu = rtb::bench::pilotSettings(false, point);
+  EXPECT_EQ(cpu.width, 256u);
+  EXPECT_EQ(cpu.height, 186u);
+  EXPECT_EQ(cpu.spp, 1u);
+  const rtb::RenderSettings gpu = rtb::bench::pilotSettings(true, point);
+  EXPECT_EQ(gpu.width, 1024u);
+  EXPECT_EQ(gpu.height, 747u);
+  EXPECT_EQ(gpu.spp, 1u);
+  for (const rtb::RenderSettings& p : {cpu, gpu}) {
+    EXPECT_EQ(p.maxDepth, 10u);
+    EXPECT_EQ(p.seed, 9u);
+  }
+  point.width = 8, point.height = 6;  // never below 4x3
+  EXPECT_EQ(rtb::bench::pilotSettings(false, point).width, 4u);
+  EXPECT_EQ(rtb::bench::pilotSettings(false, point).height, 3u);
 }
 
 TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {

@@ -12,7 +12,8 @@
 #   stability  rtbench-stability's studies (RTB_STUDIES), each bounded by RTB_STUDY_SECONDS (default 120)
 #              -> stability/
 #   sweep      the rtbench sweep (RTB_SWEEP, default bench/sweeps/gpu.json), stopped with SIGINT after
-#              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again
+#              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again (carry that
+#              folder); RTB_SWEEP_FLAGS adds rtbench flags (e.g. "--engines vulkan,embree")
 # RTB_CALL_SECONDS, when set, is the call's own limit: a study or the sweep is cut to end 45 s
 # before it, so the last pack always happens inside the call.
 # Every stage adds to results/MACHINE and repacks DEST/results.tgz at once, so a call cut off at its
@@ -63,7 +64,9 @@ if [[ $stages == *" figures "* ]]; then
   say "figures done"
 fi
 if [[ $stages == *" probe "* ]]; then
-  timeout 120 "$bundle/run.sh" rtb_shading_probe_test 2>&1 | tee "$results/glsl_shading_probe.txt"
+  # The test turns validation on by itself; the node has no validation layers (it would skip).
+  RTB_VALIDATION=0 timeout "$(bounded 120)" "$bundle/run.sh" rtb_shading_probe_test 2>&1 |
+    tee "$results/glsl_shading_probe.txt"
   say "probe exit ${PIPESTATUS[0]}"
   pack "probe"
 fi
@@ -99,7 +102,7 @@ if [[ $stages == *" sweep "* ]]; then
   printf '#!/bin/sh\nexec "%s/run.sh" rtbench "$@"\n' "$bundle" >"$scratch/rtbench"
   chmod +x "$scratch/rtbench"
   RTBENCH=$scratch/rtbench RTBENCH_SWEEP=${RTB_SWEEP:-bench/sweeps/gpu.json} RTB_NO_PLOT=1 \
-    timeout --signal=INT "$(bounded "$budget")" scripts/reproduce.sh "$machine" --no-images 2>&1 | tee "$scratch/sweep.log"
+    timeout --signal=INT "$(bounded "$budget")" scripts/reproduce.sh "$machine" --no-images ${RTB_SWEEP_FLAGS:-} 2>&1 | tee "$scratch/sweep.log"
   status=${PIPESTATUS[0]}
   cp "$scratch/sweep.log" "$results/sweep_log_$(date -u +%Y%m%dT%H%M%SZ).txt"
   say "sweep exit $status (124 or 130: stopped at the budget; run again to continue)"
