@@ -7,9 +7,10 @@ and results/MACHINE/naive_*.json (rt-naive --stats of a render too long for a sw
 one table at pen-glass 1024x747, depth 10, 1 and 64 spp: naive (one thread), Embree (all cores),
 Vulkan; time per render, Mrays/s, speedup over naive on the same machine and over the reference
 machine's naive (cpu-2core), and where each figure comes from. A figure is 'measured' (rtbench's
-median of its repetitions, or the --stats render), 'predicted' (rtbench's pilot prediction for a
-point over its time budget) or 'from rate' (the rays of the point, counted by another engine on
-that machine, over the engine's Mrays/s measured at the same depth at a smaller size). Nothing is
+median of its repetitions, or the --stats render), 'from rate' (the rays of the point, counted by
+another engine on that machine, over the engine's Mrays/s measured at the same depth at a smaller
+size or spp) or, where no such rate exists, 'predicted' (rtbench's pilot prediction for a point over
+its time budget). Nothing is
 typed in. --check exits 1 when the file on disk differs from what would be written (for tests).
 Standard library only.
 """
@@ -85,17 +86,19 @@ def figure(machine, engine, spp, rows, stats):
     for s in stats:
         if (s["_machine"] == machine and s["engine"] == engine and is_point(s, spp) and s["seconds"]):
             return float(s["seconds"]), float(s["rays"]), "measured (rt-naive --stats)", s["_source"], s
-    skipped = [r for r in mine if is_point(r, spp) and r.get("status") == "skipped" and num(r.get("predicted_s"))]
-    if skipped:
-        r = skipped[-1]
-        return num(r["predicted_s"]), rays, "predicted (pilot)", r["_source"], r
-    # The engine's ray rate at the same depth, measured at the largest smaller size, over the rays.
+    # The engine's ray rate at the same depth, measured at its largest smaller point, over the rays:
+    # a measurement, so it goes before the pilot's prediction, which is an upper bound (a quarter-size
+    # pilot leaves 16 cores part idle: on the H100 host it said 43.5 s where the rate gives 19 s).
     same_depth = [r for r in mine if r.get("scene") == SCENE and str(r.get("max_depth")) == str(DEPTH)
                   and r.get("status") == "ok" and num(r.get("mrays_per_s"))]
     if same_depth and rays:
         r = max(same_depth, key=lambda x: (num(x["width"]) * num(x["height"]) * num(x["spp"])))
         rate = num(r["mrays_per_s"]) * 1e6
         return rays / rate, rays, f"from rate at {r['width']}x{r['height']} spp {r['spp']}", r["_source"], r
+    skipped = [r for r in mine if is_point(r, spp) and r.get("status") == "skipped" and num(r.get("predicted_s"))]
+    if skipped:
+        r = skipped[-1]
+        return num(r["predicted_s"]), rays, "predicted (pilot)", r["_source"], r
     return None
 
 
@@ -107,7 +110,10 @@ def manifest_line(results, machine):
             j = json.load(fh)
         gpu = j.get("gpu", {}).get("engine_device", "")
         host = j.get("host", {})
-        lines.append(f"`{os.path.relpath(m, results)}`: commit {j.get('git_commit', '?')[:12]}, "
+        # Older manifests carry one git_commit; newer ones an entry per run (the commits of all runs).
+        commits = [r.get("commit", "") for r in j.get("runs", []) if r.get("commit")] or [j.get("git_commit", "?")]
+        commit = ", ".join(dict.fromkeys(c[:12] + ("-dirty" if c.endswith("-dirty") else "") for c in commits))
+        lines.append(f"`{os.path.relpath(m, results)}`: commit {commit}, "
                      f"{host.get('cpu_model', '?')} ({host.get('logical_cores', '?')} logical cores)"
                      + (f", Vulkan device {gpu}" if gpu else "") + f", updated {j.get('updated', '?')}")
     return lines

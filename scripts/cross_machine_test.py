@@ -47,6 +47,11 @@ class CrossMachine(unittest.TestCase):
             row("vulkan:pipeline", 1024, 747, 1, 10, ms="20", rays="20000000", rate="1000"),
             row("naive", 160, 117, 4, 10, ms="8000", rays="400000", rate="0.05"),
             row("naive", 160, 117, 1, 10, ms="2000", rays="100000", rate="0.04"),
+            # Embree measured at 1 spp, its 64 spp point over the budget: the measured rate wins
+            # over the pilot's prediction (1280 M rays counted by Vulkan, at 64 Mrays/s: 20 s).
+            row("embree", 1024, 747, 1, 10, ms="300", rays="20000000", rate="64"),
+            row("embree", 1024, 747, 64, 10, status="skipped", pred="45"),
+            row("vulkan:pipeline", 1024, 747, 64, 10, ms="1200", rays="1280000000", rate="1066"),
         ])
         self.text = cross_machine.build(self.dir)
 
@@ -75,7 +80,11 @@ class CrossMachine(unittest.TestCase):
         self.assertEqual(gvk[3], "0.02 s")
         self.assertEqual(gvk[5], "2e+04")       # 400 s / 0.02 s on the same machine
         self.assertEqual(gvk[6], "2e+04")       # and over cpu-2core's naive
-        self.assertIn("not measured", self.line("gpu", 64, "embree")[7])
+        gemb = self.line("gpu", 64, "embree")
+        self.assertEqual(gemb[3], "20 s")
+        self.assertIn("from rate at 1024x747 spp 1", gemb[7])
+        # No ray count at cpu-2core's 64 spp point (no engine measured it): nothing to rate, nothing invented.
+        self.assertIn("not measured", self.line("cpu-2core", 64, "embree")[7])
 
     def test_check_mode(self):
         out = os.path.join(self.dir, "README.md")

@@ -374,6 +374,15 @@ def other_results(results):
         out += ["## GLSL shading tables on this device", "",
                 "`glsl_shading_probe.txt`: `rtb_shading_probe_test` (the shaders' Fresnel, refraction, offsets and "
                 "PCG evaluated on the device against the C++ float and double tables).", ""]
+        with open(probe) as fh:
+            lines = fh.read().splitlines()
+        table = [l for l in lines if l.startswith(("GLSL vs", "ior ", "transmittedCos2")) or l[:1].isdigit()]
+        if table:
+            out += ["```", *table, "```", ""]
+    if os.path.exists(os.path.join(results, "node_runs.md")):
+        out += ["## How this folder was measured", "",
+                "[node_runs.md](node_runs.md): the node calls, their commands, and what to know when reading "
+                "the tables.", ""]
     if os.path.exists(os.path.join(results, "micro_benchmarks.md")):
         out += ["## Micro-benchmarks", "", "[micro_benchmarks.md](micro_benchmarks.md): `vulkan_bench` and "
                 "`rtb_engines_bench` figures measured on this machine before the harness ran here.", ""]

@@ -171,9 +171,11 @@ def table(header, body):
 
 
 def main():
-    if len(sys.argv) != 2:
+    if len(sys.argv) != 2 or sys.argv[1] in ("-h", "--help"):
         sys.exit(__doc__)
     d = pathlib.Path(sys.argv[1])
+    if not d.is_dir():
+        sys.exit(f"plot_stability: {d} is not a folder (it should hold the CSVs of rtbench-stability)")
     off, dep, conv, mw, spec, wt, geo = (rows(d, n) for n in
                                          ("offsets.csv", "depth.csv", "convergence.csv", "min_weight.csv", "specialize.csv",
                                           "watertight.csv", "geometry.csv"))
