@@ -10,6 +10,7 @@ add_library(rtb_common
   src/image.cpp
   src/metrics.cpp
   src/cli.cpp
+  src/ray_record.cpp
 )
 target_include_directories(rtb_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rtb_common

@@ -7,6 +7,7 @@
 //   bool occluded(const vec3r& o, const vec3r& d, Real tMax) const;         // any shadow caster
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -15,6 +16,7 @@
 #include "rtb/render.h"
 #include "rtb/scene.h"
 #include "rtb/shading.h"
+#include "ray_recorder.h"
 
 namespace rtb {
 
@@ -67,7 +69,9 @@ struct Hit {
   Real b1 = 0, b2 = 0;  // barycentric weights of vertices 1 and 2
 };
 
-template <class Real, class Intersector, unsigned Features = features::kAll>
+// Record = true (--trace-pixel only) writes every ray into a RayTreeRecorder; the rendering
+// instantiations have Record = false and compile none of it.
+template <class Real, class Intersector, unsigned Features = features::kAll, bool Record = false>
 class WhittedIntegrator {
  public:
   using S = Shading<Real>;
@@ -75,8 +79,9 @@ class WhittedIntegrator {
   using vec3r = typename S::vec3r;
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
-                    float minWeight = 0.0f)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight) {
+                    float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
+      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
+    RTB_CHECK(Record == (recorder != nullptr));
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
@@ -84,32 +89,51 @@ class WhittedIntegrator {
 
   // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
   glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
-    const std::uint32_t pixel = j * m_settings.width + i;
     vec3r sum(0);
-    for (std::uint32_t k = 0; k < m_settings.spp; ++k) {
-      vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
-      vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
-      vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
-      sum += trace(vec3r(m_scene.camPos), d, 0, Kind::Primary, Real(1), rays);
-    }
+    for (std::uint32_t k = 0; k < m_settings.spp; ++k) sum += sampleRadiance(i, j, k, rays);
     return glm::vec3(sum / Real(m_settings.spp));
   }
 
-  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image.
+  // Sample k of pixel (i, j): trace(o, d, 0) of its camera ray.
+  vec3r sampleRadiance(std::uint32_t i, std::uint32_t j, std::uint32_t k, RayCounts& rays) const {
+    const std::uint32_t pixel = j * m_settings.width + i;
+    vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
+    vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+    vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
+    return trace(vec3r(m_scene.camPos), d, 0, RayKind::Primary, Real(1), rays);
+  }
+
+  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image; with a cost image
+  // (sized for the whole image), also each pixel's rays and time (--cost-image).
   void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
-                  std::uint32_t rowEnd, Image& image, RayCounts& rays) const {
+                  std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage* cost = nullptr) const {
+    if (cost) return renderRectCosted(colBegin, colEnd, rowBegin, rowEnd, image, rays, *cost);
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
   }
 
  private:
-  enum class Kind { Primary, Reflection, Refraction };
+  // Out of line, so the clock reads stay out of the plain loop.
+  [[gnu::noinline]] void renderRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
+                                          std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage& cost) const {
+    using Clock = std::chrono::steady_clock;
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) {
+        const std::uint64_t before = rays.total();
+        const auto t0 = Clock::now();
+        image.set(i, j, renderPixel(i, j, rays));
+        const std::size_t p = std::size_t(j) * m_settings.width + i;
+        cost.seconds[p] = std::chrono::duration<float>(Clock::now() - t0).count();
+        cost.rays[p] = rays.total() - before;
+      }
+  }
 
-  static void count(Kind kind, RayCounts& rays) {
+  static void count(RayKind kind, RayCounts& rays) {
     switch (kind) {
-      case Kind::Primary: ++rays.primary; break;
-      case Kind::Reflection: ++rays.reflection; break;
-      case Kind::Refraction: ++rays.refraction; break;
+      case RayKind::Primary: ++rays.primary; break;
+      case RayKind::Reflection: ++rays.reflection; break;
+      case RayKind::Refraction: ++rays.refraction; break;
+      case RayKind::Shadow: ++rays.shadow; break;
     }
   }
 
@@ -125,12 +149,20 @@ class WhittedIntegrator {
   // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
   // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
   // ray on still-life (callgrind), the "specialized is slower" of results/cpu-2core/stability.
-  [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, Kind kind, Real weight,
+  [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, RayKind kind, Real weight,
                                 RayCounts& rays) const {
-    if (depth > m_settings.maxDepth) return m_background;
+    if (depth > m_settings.maxDepth) {
+      if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
+      return m_background;
+    }
     count(kind, rays);
+    [[maybe_unused]] const RecordScope<Record> scope(m_rec, kind, depth, o, d);
     Hit<Real> hit;
-    if (!m_isect.intersect(o, d, hit)) return m_background;
+    if (!m_isect.intersect(o, d, hit)) {
+      if constexpr (Record) m_rec->add(glm::dvec3(m_background));
+      return m_background;
+    }
+    if constexpr (Record) m_rec->hit(scope.index, hit.t, hit.tri, hit.b1, hit.b2);
 
     const std::uint32_t t3 = hit.tri * 3;
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
@@ -169,7 +201,12 @@ class WhittedIntegrator {
           ++rays.shadow;
           const vec3r so = spawn(p, n, Real(1), ng, -travel);
           if (light.type == LightType::Point) tMax = glm::length(vec3r(light.position) - so);
-          if (m_isect.occluded(so, -travel, tMax)) continue;
+          const bool occluded = m_isect.occluded(so, -travel, tMax);
+          if constexpr (Record)
+            m_rec->shadow(glm::dvec3(so), glm::dvec3(-travel),
+                          light.type == LightType::Point ? std::optional<double>(tMax) : std::nullopt, occluded,
+                          occluded ? glm::dvec3(0) : glm::dvec3(albedo * e * lam));
+          if (occluded) continue;
           sum += albedo * e * lam;
         }
         return sum;
@@ -181,7 +218,8 @@ class WhittedIntegrator {
         if (w < Real(m_minWeight)) return vec3r(0);
         const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
         const vec3r r = S::reflectDir(d, n);
-        return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, Kind::Reflection, w, rays);
+        if constexpr (Record) m_rec->setChildFactor(glm::dvec3(tint));
+        return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, RayKind::Reflection, w, rays);
       }
       case MaterialType::Dielectric: {
         if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
@@ -190,19 +228,22 @@ class WhittedIntegrator {
         vec3r refr(0), refl(0);
         if (f.kr < Real(1)) {
           const Real w = weight * (Real(1) - f.kr);
+          if constexpr (Record) m_rec->setChildFactor(glm::dvec3(double(Real(1) - f.kr)));
           if (!(w < Real(m_minWeight)))
             refr = trace(spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                         depth + 1, Kind::Refraction, w, rays);
+                         depth + 1, RayKind::Refraction, w, rays);
         }
         const Real w = weight * f.kr;
         if (!(w < Real(m_minWeight))) {
           const vec3r r = normalize(S::reflectDir(d, n));
+          if constexpr (Record) m_rec->setChildFactor(glm::dvec3(double(f.kr)));
           refl = trace(spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, depth + 1,
-                       Kind::Reflection, w, rays);
+                       RayKind::Reflection, w, rays);
         }
         return refl * f.kr + refr * (Real(1) - f.kr);
       }
     }
+    if constexpr (Record) m_rec->add(glm::dvec3(m_background));
     return m_background;
   }
 
@@ -210,6 +251,7 @@ class WhittedIntegrator {
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
+  RayTreeRecorder* m_rec;  // Record only
   Real m_tanHalfFov, m_aspect;
   vec3r m_background;
 };

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "accel.h"
+#include "debug_buffers.h"
 #include "rtb/error.h"
 #include "shaders/host_device.h"
 #include "spirv/closest_hit_rchit.h"
@@ -124,6 +125,7 @@ class VulkanEngine final : public Engine {
     const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
 
     const auto tPipeline = Clock::now();
+    m_traceCapacity = 0;
     const VkPipeline pipeline = pipelineFor(settings);
     const double pipelineSeconds = secondsSince(tPipeline);
     prepareFrame(settings, pixels);
@@ -183,6 +185,7 @@ class VulkanEngine final : public Engine {
     r.rays.reflection = counter(gpu::kRayReflection);
     r.rays.refraction = counter(gpu::kRayRefraction);
     r.rays.shadow = counter(gpu::kRayShadow);
+    if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
     (void)scene;
     const double readbackSeconds = secondsSince(tReadback);
     r.wallSeconds = secondsSince(t0);
@@ -196,6 +199,28 @@ class VulkanEngine final : public Engine {
                {"phase_pipeline_seconds", pipelineSeconds},
                {"phase_readback_seconds", readbackSeconds}};
     return r;
+  }
+
+  // One submit of row y for the samples asked, by the pipeline specialized to record pixel (x, y);
+  // again with room for every ray when the first buffer was too small.
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
+    if (!m_built) throw Error("vulkan: no scene is built (tracePixel() needs a successful build() first)");
+    const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
+    const gpu::BatchPush b{y, y + 1, sample.value_or(0), sample ? *sample + 1 : settings.spp};
+    m_traceX = x, m_traceY = y;
+    for (std::uint32_t capacity = 4096;;) {
+      m_traceCapacity = capacity;
+      const VkPipeline pipeline = pipelineFor(settings);
+      prepareFrame(settings, pixels);
+      submitBatch(pipeline, b, settings, true);
+      const std::uint32_t n = m_debug.traceCount();
+      if (n <= capacity) {
+        m_traceCapacity = 0;
+        return m_debug.traceRecords();
+      }
+      capacity = n;
+    }
   }
 
   const VulkanBuildStats* buildStats() const { return m_built ? &m_buildStats : nullptr; }
@@ -261,6 +286,8 @@ class VulkanEngine final : public Engine {
     v[gpu::kSpecCountRays] = m_options.countRays;
     // DFS keeps at most one pending reflection per depth level; only dielectrics leave one.
     v[gpu::kSpecStackSize] = (all || m_features.dielectric) ? std::max<std::uint32_t>(1, s.maxDepth) : 1;
+    v[gpu::kSpecTracePixel] = m_traceCapacity > 0;
+    v[gpu::kSpecCostImage] = m_options.costImage;
     return v;
   }
 
@@ -378,6 +405,8 @@ class VulkanEngine final : public Engine {
     f.width = s.width, f.height = s.height, f.spp = s.spp, f.maxDepth = s.maxDepth, f.seed = s.seed;
     f.offsetMode = std::uint32_t(s.offset);
     f.lightCount = std::uint32_t(scene.lights.size());
+    f.traceX = m_traceX, f.traceY = m_traceY, f.traceCapacity = m_traceCapacity;
+    m_debug.prepare(m_ctx, m_options.costImage ? pixels : 0, m_traceCapacity);
     if (!m_frame.handle)
       m_frame = m_ctx.createBuffer(sizeof f, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, MemoryKind::HostVisible, "frame constants");
     std::memcpy(m_frame.mapped, &f, sizeof f);
@@ -397,8 +426,9 @@ class VulkanEngine final : public Engine {
     VkWriteDescriptorSetAccelerationStructureKHR asw{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
     asw.accelerationStructureCount = 1;
     asw.pAccelerationStructures = &tlas;
-    const Buffer* buffers[gpu::kBindingCount] = {nullptr,   &m_frame,     &m_positions, &m_normals, &m_uvs,
-                                                 &m_meshes, &m_materials, &m_lights,    &m_accum,   &m_counters};
+    const Buffer* buffers[gpu::kBindingCount] = {nullptr,    &m_frame,     &m_positions, &m_normals,
+                                                 &m_uvs,     &m_meshes,    &m_materials, &m_lights,
+                                                 &m_accum,   &m_counters,  &m_debug.trace(), &m_debug.cost()};
     std::array<VkDescriptorBufferInfo, gpu::kBindingCount> infos{};
     std::array<VkWriteDescriptorSet, gpu::kBindingCount> writes{};
     for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i) {
@@ -473,6 +503,8 @@ class VulkanEngine final : public Engine {
   Buffer m_positions, m_normals, m_uvs, m_meshes, m_materials, m_lights;
   std::optional<SceneAccel> m_accel;
   Buffer m_frame, m_accum, m_counters;
+  DebugBuffers m_debug;
+  std::uint32_t m_traceX = 0, m_traceY = 0, m_traceCapacity = 0;  // capacity 0: not tracing
   VulkanBuildStats m_buildStats;
   double m_buildSeconds = 0;
   bool m_built = false;

@@ -24,6 +24,7 @@
 
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/ray_record.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -216,7 +217,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   };
   CLI::App app(spec.description, spec.program);
   app.set_version_flag("--version", "rtbench 0.1.0");
-  std::string sceneSpec = "pen-glass", out, stats, offset;
+  std::string sceneSpec = "pen-glass", out, stats, offset, tracePixel, costImage;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
   bool listScenes = false, quiet = false, srgb = false;
@@ -244,6 +245,12 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       ->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
   app.add_option("--stats", stats, "Write render statistics as JSON to this file");
+  app.add_option("--trace-pixel", tracePixel,
+                 "Print the ray tree of pixel X,Y (of sample SAMPLE, else of every sample) as JSON lines on "
+                 "standard output, one ray per line, instead of rendering");
+  app.add_option("--cost-image", costImage,
+                 "Also write the render's cost per pixel as a float image (.pfm, .exr): R rays traced, "
+                 "G microseconds (CPU engines; 0 on the GPU)");
   app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
   app.add_option("--max-memory", maxMemoryMiB, "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
       ->check(CLI::PositiveNumber);
@@ -267,6 +274,20 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       return 0;
     }
     if (spec.preRun && spec.preRun()) return 0;
+    std::optional<PixelSample> tracing;
+    if (app.count("--trace-pixel")) {
+      tracing = parsePixelSample(tracePixel, "--trace-pixel");
+      if (app.count("--out") || app.count("--stats") || app.count("--cost-image"))
+        throw Error("--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
+    }
+    if (app.count("--cost-image")) {
+      checkOutputPath(costImage, "--cost-image " + costImage);
+      const std::string ext = std::filesystem::path(costImage).extension().string();
+      if (ext != ".pfm" && ext != ".exr")
+        throw Error("--cost-image " + costImage + ": needs a float format, .pfm or .exr (counts exceed 8 bits)");
+      if (!imageFormatSupported(costImage)) throw Error("--cost-image " + costImage + ": unsupported image format in this build");
+      options.costImage = true;
+    }
     // Every output is checked before any work, so a bad path does not cost a render.
     if (app.count("--out")) {
       checkOutputPath(out, "--out " + out);
@@ -286,6 +307,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (seed) s.seed = *seed;
     if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
     checkRenderSettings(s);
+    if (tracing) checkPixelSample(*tracing, s, "--trace-pixel");
     const SceneFeatures features = analyzeScene(scene);
     phase("scene");
     auto engine = spec.factory(options);
@@ -297,6 +319,17 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("flatten");
     engine->build(flat);
     phase("build");
+    if (tracing) {
+      const std::vector<RayRecord> rays = engine->tracePixel(s, tracing->x, tracing->y, tracing->sample);
+      const std::string text = rayTreeJsonLines(rays, engine->name().find("double") == std::string::npos);
+      if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
+        throw Error("--trace-pixel: cannot write to standard output");
+      if (!quiet)
+        std::fprintf(stderr, "%s: pixel (%u, %u)%s: %zu rays\n", spec.program.c_str(), tracing->x, tracing->y,
+                     tracing->sample ? (" sample " + std::to_string(*tracing->sample)).c_str() : " every sample",
+                     rays.size());
+      return 0;
+    }
     ProgressBar bar(!quiet && ::isatty(2));
     const auto t0 = std::chrono::steady_clock::now();
     RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
@@ -307,6 +340,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     // Outputs are staged and committed together: a failure in any leaves every one untouched.
     std::vector<StagedFile> outputs;
     if (!out.empty()) outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb}));
+    if (!costImage.empty()) {
+      if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
+      outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage));
+    }
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
     if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
     commitAll(outputs);

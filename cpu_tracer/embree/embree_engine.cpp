@@ -16,6 +16,7 @@
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
 #include "rtb/error.h"
+#include "trace_pixel.h"
 
 namespace rtb {
 namespace {
@@ -105,6 +106,8 @@ class EmbreeEngine final : public Engine {
     r.threads = m_threads;
     r.buildSeconds = m_buildSeconds;
     r.image = Image(settings.width, settings.height);
+    r.cost = makeCostImage(settings, m_options.costImage);
+    CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
 
     const std::uint32_t tile = m_config.tileSize;
     const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
@@ -124,7 +127,7 @@ class EmbreeEngine final : public Engine {
           for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
             const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
             integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
-                                  std::min(y0 + tile, settings.height), r.image, rays);
+                                  std::min(y0 + tile, settings.height), r.image, rays, cost);
             if (progress) {
               std::lock_guard<std::mutex> lock(progressMutex);
               const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
@@ -146,6 +149,15 @@ class EmbreeEngine final : public Engine {
                {"shadow_masks", s.masks ? 1.0 : 0.0}};
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
+  }
+
+  // On the calling thread: one pixel is no work to spread over tiles.
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
+    RTB_CHECK(m_scene != nullptr);
+    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
+    m_device->throwIfError("tracing a pixel");
+    return rays;
   }
 
  private:

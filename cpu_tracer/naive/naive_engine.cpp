@@ -5,6 +5,7 @@
 
 #include "naive/naive_intersector.h"
 #include "rtb/error.h"
+#include "trace_pixel.h"
 
 namespace rtb {
 namespace {
@@ -42,17 +43,25 @@ class NaiveEngine final : public Engine {
     r.threads = 1;
     r.buildSeconds = m_buildSeconds;
     r.image = Image(settings.width, settings.height);
+    r.cost = makeCostImage(settings, m_options.costImage);
+    CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
     withFeatureVariant(m_variant, [&](auto variant) {
       const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
           *m_scene, *m_isect, settings, m_options.minWeight);
       for (std::uint32_t j = 0; j < settings.height; ++j) {
-        integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
+        integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays, cost);
         if (progress) progress(double(j + 1) / settings.height);
       }
     });
     r.renderSeconds = secondsSince(t0);
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
+  }
+
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
+    RTB_CHECK(m_scene != nullptr);
+    return traceCpuPixel<Real>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
   }
 
  private:

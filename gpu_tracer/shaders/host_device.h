@@ -30,7 +30,9 @@ RTB_CONST(kBindingMaterials, 6);  // GpuMaterial[materials]
 RTB_CONST(kBindingLights, 7);     // GpuLight[max(1, lights)]
 RTB_CONST(kBindingAccum, 8);      // float[3 * pixels]: per-pixel sum of the samples traced so far
 RTB_CONST(kBindingCounters, 9);   // uint[2 * kRayKinds]: 64-bit counters as (low, high) pairs
-RTB_CONST(kBindingCount, 10);
+RTB_CONST(kBindingTrace, 10);     // TraceBuffer: the traced pixel's rays (--trace-pixel); a stub otherwise
+RTB_CONST(kBindingCost, 11);      // uint[pixels]: rays traced per pixel (--cost-image); a stub otherwise
+RTB_CONST(kBindingCount, 12);
 
 // Specialization constants (DESIGN §4 "model only what a scene requires").
 RTB_CONST(kSpecMirror, 0);      // bool: any mirror material
@@ -40,7 +42,9 @@ RTB_CONST(kSpecPointLight, 3);  // bool: any point light
 RTB_CONST(kSpecStripes, 4);     // bool: any striped diffuse
 RTB_CONST(kSpecCountRays, 5);   // bool: ray counters
 RTB_CONST(kSpecStackSize, 6);   // uint: pending-branch stack entries (>= 1; max_depth with dielectrics)
-RTB_CONST(kSpecCount, 7);
+RTB_CONST(kSpecTracePixel, 7);  // bool: record the rays of pixel (traceX, traceY) (--trace-pixel)
+RTB_CONST(kSpecCostImage, 8);   // bool: add each pixel's rays to the cost buffer (--cost-image)
+RTB_CONST(kSpecCount, 9);
 
 // TLAS instance masks: shadow rays see only casters; closest-hit queries see everything.
 RTB_CONST(kMaskShadowCaster, 0x01);
@@ -105,6 +109,8 @@ struct FrameParams {
   uint seed;
   uint offsetMode;
   uint lightCount;
+  uint traceX, traceY;  // the pixel kSpecTracePixel records
+  uint traceCapacity;   // GpuRayRecords the trace buffer holds; rays beyond it are counted, not written
 };
 
 // Per-submit push constants: the rows and the sample range one submit traces.
@@ -123,11 +129,30 @@ struct HitRecord {
   vec2 bary;      // weights of vertices 1 and 2
 };
 
+// One traced ray of the --trace-pixel pixel, in the order the integrator traces (rtb/ray_record.h).
+RTB_CONST(kNoTriangle, 0xffffffffu);  // a miss, or a shadow ray
+struct GpuRayRecord {
+  vec3 origin;
+  uint kind;          // kRay*
+  vec3 direction;
+  uint depth;
+  vec3 weight;        // the path's throughput
+  float t;            // hit t or a point light's shadow bound; < 0: none (miss, distant light)
+  vec3 contribution;  // what this ray adds to the sample itself
+  uint triangle;      // flat triangle index; kNoTriangle for misses and shadow rays
+  float b1, b2;
+  uint sampleIndex;
+  uint occluded;      // shadow rays: 1 when the query found a caster
+};
+// The trace buffer: the number of rays the pixel traced, then as many records as fit.
+RTB_CONST(kTraceHeaderBytes, 4);
+
 #ifdef __cplusplus
+static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
 static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);
 static_assert(sizeof(GpuLight) == 40 && offsetof(GpuLight, emission) == 28);
-static_assert(sizeof(FrameParams) == 104 && offsetof(FrameParams, width) == 76);
+static_assert(sizeof(FrameParams) == 116 && offsetof(FrameParams, width) == 76);
 static_assert(sizeof(BatchPush) == 16 && sizeof(BatchPush) % 4 == 0);
 static_assert(sizeof(HitRecord) == 20);
 }  // namespace rtb::gpu

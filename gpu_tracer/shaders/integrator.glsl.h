@@ -31,6 +31,10 @@ layout(constant_id = kSpecPointLight) const bool kHasPointLight = true;
 layout(constant_id = kSpecStripes) const bool kHasStripes = true;
 layout(constant_id = kSpecCountRays) const bool kCountRays = true;
 layout(constant_id = kSpecStackSize) const uint kStackSize = 1u;
+// Debug paths, off in every normal render: the constants fold the branches away when the pipeline
+// is specialized, so a render without --trace-pixel and --cost-image runs the code it ran before.
+layout(constant_id = kSpecTracePixel) const bool kTracePixel = false;
+layout(constant_id = kSpecCostImage) const bool kCostImage = false;
 
 layout(set = 0, binding = kBindingTlas) uniform accelerationStructureEXT tlas;
 layout(set = 0, binding = kBindingFrame, scalar) uniform FrameBlock { FrameParams frame; };
@@ -42,6 +46,11 @@ layout(set = 0, binding = kBindingMaterials, scalar) readonly buffer MaterialBlo
 layout(set = 0, binding = kBindingLights, scalar) readonly buffer LightBlock { GpuLight lights[]; };
 layout(set = 0, binding = kBindingAccum, scalar) buffer AccumBlock { float accum[]; };
 layout(set = 0, binding = kBindingCounters, scalar) buffer CounterBlock { uint counters[]; };
+layout(set = 0, binding = kBindingTrace, scalar) buffer TraceBlock {
+  uint traceCount;
+  GpuRayRecord traceRays[];
+};
+layout(set = 0, binding = kBindingCost, scalar) buffer CostBlock { uint costRays[]; };
 layout(push_constant, scalar) uniform BatchBlock { BatchPush batch; };
 
 // The CPU's infinite tMax, kept finite (and far from FLT_MAX, so traversal arithmetic on it
@@ -58,7 +67,23 @@ bool traceOccluded(vec3 o, vec3 d, float tMax);
 uint g_rays[kRayKinds] = uint[](0u, 0u, 0u, 0u);
 
 void countRay(uint kind) {
-  if (kCountRays) g_rays[kind] += 1u;
+  if (kCountRays || kCostImage) g_rays[kind] += 1u;
+}
+
+// --trace-pixel: only the invocation of the traced pixel writes, so plain stores suffice.
+bool g_tracing = false;
+uint g_sample = 0u;
+
+// Appends a record (its contribution added later by addContribution); returns its position.
+uint recordRay(uint kind, uint depth, vec3 o, vec3 d, vec3 weight, float t, uint occluded, vec3 contribution) {
+  const uint idx = traceCount;
+  traceCount = idx + 1u;
+  if (idx < frame.traceCapacity)
+    traceRays[idx] = GpuRayRecord(o, kind, d, depth, weight, t, contribution, kNoTriangle, 0.0, 0.0, g_sample, occluded);
+  return idx;
+}
+void addContribution(uint idx, vec3 c) {
+  if (idx < frame.traceCapacity) traceRays[idx].contribution += c;
 }
 
 // One pending branch: a ray still to trace and the weights its radiance is scaled by.
@@ -91,12 +116,23 @@ vec3 traceSample(vec3 o, vec3 d) {
     bool pathEnds = true;
     countRay(kind);
     HitRecord hit;
-    if (!traceClosest(o, d, hit)) {
+    const bool found = traceClosest(o, d, hit);
+    const bool record = kTracePixel && g_tracing;
+    uint rec = 0u;
+    if (record) rec = recordRay(kind, depth, o, d, throughput, -1.0, 0u, vec3(0.0));
+    if (!found) {
       color += throughput * frame.background;
+      if (record) addContribution(rec, throughput * frame.background);
     } else {
       const uint tri = meshes[hit.mesh].firstTri + hit.prim;
       const uint t3 = tri * 3u;
       const float b1 = hit.bary.x, b2 = hit.bary.y;
+      if (record && rec < frame.traceCapacity) {
+        traceRays[rec].t = hit.t;
+        traceRays[rec].triangle = tri;
+        traceRays[rec].b1 = b1;
+        traceRays[rec].b2 = b2;
+      }
       const vec3 p0 = positions[t3], p1 = positions[t3 + 1u], p2 = positions[t3 + 2u];
       const vec3 ng = normalize(cross(p1 - p0, p2 - p0));
       const vec3 p = frame.offsetMode == kOffsetRobust ? interpolate3(p0, p1, p2, b1, b2) : o + d * hit.t;
@@ -114,8 +150,12 @@ vec3 traceSample(vec3 o, vec3 d) {
           weight = w;
           kind = kRayReflection;
           depth += 1u;
-          if (depth <= frame.maxDepth) pathEnds = false;
-          else color += throughput * frame.background;
+          if (depth <= frame.maxDepth) {
+            pathEnds = false;
+          } else {
+            color += throughput * frame.background;
+            if (record) addContribution(rec, throughput * frame.background);
+          }
         }
       } else if (m.type == kMaterialDielectric && kHasDielectric) {
         const Interface f = dielectricInterface(d, n, m.ior);
@@ -142,6 +182,8 @@ vec3 traceSample(vec3 o, vec3 d) {
           // trace() at depth > max_depth returns the background, uncounted.
           if (haveRefr) color += refr.throughput * frame.background;
           if (haveRefl) color += refl.throughput * frame.background;
+          if (record && haveRefr) addContribution(rec, refr.throughput * frame.background);
+          if (record && haveRefl) addContribution(rec, refl.throughput * frame.background);
         } else if (haveRefr || haveRefl) {
           // Refraction first (DESIGN §2); the reflection waits on the stack (at most one entry
           // per depth level, so kStackSize = max_depth suffices).
@@ -177,7 +219,11 @@ vec3 traceSample(vec3 o, vec3 d) {
             countRay(kRayShadow);
             const vec3 so = spawn(p, n, 1.0, ng, -travel);
             if (point) tMax = length(light.position - so);
-            if (traceOccluded(so, -travel, tMax)) continue;
+            const bool occluded = traceOccluded(so, -travel, tMax);
+            if (record)
+              recordRay(kRayShadow, depth, so, -travel, throughput, point ? tMax : -1.0, occluded ? 1u : 0u,
+                        occluded ? vec3(0.0) : throughput * (albedo * e * lam));
+            if (occluded) continue;
             sum += albedo * e * lam;
           }
         }
@@ -199,7 +245,9 @@ vec3 traceSample(vec3 o, vec3 d) {
 void renderPixel(uint i, uint j) {
   const uint pixel = j * frame.width + i;
   vec3 sum = vec3(accum[3u * pixel], accum[3u * pixel + 1u], accum[3u * pixel + 2u]);
+  g_tracing = kTracePixel && i == frame.traceX && j == frame.traceY;
   for (uint k = batch.sppBegin; k < batch.sppEnd; ++k) {
+    g_sample = k;
     const vec2 off = sampleOffset(pixel, k, frame.seed, frame.spp);
     const vec3 c = cameraSpaceDir(i, j, off, frame.width, frame.height, frame.tanHalfFov, frame.aspect);
     const vec3 d = primaryDir(c, frame.camRight, frame.camUp, frame.camBack);
@@ -208,6 +256,8 @@ void renderPixel(uint i, uint j) {
   accum[3u * pixel] = sum.x;
   accum[3u * pixel + 1u] = sum.y;
   accum[3u * pixel + 2u] = sum.z;
+  // One invocation per pixel: g_rays holds this pixel's rays of this submit.
+  if (kCostImage) costRays[pixel] += g_rays[0] + g_rays[1] + g_rays[2] + g_rays[3];
 }
 
 // 64-bit counters from 32-bit atomics: the low word's wrap-around carries into the high word.

@@ -5,11 +5,13 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "rtb/image.h"
+#include "rtb/ray_record.h"
 #include "rtb/scene.h"
 
 namespace rtb {
@@ -37,6 +39,7 @@ struct RenderResult {
   std::uint32_t threads = 1;
   // Engine-specific figures for --stats, name -> value (e.g. embree's "bvh_bytes_per_triangle").
   std::vector<std::pair<std::string, double>> extra;
+  CostImage cost;  // per-pixel rays (and CPU time) when EngineOptions::costImage; empty otherwise
 };
 
 // Called from the rendering thread with the fraction done in [0, 1]; may be empty.
@@ -54,6 +57,7 @@ struct EngineOptions {
   bool countRays = true;         // vulkan: ray counters (timing runs turn them off)
   bool robustBuild = false;      // embree: RTC_SCENE_FLAG_ROBUST
   float minWeight = 0.0f;        // skip secondary branches whose path weight falls below it
+  bool costImage = false;        // fill RenderResult::cost (--cost-image); off, renders pay nothing for it
 };
 
 class Engine {
@@ -65,6 +69,11 @@ class Engine {
   virtual void build(const FlatScene& scene) = 0;
   // Renders the built scene; throws rtb::Error on device failure. Fills buildSeconds from build().
   virtual RenderResult render(const RenderSettings& settings, const ProgressFn& progress) = 0;
+  // The ray tree of pixel (x, y) in canonical order (rtb/ray_record.h): every sample, or only
+  // `sample`; settings as for render(), within whose image and spp the caller has checked the pixel
+  // and the sample to lie. Throws rtb::Error where the engine cannot trace one pixel.
+  virtual std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                            std::optional<std::uint32_t> sample) = 0;
   // Host memory the engine will allocate for a scene of `triangles` triangles beyond the scene
   // itself (acceleration structure, per-thread state), so a run that cannot fit is refused before
   // it starts. GPU engines check device memory themselves.
