@@ -46,7 +46,7 @@ target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
 
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
-rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
+rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
 
 # The GLSL contract math on the device, against the C++ tables (shading_probe.comp).
 rtb_compile_shader(shading_probe.comp shading_probe_comp)

@@ -145,6 +145,9 @@ TEST_P(VulkanAgreement, BothPathsMatchNaive) {
                 sceneName.c_str(), r.engine.c_str(), d.psnr, d.maxAbs, d.maxI, d.maxJ, d.meanAbs,
                 static_cast<unsigned long long>(d.pixelsOver), countsText(ref.naive.rays).c_str(),
                 countsText(r.rays).c_str(), r.renderSeconds * 1e3);
+    std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
+                d.maxI, d.maxJ, tracePixelCommand("naive", sceneName, ref.settings, d.maxI, d.maxJ, "naive.jsonl").c_str(),
+                tracePixelCommand(r.engine, sceneName, ref.settings, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
     const Bound bound = agreementBound(sceneName);
     EXPECT_GE(d.psnr, bound.minPsnr);
     EXPECT_LE(d.maxAbs, bound.maxAbs);
@@ -192,6 +195,9 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
     std::printf("[robust] pen-glass %s: PSNR %.2f dB, max abs %.3g, %llu pixels over 1/255; naive rays %s; vulkan rays %s\n",
                 r.engine.c_str(), d.psnr, d.maxAbs, static_cast<unsigned long long>(d.pixelsOver),
                 countsText(naive->rays).c_str(), countsText(r.rays).c_str());
+    std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
+                d.maxI, d.maxJ, tracePixelCommand("naive", "pen-glass", s, d.maxI, d.maxJ, "naive.jsonl").c_str(),
+                tracePixelCommand(r.engine, "pen-glass", s, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
     EXPECT_GE(d.psnr, 120.0);  // measured 136.8 dB on lavapipe, identical counts
     EXPECT_LE(d.pixelsOver, 1u);
     EXPECT_EQ(r.rays.primary, naive->rays.primary);

@@ -59,7 +59,11 @@ Rendered renderBoth(const std::string& spec, const RenderSettings& s, const Engi
             << "; rays embree/naive primary " << r.embree.rays.primary << "/" << r.naive.rays.primary
             << " reflection " << r.embree.rays.reflection << "/" << r.naive.rays.reflection
             << " refraction " << r.embree.rays.refraction << "/" << r.naive.rays.refraction
-            << " shadow " << r.embree.rays.shadow << "/" << r.naive.rays.shadow << "\n";
+            << " shadow " << r.embree.rays.shadow << "/" << r.naive.rays.shadow << "\n"
+            << "  worst pixel (" << r.diff.maxI << ", " << r.diff.maxJ << "); trace it in both engines:\n    "
+            << tracePixelCommand("naive", spec, s, r.diff.maxI, r.diff.maxJ, "naive.jsonl", eo.minWeight) << "\n    "
+            << tracePixelCommand("embree", spec, s, r.diff.maxI, r.diff.maxJ, "embree.jsonl", eo.minWeight)
+            << "\n    rt-compare --rays naive.jsonl embree.jsonl\n";
   return r;
 }
 
