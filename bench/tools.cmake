@@ -16,3 +16,11 @@ if(RTB_FUZZ)
   target_compile_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
   target_link_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
 endif()
+
+# rt-compare --rays and the trace commands it prints, against rt-naive --trace-pixel.
+rtb_add_test(rtb_rt_compare_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/rt_compare_test.cpp LIBS rtb_common)
+if(TARGET rtb_rt_compare_test)
+  target_compile_definitions(rtb_rt_compare_test PRIVATE RT_COMPARE_EXE="$<TARGET_FILE:rt-compare>"
+                                                         RTB_NAIVE_BIN="$<TARGET_FILE:rt-naive>")
+  add_dependencies(rtb_rt_compare_test rt-compare rt-naive)
+endif()

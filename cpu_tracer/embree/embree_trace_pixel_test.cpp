@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <iostream>
+#include <type_traits>
 
 #include "embree/embree_engine.h"
 #include "naive/naive_engine.h"
+#include "naive/naive_intersector.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -32,6 +34,51 @@ TEST(EmbreeTracePixel, CentreOfPenGlassIsTheNaiveTree) {
   EXPECT_LT(near.maxMatched, 1e-5);
   const auto refractions = std::count_if(a.begin(), a.end(), [](const RayRecord& r) { return r.kind == RayKind::Refraction; });
   EXPECT_GT(refractions, 0);
+}
+
+// The one stray ray between the engines in the agreement test's render (160x117, 4 spp, depth 10:
+// naive 2,151,214 rays, Embree 2,151,215), found where their cost images differ: pixel (58, 34),
+// sample 2, ray 3, a refraction leaving the glass. Embree's hits backdrop triangle 1367 at t = 8.9955,
+// 1.5e-6 (in barycentrics) inside the edge it shares with 1430, and sends a shadow ray; the naive
+// engine's ray (1.3e-6 apart in direction, from rounding upstream) meets that edge 4.4e-7 inside
+// 1367 in double, but float Moeller-Trumbore puts it outside both triangles (1 - u - v = -7.4e-8 on
+// 1367, v = -3.9e-7 on 1430): it slips through the crack. The watertight test hits 1367.
+TEST(EmbreeTracePixel, TheStrayRayOfPenGlassSlipsBetweenTwoBackdropTrianglesInMoellerTrumbore) {
+  const Scene sc = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(sc);
+  RenderSettings s = sc.settings;
+  s.width = 160, s.height = 117, s.spp = 4, s.maxDepth = 10;
+  auto naive = makeNaiveEngine({}), embree = makeEmbreeEngine({});
+  naive->build(flat), embree->build(flat);
+  const std::vector<RayRecord> a = naive->tracePixel(s, 58, 34, 2u), b = embree->tracePixel(s, 58, 34, 2u);
+  const RayTreeDiff d = compareRayTrees(a, b, 1e-4);
+  ASSERT_FALSE(d.same);
+  EXPECT_EQ(d.ray, 3u);
+  EXPECT_EQ(d.field, "triangle");
+  EXPECT_EQ(a[3].kind, RayKind::Refraction);
+  EXPECT_FALSE(a[3].triangle);
+  ASSERT_EQ(b[3].triangle, std::optional<std::uint32_t>(1367));
+  EXPECT_NEAR(*b[3].t, 8.99555, 1e-4);
+  EXPECT_NEAR(1.0 - b[3].b1 - b[3].b2, 1.5e-6, 1e-7);  // by the edge p1-p2
+
+  using MT = NaiveIntersector<float, false>;
+  using MTd = NaiveIntersector<double, false>;
+  using WT = NaiveIntersector<float, true>;
+  auto hits = [&](auto tag, std::uint32_t tri, const RayRecord& r) {
+    using I = typename decltype(tag)::type;
+    using V = typename I::vec3r;
+    const V p0(flat.p[3 * tri]), p1(flat.p[3 * tri + 1]), p2(flat.p[3 * tri + 2]), o(r.origin), dir(r.direction);
+    typename V::value_type t, u, v;
+    if constexpr (std::is_same_v<I, WT>) return I::hitWatertight(p0, p1, p2, o, I::shearFor(dir), 1e30f, t, u, v);
+    else return I::hitTriangle(p0, p1 - p0, p2 - p0, o, dir, 1e30, t, u, v);
+  };
+  EXPECT_FALSE(hits(std::type_identity<MT>{}, 1367, a[3]));  // the crack between the two
+  EXPECT_FALSE(hits(std::type_identity<MT>{}, 1430, a[3]));
+  EXPECT_TRUE(hits(std::type_identity<MTd>{}, 1367, a[3]));  // in exact-enough arithmetic the ray is inside 1367
+  EXPECT_TRUE(hits(std::type_identity<WT>{}, 1367, a[3]));   // and the watertight test finds it in float
+  EXPECT_TRUE(hits(std::type_identity<MT>{}, 1367, b[3]));   // Embree's ray is far enough inside for either test
+  EXPECT_EQ(std::count_if(b.begin(), b.end(), [](const RayRecord& r) { return r.kind == RayKind::Shadow; }),
+            std::count_if(a.begin(), a.end(), [](const RayRecord& r) { return r.kind == RayKind::Shadow; }) + 1);
 }
 
 TEST(EmbreeCostImage, SumsToTheRayTotalsOverTilesAndThreads) {
