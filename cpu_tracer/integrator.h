@@ -80,7 +80,8 @@ class WhittedIntegrator {
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
                     float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
+      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight) {
+    m_rec = recorder;
     RTB_CHECK(Record == (recorder != nullptr));
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);
@@ -133,7 +134,7 @@ class WhittedIntegrator {
       case RayKind::Primary: ++rays.primary; break;
       case RayKind::Reflection: ++rays.reflection; break;
       case RayKind::Refraction: ++rays.refraction; break;
-      case RayKind::Shadow: ++rays.shadow; break;
+      default: break;  // shadow rays are counted where they are cast
     }
   }
 
@@ -251,9 +252,9 @@ class WhittedIntegrator {
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
-  RayTreeRecorder* m_rec;  // Record only
   Real m_tanHalfFov, m_aspect;
   vec3r m_background;
+  RayTreeRecorder* m_rec;  // Record only
 };
 
 }  // namespace rtb

@@ -64,3 +64,11 @@ if(TARGET rtb_rt_vulkan_test)
   target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
   add_dependencies(rtb_rt_vulkan_test rt-vulkan)
 endif()
+
+# The debug paths (--trace-pixel, --cost-image) fold away when their specialization constants are off.
+find_program(RTB_SPIRV_OPT spirv-opt)
+find_program(RTB_SPIRV_DIS spirv-dis)
+if(RTB_WITH_TESTS AND RTB_SPIRV_OPT AND RTB_SPIRV_DIS)
+  add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_debug_paths.sh ${RTB_GLSLANG_VALIDATOR} ${RTB_SPIRV_OPT} ${RTB_SPIRV_DIS})
+endif()

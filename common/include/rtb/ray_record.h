@@ -21,7 +21,7 @@
 namespace rtb {
 
 // In RayCounts order; the same values as the shaders' kRay* constants.
-enum class RayKind : std::uint32_t { Primary = 0, Reflection = 1, Refraction = 2, Shadow = 3 };
+enum class RayKind { Primary = 0, Reflection = 1, Refraction = 2, Shadow = 3 };
 const char* rayKindName(RayKind kind);
 
 struct RayRecord {
