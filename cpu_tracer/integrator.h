@@ -80,8 +80,7 @@ class WhittedIntegrator {
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
                     float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight) {
-    m_rec = recorder;
+      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
     RTB_CHECK(Record == (recorder != nullptr));
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);

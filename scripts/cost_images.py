@@ -33,7 +33,8 @@ def read_pfm(path):
         scale = float(f.readline())
         channels = 3 if kind == b"PF" else 1
         data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4")
-    return data.reshape(height, width, channels)[::-1]
+    # float64: per-pixel counts are exact in float32, but their sums over an image are not
+    return data.reshape(height, width, channels)[::-1].astype(np.float64)
 
 
 def run(cmd, **kw):
@@ -131,8 +132,8 @@ def main():
           "(tests `NaiveCostImage.*`, `EmbreeCostImage.*`, `VulkanCostImage.*`). Below: pen-glass at",
           f"{SIZE[0]}x{SIZE[1]}, 1 spp, Embree on one thread, log colour scales.",
           "",
-          "| depth | rays | render ms | max rays / pixel | rays in the costliest 10% of pixels | time in the costliest 10% |",
-          "|---:|---:|---:|---:|---:|---:|"]
+          "| depth | rays | render ms | max rays / pixel | rays in the costliest 10% of pixels | median µs / pixel | pixels over 1 ms |",
+          "|---:|---:|---:|---:|---:|---:|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for depth in DEPTHS:
             cost, stats = render(args.bin_dir, "rt-embree", ["--scene", "pen-glass", "--width", str(SIZE[0]), "--height",
@@ -143,7 +144,7 @@ def main():
             heatmap(cost, stats, depth, png)
             md.append(f"| {depth} | {stats['rays']['total']:,} | {stats['render_seconds'] * 1e3:.0f} | "
                       f"{cost[..., 0].max():.0f} | {100 * share_in_top(cost[..., 0], 0.1):.0f}% | "
-                      f"{100 * share_in_top(cost[..., 1], 0.1):.0f}% |")
+                      f"{np.median(cost[..., 1]):.2f} | {int((cost[..., 1] > 1000).sum())} |")
         md.append("")
         for depth in DEPTHS:
             md.append(f"![pen-glass cost at depth {depth}](cost_images/pen-glass_d{depth}.png)")
@@ -151,8 +152,11 @@ def main():
         md += ["At depth 1 the cost is flat: a primary ray and a shadow ray per lit pixel, a few more on the",
                "glass. With depth the glass takes over: every dielectric hit spawns a refraction and a",
                "reflection, so the pixels seen through the glass grow geometrically until max depth cuts",
-               "them, while the backdrop stays at two rays. Time follows the rays (Embree's cost per ray is",
-               "nearly flat), up to the noise of a shared 2-core machine.",
+               "them, while the backdrop stays at two rays (one where it faces away from the light, and one",
+               "above it, the sky). Time follows the rays; the isolated bright pixels of the time panels",
+               "(milliseconds for a few rays) are the thread being preempted on a shared 2-core machine:",
+               "the clock per pixel measures wall time, so a cost image's G channel is for where time goes",
+               "on a quiet machine, and its R channel (exact) for where the rays go.",
                "",
                "## Where two engines part",
                "",
@@ -166,7 +170,7 @@ def main():
         disagreement(args.bin_dir, tmp, ("rt-naive", [], "naive"), ("rt-embree", [], "embree"),
                      ["--scene", "pen-glass", "--width", "160", "--height", "117", "--spp", "4", "--depth", "10"], md)
     with open(os.path.join(args.out, "cost_images.notes.md")) as f:
-        md += ["## What the traces show", ""] + f.read().rstrip().splitlines()
+        md += ["## What the traces show", ""] + [l for l in f.read().rstrip().splitlines() if not l.startswith("<!--")]
     with open(os.path.join(args.out, "cost_images.md") + ".tmp", "w") as f:
         f.write("\n".join(md) + "\n")
     os.replace(os.path.join(args.out, "cost_images.md") + ".tmp", os.path.join(args.out, "cost_images.md"))
