@@ -379,6 +379,9 @@ def other_results(results):
                 "`rtb_engines_bench` figures measured on this machine before the harness ran here.", ""]
     if os.path.exists(os.path.join(results, "stability", "README.md")):
         out += ["## Stability", "", "[stability/README.md](stability/README.md): `rtbench-stability` on this machine.", ""]
+    if os.path.exists(os.path.join(results, "cost_images.md")):
+        out += ["## Cost images", "", "[cost_images.md](cost_images.md): where the rays and the time go (pen-glass at depth 1, 5 "
+                "and 16) and two engine disagreements traced to their rays (`scripts/cost_images.py`).", ""]
     return out
 
 
