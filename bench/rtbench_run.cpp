@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flip.h"
+#include "rtb/cost_estimate.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"
@@ -231,7 +232,7 @@ class Harness {
   std::map<std::string, std::unique_ptr<Engine>> m_engines;
   std::map<std::string, Image> m_references;  // by hash
   std::map<std::string, Image> m_naiveImages;  // by naive point key
-  std::map<std::string, std::map<std::uint32_t, double>> m_pilots;  // seconds by depth
+  std::map<std::string, PilotSeries> m_pilots;  // by engine configuration and pilot size
 };
 
 void RecordingReporter::ReportRuns(const std::vector<Run>& runs) {
@@ -451,52 +452,25 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
   return *it->second;
 }
 
-// One render's predicted time, from a pilot render at a quarter of the width and height and one
-// sample per pixel, scaled by pixels x samples (rays per sample barely depend on where in the pixel
-// it lands). A whitted tree through glass grows geometrically with depth, so a pilot can itself be
-// too long: pilots of one configuration are kept per depth, and when the two nearest lower depths
-// extrapolate to a pilot over the pilot limit the extrapolation is the prediction (`how` says so).
+// One render's predicted time (rtb/cost_estimate.h: pilots at a quarter of the width and height and
+// one sample per pixel, climbing through shallower depths, extrapolated past the pilot limit).
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
-  RenderSettings pilot = s;
-  pilot.width = std::max<std::uint32_t>(4, s.width / 4);
-  pilot.height = std::max<std::uint32_t>(3, s.height / 4);
-  pilot.spp = 1;
+  const RenderSettings pilot = pilotSettings(s);
   std::ostringstream key;
   key << engine << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|"
       << s.bias << "|" << s.seed << "|" << minWeight;
-  std::map<std::uint32_t, double>& series = m_pilots[key.str()];
-  const double scale = double(s.width) * s.height * s.spp / (double(pilot.width) * pilot.height * pilot.spp);
-  how.clear();
-  if (auto it = series.find(s.maxDepth); it != series.end()) return it->second * scale;
-  // A deep pilot can itself take hours: climb to it through shallower pilots, so that the two
-  // nearest can stop it by extrapolation (a resumed sweep has pilots only for its unfinished points).
-  for (std::uint32_t d : {0u, 1u, 2u, 3u, 5u, 8u, 12u, 16u, 24u}) {
-    if (d >= s.maxDepth) break;
-    if (series.count(d)) continue;
-    RenderSettings shallower = s;
-    shallower.maxDepth = d;
-    std::string ignored;
-    predictSeconds(engine, threads, shallower, minWeight, ignored);
-  }
-  auto below = series.lower_bound(s.maxDepth);
-  if (std::distance(series.begin(), below) >= 2) {
-    const auto b = std::prev(below), a = std::prev(b);
-    const double growth = std::max(1.0, std::pow(b->second / a->second, 1.0 / double(b->first - a->first)));
-    const double estimate = b->second * std::pow(growth, double(s.maxDepth - b->first));
-    const double pilotLimit = std::max(2.0, m_opt.maxSecondsPerPoint / 4.0);
-    if (estimate > pilotLimit) {
-      how = "extrapolated from pilots at depths " + std::to_string(a->first) + " and " + std::to_string(b->first);
-      return estimate * scale;
-    }
-  }
-  Engine& e = engineFor(engine, threads, !isGpu(engine), minWeight);
-  // A GPU driver may compile the pipeline's shaders lazily, at their first dispatch (lavapipe does:
-  // over a second on this machine, inside the timestamps); that render warms up, the second is timed.
-  if (isGpu(engine)) e.render(pilot, {});
-  const RenderResult r = e.render(pilot, {});
-  series[s.maxDepth] = std::max(r.renderSeconds, 1e-7);
-  return series[s.maxDepth] * scale;
+  const PilotPolicy policy{std::max(2.0, m_opt.maxSecondsPerPoint / 4.0), true};
+  const CostEstimate e = predictCost(m_pilots[key.str()], s, policy, [&](const RenderSettings& ps) {
+    Engine& eng = engineFor(engine, threads, !isGpu(engine), minWeight);
+    // A GPU driver may compile the pipeline's shaders lazily, at their first dispatch (lavapipe does:
+    // over a second on this machine, inside the timestamps); that render warms up, the second is timed.
+    if (isGpu(engine)) eng.render(ps, {});
+    const RenderResult r = eng.render(ps, {});
+    return PilotRun{r.renderSeconds, r.rays.total()};
+  });
+  how = e.how;
+  return e.seconds;
 }
 
 std::string Harness::writeRender(const Image& image, const std::string& stem) {

@@ -10,6 +10,10 @@ add_library(rtb_common
   src/image.cpp
   src/metrics.cpp
   src/cli.cpp
+  src/cli_estimate.cpp
+  src/cost_estimate.cpp
+  src/progress_report.cpp
+  src/interrupt.cpp
 )
 target_include_directories(rtb_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rtb_common
@@ -22,7 +26,7 @@ endif()
 
 rtb_add_test(rtb_common_test
   SOURCES src/shading_test.cpp src/shading_stability_test.cpp src/scene_test.cpp src/loaders_test.cpp src/image_test.cpp
-          src/metrics_test.cpp src/cli_test.cpp
+          src/metrics_test.cpp src/cli_test.cpp src/cost_estimate_test.cpp src/progress_report_test.cpp
   LIBS rtb_common nlohmann_json::nlohmann_json $<$<BOOL:${RTB_WITH_OIIO}>:OpenImageIO::OpenImageIO>)
 if(RTB_WITH_TESTS AND RTB_WITH_OIIO)
   target_compile_definitions(rtb_common_test PRIVATE RTB_WITH_OIIO=1)

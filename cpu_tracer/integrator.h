@@ -82,17 +82,32 @@ class WhittedIntegrator {
     m_background = vec3r(scene.background);
   }
 
-  // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
-  glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
+  // Adds samples [k0, k1) of pixel (i, j) to sum in order, so that passes over consecutive ranges
+  // add the same values in the same order as one loop over all spp (sample_passes.h relies on it).
+  void accumulatePixel(std::uint32_t i, std::uint32_t j, std::uint32_t k0, std::uint32_t k1, vec3r& sum,
+                       RayCounts& rays) const {
     const std::uint32_t pixel = j * m_settings.width + i;
-    vec3r sum(0);
-    for (std::uint32_t k = 0; k < m_settings.spp; ++k) {
+    for (std::uint32_t k = k0; k < k1; ++k) {
       vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
       vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
       vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
       sum += trace(vec3r(m_scene.camPos), d, 0, Kind::Primary, Real(1), rays);
     }
+  }
+
+  // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
+  glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
+    vec3r sum(0);
+    accumulatePixel(i, j, 0, m_settings.spp, sum, rays);
     return glm::vec3(sum / Real(m_settings.spp));
+  }
+
+  // Adds samples [k0, k1) of every pixel of the rectangle to sums (row-major, width wide).
+  void accumulateRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
+                      std::uint32_t k0, std::uint32_t k1, vec3r* sums, RayCounts& rays) const {
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i)
+        accumulatePixel(i, j, k0, k1, sums[std::size_t(j) * m_settings.width + i], rays);
   }
 
   // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image.

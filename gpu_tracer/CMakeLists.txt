@@ -58,9 +58,13 @@ if(TARGET rtb_shading_probe_test)
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
 
-# rt-vulkan without a loader, a driver or a device, and with the device lost mid-render.
+# rt-vulkan without a loader, a driver or a device, with a driver that cannot start (failing_icd),
+# and with the device lost mid-render.
 rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS nlohmann_json::nlohmann_json)
 if(TARGET rtb_rt_vulkan_test)
-  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
-  add_dependencies(rtb_rt_vulkan_test rt-vulkan)
+  add_library(rtb_failing_icd MODULE failing_icd.cpp)
+  target_link_libraries(rtb_failing_icd PRIVATE Vulkan::Headers)
+  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>"
+                                                        RTB_FAILING_ICD="$<TARGET_FILE:rtb_failing_icd>")
+  add_dependencies(rtb_rt_vulkan_test rt-vulkan rtb_failing_icd)
 endif()

@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "gpu_tracer/vulkan_engine.h"
 #include "rtb/cli.h"
@@ -12,6 +14,7 @@ int main(int argc, char** argv) {
   spec.program = "rt-vulkan";
   spec.description = "rtbench Vulkan GPU engine: BLAS per mesh, TLAS, ray query or ray-tracing pipeline";
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeVulkanEngine(o); };
+  spec.gpu = true;
   spec.addOptions = [](void* app, rtb::EngineOptions& o) {
     auto* cli = static_cast<CLI::App*>(app);
     cli->add_option("--mode", o.mode, "auto (ray query where the device has it), query or pipeline")
@@ -24,7 +27,10 @@ int main(int argc, char** argv) {
   };
   spec.preRun = [] {
     if (!listDevices) return false;
-    for (const std::string& line : rtb::listVulkanDevices()) std::cout << line << "\n";
+    std::vector<std::string> skipped;
+    const std::vector<std::string> lines = rtb::listVulkanDevices(&skipped);
+    for (const std::string& s : skipped) std::cerr << "rt-vulkan: skipped Vulkan driver " << s << "\n";
+    for (const std::string& line : lines) std::cout << line << "\n";
     return true;
   };
   return rtb::runCli(argc, argv, spec);

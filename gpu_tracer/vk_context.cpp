@@ -1,10 +1,14 @@
 #include "vk_context.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
+#include <string>
+#include <system_error>
 
 #include "rtb/error.h"
 #include "rtb/slurm_gpu.h"
@@ -13,6 +17,7 @@ namespace rtb::vk {
 namespace {
 
 std::atomic<std::uint64_t> g_validationMessages{0};
+constexpr const char* kNoDriver = "no Vulkan driver: vkCreateInstance found no installable client driver (ICD)";
 
 VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                              VkDebugUtilsMessageTypeFlagsEXT,
@@ -48,11 +53,19 @@ const char* typeName(VkPhysicalDeviceType t) {
   }
 }
 
+// Fault injection for the tests: RTB_VK_FAULT=no-subgroup-arithmetic makes every device report
+// compute shaders without subgroup arithmetic (as some drivers do), which the query path needs.
+bool faultNoSubgroupArithmetic() {
+  const char* fault = std::getenv("RTB_VK_FAULT");
+  return fault && std::strcmp(fault, "no-subgroup-arithmetic") == 0;
+}
+
 DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   DeviceInfo info;
   info.index = index;
   VkPhysicalDeviceRayTracingPipelinePropertiesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
   VkPhysicalDeviceVulkan12Properties p12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
+  VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   VkPhysicalDeviceProperties base;
   vkGetPhysicalDeviceProperties(pd, &base);
   info.apiVersion = base.apiVersion;
@@ -62,14 +75,48 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   info.accelerationStructure = hasExtension(exts, VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME);
   info.rayQuery = hasExtension(exts, VK_KHR_RAY_QUERY_EXTENSION_NAME);
   info.rayTracingPipeline = hasExtension(exts, VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
-  if (base.apiVersion >= VK_API_VERSION_1_2) {
-    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-    props.pNext = &p12;
-    if (info.rayTracingPipeline) p12.pNext = &rt;
-    vkGetPhysicalDeviceProperties2(pd, &props);
-    info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
-    info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
+  if (base.apiVersion < VK_API_VERSION_1_2) {
+    info.queryWhyNot = info.pipelineWhyNot = "needs Vulkan 1.2";
+    return info;
   }
+  VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+  props.pNext = &p12;
+  p12.pNext = &sg;
+  if (info.rayTracingPipeline) sg.pNext = &rt;
+  vkGetPhysicalDeviceProperties2(pd, &props);
+  info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
+  info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
+
+  // What the engine enables (Context): the same checks, so the listing says what a render will do.
+  VkPhysicalDeviceRayTracingPipelineFeaturesKHR rtf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+  VkPhysicalDeviceRayQueryFeaturesKHR rqf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+  VkPhysicalDeviceAccelerationStructureFeaturesKHR asf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+  VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  f2.pNext = &f12;
+  void** tail = &f12.pNext;
+  if (info.accelerationStructure) *tail = &asf, tail = &asf.pNext;
+  if (info.rayQuery) *tail = &rqf, tail = &rqf.pNext;
+  if (info.rayTracingPipeline) *tail = &rtf, tail = &rtf.pNext;
+  vkGetPhysicalDeviceFeatures2(pd, &f2);
+  std::string common;
+  if (!info.accelerationStructure) common = "no VK_KHR_acceleration_structure";
+  else if (!asf.accelerationStructure) common = "no accelerationStructure feature";
+  else if (!f12.bufferDeviceAddress) common = "no bufferDeviceAddress feature";
+  else if (!f12.scalarBlockLayout) common = "no scalarBlockLayout feature";
+  const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
+  const bool computeArithmetic = (sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                                 (sg.supportedOperations & need) == need && !faultNoSubgroupArithmetic();
+  info.queryWhyNot = !common.empty()      ? common
+                     : !info.rayQuery     ? "no VK_KHR_ray_query"
+                     : !rqf.rayQuery      ? "no rayQuery feature"
+                     : !computeArithmetic ? "no subgroup arithmetic in compute shaders (the query path sums its ray "
+                                            "counters per subgroup)"
+                                          : "";
+  info.pipelineWhyNot = !common.empty()            ? common
+                        : !info.rayTracingPipeline ? "no VK_KHR_ray_tracing_pipeline"
+                        : !rtf.rayTracingPipeline  ? "no rayTracingPipeline feature"
+                                                   : "";
   return info;
 }
 
@@ -136,8 +183,7 @@ Instance createInstance(bool validation) {
   }
   Instance inst;
   const VkResult r = vkCreateInstance(&ci, nullptr, &inst.instance);
-  if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
-    throw Error("no Vulkan driver: vkCreateInstance found no installable client driver (ICD)");
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER) throw Error(kNoDriver);
   if (r < 0) throwVkError(r, "vkCreateInstance");
   loadInstanceFunctions(inst.instance);
   if (validation && vkCreateDebugUtilsMessengerEXT)
@@ -154,6 +200,124 @@ std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance) {
   return pds;
 }
 
+void destroyInstance(Instance& inst) {
+  if (inst.messenger) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
+  if (inst.instance) vkDestroyInstance(inst.instance, nullptr);
+  inst = Instance{};
+}
+
+// The driver manifests the loader reads: VK_DRIVER_FILES (or the older VK_ICD_FILENAMES), else the
+// JSON files of its standard folders.
+std::vector<std::string> driverManifests() {
+  auto split = [](const std::string& list) {
+    std::vector<std::string> out;
+    std::size_t start = 0;
+    while (start <= list.size()) {
+      const std::size_t end = std::min(list.find(':', start), list.size());
+      if (end > start) out.push_back(list.substr(start, end - start));
+      start = end + 1;
+    }
+    return out;
+  };
+  const char* files = std::getenv("VK_DRIVER_FILES");
+  if (!files || !*files) files = std::getenv("VK_ICD_FILENAMES");
+  if (files && *files) return split(files);
+  auto env = [](const char* name, const char* fallback) {
+    const char* v = std::getenv(name);
+    return std::string(v && *v ? v : fallback);
+  };
+  const char* home = std::getenv("HOME");
+  std::vector<std::string> dirs;
+  for (const std::string& d : split(env("XDG_CONFIG_DIRS", "/etc/xdg"))) dirs.push_back(d + "/vulkan/icd.d");
+  dirs.push_back("/etc/vulkan/icd.d");
+  dirs.push_back(env("XDG_DATA_HOME", home ? (std::string(home) + "/.local/share").c_str() : "") + "/vulkan/icd.d");
+  for (const std::string& d : split(env("XDG_DATA_DIRS", "/usr/local/share:/usr/share"))) dirs.push_back(d + "/vulkan/icd.d");
+  std::vector<std::string> out;
+  for (const std::string& d : dirs) {
+    std::error_code ec;
+    std::vector<std::string> here;
+    for (const auto& e : std::filesystem::directory_iterator(d, ec))
+      if (e.path().extension() == ".json") here.push_back(e.path().string());
+    std::sort(here.begin(), here.end());
+    out.insert(out.end(), here.begin(), here.end());
+  }
+  return out;
+}
+
+// Points the loader at the given manifests (both variables: VK_DRIVER_FILES wins where set) until
+// destruction, then puts the environment back.
+class DriverFilesOverride {
+ public:
+  explicit DriverFilesOverride(const std::string& files) {
+    for (std::size_t i = 0; i < 2; ++i) {
+      const char* old = std::getenv(kNames[i]);
+      m_had[i] = old != nullptr;
+      if (old) m_old[i] = old;
+      ::setenv(kNames[i], files.c_str(), 1);
+    }
+  }
+  ~DriverFilesOverride() {
+    for (std::size_t i = 0; i < 2; ++i)
+      m_had[i] ? ::setenv(kNames[i], m_old[i].c_str(), 1) : ::unsetenv(kNames[i]);
+  }
+
+ private:
+  static constexpr const char* kNames[2] = {"VK_DRIVER_FILES", "VK_ICD_FILENAMES"};
+  bool m_had[2] = {false, false};
+  std::string m_old[2];
+};
+
+// Whether one manifest's driver starts and lists its devices; the reason when it does not.
+std::string probeDriver(const std::string& manifest) {
+  DriverFilesOverride only(manifest);
+  Instance inst;
+  try {
+    inst = createInstance(false);
+    physicalDevices(inst.instance);
+  } catch (const Error& e) {
+    destroyInstance(inst);
+    return std::strcmp(e.what(), kNoDriver) == 0 ? "the loader could not load it" : e.what();
+  }
+  destroyInstance(inst);
+  return "";
+}
+
+// An instance and its physical devices, drivers that cannot start left out (vk_context.h); the
+// manifests left out and why go to `skipped`. A machine with no driver at all keeps kNoDriver.
+Instance openInstance(bool validation, std::vector<VkPhysicalDevice>& devices, std::vector<std::string>& skipped) {
+  Instance inst;
+  try {
+    inst = createInstance(validation);
+    devices = physicalDevices(inst.instance);
+    return inst;
+  } catch (const Error& e) {
+    destroyInstance(inst);
+    if (std::strcmp(e.what(), kNoDriver) == 0 || driverManifests().empty()) throw;
+  }
+  std::vector<std::string> working;
+  for (const std::string& m : driverManifests()) {
+    const std::string why = probeDriver(m);
+    if (why.empty()) working.push_back(m);
+    else skipped.push_back(m + ": " + why);
+  }
+  if (working.empty()) {
+    std::string all;
+    for (const std::string& s : skipped) all += (all.empty() ? "" : "; ") + s;
+    throw Error("no Vulkan driver could start: " + all);
+  }
+  std::string files;
+  for (const std::string& m : working) files += (files.empty() ? "" : ":") + m;
+  DriverFilesOverride subset(files);
+  inst = createInstance(validation);
+  try {
+    devices = physicalDevices(inst.instance);
+  } catch (...) {
+    destroyInstance(inst);
+    throw;
+  }
+  return inst;
+}
+
 }  // namespace
 
 std::uint64_t validationMessageCount() { return g_validationMessages.load(); }
@@ -166,12 +330,14 @@ bool validationRequested() {
 std::string DeviceInfo::describe() const {
   std::ostringstream s;
   s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion)
-    << "." << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion)
-    << "; ray query " << (rayQuery ? "yes" : "no") << ", ray-tracing pipeline "
-    << (rayTracingPipeline ? "yes" : "no");
-  if (rayTracingPipeline) s << ", maxRayRecursionDepth " << maxRayRecursionDepth;
-  if (!accelerationStructure) s << "; no VK_KHR_acceleration_structure";
+    << "." << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion);
+  if (rayTracingPipeline) s << "; maxRayRecursionDepth " << maxRayRecursionDepth;
   s << ")";
+  // What the engine will do here, not merely which extensions exist.
+  if (canQuery() && canPipeline()) s << ": runs --mode query and --mode pipeline (auto: query)";
+  else if (canQuery()) s << ": runs --mode query only (auto: query); not pipeline: " << pipelineWhyNot;
+  else if (canPipeline()) s << ": runs --mode pipeline only (auto: pipeline); not query: " << queryWhyNot;
+  else s << ": cannot trace rays: " << (queryWhyNot == pipelineWhyNot ? queryWhyNot : queryWhyNot + "; " + pipelineWhyNot);
   return s.str();
 }
 
@@ -190,21 +356,24 @@ void Buffer::reset() {
   handle = VK_NULL_HANDLE, memory = VK_NULL_HANDLE, mapped = nullptr, size = 0, address = 0;
 }
 
-std::vector<DeviceInfo> Context::listDevices() {
-  Instance inst = createInstance(validationRequested());
-  auto destroy = [&] {
-    if (inst.messenger) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
-    vkDestroyInstance(inst.instance, nullptr);
-  };
+std::vector<DeviceInfo> Context::listDevices(std::vector<std::string>* skipped) {
+  std::vector<std::string> left;
+  std::vector<VkPhysicalDevice> pds;
+  Instance inst = openInstance(validationRequested(), pds, left);
   std::vector<DeviceInfo> infos;
   try {
-    const auto pds = physicalDevices(inst.instance);
     for (std::uint32_t i = 0; i < pds.size(); ++i) infos.push_back(describeDevice(pds[i], i));
   } catch (...) {
-    destroy();
+    destroyInstance(inst);
     throw;
   }
-  destroy();
+  destroyInstance(inst);
+  // The loader may pass over a failing driver in silence when others work: name it all the same.
+  const std::vector<std::string> manifests = driverManifests();
+  if (left.empty() && manifests.size() > 1)
+    for (const std::string& m : manifests)
+      if (const std::string why = probeDriver(m); !why.empty()) left.push_back(m + ": " + why);
+  if (skipped) *skipped = left;
   if (infos.empty()) throw Error("no Vulkan device: the loader found no physical device");
   return infos;
 }
@@ -212,11 +381,13 @@ std::vector<DeviceInfo> Context::listDevices() {
 Context::Context(int deviceIndex) {
   if (const char* fault = std::getenv("RTB_VK_FAULT"); fault && std::strncmp(fault, "device-lost:", 12) == 0)
     m_faultAtSubmit = std::strtoull(fault + 12, nullptr, 10);
-  Instance inst = createInstance(validationRequested());
+  std::vector<VkPhysicalDevice> pds;
+  std::vector<std::string> skipped;
+  Instance inst = openInstance(validationRequested(), pds, skipped);
+  for (const std::string& s : skipped) std::fprintf(stderr, "vulkan: skipped a driver that cannot start: %s\n", s.c_str());
   instance = inst.instance;
   m_messenger = inst.messenger;
   try {
-    const auto pds = physicalDevices(instance);
     if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
     // Under Slurm, the GPU the scheduler gave this task (rtb/slurm_gpu.h) unless one was named.
     if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
@@ -230,9 +401,7 @@ Context::Context(int deviceIndex) {
                   " Vulkan devices (see --list-devices)");
     if (deviceIndex >= 0) {
       info = describeDevice(pds[deviceIndex], std::uint32_t(deviceIndex));
-      if (!info.usable())
-        throw Error("Vulkan device " + info.describe() + " cannot trace rays (needs Vulkan 1.2, "
-                    "VK_KHR_acceleration_structure and VK_KHR_ray_query or VK_KHR_ray_tracing_pipeline)");
+      if (!info.usable()) throw Error("Vulkan device " + info.describe());
     } else {
       bool found = false;
       std::string seen;
@@ -275,8 +444,9 @@ Context::Context(int deviceIndex) {
     if (!f12.bufferDeviceAddress || !f12.scalarBlockLayout || !asf.accelerationStructure)
       throw Error("Vulkan device " + info.name + " lacks bufferDeviceAddress, scalarBlockLayout or "
                   "accelerationStructure");
-    info.rayQuery = info.rayQuery && rqf.rayQuery;
-    info.rayTracingPipeline = info.rayTracingPipeline && rtf.rayTracingPipeline;
+    // Enable only what describeDevice found the engine can use.
+    info.rayQuery = info.canQuery();
+    info.rayTracingPipeline = info.canPipeline();
     VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     e12.bufferDeviceAddress = VK_TRUE;
     e12.scalarBlockLayout = VK_TRUE;
@@ -323,8 +493,6 @@ Context::Context(int deviceIndex) {
     vkGetPhysicalDeviceProperties2(physical, &props);
     timestampPeriod = props.properties.limits.timestampPeriod;
     const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
-    if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || (sg.supportedOperations & need) != need)
-      info.rayQuery = false;  // the compute path aggregates its counters per subgroup
     subgroupArithmeticRaygen = (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
 
     VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};

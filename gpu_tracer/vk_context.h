@@ -17,11 +17,21 @@ struct DeviceInfo {
   std::uint32_t index = 0;
   std::string name, driver, type;
   std::uint32_t apiVersion = 0;
-  bool accelerationStructure = false, rayQuery = false, rayTracingPipeline = false;
+  bool accelerationStructure = false, rayQuery = false, rayTracingPipeline = false;  // the extensions
   std::uint32_t maxRayRecursionDepth = 0;
-  bool usable() const { return apiVersion >= VK_API_VERSION_1_2 && accelerationStructure && (rayQuery || rayTracingPipeline); }
-  std::string describe() const;  // one line
+  // Why the engine will not run --mode query / --mode pipeline on this device (a missing extension,
+  // feature or subgroup operation); empty: it will.
+  std::string queryWhyNot, pipelineWhyNot;
+  bool canQuery() const { return queryWhyNot.empty(); }
+  bool canPipeline() const { return pipelineWhyNot.empty(); }
+  bool usable() const { return canQuery() || canPipeline(); }
+  std::string describe() const;  // one line: the device, then the modes the engine will run and why not the others
 };
+
+// Drivers that cannot start are skipped: when enumerating the devices of all drivers fails (one
+// driver's VK_ERROR_INITIALIZATION_FAILED can fail the loader's whole list), each driver manifest
+// (VK_DRIVER_FILES, VK_ICD_FILENAMES or the standard folders) is tried alone and the ones that work
+// are used together (vk_context.cpp, openInstance).
 
 // A VkBuffer with its own memory; host-visible ones stay mapped. Move-only.
 class Buffer {
@@ -57,8 +67,9 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
-  // Creates a throw-away instance and describes every physical device.
-  static std::vector<DeviceInfo> listDevices();
+  // Creates a throw-away instance and describes every physical device; drivers that fail to start
+  // are skipped and named in `skipped` ("manifest: reason"). Throws rtb::Error when none is left.
+  static std::vector<DeviceInfo> listDevices(std::vector<std::string>* skipped = nullptr);
 
   Buffer createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind memory, const char* what);
   // A device-local buffer filled from host data through a staging buffer (size may be 0: one

@@ -48,15 +48,17 @@ class VulkanEngine final : public Engine {
     m_deviceSeconds = secondsSince(m_created);
     const auto& info = m_ctx.info;
     if (options.mode == "query") {
-      if (!info.rayQuery)
-        throw Error("--mode query: Vulkan device " + info.name + " has no VK_KHR_ray_query (use --mode pipeline)");
+      if (!info.canQuery())
+        throw Error("--mode query: Vulkan device " + info.name + " cannot run the ray-query path: " + info.queryWhyNot +
+                    (info.canPipeline() ? " (use --mode pipeline)" : ""));
       m_query = true;
     } else if (options.mode == "pipeline") {
-      if (!info.rayTracingPipeline)
-        throw Error("--mode pipeline: Vulkan device " + info.name + " has no VK_KHR_ray_tracing_pipeline (use --mode query)");
+      if (!info.canPipeline())
+        throw Error("--mode pipeline: Vulkan device " + info.name + " cannot run the ray-tracing-pipeline path: " +
+                    info.pipelineWhyNot + (info.canQuery() ? " (use --mode query)" : ""));
       m_query = false;
     } else if (options.mode == "auto") {
-      m_query = info.rayQuery;
+      m_query = info.canQuery();
     } else {
       throw Error("--mode " + options.mode + ": expected auto, query or pipeline");
     }
@@ -133,12 +135,15 @@ class VulkanEngine final : public Engine {
     r.device = m_ctx.info.name;
     r.buildSeconds = m_buildSeconds;
 
-    // Bounded submits: a band of rows of one sample, or whole frames of several samples.
+    // Bounded submits: a band of rows of one sample, or whole frames of several samples. A frame
+    // is complete (a sample pass, in the CPU engines' words) whenever `row` is back at 0: only
+    // there may a stop asked for by `progress` end the render.
     std::uint32_t k = 0, row = 0;
     std::uint64_t work = kFirstSubmitSamples, done = 0;
     const std::uint64_t total = pixels * settings.spp;
-    bool first = true;
-    while (k < settings.spp) {
+    bool first = true, stop = false;
+    const bool liveRays = progress && m_options.countRays;
+    while (k < settings.spp && !(stop && row == 0)) {
       gpu::BatchPush b{};
       if (row == 0 && work >= pixels) {
         b = {0, settings.height, k, k + std::uint32_t(std::min<std::uint64_t>(settings.spp - k, work / pixels))};
@@ -146,7 +151,7 @@ class VulkanEngine final : public Engine {
         const std::uint64_t rows = std::max<std::uint64_t>(1, work / settings.width);
         b = {row, std::uint32_t(std::min<std::uint64_t>(settings.height, row + rows)), k, k + 1};
       }
-      const double seconds = submitBatch(pipeline, b, settings, first);
+      const double seconds = submitBatch(pipeline, b, settings, first, liveRays);
       first = false;
       const std::uint64_t samples = std::uint64_t(b.rowEnd - b.rowBegin) * settings.width * (b.sppEnd - b.sppBegin);
       r.renderSeconds += seconds;
@@ -158,8 +163,11 @@ class VulkanEngine final : public Engine {
       }
       const double rate = double(samples) / std::max(seconds, 1e-6);
       work = std::clamp<std::uint64_t>(std::uint64_t(rate * kSubmitTargetSeconds), settings.width, 4 * work);
-      if (progress) progress(double(done) / double(total));
+      if (progress && !progress(RenderProgress{double(done) / double(total), k, liveRays ? countersTotal() : 0,
+                                               r.renderSeconds}))
+        stop = true;
     }
+    r.samplesDone = k;
 
     // Read back the sums and the counters; the mean is formed here as the CPU engines form it.
     const auto tReadback = Clock::now();
@@ -174,7 +182,7 @@ class VulkanEngine final : public Engine {
     });
     const float* sums = static_cast<const float*>(readback.mapped);
     r.image = Image(settings.width, settings.height);
-    const float spp = float(settings.spp);
+    const float spp = float(r.samplesDone);
     for (std::size_t i = 0; i < pixels * 3; ++i) r.image.rgb[i] = sums[i] / spp;
     std::uint32_t c[8];
     std::memcpy(c, static_cast<const char*>(readback.mapped) + accumBytes, sizeof c);
@@ -392,6 +400,9 @@ class VulkanEngine final : public Engine {
                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                           VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                       MemoryKind::DeviceLocal, "ray counters");
+    if (!m_countersHost.handle)
+      m_countersHost = m_ctx.createBuffer(8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                          MemoryKind::HostVisible, "ray counters for progress");
 
     const VkAccelerationStructureKHR tlas = m_accel->tlas();
     VkWriteDescriptorSetAccelerationStructureKHR asw{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
@@ -419,8 +430,19 @@ class VulkanEngine final : public Engine {
     vkUpdateDescriptorSets(m_ctx.device, gpu::kBindingCount, writes.data(), 0, nullptr);
   }
 
-  // One bounded submit; returns its GPU time from the timestamp pair around the trace.
-  double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, const RenderSettings& s, bool clear) {
+  // The ray counters as the last submit with copyCounters left them.
+  std::uint64_t countersTotal() const {
+    std::uint32_t c[8];
+    std::memcpy(c, m_countersHost.mapped, sizeof c);
+    std::uint64_t sum = 0;
+    for (std::uint32_t kind = 0; kind < 4; ++kind) sum += std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+    return sum;
+  }
+
+  // One bounded submit; returns its GPU time from the timestamp pair around the trace. With
+  // copyCounters, the ray counters also land in host memory (countersTotal) for live progress.
+  double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, const RenderSettings& s, bool clear,
+                     bool copyCounters) {
     const VkPipelineBindPoint bind = m_query ? VK_PIPELINE_BIND_POINT_COMPUTE : VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR;
     m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
       vkCmdResetQueryPool(cmd, m_timestamps, 0, 2);
@@ -447,6 +469,20 @@ class VulkanEngine final : public Engine {
                           rows, 1);
       }
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, m_timestamps, 1);
+      if (copyCounters) {
+        VkMemoryBarrier toCopy{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        toCopy.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        vkCmdPipelineBarrier(cmd, m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
+                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
+        VkBufferCopy c{0, 0, 8 * sizeof(std::uint32_t)};
+        vkCmdCopyBuffer(cmd, m_counters.handle, m_countersHost.handle, 1, &c);
+        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        toHost.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr,
+                             0, nullptr);
+      }
     });
     std::uint64_t ts[2];
     RTB_VK(vkGetQueryPoolResults(m_ctx.device, m_timestamps, 0, 2, sizeof ts, ts, sizeof(std::uint64_t),
@@ -472,7 +508,7 @@ class VulkanEngine final : public Engine {
   SceneFeatures m_features;
   Buffer m_positions, m_normals, m_uvs, m_meshes, m_materials, m_lights;
   std::optional<SceneAccel> m_accel;
-  Buffer m_frame, m_accum, m_counters;
+  Buffer m_frame, m_accum, m_counters, m_countersHost;
   VulkanBuildStats m_buildStats;
   double m_buildSeconds = 0;
   bool m_built = false;
@@ -484,9 +520,9 @@ std::unique_ptr<Engine> makeVulkanEngine(const EngineOptions& options) {
   return std::make_unique<VulkanEngine>(options);
 }
 
-std::vector<std::string> listVulkanDevices() {
+std::vector<std::string> listVulkanDevices(std::vector<std::string>* skipped) {
   std::vector<std::string> lines;
-  for (const DeviceInfo& d : Context::listDevices()) lines.push_back(d.describe());
+  for (const DeviceInfo& d : Context::listDevices(skipped)) lines.push_back(d.describe());
   return lines;
 }
 

@@ -21,9 +21,11 @@ namespace rtb {
 // environment enables VK_LAYER_KHRONOS_validation (messages go to stderr and are counted).
 std::unique_ptr<Engine> makeVulkanEngine(const EngineOptions& options);
 
-// One line per physical device: index, name, driver, API version, ray query / ray-tracing
-// pipeline support, maxRayRecursionDepth. Throws rtb::Error when there is no loader or driver.
-std::vector<std::string> listVulkanDevices();
+// One line per physical device: index, name, driver, API version, maxRayRecursionDepth, and the
+// modes the engine will run on it (why not the others). Drivers that fail to start are skipped and
+// named in `skipped` ("manifest: reason"). Throws rtb::Error when there is no loader, or no driver
+// starts.
+std::vector<std::string> listVulkanDevices(std::vector<std::string>* skipped = nullptr);
 
 // Acceleration-structure figures of the last build() (GPU time from timestamp queries).
 struct VulkanBuildStats {

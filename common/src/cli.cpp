@@ -22,8 +22,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "rtb/cli_estimate.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/interrupt.h"
+#include "rtb/progress_report.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -77,30 +80,6 @@ double shortestDouble(float v) {
   return ec == std::errc() ? std::strtod(std::string(buf, end).c_str(), nullptr) : double(v);
 }
 
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : m_enabled(enabled), m_t0(std::chrono::steady_clock::now()) {}
-  void operator()(double f) {
-    if (!m_enabled) return;
-    const int pct = int(f * 100);
-    if (pct == m_last) return;
-    m_last = pct;
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_t0).count();
-    const int w = 40, filled = int(f * w);
-    std::string bar(std::size_t(filled), '#');
-    bar.resize(w, '.');
-    const double eta = f > 0 ? s / f - s : 0;
-    std::fprintf(stderr, "\r[%s] %3d%% %6.1fs elapsed, %6.1fs left", bar.c_str(), pct, s, eta);
-    if (pct >= 100) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool m_enabled;
-  int m_last = -1;
-  std::chrono::steady_clock::time_point m_t0;
-};
-
 }  // namespace
 
 void checkRenderSettings(const RenderSettings& s) {
@@ -134,6 +113,9 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["threads"] = r.threads;
   j["settings"] = {{"width", st.width}, {"height", st.height}, {"spp", st.spp}, {"max_depth", st.maxDepth},
                    {"bias", shortestDouble(st.bias)}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+  // A render stopped early (Ctrl-C, SIGTERM) is the mean of the samples it reached.
+  j["partial"] = r.samplesDone < st.spp;
+  j["spp_reached"] = r.samplesDone;
   j["triangles"] = f.triangles;
   j["features"] = f.describe();
   j["rays"] = {{"primary", r.rays.primary}, {"reflection", r.rays.reflection}, {"refraction", r.rays.refraction},
@@ -219,7 +201,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   std::string sceneSpec = "pen-glass", out, stats, offset;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
-  bool listScenes = false, quiet = false, srgb = false;
+  bool listScenes = false, quiet = false, srgb = false, noEstimate = false;
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
@@ -248,7 +230,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   app.add_option("--max-memory", maxMemoryMiB, "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
-  app.add_flag("--quiet,-q", quiet, "No progress bar or summary");
+  app.add_flag("--quiet,-q", quiet, "No progress, estimate or summary (warnings still)");
+  app.add_flag("--no-estimate", noEstimate, "Start rendering at once: no pilot renders, no estimate of rays and time");
   if (spec.addOptions) spec.addOptions(&app, options);
   try {
     app.parse(argc, argv);
@@ -297,9 +280,25 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("flatten");
     engine->build(flat);
     phase("build");
-    ProgressBar bar(!quiet && ::isatty(2));
+    // From here a signal stops the render after its pass in flight and keeps what is done.
+    InterruptGuard interrupts(spec.program);
+    if (!noEstimate) {
+      const RenderEstimate estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
+      if (estimate.ran && !quiet) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
+      if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
+      phase("estimate");
+    }
+    const bool terminal = ::isatty(2);
+    ProgressReport report(spec.program, s.spp, terminal, [](const std::string& text) {
+      std::fputs(text.c_str(), stderr);
+      std::fflush(stderr);
+    });
     const auto t0 = std::chrono::steady_clock::now();
-    RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
+    RenderResult r = engine->render(s, [&](const RenderProgress& p) {
+      if (!quiet) report.update(p, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      return InterruptGuard::received() == 0;
+    });
+    report.finish();
     if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     phase("render");
     const std::size_t bad = r.image.nonFiniteCount();
@@ -310,6 +309,14 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
     if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
     commitAll(outputs);
+    if (const int sig = InterruptGuard::received()) {
+      std::string wrote;
+      for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
+      std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(), sig == SIGINT ? "SIGINT" : "SIGTERM",
+                   r.samplesDone, s.spp, r.samplesDone < s.spp ? " (a partial render)" : "",
+                   wrote.empty() ? ", nothing to write (no --out or --stats)" : ("; wrote " + wrote).c_str());
+      return 128 + sig;
+    }
     if (!quiet) {
       std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
                    spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,

@@ -12,9 +12,11 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
+#include "sample_passes.h"
 #include "rtb/error.h"
 
 namespace rtb {
@@ -104,14 +106,12 @@ class EmbreeEngine final : public Engine {
     r.device = cpuModel();
     r.threads = m_threads;
     r.buildSeconds = m_buildSeconds;
-    r.image = Image(settings.width, settings.height);
 
     const std::uint32_t tile = m_config.tileSize;
     const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
     const std::uint32_t tiles = tilesX * tilesY;
-    tbb::enumerable_thread_specific<RayCounts> counts;
-    std::mutex progressMutex;
-    std::uint32_t tilesDone = 0, lastPercent = 0;
+    std::vector<glm::vec3> sums(std::size_t(settings.width) * settings.height, glm::vec3(0));
+    std::mutex progressMutex;  // part() is called one thread at a time
 
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
@@ -119,22 +119,25 @@ class EmbreeEngine final : public Engine {
       const WhittedIntegrator<float, EmbreeIntersector, variant.value> integrator(*m_scene, *m_isect, settings,
                                                                                   m_options.minWeight);
       arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-          RayCounts& rays = counts.local();
-          for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
-            const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-            integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
-                                  std::min(y0 + tile, settings.height), r.image, rays);
-            if (progress) {
+        r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
+          tbb::enumerable_thread_specific<RayCounts> counts;
+          tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+            RayCounts& rays = counts.local();
+            for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
+              const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+              const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
+              integrator.accumulateRect(x0, x1, y0, y1, k0, k1, sums.data(), rays);
               std::lock_guard<std::mutex> lock(progressMutex);
-              const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
-              if (percent > lastPercent) progress(double(tilesDone) / tiles), lastPercent = percent;
+              part(double(x1 - x0) * (y1 - y0) * (k1 - k0));
             }
-          }
+          });
+          RayCounts pass;
+          for (const RayCounts& c : counts) pass += c;
+          return pass;
         });
       });
     });
-    for (const RayCounts& c : counts) r.rays += c;
+    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
     m_device->throwIfError("rendering");
     r.renderSeconds = secondsSince(t0);
 

@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <optional>
+#include <vector>
 
 #include "naive/naive_intersector.h"
+#include "sample_passes.h"
 #include "rtb/error.h"
 
 namespace rtb {
@@ -22,8 +24,9 @@ class NaiveEngine final : public Engine {
     return std::string(sizeof(Real) == 8 ? "naive-double" : "naive") + (Watertight ? "-watertight" : "");
   }
 
-  std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings&) const override {
-    return triangles * 2 * (5 * 3 * sizeof(Real) + 8);  // every triangle, plus the shadow casters' copy
+  std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings& s) const override {
+    // Every triangle, plus the shadow casters' copy; then the per-pixel sums of the sample passes.
+    return triangles * 2 * (5 * 3 * sizeof(Real) + 8) + std::uint64_t(s.width) * s.height * 3 * sizeof(Real);
   }
 
   void build(const FlatScene& scene) override {
@@ -41,15 +44,20 @@ class NaiveEngine final : public Engine {
     r.engine = name();
     r.threads = 1;
     r.buildSeconds = m_buildSeconds;
-    r.image = Image(settings.width, settings.height);
+    std::vector<glm::vec<3, Real>> sums(std::size_t(settings.width) * settings.height, glm::vec<3, Real>(0));
     withFeatureVariant(m_variant, [&](auto variant) {
       const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
           *m_scene, *m_isect, settings, m_options.minWeight);
-      for (std::uint32_t j = 0; j < settings.height; ++j) {
-        integrator.renderRect(0, settings.width, j, j + 1, r.image, r.rays);
-        if (progress) progress(double(j + 1) / settings.height);
-      }
+      r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
+        RayCounts rays;
+        for (std::uint32_t j = 0; j < settings.height; ++j) {
+          integrator.accumulateRect(0, settings.width, j, j + 1, k0, k1, sums.data(), rays);
+          part(double(settings.width) * (k1 - k0));
+        }
+        return rays;
+      });
     });
+    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
     r.renderSeconds = secondsSince(t0);
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;

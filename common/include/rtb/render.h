@@ -35,12 +35,25 @@ struct RenderResult {
   std::string engine;        // e.g. "naive", "embree", "vulkan:pipeline"
   std::string device;        // CPU model or GPU name
   std::uint32_t threads = 1;
+  // Samples every pixel holds: settings.spp when the render finished, fewer when the progress
+  // callback stopped it early (the image is then the mean of these samples, a partial render).
+  std::uint32_t samplesDone = 0;
   // Engine-specific figures for --stats, name -> value (e.g. embree's "bvh_bytes_per_triangle").
   std::vector<std::pair<std::string, double>> extra;
 };
 
-// Called from the rendering thread with the fraction done in [0, 1]; may be empty.
-using ProgressFn = std::function<void(double)>;
+// Where a render stands, reported during each sample pass and at its end (GPU: after each submit).
+struct RenderProgress {
+  double fraction = 0;             // pixel-samples traced / width x height x spp, in [0, 1]
+  std::uint32_t samplesDone = 0;   // complete sample passes: every pixel holds this many samples
+  std::uint64_t rays = 0;          // traced so far; 0 when the engine does not count them
+  double seconds = 0;              // tracing time so far
+};
+
+// Called from a rendering thread (one at a time), possibly several times per pass; may be empty.
+// Returning false asks the engine to stop once the pass in flight has finished: render() then
+// returns the samples of the complete passes (RenderResult::samplesDone < spp).
+using ProgressFn = std::function<bool(const RenderProgress&)>;
 
 // Per-engine options the front end forwards (engines ignore what does not concern them).
 struct EngineOptions {

@@ -1,0 +1,37 @@
+// The estimate the engine CLIs print before a render (README, "Cost estimate"): rays and time from
+// the scene analysis and cheap pilot renders (rtb/cost_estimate.h), and a warning, naming the
+// cheaper settings, when the render is far beyond a minute.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "rtb/cost_estimate.h"
+#include "rtb/render.h"
+#include "rtb/scene.h"
+
+namespace rtb {
+
+// Renders whose rays the scene analysis bounds below this get no pilot: they are over in moments.
+inline constexpr double kEstimateSmallRays = 1e6;
+// No pilot predicted to take longer than this runs (the extrapolation stands in for it), so that
+// the estimate costs a fraction of a second however deep the render.
+inline constexpr double kEstimatePilotSeconds = 0.25;
+// Renders estimated beyond this get the warning.
+inline constexpr double kEstimateWarnSeconds = 300;
+
+struct RenderEstimate {
+  bool ran = false;         // false: obviously small, no pilot rendered and nothing to print
+  CostEstimate cost;
+  double pilotSeconds = 0;  // wall time the pilots took
+  std::string line;         // "estimate: about 1.2e+09 rays, 14 min (...)"
+  std::string warning;      // empty unless the estimate passes kEstimateWarnSeconds
+};
+
+// Estimates a render of `s` with `engine` (built for the scene). Pilot renders are the engine's
+// own, so their errors propagate (rtb::Error). `gpu`: every depth is a pipeline of its own to
+// compile, so only the render's depth is piloted (its pipeline is then ready for the render).
+RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const SceneFeatures& f, std::size_t lights,
+                              float minWeight, bool gpu);
+
+}  // namespace rtb
