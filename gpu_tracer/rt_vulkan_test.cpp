@@ -11,6 +11,7 @@
 #include <string>
 
 #include <nlohmann/json.hpp>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -61,8 +62,7 @@ fs::path outFile(const std::string& name) {
 bool deviceAvailable(std::string& why) {
   const ProcessResult r = rtVulkan("", "--list-devices");
   why = r.output;
-  return r.code == 0 && (r.output.find("ray query yes") != std::string::npos ||
-                         r.output.find("ray-tracing pipeline yes") != std::string::npos);
+  return r.code == 0 && r.output.find(": runs --mode ") != std::string::npos;
 }
 
 TEST(RtVulkan, NoLoaderIsOneLine) {
@@ -104,6 +104,119 @@ TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(fs::exists(out));
   fs::remove(out);
+}
+
+// A driver manifest for failing_icd.cpp: a driver whose device list fails with
+// VK_ERROR_INITIALIZATION_FAILED, as a GPU driver's does on a machine without its GPU.
+fs::path failingDriver() {
+  const fs::path p = outFile("failing_icd.json");
+  std::ofstream(p) << R"({"file_format_version": "1.0.0", "ICD": {"library_path": ")" << RTB_FAILING_ICD
+                   << R"(", "api_version": "1.3.0"}})";
+  return p;
+}
+
+// The manifests of the drivers installed here (the loader's standard folder), with `first` in front.
+std::string driversWith(const fs::path& first) {
+  std::string list = first.string();
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/usr/share/vulkan/icd.d", ec))
+    if (e.path().extension() == ".json") list += ":" + e.path().string();
+  return list;
+}
+
+TEST(RtVulkan, ListDevicesSkipsAndNamesADriverThatCannotStart) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const fs::path bad = failingDriver();
+  const std::string env = "unset VK_DRIVER_FILES; RTB_VALIDATION=0 VK_ICD_FILENAMES=" + driversWith(bad);
+  const ProcessResult r = rtVulkan(env, "--list-devices");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("rt-vulkan: skipped Vulkan driver " + bad.string() +
+                          ": Vulkan: vkEnumeratePhysicalDevices failed: VK_ERROR_INITIALIZATION_FAILED"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(": runs --mode "), std::string::npos) << r.output;  // the working devices are listed
+  // A render picks a working device, saying which driver it left out.
+  const fs::path out = outFile("skipped.pfm");
+  const ProcessResult render = rtVulkan(env, "--width 8 --height 6 --spp 1 -q --out " + out.string());
+  EXPECT_EQ(render.code, 0) << render.output;
+  EXPECT_NE(render.output.find("vulkan: skipped a driver that cannot start: " + bad.string()), std::string::npos)
+      << render.output;
+  EXPECT_TRUE(fs::exists(out));
+  fs::remove(out), fs::remove(bad);
+}
+
+TEST(RtVulkan, OnlyDriversThatCannotStartIsOneLineNamingThem) {
+  const fs::path bad = failingDriver();
+  const fs::path out = outFile("nodrivers.pfm");
+  const std::string env = "unset VK_DRIVER_FILES; RTB_VALIDATION=0 VK_ICD_FILENAMES=" + bad.string();
+  for (const std::string& args : {std::string("--list-devices"), "--width 8 --height 6 -q --out " + out.string()}) {
+    SCOPED_TRACE(args);
+    const ProcessResult r = rtVulkan(env, args);
+    EXPECT_TRUE(failsInOneLine(r, "no Vulkan driver could start: " + bad.string() +
+                                      ": Vulkan: vkEnumeratePhysicalDevices failed: VK_ERROR_INITIALIZATION_FAILED", out));
+  }
+  fs::remove(bad);
+}
+
+// What --list-devices says is what the engine does: on a device whose compute shaders lack
+// subgroup arithmetic (injected), it lists pipeline only, and --mode query is refused naming that.
+TEST(RtVulkan, ListDevicesSaysWhichModesTheEngineWillRun) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const std::string fault = "RTB_VALIDATION=0 RTB_VK_FAULT=no-subgroup-arithmetic";
+  const ProcessResult list = rtVulkan(fault, "--list-devices");
+  ASSERT_EQ(list.code, 0) << list.output;
+  EXPECT_NE(list.output.find("runs --mode pipeline only (auto: pipeline); not query: no subgroup arithmetic in compute shaders"),
+            std::string::npos)
+      << list.output;
+  const fs::path out = outFile("query.pfm");
+  const ProcessResult query = rtVulkan(fault, "--mode query --width 8 --height 6 -q --out " + out.string());
+  EXPECT_TRUE(failsInOneLine(query, "--mode query: Vulkan device", out));
+  EXPECT_NE(query.output.find("cannot run the ray-query path: no subgroup arithmetic in compute shaders"), std::string::npos)
+      << query.output;
+  EXPECT_EQ(query.output.find("VK_KHR_ray_query"), std::string::npos) << query.output;
+  // auto takes what the listing promised.
+  const fs::path stats = outFile("auto.json");
+  const ProcessResult autoMode = rtVulkan(fault, "--width 8 --height 6 -q --stats " + stats.string());
+  ASSERT_EQ(autoMode.code, 0) << autoMode.output;
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(stats)).at("engine"), "vulkan:pipeline");
+  fs::remove(stats);
+  // Without the fault, lavapipe runs both.
+  const ProcessResult plain = rtVulkan("RTB_VALIDATION=0", "--list-devices");
+  EXPECT_NE(plain.output.find("runs --mode query and --mode pipeline (auto: query)"), std::string::npos) << plain.output;
+}
+
+// Progress by submit: rt-vulkan stopped by SIGINT after its first frames keeps them (partial stats).
+TEST(RtVulkan, SigintKeepsTheFramesDone) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const fs::path stats = outFile("partial.json");
+  // Signalled once its progress log shows the render under way (the log's first line comes after
+  // 5 s); unstopped, the render would take hours.
+  const std::string cmd = std::string("RTB_VALIDATION=0 ") + RT_VULKAN_EXE +
+                          " --width 32 --height 24 --spp 1000000 --depth 3 --no-estimate --stats " + stats.string() +
+                          " 2>&1 & echo pid=$!; wait $!; echo exit=$?";
+  ProcessResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::array<char, 4096> buf;
+  pid_t pid = -1;
+  while (fgets(buf.data(), int(buf.size()), p)) {
+    const std::string line = buf.data();
+    r.output += line;
+    if (line.rfind("pid=", 0) == 0) pid = std::stoi(line.substr(4));
+    if (pid > 0 && line.find("/1000000 spp (") != std::string::npos) ::kill(pid, SIGINT), pid = -1;
+  }
+  pclose(p);
+  EXPECT_NE(r.output.find("exit=130"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rt-vulkan: SIGINT: stopped at "), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(stats));
+  EXPECT_EQ(j.at("partial"), true);
+  EXPECT_GE(j.at("spp_reached").get<int>(), 1);
+  EXPECT_LT(j.at("spp_reached").get<int>(), 1000000);
+  EXPECT_GT(j.at("rays").at("total").get<double>(), 0);
+  fs::remove(stats);
 }
 
 // The cold-start breakdown of --stats (scripts/cold_start.py stacks it): every phase of the process

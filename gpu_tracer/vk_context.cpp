@@ -201,8 +201,8 @@ std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance) {
 }
 
 void destroyInstance(Instance& inst) {
-  if (inst.messenger) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
-  if (inst.instance) vkDestroyInstance(inst.instance, nullptr);
+  if (inst.messenger && vkDestroyDebugUtilsMessengerEXT) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
+  if (inst.instance && vkDestroyInstance) vkDestroyInstance(inst.instance, nullptr);
   inst = Instance{};
 }
 
@@ -270,7 +270,7 @@ class DriverFilesOverride {
 // Whether one manifest's driver starts and lists its devices; the reason when it does not.
 std::string probeDriver(const std::string& manifest) {
   DriverFilesOverride only(manifest);
-  Instance inst;
+  Instance inst{};
   try {
     inst = createInstance(false);
     physicalDevices(inst.instance);
@@ -285,14 +285,14 @@ std::string probeDriver(const std::string& manifest) {
 // An instance and its physical devices, drivers that cannot start left out (vk_context.h); the
 // manifests left out and why go to `skipped`. A machine with no driver at all keeps kNoDriver.
 Instance openInstance(bool validation, std::vector<VkPhysicalDevice>& devices, std::vector<std::string>& skipped) {
-  Instance inst;
+  // No loader, no driver at all, a missing validation layer: nothing to skip, the error stands.
+  Instance inst = createInstance(validation);
   try {
-    inst = createInstance(validation);
     devices = physicalDevices(inst.instance);
     return inst;
-  } catch (const Error& e) {
+  } catch (const Error&) {
     destroyInstance(inst);
-    if (std::strcmp(e.what(), kNoDriver) == 0 || driverManifests().empty()) throw;
+    if (driverManifests().empty()) throw;
   }
   std::vector<std::string> working;
   for (const std::string& m : driverManifests()) {

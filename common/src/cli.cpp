@@ -201,7 +201,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   std::string sceneSpec = "pen-glass", out, stats, offset;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
-  bool listScenes = false, quiet = false, srgb = false, noEstimate = false;
+  bool listScenes = false, quiet = false, srgb = false, noEstimate = false, estimateOnly = false;
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
@@ -231,7 +231,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
   app.add_flag("--quiet,-q", quiet, "No progress, estimate or summary (warnings still)");
-  app.add_flag("--no-estimate", noEstimate, "Start rendering at once: no pilot renders, no estimate of rays and time");
+  auto* noEstimateFlag =
+      app.add_flag("--no-estimate", noEstimate, "Start rendering at once: no pilot renders, no estimate of rays and time");
+  app.add_flag("--estimate-only", estimateOnly, "Print the estimate of rays and time, then exit without rendering")
+      ->excludes(noEstimateFlag);
   if (spec.addOptions) spec.addOptions(&app, options);
   try {
     app.parse(argc, argv);
@@ -284,8 +287,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     InterruptGuard interrupts(spec.program);
     if (!noEstimate) {
       const RenderEstimate estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
-      if (estimate.ran && !quiet) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
+      if ((estimate.ran && !quiet) || estimateOnly)
+        std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
       if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
+      if (estimateOnly) return 0;
       phase("estimate");
     }
     const bool terminal = ::isatty(2);

@@ -9,7 +9,13 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
                               float minWeight, bool gpu) {
   RenderEstimate e;
   const double pixelSamples = double(s.width) * s.height * s.spp;
-  if (pixelSamples * maxRaysPerSample(f, lights, s.maxDepth) <= kEstimateSmallRays) return e;
+  const double bound = pixelSamples * maxRaysPerSample(f, lights, s.maxDepth);
+  if (bound <= kEstimateSmallRays) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "estimate: at most %.3g rays (the scene's bound): no pilot needed", bound);
+    e.line = buf;
+    return e;
+  }
   e.ran = true;
   const auto t0 = std::chrono::steady_clock::now();
   PilotSeries series;

@@ -21,7 +21,7 @@ inline constexpr double kEstimatePilotSeconds = 0.25;
 inline constexpr double kEstimateWarnSeconds = 300;
 
 struct RenderEstimate {
-  bool ran = false;         // false: obviously small, no pilot rendered and nothing to print
+  bool ran = false;         // false: obviously small, no pilot rendered (line gives the bound)
   CostEstimate cost;
   double pilotSeconds = 0;  // wall time the pilots took
   std::string line;         // "estimate: about 1.2e+09 rays, 14 min (...)"
