@@ -99,8 +99,9 @@ def main():
             for run in range(1, args.runs + 1):
                 stats = os.path.join(tmp, f"{engine}_{depth}_{spp}_{run}.json")
                 out = os.path.join(tmp, f"{engine}.pfm")
+                # --no-estimate: the pilots would add a phase and compile the pipeline before "render".
                 argv = cmd + ["--scene", args.scene, "--width", str(w), "--height", str(h), "--spp", str(spp),
-                              "--depth", str(depth), "--quiet", "--out", out, "--stats", stats]
+                              "--depth", str(depth), "--quiet", "--no-estimate", "--out", out, "--stats", stats]
                 if engine == "vulkan" and args.vulkan_args:
                     argv += args.vulkan_args.split()
                 row = {"machine": args.machine, "engine": engine, "scene": args.scene, "width": w, "height": h,

@@ -16,14 +16,14 @@ run() { "$bundle/run.sh" "$@"; }
   nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv 2>/dev/null
 } 2>&1 | tee "$out/devices.txt"
 for spp in 1 64; do
-  # With ray counters (and the image), then without them (the timing run).
-  run rt-vulkan --scene pen-glass --mode "$mode" --width 1024 --height 747 --spp $spp --depth 10 --quiet \
+  # With ray counters (and the image), then without them (the timing run); no estimate's pilots.
+  run rt-vulkan --scene pen-glass --mode "$mode" --width 1024 --height 747 --spp $spp --depth 10 --quiet --no-estimate \
     --out "$out/pen-glass-$mode-spp$spp.pfm" --stats "$out/pen-glass-$mode-spp$spp-count.json" 2>&1 | tee -a "$out/renders.txt"
-  run rt-vulkan --scene pen-glass --mode "$mode" --width 1024 --height 747 --spp $spp --depth 10 --no-count-rays --quiet \
+  run rt-vulkan --scene pen-glass --mode "$mode" --width 1024 --height 747 --spp $spp --depth 10 --no-count-rays --quiet --no-estimate \
     --stats "$out/pen-glass-$mode-spp$spp-nocount.json" 2>&1 | tee -a "$out/renders.txt"
 done
 # The image to check against rt-naive here: 320x234, spp 4.
-run rt-vulkan --scene pen-glass --mode "$mode" --width 320 --height 234 --spp 4 --depth 10 --quiet \
+run rt-vulkan --scene pen-glass --mode "$mode" --width 320 --height 234 --spp 4 --depth 10 --quiet --no-estimate \
   --out "$out/pen-glass-$mode-320.pfm" --stats "$out/pen-glass-$mode-320.json" 2>&1 | tee -a "$out/renders.txt"
 run vulkan_bench --size=1024x747 --spp=1,64 --depth=10 --modes="$mode" --scenes=pen-glass,still-life,mirror-box \
   --tess=1,4,16,32 --benchmark_repetitions=3 --benchmark_out="$out/vulkan_bench.json" --benchmark_out_format=json \

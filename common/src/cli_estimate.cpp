@@ -20,7 +20,7 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   const auto t0 = std::chrono::steady_clock::now();
   PilotSeries series;
   // Only dielectrics make rays multiply with depth; elsewhere one pilot at the render's depth says it.
-  const PilotPolicy policy{kEstimatePilotSeconds, f.dielectric && !gpu};
+  const PilotPolicy policy{kEstimatePilotSeconds, f.dielectric && !gpu, kEstimateMinExtrapolateSeconds, true};
   e.cost = predictCost(series, s, policy, [&](const RenderSettings& pilot) {
     // A GPU driver may compile shaders at their first dispatch, inside the timestamps: a 4x3 render
     // at the same depth (the same pipeline) takes that cost first; on a CPU it costs nothing.

@@ -34,17 +34,18 @@ CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const Pil
   if (std::distance(series.begin(), below) >= 2) {
     const auto b = std::prev(below), a = std::prev(b);
     const double levels = double(b->first - a->first), ahead = double(s.maxDepth - b->first);
-    const double growth = std::max(1.0, std::pow(b->second.seconds / a->second.seconds, 1.0 / levels));
+    const bool counted = a->second.rays > 0 && b->second.rays > 0;
+    const double rayGrowth =
+        counted ? std::max(1.0, std::pow(double(b->second.rays) / double(a->second.rays), 1.0 / levels)) : 0.0;
+    const double growth = policy.growthFromRays && counted
+                              ? rayGrowth
+                              : std::max(1.0, std::pow(b->second.seconds / a->second.seconds, 1.0 / levels));
     const double estimate = b->second.seconds * std::pow(growth, ahead);
-    if (estimate > policy.limitSeconds) {
+    if (estimate > policy.limitSeconds && b->second.seconds >= policy.minExtrapolateSeconds) {
       CostEstimate e;
       e.seconds = estimate * scale;
-      if (a->second.rays > 0 && b->second.rays > 0) {
-        e.growth = std::max(1.0, std::pow(double(b->second.rays) / double(a->second.rays), 1.0 / levels));
-        e.rays = double(b->second.rays) * std::pow(e.growth, ahead) * scale;
-      } else {
-        e.growth = growth;
-      }
+      e.growth = counted ? rayGrowth : growth;
+      if (counted) e.rays = double(b->second.rays) * std::pow(rayGrowth, ahead) * scale;
       e.how = "extrapolated from pilots at depths " + std::to_string(a->first) + " and " + std::to_string(b->first);
       return e;
     }
@@ -68,7 +69,7 @@ std::string roughDuration(double seconds) {
   else if (seconds < 90) std::snprintf(buf, sizeof buf, "%.0f s", seconds);
   else if (seconds < 5400) std::snprintf(buf, sizeof buf, "%.0f min", seconds / 60);
   else if (seconds < 2 * 86400) std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
-  else std::snprintf(buf, sizeof buf, "%.0f days", seconds / 86400);
+  else std::snprintf(buf, sizeof buf, "%.3g days", seconds / 86400);
   return buf;
 }
 

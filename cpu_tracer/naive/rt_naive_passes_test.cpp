@@ -93,13 +93,14 @@ TEST(RtNaivePasses, ProgressMovesBySamplePassOnATerminal) {
   // 32x24 at 100000 spp: the issue's render that printed nothing for 8 s. The first pass reports
   // at once; then it is stopped (SIGINT) rather than waited for.
   PtyRun run("--scene pen-glass --width 32 --height 24 --spp 100000 --depth 3 --no-estimate");
-  ASSERT_TRUE(run.readUntil([](const std::string& o) { return sppShown(o) >= 2; })) << run.output;
-  run.signal(SIGINT);
-  EXPECT_EQ(run.wait(), 130) << run.output;
   // Rewritten in place: \r-updates carrying the samples, the rate and the time left.
   const std::regex line(R"(\rrt-naive: \d+/100000 spp \(\d+\.\d%\), \d+\.\d\d Mrays/s, \d+\.\d s elapsed, about [^\r\n]+ left)");
-  std::ptrdiff_t updates = std::distance(std::sregex_iterator(run.output.begin(), run.output.end(), line), std::sregex_iterator());
-  EXPECT_GE(updates, 2) << run.output;
+  auto updates = [&](const std::string& o) { return std::distance(std::sregex_iterator(o.begin(), o.end(), line), std::sregex_iterator()); };
+  ASSERT_TRUE(run.readUntil([&](const std::string& o) { return updates(o) >= 2; })) << run.output;
+  EXPECT_EQ(run.output.find('\n'), std::string::npos) << "a terminal gets one line, rewritten:\n" << run.output;
+  EXPECT_GE(sppShown(run.output), 2u) << run.output;
+  run.signal(SIGINT);
+  EXPECT_EQ(run.wait(), 130) << run.output;
 }
 
 TEST(RtNaivePasses, SigintWritesThePartialImageAndStats) {

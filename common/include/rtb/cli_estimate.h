@@ -17,6 +17,8 @@ inline constexpr double kEstimateSmallRays = 1e6;
 // No pilot predicted to take longer than this runs (the extrapolation stands in for it), so that
 // the estimate costs a fraction of a second however deep the render.
 inline constexpr double kEstimatePilotSeconds = 0.25;
+// Pilots shorter than this are timing noise: the estimate extrapolates only from longer ones.
+inline constexpr double kEstimateMinExtrapolateSeconds = 0.02;
 // Renders estimated beyond this get the warning.
 inline constexpr double kEstimateWarnSeconds = 300;
 

@@ -30,6 +30,11 @@ struct PilotPolicy {
   // Climb to the depth through shallower pilots, so that a deep pilot can be stopped by
   // extrapolation; needless where rays cannot multiply with depth (no dielectric splits them).
   bool climb = true;
+  // Pilots shorter than this are too noisy in time to extrapolate from: the climb runs the next one.
+  double minExtrapolateSeconds = 0;
+  // Extrapolate by the growth of the rays traced (exact, where the pilots count them) rather than
+  // of the seconds (noisy for short pilots).
+  bool growthFromRays = false;
 };
 
 struct CostEstimate {
