@@ -28,10 +28,10 @@ struct DeviceInfo {
   std::string describe() const;  // one line: the device, then the modes the engine will run and why not the others
 };
 
-// Drivers that cannot start are skipped: when enumerating the devices of all drivers fails (one
-// driver's VK_ERROR_INITIALIZATION_FAILED can fail the loader's whole list), each driver manifest
-// (VK_DRIVER_FILES, VK_ICD_FILENAMES or the standard folders) is tried alone and the ones that work
-// are used together (vk_context.cpp, openInstance).
+// Describes a physical device as the engine sees it (vk_device_info.cpp). index: its position in
+// the instance's list.
+DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index);
+// Drivers that cannot start are skipped (vk_instance.h).
 
 // A VkBuffer with its own memory; host-visible ones stay mapped. Move-only.
 class Buffer {
