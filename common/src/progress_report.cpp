@@ -17,7 +17,10 @@ std::string ProgressReport::line(const RenderProgress& p, double now) const {
                         p.fraction * 100.0);
   std::string s(buf, std::size_t(n));
   if (p.rays > 0 && p.seconds > 0) {
-    std::snprintf(buf, sizeof buf, ", %.2f Mrays/s", double(p.rays) / p.seconds / 1e6);
+    // krays/s below 0.1 Mrays/s (the naive engine on a large scene), where "0.00 Mrays/s" says nothing.
+    const double rate = double(p.rays) / p.seconds;
+    if (rate >= 1e5) std::snprintf(buf, sizeof buf, ", %.2f Mrays/s", rate / 1e6);
+    else std::snprintf(buf, sizeof buf, ", %.2f krays/s", rate / 1e3);
     s += buf;
   }
   std::snprintf(buf, sizeof buf, ", %.1f s elapsed", now);

@@ -69,7 +69,7 @@ TEST(ProgressReport, LogGetsWholeLinesFiveSecondsApartAndNothingForShortRenders)
   EXPECT_TRUE(r.update({1.0, 100, 1000, 9.0}, 9.0));  // the end, having started
   r.finish();
   ASSERT_EQ(c.writes.size(), 2u);
-  EXPECT_EQ(c.writes[0], "rt-test: 50/100 spp (50.0%), 0.00 Mrays/s, 5.5 s elapsed, about 6 s left\n");
+  EXPECT_EQ(c.writes[0], "rt-test: 50/100 spp (50.0%), 0.09 krays/s, 5.5 s elapsed, about 6 s left\n");
   EXPECT_EQ(c.writes[1].back(), '\n');
   EXPECT_EQ(c.writes[1].find('\r'), std::string::npos);
 }

@@ -94,11 +94,11 @@ TEST(RtNaivePasses, ProgressMovesBySamplePassOnATerminal) {
   // at once; then it is stopped (SIGINT) rather than waited for.
   PtyRun run("--scene pen-glass --width 32 --height 24 --spp 100000 --depth 3 --no-estimate");
   // Rewritten in place: \r-updates carrying the samples, the rate and the time left.
-  const std::regex line(R"(\rrt-naive: \d+/100000 spp \(\d+\.\d%\), \d+\.\d\d Mrays/s, \d+\.\d s elapsed, about [^\r\n]+ left)");
+  const std::regex line(R"(\rrt-naive: \d+/100000 spp \(\d+\.\d%\), \d+\.\d\d [Mk]rays/s, \d+\.\d s elapsed, about [^\r\n]+ left)");
   auto updates = [&](const std::string& o) { return std::distance(std::sregex_iterator(o.begin(), o.end(), line), std::sregex_iterator()); };
-  ASSERT_TRUE(run.readUntil([&](const std::string& o) { return updates(o) >= 2; })) << run.output;
+  // Two passes done, and two updates with a rate (however slow the machine makes each pass).
+  ASSERT_TRUE(run.readUntil([&](const std::string& o) { return updates(o) >= 2 && sppShown(o) >= 2; })) << run.output;
   EXPECT_EQ(run.output.find('\n'), std::string::npos) << "a terminal gets one line, rewritten:\n" << run.output;
-  EXPECT_GE(sppShown(run.output), 2u) << run.output;
   run.signal(SIGINT);
   EXPECT_EQ(run.wait(), 130) << run.output;
 }
