@@ -25,7 +25,7 @@
 #include "flip.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
-#include "rtbench_run.h"
+#include "rtb/cost_estimate.h"
 #include "rtbench_table.h"
 
 extern char** environ;
@@ -291,11 +291,11 @@ TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
 TEST(Rtbench, GpuPilotsKeepTheFullSizeCpuPilotsAQuarter) {
   rtb::RenderSettings point;
   point.width = 1024, point.height = 747, point.spp = 64, point.maxDepth = 10, point.seed = 9;
-  const rtb::RenderSettings cpu = rtb::bench::pilotSettings(false, point);
+  const rtb::RenderSettings cpu = rtb::pilotSettings(point, false);
   EXPECT_EQ(cpu.width, 256u);
   EXPECT_EQ(cpu.height, 186u);
   EXPECT_EQ(cpu.spp, 1u);
-  const rtb::RenderSettings gpu = rtb::bench::pilotSettings(true, point);
+  const rtb::RenderSettings gpu = rtb::pilotSettings(point, true);
   EXPECT_EQ(gpu.width, 1024u);
   EXPECT_EQ(gpu.height, 747u);
   EXPECT_EQ(gpu.spp, 1u);
@@ -303,9 +303,25 @@ TEST(Rtbench, GpuPilotsKeepTheFullSizeCpuPilotsAQuarter) {
     EXPECT_EQ(p.maxDepth, 10u);
     EXPECT_EQ(p.seed, 9u);
   }
+  // predictCost pilots at that size and scales by pixels x spp: a full-size pilot by spp alone.
+  for (bool full : {false, true}) {
+    rtb::PilotSeries series;
+    rtb::PilotPolicy policy;
+    policy.climb = false;
+    policy.fullSize = full;
+    std::uint32_t pilotWidth = 0;
+    const rtb::CostEstimate e = rtb::predictCost(series, point, policy, [&](const rtb::RenderSettings& ps) {
+      pilotWidth = ps.width;
+      return rtb::PilotRun{0.5, 1000};
+    });
+    EXPECT_EQ(pilotWidth, full ? 1024u : 256u);
+    const double scale = full ? 64.0 : 64.0 * (1024.0 * 747.0) / (256.0 * 186.0);
+    EXPECT_DOUBLE_EQ(e.seconds, 0.5 * scale);
+    EXPECT_DOUBLE_EQ(e.rays, 1000 * scale);
+  }
   point.width = 8, point.height = 6;  // never below 4x3
-  EXPECT_EQ(rtb::bench::pilotSettings(false, point).width, 4u);
-  EXPECT_EQ(rtb::bench::pilotSettings(false, point).height, 3u);
+  EXPECT_EQ(rtb::pilotSettings(point, false).width, 4u);
+  EXPECT_EQ(rtb::pilotSettings(point, false).height, 3u);
 }
 
 TEST(Rtbench, WritesTheTidyCsvImagesAndManifestAndCachesTheReference) {

@@ -87,13 +87,6 @@ class WhittedIntegrator {
     m_background = vec3r(scene.background);
   }
 
-  // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
-  glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
-    vec3r sum(0);
-    for (std::uint32_t k = 0; k < m_settings.spp; ++k) sum += sampleRadiance(i, j, k, rays);
-    return glm::vec3(sum / Real(m_settings.spp));
-  }
-
   // Sample k of pixel (i, j): trace(o, d, 0) of its camera ray.
   vec3r sampleRadiance(std::uint32_t i, std::uint32_t j, std::uint32_t k, RayCounts& rays) const {
     const std::uint32_t pixel = j * m_settings.width + i;
@@ -101,6 +94,31 @@ class WhittedIntegrator {
     vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
     vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
     return trace(vec3r(m_scene.camPos), d, 0, RayKind::Primary, Real(1), rays);
+  }
+
+  // Adds samples [k0, k1) of pixel (i, j) to sum in order, so that passes over consecutive ranges
+  // add the same values in the same order as one loop over all spp (sample_passes.h relies on it).
+  void accumulatePixel(std::uint32_t i, std::uint32_t j, std::uint32_t k0, std::uint32_t k1, vec3r& sum,
+                       RayCounts& rays) const {
+    for (std::uint32_t k = k0; k < k1; ++k) sum += sampleRadiance(i, j, k, rays);
+  }
+
+  // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
+  glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
+    vec3r sum(0);
+    accumulatePixel(i, j, 0, m_settings.spp, sum, rays);
+    return glm::vec3(sum / Real(m_settings.spp));
+  }
+
+  // Adds samples [k0, k1) of every pixel of the rectangle to sums (row-major, width wide); with a
+  // cost image (sized for the whole image), also adds each pixel's rays and time (--cost-image).
+  void accumulateRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
+                      std::uint32_t k0, std::uint32_t k1, vec3r* sums, RayCounts& rays,
+                      CostImage* cost = nullptr) const {
+    if (cost) return accumulateRectCosted(colBegin, colEnd, rowBegin, rowEnd, k0, k1, sums, rays, *cost);
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i)
+        accumulatePixel(i, j, k0, k1, sums[std::size_t(j) * m_settings.width + i], rays);
   }
 
   // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image; with a cost image
@@ -114,6 +132,23 @@ class WhittedIntegrator {
 
  private:
   // Out of line, so the clock reads stay out of the plain loop.
+  // Out of line, so that the clock reads stay out of the plain loop (the cost image's overhead is
+  // paid only when asked for).
+  [[gnu::noinline]] void accumulateRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
+                                              std::uint32_t rowEnd, std::uint32_t k0, std::uint32_t k1, vec3r* sums,
+                                              RayCounts& rays, CostImage& cost) const {
+    using Clock = std::chrono::steady_clock;
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) {
+        const std::size_t p = std::size_t(j) * m_settings.width + i;
+        const std::uint64_t before = rays.total();
+        const auto t0 = Clock::now();
+        accumulatePixel(i, j, k0, k1, sums[p], rays);
+        cost.seconds[p] += std::chrono::duration<float>(Clock::now() - t0).count();
+        cost.rays[p] += rays.total() - before;
+      }
+  }
+
   [[gnu::noinline]] void renderRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
                                           std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage& cost) const {
     using Clock = std::chrono::steady_clock;

@@ -30,7 +30,8 @@ rtb_compile_shader(miss.rmiss miss_rmiss)
 rtb_compile_shader(shadow.rmiss shadow_rmiss)
 add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
 
-add_library(rtb_vulkan vk_loader.cpp vk_context.cpp accel.cpp debug_buffers.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+add_library(rtb_vulkan vk_loader.cpp vk_instance.cpp vk_device_info.cpp vk_context.cpp accel.cpp debug_buffers.cpp
+                       vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
 add_dependencies(rtb_vulkan rtb_vulkan_shaders)
 target_include_directories(rtb_vulkan
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..
@@ -58,11 +59,15 @@ if(TARGET rtb_shading_probe_test)
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
 
-# rt-vulkan without a loader, a driver or a device, and with the device lost mid-render.
+# rt-vulkan without a loader, a driver or a device, with a driver that cannot start (failing_icd),
+# and with the device lost mid-render.
 rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS nlohmann_json::nlohmann_json)
 if(TARGET rtb_rt_vulkan_test)
-  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
-  add_dependencies(rtb_rt_vulkan_test rt-vulkan)
+  add_library(rtb_failing_icd MODULE failing_icd.cpp)
+  target_link_libraries(rtb_failing_icd PRIVATE Vulkan::Headers)
+  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>"
+                                                        RTB_FAILING_ICD="$<TARGET_FILE:rtb_failing_icd>")
+  add_dependencies(rtb_rt_vulkan_test rt-vulkan rtb_failing_icd)
 endif()
 
 # The debug paths (--trace-pixel, --cost-image) fold away when their specialization constants are off.

@@ -1,179 +1,16 @@
 #include "vk_context.h"
 
-#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <sstream>
+#include <string>
+#include <vector>
 
 #include "rtb/error.h"
 #include "rtb/slurm_gpu.h"
+#include "vk_instance.h"
 
 namespace rtb::vk {
-namespace {
-
-std::atomic<std::uint64_t> g_validationMessages{0};
-
-VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                             VkDebugUtilsMessageTypeFlagsEXT,
-                                             const VkDebugUtilsMessengerCallbackDataEXT* data, void*) {
-  if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
-    ++g_validationMessages;
-    std::fprintf(stderr, "vulkan validation: %s\n", data && data->pMessage ? data->pMessage : "(no message)");
-  }
-  return VK_FALSE;
-}
-
-bool hasExtension(const std::vector<VkExtensionProperties>& exts, const char* name) {
-  for (const auto& e : exts)
-    if (std::strcmp(e.extensionName, name) == 0) return true;
-  return false;
-}
-
-std::vector<VkExtensionProperties> deviceExtensions(VkPhysicalDevice pd) {
-  std::uint32_t n = 0;
-  RTB_VK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr));
-  std::vector<VkExtensionProperties> exts(n);
-  RTB_VK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, exts.data()));
-  return exts;
-}
-
-const char* typeName(VkPhysicalDeviceType t) {
-  switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
-    default: return "other";
-  }
-}
-
-DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
-  DeviceInfo info;
-  info.index = index;
-  VkPhysicalDeviceRayTracingPipelinePropertiesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
-  VkPhysicalDeviceVulkan12Properties p12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
-  VkPhysicalDeviceProperties base;
-  vkGetPhysicalDeviceProperties(pd, &base);
-  info.apiVersion = base.apiVersion;
-  info.name = base.deviceName;
-  info.type = typeName(base.deviceType);
-  const auto exts = deviceExtensions(pd);
-  info.accelerationStructure = hasExtension(exts, VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME);
-  info.rayQuery = hasExtension(exts, VK_KHR_RAY_QUERY_EXTENSION_NAME);
-  info.rayTracingPipeline = hasExtension(exts, VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
-  if (base.apiVersion >= VK_API_VERSION_1_2) {
-    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-    props.pNext = &p12;
-    if (info.rayTracingPipeline) p12.pNext = &rt;
-    vkGetPhysicalDeviceProperties2(pd, &props);
-    info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
-    info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
-  }
-  return info;
-}
-
-struct Instance {
-  VkInstance instance = VK_NULL_HANDLE;
-  VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
-};
-
-Instance createInstance(bool validation) {
-  loadLoader();
-  std::uint32_t version = VK_API_VERSION_1_0;
-  if (vkEnumerateInstanceVersion) RTB_VK(vkEnumerateInstanceVersion(&version));
-  if (version < VK_API_VERSION_1_2)
-    throw Error("Vulkan loader is version " + std::to_string(VK_API_VERSION_MAJOR(version)) + "." +
-                std::to_string(VK_API_VERSION_MINOR(version)) + "; rt-vulkan needs 1.2 or newer");
-  std::vector<const char*> layers, extensions;
-  bool syncValidation = false;
-  if (validation) {
-    std::uint32_t n = 0;
-    RTB_VK(vkEnumerateInstanceLayerProperties(&n, nullptr));
-    std::vector<VkLayerProperties> props(n);
-    RTB_VK(vkEnumerateInstanceLayerProperties(&n, props.data()));
-    bool found = false;
-    for (const auto& l : props) found |= std::strcmp(l.layerName, "VK_LAYER_KHRONOS_validation") == 0;
-    if (!found)
-      throw Error("RTB_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed "
-                  "(Debian package vulkan-validationlayers)");
-    layers.push_back("VK_LAYER_KHRONOS_validation");
-    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
-    // Synchronization validation (hazards between the trace, the clears and the read-backs) is
-    // on with the layer, unless RTB_SYNC_VALIDATION=0; it needs the layer's VK_EXT_validation_features.
-    const char* sync = std::getenv("RTB_SYNC_VALIDATION");
-    if (!(sync && std::strcmp(sync, "0") == 0)) {
-      RTB_VK(vkEnumerateInstanceExtensionProperties("VK_LAYER_KHRONOS_validation", &n, nullptr));
-      std::vector<VkExtensionProperties> layerExts(n);
-      RTB_VK(vkEnumerateInstanceExtensionProperties("VK_LAYER_KHRONOS_validation", &n, layerExts.data()));
-      for (const auto& e : layerExts)
-        if (std::strcmp(e.extensionName, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME) == 0) syncValidation = true;
-      if (syncValidation) extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
-    }
-  }
-  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
-  app.pApplicationName = "rtbench";
-  app.pEngineName = "rtb_vulkan";
-  app.apiVersion = VK_API_VERSION_1_2;
-  VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
-  ci.pApplicationInfo = &app;
-  ci.enabledLayerCount = std::uint32_t(layers.size());
-  ci.ppEnabledLayerNames = layers.data();
-  ci.enabledExtensionCount = std::uint32_t(extensions.size());
-  ci.ppEnabledExtensionNames = extensions.data();
-  VkDebugUtilsMessengerCreateInfoEXT dm{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-  dm.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
-  dm.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT;
-  dm.pfnUserCallback = debugCallback;
-  if (validation) ci.pNext = &dm;  // also covers vkCreateInstance / vkDestroyInstance themselves
-  const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
-  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
-  features.enabledValidationFeatureCount = 1;
-  features.pEnabledValidationFeatures = enables;
-  if (syncValidation) {
-    features.pNext = ci.pNext;
-    ci.pNext = &features;
-  }
-  Instance inst;
-  const VkResult r = vkCreateInstance(&ci, nullptr, &inst.instance);
-  if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
-    throw Error("no Vulkan driver: vkCreateInstance found no installable client driver (ICD)");
-  if (r < 0) throwVkError(r, "vkCreateInstance");
-  loadInstanceFunctions(inst.instance);
-  if (validation && vkCreateDebugUtilsMessengerEXT)
-    RTB_VK(vkCreateDebugUtilsMessengerEXT(inst.instance, &dm, nullptr, &inst.messenger));
-  return inst;
-}
-
-std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance) {
-  std::uint32_t n = 0;
-  RTB_VK(vkEnumeratePhysicalDevices(instance, &n, nullptr));
-  std::vector<VkPhysicalDevice> pds(n);
-  RTB_VK(vkEnumeratePhysicalDevices(instance, &n, pds.data()));
-  pds.resize(n);
-  return pds;
-}
-
-}  // namespace
-
-std::uint64_t validationMessageCount() { return g_validationMessages.load(); }
-
-bool validationRequested() {
-  const char* v = std::getenv("RTB_VALIDATION");
-  return v && *v && std::strcmp(v, "0") != 0;
-}
-
-std::string DeviceInfo::describe() const {
-  std::ostringstream s;
-  s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion)
-    << "." << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion)
-    << "; ray query " << (rayQuery ? "yes" : "no") << ", ray-tracing pipeline "
-    << (rayTracingPipeline ? "yes" : "no");
-  if (rayTracingPipeline) s << ", maxRayRecursionDepth " << maxRayRecursionDepth;
-  if (!accelerationStructure) s << "; no VK_KHR_acceleration_structure";
-  s << ")";
-  return s.str();
-}
 
 Buffer& Buffer::operator=(Buffer&& o) noexcept {
   if (this != &o) {
@@ -190,21 +27,24 @@ void Buffer::reset() {
   handle = VK_NULL_HANDLE, memory = VK_NULL_HANDLE, mapped = nullptr, size = 0, address = 0;
 }
 
-std::vector<DeviceInfo> Context::listDevices() {
-  Instance inst = createInstance(validationRequested());
-  auto destroy = [&] {
-    if (inst.messenger) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
-    vkDestroyInstance(inst.instance, nullptr);
-  };
+std::vector<DeviceInfo> Context::listDevices(std::vector<std::string>* skipped) {
+  std::vector<std::string> left;
+  std::vector<VkPhysicalDevice> pds;
+  Instance inst = openInstance(validationRequested(), pds, left);
   std::vector<DeviceInfo> infos;
   try {
-    const auto pds = physicalDevices(inst.instance);
     for (std::uint32_t i = 0; i < pds.size(); ++i) infos.push_back(describeDevice(pds[i], i));
   } catch (...) {
-    destroy();
+    destroyInstance(inst);
     throw;
   }
-  destroy();
+  destroyInstance(inst);
+  // The loader may pass over a failing driver in silence when others work: name it all the same.
+  const std::vector<std::string> manifests = driverManifests();
+  if (left.empty() && manifests.size() > 1)
+    for (const std::string& m : manifests)
+      if (const std::string why = probeDriver(m); !why.empty()) left.push_back(m + ": " + why);
+  if (skipped) *skipped = left;
   if (infos.empty()) throw Error("no Vulkan device: the loader found no physical device");
   return infos;
 }
@@ -212,11 +52,13 @@ std::vector<DeviceInfo> Context::listDevices() {
 Context::Context(int deviceIndex) {
   if (const char* fault = std::getenv("RTB_VK_FAULT"); fault && std::strncmp(fault, "device-lost:", 12) == 0)
     m_faultAtSubmit = std::strtoull(fault + 12, nullptr, 10);
-  Instance inst = createInstance(validationRequested());
+  std::vector<VkPhysicalDevice> pds;
+  std::vector<std::string> skipped;
+  Instance inst = openInstance(validationRequested(), pds, skipped);
+  for (const std::string& s : skipped) std::fprintf(stderr, "vulkan: skipped a driver that cannot start: %s\n", s.c_str());
   instance = inst.instance;
   m_messenger = inst.messenger;
   try {
-    const auto pds = physicalDevices(instance);
     if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
     // Under Slurm, the GPU the scheduler gave this task (rtb/slurm_gpu.h) unless one was named.
     if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
@@ -230,9 +72,7 @@ Context::Context(int deviceIndex) {
                   " Vulkan devices (see --list-devices)");
     if (deviceIndex >= 0) {
       info = describeDevice(pds[deviceIndex], std::uint32_t(deviceIndex));
-      if (!info.usable())
-        throw Error("Vulkan device " + info.describe() + " cannot trace rays (needs Vulkan 1.2, "
-                    "VK_KHR_acceleration_structure and VK_KHR_ray_query or VK_KHR_ray_tracing_pipeline)");
+      if (!info.usable()) throw Error("Vulkan device " + info.describe());
     } else {
       bool found = false;
       std::string seen;
@@ -275,8 +115,9 @@ Context::Context(int deviceIndex) {
     if (!f12.bufferDeviceAddress || !f12.scalarBlockLayout || !asf.accelerationStructure)
       throw Error("Vulkan device " + info.name + " lacks bufferDeviceAddress, scalarBlockLayout or "
                   "accelerationStructure");
-    info.rayQuery = info.rayQuery && rqf.rayQuery;
-    info.rayTracingPipeline = info.rayTracingPipeline && rtf.rayTracingPipeline;
+    // Enable only what describeDevice found the engine can use.
+    info.rayQuery = info.canQuery();
+    info.rayTracingPipeline = info.canPipeline();
     VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     e12.bufferDeviceAddress = VK_TRUE;
     e12.scalarBlockLayout = VK_TRUE;
@@ -323,8 +164,6 @@ Context::Context(int deviceIndex) {
     vkGetPhysicalDeviceProperties2(physical, &props);
     timestampPeriod = props.properties.limits.timestampPeriod;
     const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
-    if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || (sg.supportedOperations & need) != need)
-      info.rayQuery = false;  // the compute path aggregates its counters per subgroup
     subgroupArithmeticRaygen = (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
 
     VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
