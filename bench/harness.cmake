@@ -28,7 +28,8 @@ if(TARGET rtb_vulkan)
   endif()
 endif()
 if(RTB_WITH_OIIO)
-  target_link_libraries(rtb_bench_core PRIVATE OpenImageIO::OpenImageIO)
+  # The version header only: OpenImageIO itself is loaded on demand by rtb_common (rtb_oiio).
+  target_include_directories(rtb_bench_core PRIVATE $<TARGET_PROPERTY:OpenImageIO::OpenImageIO,INTERFACE_INCLUDE_DIRECTORIES>)
   target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_HAVE_OIIO=1)
 endif()
 

@@ -1,60 +1,179 @@
 // rt-compare: the error measures between two images of the same size (RMSE, PSNR, max abs error
-// and its pixel, mean abs error, pixels over a threshold), optionally a difference heatmap.
-// usage: rt-compare A B [--threshold T] [--heatmap FILE] [--json FILE]
+// and its pixel, mean abs error, FLIP, pixels over a threshold), a verdict with idiff's thresholds
+// and exit codes, optionally a difference heatmap with its colour bar.
+// usage: rt-compare A B [-fail A] [-warn A] [--heatmap FILE] [--scale S] [--json FILE] ...
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "flip.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtb/provenance.h"
+
+namespace {
+
+// idiff's process return codes (OpenImageIO documentation, "idiff: Process return codes").
+enum Exit { kPass = 0, kWarn = 1, kFail = 2, kSizeMismatch = 3, kFileError = 4 };
+
+struct Limit {
+  double threshold, percent, hard;  // pixel over `threshold`; more than `percent` % of them, or any over `hard`
+};
+
+// Pixels whose largest channel difference exceeds t (a non-finite difference exceeds every t).
+std::uint64_t pixelsOver(const rtb::Image& a, const rtb::Image& b, double t) {
+  std::uint64_t n = 0;
+  for (std::size_t p = 0; p < a.pixelCount(); ++p) {
+    double m = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double e = std::abs(double(a.rgb[3 * p + c]) - double(b.rgb[3 * p + c]));
+      m = std::isfinite(e) ? std::max(m, e) : std::numeric_limits<double>::infinity();
+    }
+    n += m > t;
+  }
+  return n;
+}
+
+bool exceeds(const rtb::Image& a, const rtb::Image& b, const rtb::ImageDiff& d, const Limit& l, std::uint64_t& over) {
+  over = pixelsOver(a, b, l.threshold);
+  return 100.0 * double(over) / double(a.pixelCount()) > l.percent || d.maxAbs > l.hard;
+}
+
+// idiff spells its options with one dash (-fail); CLI11 takes one-letter short options only.
+std::vector<std::string> idiffSpellings(int argc, char** argv) {
+  static const char* kNames[] = {"-fail", "-failpercent", "-hardfail", "-warn", "-warnpercent", "-hardwarn", "-scale"};
+  std::vector<std::string> out;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    for (const char* n : kNames)
+      if (a == n || a.rfind(std::string(n) + "=", 0) == 0) a = "-" + a;
+    out.push_back(a);
+  }
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("rt-compare: error measures between two images (.pfm; .exr/.png with OpenImageIO)", "rt-compare");
-  std::string a, b, heatmap, json;
+  CLI::App app("rt-compare: error measures between two images (.pfm, .ppm; .exr/.png with OpenImageIO), and a "
+               "verdict with idiff's thresholds and exit codes: 0 pass, 1 warning, 2 failure, 3 sizes differ, "
+               "4 file or other error", "rt-compare");
+  app.set_version_flag("--version", "rt-compare (rtbench 0.1.0, commit " + rtb::builtFromCommit() + ")");
+  std::string a, b, heatmap, json, scaleText = "0.05", peak = "1";
   double threshold = 1.0 / 255.0;
-  app.add_option("A", a, "First image")->required();
+  Limit fail{1e-6, 0, std::numeric_limits<double>::infinity()}, warn{1e-6, 0, std::numeric_limits<double>::infinity()};
+  bool quiet = false, noFlip = false;
+  app.add_option("A", a, "First image (the test)")->required();
   app.add_option("B", b, "Second image (the reference)")->required();
-  app.add_option("--threshold", threshold, "Pixels whose largest channel difference exceeds this are counted");
-  app.add_option("--heatmap", heatmap, "Write a false-colour heatmap of the difference");
-  app.add_option("--json", json, "Write the measures as JSON");
+  app.add_option("--fail", fail.threshold, "FAILURE when more than --failpercent % of pixels differ by more than this (idiff -fail)")->capture_default_str();
+  app.add_option("--failpercent", fail.percent, "Percentage of pixels allowed over --fail")->capture_default_str();
+  app.add_option("--hardfail", fail.hard, "FAILURE when any pixel differs by more than this")->capture_default_str();
+  app.add_option("--warn", warn.threshold, "WARNING when more than --warnpercent % of pixels differ by more than this (idiff -warn)")->capture_default_str();
+  app.add_option("--warnpercent", warn.percent, "Percentage of pixels allowed over --warn")->capture_default_str();
+  app.add_option("--hardwarn", warn.hard, "WARNING when any pixel differs by more than this")->capture_default_str();
+  app.add_option("--threshold", threshold, "Report how many pixels differ by more than this (no effect on the verdict)")->capture_default_str();
+  app.add_option("--psnr-peak", peak, "PSNR peak: 1 (rtbench's convention, for images in [0, 1]) or max (idiff's: the "
+                                      "largest value in either image, at least 1)")
+      ->check(CLI::IsMember({"1", "max"}))->capture_default_str();
+  app.add_flag("--no-flip", noFlip, "Skip FLIP (the slowest measure on large images)");
+  app.add_option("--heatmap", heatmap, "Write a false-colour heatmap of the largest channel difference, with a colour bar");
+  app.add_option("--scale", scaleText, "Difference at the top (red) of the heatmap's colour bar, or 'auto' for the pair's "
+                                       "own largest difference")->capture_default_str();
+  app.add_option("--json", json, "Write the measures and the verdict as JSON");
+  app.add_flag("--quiet,-q", quiet, "Print only the verdict");
+  std::vector<std::string> args = idiffSpellings(argc, argv);
+  std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
   try {
-    app.parse(argc, argv);
+    app.parse(args);
+    for (const auto& [name, v] : {std::pair{"--fail", fail.threshold}, {"--warn", warn.threshold}, {"--failpercent", fail.percent},
+                                  {"--warnpercent", warn.percent}, {"--hardfail", fail.hard}, {"--hardwarn", warn.hard}})
+      if (!(v >= 0)) throw CLI::ValidationError(name, "must be a number >= 0");
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::fprintf(stderr, "rt-compare: error: %s (see --help)\n", e.what());
-    return 2;
+    return kFileError;
+  }
+  double scale = 0;  // 0: auto
+  if (scaleText != "auto") {
+    char* end = nullptr;
+    scale = std::strtod(scaleText.c_str(), &end);
+    if (end != scaleText.c_str() + scaleText.size() || !(scale > 0) || !std::isfinite(scale)) {
+      std::fprintf(stderr, "rt-compare: error: --scale %s: expected a number > 0 or 'auto' (see --help)\n", scaleText.c_str());
+      return kFileError;
+    }
   }
   try {
     // Outputs are checked before reading and written together at the end (rtb/files.h).
     if (app.count("--heatmap")) rtb::checkOutputPath(heatmap, "--heatmap " + heatmap);
     if (app.count("--json")) rtb::checkOutputPath(json, "--json " + json);
     const rtb::Image ia = rtb::readImage(a), ib = rtb::readImage(b);
+    if (ia.width != ib.width || ia.height != ib.height) {
+      std::fprintf(stderr, "rt-compare: %s is %ux%u but %s is %ux%u: not compared\n", a.c_str(), ia.width, ia.height,
+                   b.c_str(), ib.width, ib.height);
+      std::printf("FAILURE (sizes differ)\n");
+      return kSizeMismatch;
+    }
     const rtb::ImageDiff d = rtb::compareImages(ia, ib, threshold);
-    std::printf("%s vs %s: %ux%u, RMSE %.6g, PSNR %.2f dB, max abs %.6g at (%u, %u), mean abs %.6g, %llu pixels over %.4g (%.4f%%)\n",
-                a.c_str(), b.c_str(), ia.width, ia.height, d.rmse, d.psnr, d.maxAbs, d.maxI, d.maxJ, d.meanAbs,
-                (unsigned long long)d.pixelsOver, threshold, 100.0 * double(d.pixelsOver) / double(ia.pixelCount()));
+    const double peakValue = peak == "max" ? std::max({1.0, rtb::largestChannelValue(ia), rtb::largestChannelValue(ib)}) : 1.0;
+    const double psnr = rtb::psnrWithPeak(d, peakValue);
+    const double flip = noFlip ? std::nan("") : rtb::flipMean(ib, ia);
+    std::uint64_t failOver = 0, warnOver = 0;
+    const bool failed = exceeds(ia, ib, d, fail, failOver), warned = exceeds(ia, ib, d, warn, warnOver);
+    const int code = failed ? kFail : warned ? kWarn : kPass;
+    const char* verdict = failed ? "FAILURE" : warned ? "WARNING" : "PASS";
+    if (!quiet) {
+      std::printf("%s vs %s: %ux%u, RMSE %.6g, PSNR %.2f dB (peak %.6g%s), max abs %.6g at (%u, %u), mean abs %.6g",
+                  a.c_str(), b.c_str(), ia.width, ia.height, d.rmse, psnr, peakValue,
+                  peak == "max" ? ", idiff's convention" : "; --psnr-peak max for idiff's", d.maxAbs, d.maxI, d.maxJ, d.meanAbs);
+      if (!noFlip) std::printf(", FLIP %.6g", flip);
+      std::printf(", %llu pixels over %.4g (%.4f%%)\n", (unsigned long long)d.pixelsOver, threshold,
+                  100.0 * double(d.pixelsOver) / double(ia.pixelCount()));
+      std::printf("  %llu pixels (%.4f%%) over --fail %.4g, %llu pixels (%.4f%%) over --warn %.4g\n",
+                  (unsigned long long)failOver, 100.0 * double(failOver) / double(ia.pixelCount()), fail.threshold,
+                  (unsigned long long)warnOver, 100.0 * double(warnOver) / double(ia.pixelCount()), warn.threshold);
+    }
     std::vector<rtb::StagedFile> outputs;
-    if (!heatmap.empty()) outputs.emplace_back(heatmap, rtb::encodeImage(rtb::diffHeatmap(ia, ib), heatmap));
+    const double shown = scale > 0 ? scale : (d.maxAbs > 0 && std::isfinite(d.maxAbs) ? d.maxAbs : 1.0);
+    if (!heatmap.empty()) {
+      rtb::WriteOptions wo;
+      wo.attributes = {{"rtb:heatmap_scale", shown}, {"rtb:heatmap_of", a + " vs " + b}};
+      outputs.emplace_back(heatmap, rtb::encodeImage(rtb::withColourBar(rtb::diffHeatmap(ia, ib, shown)), heatmap, wo));
+      if (!quiet)
+        std::printf("  heatmap %s: colour bar at the bottom from 0 (black, left) to %.4g (red, right)%s, ticks every %.4g\n",
+                    heatmap.c_str(), shown, scale > 0 ? "" : " (auto: this pair's largest difference)", shown / 4);
+    }
     if (!json.empty()) {
-      nlohmann::ordered_json j = {{"a", a}, {"b", b}, {"width", ia.width}, {"height", ia.height}, {"rmse", d.rmse},
-                                  {"psnr", d.psnr}, {"max_abs", d.maxAbs}, {"max_pixel", {d.maxI, d.maxJ}},
-                                  {"mean_abs", d.meanAbs}, {"threshold", threshold}, {"pixels_over", d.pixelsOver}};
+      auto finite = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
+      nlohmann::ordered_json j = {{"a", a}, {"b", b}, {"width", ia.width}, {"height", ia.height}, {"rmse", finite(d.rmse)},
+                                  {"psnr", finite(psnr)}, {"psnr_peak", peakValue}, {"max_abs", finite(d.maxAbs)},
+                                  {"max_pixel", {d.maxI, d.maxJ}}, {"mean_abs", finite(d.meanAbs)}, {"flip", finite(flip)},
+                                  {"threshold", threshold}, {"pixels_over", d.pixelsOver},
+                                  {"fail", {{"threshold", fail.threshold}, {"percent", fail.percent}, {"pixels_over", failOver}}},
+                                  {"warn", {{"threshold", warn.threshold}, {"percent", warn.percent}, {"pixels_over", warnOver}}},
+                                  {"verdict", verdict}, {"exit_code", code}};
+      if (!heatmap.empty()) j["heatmap_scale"] = shown;
       outputs.emplace_back(json, j.dump(2) + "\n");
     }
     rtb::commitAll(outputs);
-    return 0;
+    std::printf("%s\n", verdict);
+    return code;
   } catch (const rtb::Error& e) {
     std::fprintf(stderr, "rt-compare: error: %s\n", e.what());
-    return 1;
+    return kFileError;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "rt-compare: error: out of memory reading %s or %s\n", a.c_str(), b.c_str());
-    return 1;
+    return kFileError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rt-compare: error: %s\n", e.what());
-    return 1;
+    return kFileError;
   }
 }

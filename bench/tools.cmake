@@ -1,6 +1,7 @@
 # Tools around the engines: rt-compare (image error measures) and rtbench-stability (numerical
 # stability at the extremes; needs the harness's engine registry, rtb_bench_core).
-add_executable(rt-compare ${CMAKE_CURRENT_LIST_DIR}/rt_compare.cpp)
+add_executable(rt-compare ${CMAKE_CURRENT_LIST_DIR}/rt_compare.cpp ${CMAKE_CURRENT_LIST_DIR}/flip.cpp)
+target_include_directories(rt-compare PRIVATE ${CMAKE_CURRENT_LIST_DIR})
 target_link_libraries(rt-compare PRIVATE rtb_common CLI11::CLI11 nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   target_compile_definitions(rtb_bench_test PRIVATE RT_COMPARE_EXE="$<TARGET_FILE:rt-compare>")

@@ -271,6 +271,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (app.count("--out")) {
       checkOutputPath(out, "--out " + out);
       if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
+      // Float formats store linear radiance; the sRGB curve is only for 8-bit viewing copies.
+      if (srgb && imageFormatIsFloat(out))
+        std::fprintf(stderr, "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
+                             "write a .png or .ppm for an sRGB image\n", spec.program.c_str(), out.c_str());
     }
     if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
     // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
@@ -306,7 +310,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
     // Outputs are staged and committed together: a failure in any leaves every one untouched.
     std::vector<StagedFile> outputs;
-    if (!out.empty()) outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb}));
+    if (!out.empty()) {
+      WriteOptions wo{srgb, renderProvenance(spec.program, sceneSpec, s, r, options.minWeight)};
+      outputs.emplace_back(out, encodeImage(r.image, out, wo));
+    }
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
     if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
     commitAll(outputs);

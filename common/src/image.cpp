@@ -9,15 +9,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #include "rtb/error.h"
 #include "rtb/files.h"
 
 #ifdef RTB_WITH_OIIO
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+
+#include <mutex>
+
+#include "oiio_plugin.h"
 #endif
 
 namespace rtb {
@@ -29,14 +31,6 @@ std::string extensionOf(const std::string& path) {
   return e;
 }
 
-#ifdef RTB_WITH_OIIO
-// For writers that cannot encode to memory: a private file in the temp folder, never the target's.
-std::string tempNameForEncoding(const std::string& ext) {
-  std::random_device rd;
-  return (std::filesystem::temp_directory_path() / ("rtb-encode-" + std::to_string(::getpid()) + "-" +
-                                                    std::to_string(rd()) + ext)).string();
-}
-#endif
 
 float toByteValue(float v, bool srgb) {
   if (!(v > 0)) return 0;  // also maps NaN to 0
@@ -190,6 +184,108 @@ Image decodePpm(const std::string& bytes, const std::string& path) {
   return img;
 }
 
+#ifdef RTB_WITH_OIIO
+// The plugin, loaded once on first use. Looked for beside the executable, in ../lib/rtbench, then
+// where this build put it; RTB_OIIO_PLUGIN names another file (tests, relocated installs).
+std::mutex g_pluginMutex;
+const oiio_plugin::Api* g_plugin = nullptr;
+std::string g_pluginFailure;
+
+std::string executableFolder() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : exe.parent_path().string();
+}
+
+const oiio_plugin::Api* loadPlugin(std::string& failure) {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("RTB_OIIO_PLUGIN"); env && *env) {
+    candidates.push_back(env);
+  } else {
+    const std::string dir = executableFolder();
+    if (!dir.empty()) candidates.insert(candidates.end(), {dir + "/librtb_oiio.so", dir + "/../lib/rtbench/librtb_oiio.so"});
+#ifdef RTB_OIIO_PLUGIN_PATH
+    candidates.push_back(RTB_OIIO_PLUGIN_PATH);
+#endif
+  }
+  std::string tried;
+  for (const std::string& c : candidates) {
+    if (!std::filesystem::exists(c)) {
+      tried += (tried.empty() ? "" : ", ") + c + " (missing)";
+      continue;
+    }
+    void* handle = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      const char* why = ::dlerror();
+      tried += (tried.empty() ? "" : ", ") + c + " (" + (why ? why : "dlopen failed") + ")";
+      continue;
+    }
+    using Entry = const oiio_plugin::Api* (*)();
+    const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "rtb_oiio_plugin_api"));
+    const oiio_plugin::Api* api = entry ? entry() : nullptr;
+    if (api && api->abiVersion == oiio_plugin::kAbiVersion) return api;
+    tried += (tried.empty() ? "" : ", ") + c + " (not a plugin of this build)";
+    ::dlclose(handle);
+  }
+  failure = "EXR/PNG/TIFF/JPEG go through OpenImageIO, whose plugin librtb_oiio.so did not load: tried " + tried +
+            "; set RTB_OIIO_PLUGIN to its path, or use .pfm or .ppm";
+  return nullptr;
+}
+
+const oiio_plugin::Api& oiioPlugin(const std::string& path) {
+  std::lock_guard lock(g_pluginMutex);
+  if (!g_plugin && g_pluginFailure.empty()) g_plugin = loadPlugin(g_pluginFailure);
+  if (!g_plugin) throw Error(path + ": " + g_pluginFailure);
+  return *g_plugin;
+}
+
+// The host's limits on what a plugin decode may allocate, checked between header and pixels.
+bool checkDecodeHeader(const oiio_plugin::DecodeHeader& h, const std::string& path, std::string& error) {
+  try {
+    checkImageSize((long long)std::min<std::uint64_t>(h.width, 1u << 30), (long long)std::min<std::uint64_t>(h.height, 1u << 30), path);
+    const std::uint64_t pixels = h.width * h.height;
+    if (extensionOf(path) == ".png") {
+      // Deflate expands at most about 1032:1: a header claiming more pixels than the file can hold
+      // is refused before its buffers are allocated.
+      const std::uint64_t raw = pixels * h.channels * h.bytesPerChannel;
+      if (raw > h.fileBytes * 1032 + (std::uint64_t(1) << 16))
+        throw Error(path + ": header claims " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                    ", more than a " + std::to_string(h.fileBytes) + "-byte PNG can hold");
+    }
+    checkDecodeMemory(pixels * (3 + std::min<std::uint64_t>(h.channels, 3)) * sizeof(float), path);
+    return true;
+  } catch (const Error& e) {
+    // The plugin prefixes the path itself: strip ours.
+    error = e.what();
+    if (error.rfind(path + ": ", 0) == 0) error.erase(0, path.size() + 2);
+    return false;
+  }
+}
+#endif
+
+Image decodeWith(const std::string& bytes, const std::string& path, std::vector<ImageAttribute>* attributes) {
+  const std::string e = extensionOf(path);
+  if (e == ".pfm") return decodePfm(bytes, path);
+  if (e == ".ppm" || e == ".pgm") return decodePpm(bytes, path);
+#ifdef RTB_WITH_OIIO
+  oiio_plugin::DecodeResult r;
+  std::string error;
+  if (!oiioPlugin(path).decode(bytes, path, checkDecodeHeader, r, error)) throw Error(path + ": " + error);
+  Image img(static_cast<std::uint32_t>(r.width), static_cast<std::uint32_t>(r.height));
+  img.rgb = std::move(r.rgb);
+  if (attributes) *attributes = std::move(r.attributes);
+  return img;
+#else
+  (void)attributes;
+  throw Error(path + ": reading '" + e + "' needs OpenImageIO (this build has RTB_WITH_OIIO=OFF); use .pfm or .ppm");
+#endif
+}
+
+std::string readWhole(const std::string& path) {
+  // Bounded by memory: a file is held whole while decoding.
+  return readRegularFile(path, std::min<std::uint64_t>(availableMemoryBytes(), std::uint64_t(16) << 30));
+}
+
 }  // namespace
 
 std::size_t Image::nonFiniteCount() const {
@@ -213,40 +309,22 @@ std::string encodeImage(const Image& img, const std::string& path, const WriteOp
   if (e == ".ppm") return encodePpm(img, options.srgb);
 #ifdef RTB_WITH_OIIO
   if (!imageFormatSupported(path)) throw Error(path + ": unsupported image format '" + e + "'");
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw Error(path + ": no writer for '" + e + "'");
-  // Encoded in memory where the writer can (so staging and special targets work like PFM's);
-  // otherwise through a private temporary file read back.
-  std::vector<unsigned char> buffer;
-  OIIO::Filesystem::IOVecOutput vec(buffer);
-  const bool inMemory = out->supports("ioproxy") && out->set_ioproxy(&vec);
-  const std::string target = inMemory ? path : tempNameForEncoding(e);
-  const bool isFloat = e == ".exr" || e == ".hdr" || e == ".tif" || e == ".tiff";
-  OIIO::ImageSpec spec(int(img.width), int(img.height), 3, isFloat ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
-  bool ok = out->open(target, spec);
-  if (ok && isFloat) {
-    ok = out->write_image(OIIO::TypeDesc::FLOAT, img.rgb.data());
-  } else if (ok) {
-    std::vector<std::uint8_t> bytes(img.rgb.size());
+  oiio_plugin::EncodeRequest request;
+  request.path = path;
+  request.width = int(img.width), request.height = int(img.height);
+  request.isFloat = imageFormatIsFloat(path);
+  request.attributes = &options.attributes;
+  std::vector<std::uint8_t> bytes;
+  if (request.isFloat) {
+    request.pixels = img.rgb.data();
+  } else {
+    bytes.resize(img.rgb.size());
     for (std::size_t k = 0; k < bytes.size(); ++k) bytes[k] = std::uint8_t(toByteValue(img.rgb[k], options.srgb) * 255.0f + 0.5f);
-    ok = out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
+    request.pixels = bytes.data();
   }
-  ok = out->close() && ok;
-  if (!ok) {
-    std::string err = out->geterror();
-    if (!inMemory) std::filesystem::remove(target);
-    throw Error(path + ": write failed: " + err.substr(0, err.find('\n')));
-  }
-  if (inMemory) return std::string(buffer.begin(), buffer.end());
-  std::string bytes;
-  try {
-    bytes = readRegularFile(target, std::uint64_t(1) << 40);
-  } catch (...) {
-    std::filesystem::remove(target);
-    throw;
-  }
-  std::filesystem::remove(target);
-  return bytes;
+  std::string encoded, error;
+  if (!oiioPlugin(path).encode(request, encoded, error)) throw Error(path + ": " + error);
+  return encoded;
 #else
   throw Error(path + ": format '" + e + "' needs OpenImageIO (this build has RTB_WITH_OIIO=OFF); use .pfm or .ppm");
 #endif
@@ -256,57 +334,45 @@ void writeImage(const Image& img, const std::string& path, const WriteOptions& o
   writeFileAtomic(path, encodeImage(img, path, options));
 }
 
-Image decodeImage(const std::string& bytes, const std::string& path) {
+Image decodeImage(const std::string& bytes, const std::string& path) { return decodeWith(bytes, path, nullptr); }
+
+Image readImage(const std::string& path) { return decodeWith(readWhole(path), path, nullptr); }
+
+std::vector<ImageAttribute> readImageAttributes(const std::string& path) {
+  std::vector<ImageAttribute> attributes;
+  if (imageFormatKeepsAttributes(path)) decodeWith(readWhole(path), path, &attributes);
+  return attributes;
+}
+
+bool imageFormatKeepsAttributes(const std::string& path) {
   const std::string e = extensionOf(path);
-  if (e == ".pfm") return decodePfm(bytes, path);
-  if (e == ".ppm" || e == ".pgm") return decodePpm(bytes, path);
+  return imageFormatSupported(path) && (e == ".exr" || e == ".png" || e == ".tif" || e == ".tiff");
+}
+
+bool imageFormatIsFloat(const std::string& path) {
+  const std::string e = extensionOf(path);
+  return e == ".pfm" || e == ".exr" || e == ".hdr" || e == ".tif" || e == ".tiff";
+}
+
+std::string oiioPluginVersion() {
 #ifdef RTB_WITH_OIIO
-  auto in = OIIO::ImageInput::create(path);
-  if (!in) throw Error(path + ": cannot read image: no reader for '" + e + "'");
-  OIIO::Filesystem::IOMemReader mem(bytes.data(), bytes.size());
-  if (!in->supports("ioproxy") || !in->set_ioproxy(&mem))
-    throw Error(path + ": cannot read '" + e + "' images from memory in this build");
-  OIIO::ImageSpec spec, config;
-  config.attribute("oiio:UnassociatedAlpha", 1);  // the stored colour, not colour x alpha
-  if (!in->open(path, spec, config)) {
-    std::string err = in->geterror();
-    for (char& c : err)
-      if (c == '\n') c = ' ';
-    throw Error(path + ": cannot read image: " + err.substr(0, 200));
+  try {
+    return oiioPlugin("OpenImageIO").version();
+  } catch (const Error&) {
+    return "";
   }
-  checkImageSize(spec.width, spec.height, path);
-  if (spec.nchannels < 1) throw Error(path + ": image has no channels");
-  // Grey (1 channel) and grey+alpha (2) are grey; otherwise the first three channels are RGB.
-  const int channels = spec.nchannels >= 3 ? 3 : 1;
-  const std::uint64_t pixels = std::uint64_t(spec.width) * std::uint64_t(spec.height);
-  if (e == ".png") {
-    // Deflate expands at most about 1032:1: a header claiming more pixels than the file can hold
-    // is refused before its buffers are allocated.
-    const std::uint64_t raw = pixels * std::uint64_t(spec.nchannels) * std::uint64_t(spec.format.size());
-    if (raw > std::uint64_t(bytes.size()) * 1032 + (std::uint64_t(1) << 16))
-      throw Error(path + ": header claims " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                  ", more than a " + std::to_string(bytes.size()) + "-byte PNG can hold");
-  }
-  checkDecodeMemory(pixels * (3 + std::uint64_t(channels)) * sizeof(float), path);
-  std::vector<float> all(pixels * std::uint64_t(channels));
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, all.data())) {
-    std::string err = in->geterror();
-    for (char& c : err)
-      if (c == '\n') c = ' ';
-    throw Error(path + ": read failed: " + err.substr(0, 200));
-  }
-  Image img(static_cast<std::uint32_t>(spec.width), static_cast<std::uint32_t>(spec.height));
-  for (std::size_t p = 0; p < img.pixelCount(); ++p)
-    for (int c = 0; c < 3; ++c) img.rgb[p * 3 + c] = all[p * std::size_t(channels) + (channels == 3 ? std::size_t(c) : 0)];
-  return img;
 #else
-  throw Error(path + ": reading '" + e + "' needs OpenImageIO (this build has RTB_WITH_OIIO=OFF); use .pfm or .ppm");
+  return "";
 #endif
 }
 
-Image readImage(const std::string& path) {
-  // Bounded by memory: a file is held whole while decoding.
-  return decodeImage(readRegularFile(path, std::min<std::uint64_t>(availableMemoryBytes(), std::uint64_t(16) << 30)), path);
+bool oiioPluginLoaded() {
+#ifdef RTB_WITH_OIIO
+  std::lock_guard lock(g_pluginMutex);
+  return g_plugin != nullptr;
+#else
+  return false;
+#endif
 }
 
 }  // namespace rtb

@@ -14,8 +14,11 @@ set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS R
 add_executable(rt-naive rt_naive.cpp)
 target_link_libraries(rt-naive PRIVATE rtb_naive CLI11::CLI11)
 
-rtb_add_test(rtb_naive_test SOURCES naive_engine_test.cpp rt_naive_hostile_test.cpp naive_intersector_test.cpp ../integrator_test.cpp LIBS rtb_naive)
+rtb_add_test(rtb_naive_test SOURCES naive_engine_test.cpp rt_naive_hostile_test.cpp rt_naive_image_io_test.cpp naive_intersector_test.cpp ../integrator_test.cpp LIBS rtb_naive)
 if(TARGET rtb_naive_test)
   target_compile_definitions(rtb_naive_test PRIVATE RTB_NAIVE_BIN="$<TARGET_FILE:rt-naive>")
   add_dependencies(rtb_naive_test rt-naive)
+  if(RTB_WITH_OIIO)
+    target_compile_definitions(rtb_naive_test PRIVATE RTB_WITH_OIIO=1)
+  endif()
 endif()

@@ -1,10 +1,13 @@
 // Linear float RGB images and their files. PFM is written and read without any library; EXR and
-// PNG go through OpenImageIO when the build has it (RTB_WITH_OIIO). Writes are atomic: the file
-// appears complete under its name or not at all.
+// PNG go through OpenImageIO when the build has it (RTB_WITH_OIIO), loaded on first use from the
+// module librtb_oiio.so (so PFM/PPM-only runs never load it). Writes are atomic: the file appears
+// complete under its name or not at all.
 #pragma once
 
+#include <charconv>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -31,8 +34,24 @@ struct Image {
   std::size_t nonFiniteCount() const;
 };
 
+// One metadata entry of an image file (its provenance): EXR header attributes with their type,
+// PNG text chunks as text. PFM and PPM have no place for them and drop them.
+struct ImageAttribute {
+  std::string name;  // e.g. "rtb:engine"; OpenImageIO's standard names ("Software") keep their meaning
+  std::variant<std::string, std::int64_t, double> value;
+  // The value as text (numbers in their shortest round-trip form). Inline: the plugin uses it too.
+  std::string text() const {
+    if (const auto* s = std::get_if<std::string>(&value)) return *s;
+    char buf[32];
+    const auto r = std::holds_alternative<std::int64_t>(value) ? std::to_chars(buf, buf + sizeof buf, std::get<std::int64_t>(value))
+                                                                : std::to_chars(buf, buf + sizeof buf, std::get<double>(value));
+    return std::string(buf, r.ptr);
+  }
+};
+
 struct WriteOptions {
   bool srgb = false;  // 8-bit outputs: apply the sRGB transfer curve (for viewing) instead of none
+  std::vector<ImageAttribute> attributes;
 };
 
 // Format from the extension: .pfm always; .exr, .png, .jpg, .tif, .hdr with OpenImageIO; .ppm always
@@ -41,6 +60,14 @@ struct WriteOptions {
 void writeImage(const Image& image, const std::string& path, const WriteOptions& options = {});
 Image readImage(const std::string& path);  // a regular file only (never a FIFO or device)
 bool imageFormatSupported(const std::string& path);  // can this build write that extension?
+bool imageFormatKeepsAttributes(const std::string& path);  // .exr, .png, .tif: metadata survives
+bool imageFormatIsFloat(const std::string& path);          // .pfm, .exr, .hdr, .tif: --srgb does not apply
+// The metadata of an image file (empty for PFM/PPM). Throws rtb::Error when it cannot be read.
+std::vector<ImageAttribute> readImageAttributes(const std::string& path);
+// The OpenImageIO plugin's version ("" when it cannot be loaded or the build has none); loads it.
+std::string oiioPluginVersion();
+// Whether this process has loaded OpenImageIO (for tests of lazy loading).
+bool oiioPluginLoaded();
 
 // The bytes writeImage would write (format from the extension), for outputs staged with others.
 std::string encodeImage(const Image& image, const std::string& path, const WriteOptions& options = {});

@@ -25,5 +25,15 @@ ImageDiff compareImages(const Image& a, const Image& b, double threshold = 1.0 /
 // difference, scaled so `maxValue` maps to the top of the colour ramp (0: the image's own max).
 Image absDifference(const Image& a, const Image& b);
 Image diffHeatmap(const Image& a, const Image& b, double maxValue = 0);
+// The heatmap's colour for t in [0, 1] (black, blue, cyan, yellow, red).
+glm::vec3 heatmapColour(double t);
+// The heatmap with a legend: a colour bar below it running from 0 (left) to maxValue (right),
+// with white ticks at quarters, so that the scale is part of the picture.
+Image withColourBar(const Image& heatmap);
+
+// PSNR with another peak: 10 log10(peak^2 / mse). OpenImageIO's idiff takes the largest channel
+// value of either image, at least 1 (measured against idiff 2.4); rtb's default is 1.
+double psnrWithPeak(const ImageDiff& d, double peak);
+double largestChannelValue(const Image& image);  // finite values only; 0 for an empty image
 
 }  // namespace rtb
