@@ -243,6 +243,7 @@ void RecordingReporter::ReportRuns(const std::vector<Run>& runs) {
 }
 
 void Harness::resolvePoints() {
+  checkSceneSpecs(m_opt.sweeps);
   EngineResolver resolver;
   std::map<std::string, bool> vulkanUsable;
   resolver.expand = [&](const std::string& spec) {
@@ -287,7 +288,9 @@ void Harness::hashScenes() {
   for (const SweepPoint& p : m_points) {
     if (m_sceneHashes.count(p.scene)) continue;
     try {
-      m_sceneHashes[p.scene] = sceneContentHash(flatten(loadScene(p.scene)));
+      const Scene scene = loadScene(p.scene);
+      for (const std::string& w : scene.warnings) std::cerr << "rtbench: warning: " << w << "\n";
+      m_sceneHashes[p.scene] = sceneContentHash(flatten(scene));
     } catch (const Error&) {
       m_sceneHashes[p.scene] = "";
     }

@@ -2,14 +2,17 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "rtb/cli.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/scene_loaders.h"
 #include "rtb/strict_json.h"
 
 namespace rtb::bench {
@@ -250,7 +253,33 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
 
 SweepFile loadSweepFile(const std::string& path) {
   // A regular file only: a FIFO would block the open forever.
-  return parseSweepJson(readTextFile(path, std::uint64_t(16) << 20), path);
+  SweepFile file = parseSweepJson(readTextFile(path, std::uint64_t(16) << 20), path);
+  // Scene files named in a sweep file are found beside it, as a scene file's meshes are found
+  // beside the scene (a sweep run from its own folder keeps its keys unchanged).
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (Sweep& s : file.sweeps)
+    for (std::string& scene : s.scenes) {
+      const std::string ext = std::filesystem::path(scene).extension().string();
+      const bool isFile = !isBuiltinScene(scene) && (ext == ".json" || ext == ".geo" || ext == ".obj");
+      if (isFile && std::filesystem::path(scene).is_relative() && !dir.empty())
+        scene = (dir / scene).lexically_normal().string();
+    }
+  return file;
+}
+
+void checkSceneSpecs(const std::vector<Sweep>& sweeps) {
+  std::vector<std::string> names;
+  for (const BuiltinSceneInfo& b : builtinScenes()) names.push_back(b.name);
+  for (const Sweep& s : sweeps)
+    for (const std::string& scene : s.scenes) {
+      std::error_code ec;
+      if (isBuiltinScene(scene) || std::filesystem::exists(scene, ec)) continue;
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+      const std::string near = closestFlag(scene, names);
+      throw Error("scene '" + scene + "': no built-in scene of that name (" + list + ") and no such file" +
+                  (near.empty() ? "" : "; did you mean '" + near + "'?"));
+    }
 }
 
 std::vector<std::pair<std::uint32_t, std::uint32_t>> parseSizes(const std::string& text, const std::string& flag) {

@@ -81,7 +81,11 @@ struct SweepFile {
   std::optional<double> minTime;
 };
 SweepFile parseSweepJson(const std::string& text, const std::string& where);
+// Relative scene file paths in it are resolved against the sweep file's folder.
 SweepFile loadSweepFile(const std::string& path);
+// Throws rtb::Error naming the first scene that is neither a built-in nor an existing file (with
+// the closest built-in name): a typo is refused when the sweep is planned, not recorded per point.
+void checkSceneSpecs(const std::vector<Sweep>& sweeps);
 
 // Parsers for flag values; throw rtb::Error naming the flag and the expected form.
 std::vector<std::pair<std::uint32_t, std::uint32_t>> parseSizes(const std::string& text, const std::string& flag);

@@ -850,7 +850,8 @@ TEST(RtCompare, HostileImagesAreOneLineErrors) {
                             (d / "a.pfm").string() + " 2>" + (d / "err").string() + " >/dev/null";
     const int status = std::system(("bash -c '" + cmd + "'").c_str());
     const std::string err = readFile(d / "err");
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << bad << ": status " << status << ": " << err;
+    // 4: idiff's "file error" (rt-compare's exit codes are idiff's).
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 4) << bad << ": status " << status << ": " << err;
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << bad << ": " << err;
     EXPECT_NE(err.find(bad), std::string::npos) << bad << ": " << err;
     EXPECT_EQ(err.find("terminate"), std::string::npos) << bad << ": " << err;

@@ -24,6 +24,7 @@
 
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/provenance.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -282,6 +283,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
         maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18)) : 0};
     phase("parse");
     Scene scene = loadScene(sceneSpec, budget);
+    for (const std::string& w : scene.warnings) std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
     RenderSettings s = scene.settings;
     std::tie(s.width, s.height) = resolveResolution(s.width, s.height, width, height);
     if (spp) s.spp = *spp;

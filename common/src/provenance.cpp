@@ -41,6 +41,8 @@ std::vector<ImageAttribute> renderProvenance(const std::string& program, const s
       {"rtb:rays_total", I(r.rays.total())},
       {"rtb:commit", builtFromCommit()},
   };
+  // An engine that names no device (the CPU engines) gets no empty entry.
+  std::erase_if(a, [](const ImageAttribute& x) { return x.text().empty(); });
   return a;
 }
 

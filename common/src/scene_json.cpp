@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -170,6 +171,11 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
     if (!found) r.fail(path + ".material", "unknown material '" + mname + "'");
     if (jm.contains("transform")) mesh.objectToWorld = r.matrix(jm["transform"], path + ".transform");
     if (jm.contains("smooth")) mesh.smooth = r.boolean(jm["smooth"], path + ".smooth");
+    const Material& mat = s.materials[mesh.material];
+    if (mat.pattern == Pattern::Stripes && mesh.uvs.empty())
+      s.warnings.push_back(path + " (" + file.string() + "): material '" + mname +
+                           "' has stripes, but the mesh has no texture coordinates: the stripes read u = v = 0 "
+                           "and come out flat (add vt entries to the OBJ)");
     used += meshBytes(mesh);
     s.meshes.push_back(std::move(mesh));
   }
@@ -205,13 +211,23 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
 
   if (!doc.contains("camera")) r.fail("camera", "missing");
   const json& cam = doc["camera"];
-  r.onlyKeys(cam, "camera", {"camera_to_world", "eye", "target", "fov"});
+  r.onlyKeys(cam, "camera", {"camera_to_world", "eye", "target", "up", "fov"});
   if (cam.contains("camera_to_world")) {
     s.camera.cameraToWorld = r.matrix(cam["camera_to_world"], "camera.camera_to_world");
   } else if (cam.contains("eye") && cam.contains("target")) {
     glm::vec3 eye = r.vec3(cam["eye"], "camera.eye"), target = r.vec3(cam["target"], "camera.target");
     if (!(glm::length(target - eye) > 0)) r.fail("camera.target", "must differ from camera.eye");
-    s.camera.cameraToWorld = glm::inverse(glm::lookAt(eye, target, glm::vec3(0, 1, 0)));
+    const glm::vec3 up = cam.contains("up") ? r.vec3(cam["up"], "camera.up") : glm::vec3(0, 1, 0);
+    if (!(glm::length(up) > 0)) r.fail("camera.up", "must not be zero");
+    // lookAt builds the camera's x axis as cross(view, up): parallel vectors leave it undefined.
+    const glm::vec3 view = glm::normalize(target - eye);
+    if (!(glm::length(glm::cross(view, glm::normalize(up))) > 1e-6f)) {
+      std::ostringstream o;
+      o << "the view direction (target - eye = " << (target - eye).x << ", " << (target - eye).y << ", " << (target - eye).z
+        << ") is parallel to up (" << up.x << ", " << up.y << ", " << up.z << "); give the camera another \"up\", e.g. [0, 0, -1]";
+      r.fail(cam.contains("up") ? "camera.up" : "camera", o.str());
+    }
+    s.camera.cameraToWorld = glm::inverse(glm::lookAt(eye, target, up));
   } else {
     r.fail("camera", "expected camera_to_world, or eye and target");
   }

@@ -77,6 +77,9 @@ struct Scene {
   Camera camera;
   glm::vec3 background{0.235294f, 0.67451f, 0.843137f};
   RenderSettings settings;  // the scene's defaults; front ends override field by field
+  // What the loader accepted but a user would want to know (e.g. stripes on a mesh without texture
+  // coordinates); front ends print them, one line each.
+  std::vector<std::string> warnings;
 };
 
 // The largest coordinate (object or world space, camera, point lights) any engine is given. Float
