@@ -9,6 +9,7 @@ add_library(rtb_bench_core STATIC
   rtbench_engines.cpp
   rtbench_manifest.cpp
   rtbench_run.cpp
+  rtbench_gbench.cpp
   rtbench_shard.cpp
   rtbench_merge.cpp)
 target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -82,12 +83,22 @@ target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
 
 rtb_add_test(rtb_bench_test
   SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
-          rtbench_shard_test.cpp rtbench_merge_test.cpp rt_compare_test.cpp
+          rtbench_shard_test.cpp rtbench_merge_test.cpp rt_compare_test.cpp rtbench_gbench_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)
   target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>" RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
+endif()
+
+# scripts/plot.py from an interpreter without matplotlib, and the command its README names.
+if(RTB_WITH_TESTS)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_FOUND)
+    add_test(NAME Scripts.PlotFindsItsPythonAndNamesTheCommand
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_test.py $<TARGET_FILE:rtbench>
+                     ${CMAKE_CURRENT_BINARY_DIR}/plot_test)
+  endif()
 endif()
 
 # The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.

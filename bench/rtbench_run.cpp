@@ -31,6 +31,7 @@
 #include "rtb/render.h"
 #include "rtb/scene_loaders.h"
 #include "rtbench_engines.h"
+#include "rtbench_gbench.h"
 #include "rtbench_manifest.h"
 #include "rtbench_table.h"
 
@@ -76,16 +77,16 @@ int lockOutputFolder(const fs::path& out) {
 // The output folder and its subfolders (created by run(), swept by removeStaleTempFiles).
 constexpr const char* kOutputFolders[] = {"", "images", "heatmaps", "reference", "gbench"};
 
-// Temp files of writes cut off by a kill (".NAME.tmpN" beside their target, Google Benchmark's
-// ".partial" JSON): never results, removed before the sweep goes on. Safe under the folder lock.
+// Temp files of writes cut off by a kill (".NAME.tmpN" beside their target): never results, removed
+// before the sweep goes on. Safe under the folder lock. (Each run's Google Benchmark JSON is
+// complete after every point and is kept.)
 int removeStaleTempFiles(const fs::path& out) {
   int removed = 0;
   for (const char* d : kOutputFolders) {
     std::error_code ec;
     for (const fs::directory_entry& e : fs::directory_iterator(out / d, ec)) {
       const std::string name = e.path().filename().string();
-      const bool temp = (name.size() > 1 && name[0] == '.' && name.find(".tmp") != std::string::npos) ||
-                        (name.size() > 8 && name.ends_with(".partial"));
+      const bool temp = name.size() > 1 && name[0] == '.' && name.find(".tmp") != std::string::npos;
       if (temp && e.is_regular_file() && fs::remove(e.path(), ec)) ++removed;
     }
   }
@@ -165,19 +166,6 @@ SweepPoint naiveCounterpart(const SweepPoint& p) {
   return n;
 }
 
-class Harness;
-
-// Forwards everything to the console and hands each finished point (all its repetitions, which
-// Google Benchmark reports together) to the harness, which records it at once.
-class RecordingReporter : public benchmark::ConsoleReporter {
- public:
-  explicit RecordingReporter(Harness& h) : m_harness(h) {}
-  void ReportRuns(const std::vector<Run>& runs) override;
-
- private:
-  Harness& m_harness;
-};
-
 class Harness {
  public:
   explicit Harness(const RunOptions& o) : m_opt(o) {}
@@ -234,14 +222,6 @@ class Harness {
   std::map<std::string, std::map<std::uint32_t, double>> m_pilots;  // seconds by depth
 };
 
-void RecordingReporter::ReportRuns(const std::vector<Run>& runs) {
-  ConsoleReporter::ReportRuns(runs);
-  std::vector<Run> iterations;
-  for (const Run& r : runs)
-    if (r.run_type == Run::RT_Iteration) iterations.push_back(r);
-  if (!iterations.empty()) m_harness.finishPoint(iterations.front().run_name.function_name, iterations);
-}
-
 void Harness::resolvePoints() {
   checkSceneSpecs(m_opt.sweeps);
   EngineResolver resolver;
@@ -274,7 +254,10 @@ void Harness::resolvePoints() {
   };
   resolver.normalizeThreads = normalizeThreads;
   m_points = expandSweeps(m_opt.sweeps, resolver);
-  for (SweepPoint& p : m_points) p.machine = m_machine;
+  for (SweepPoint& p : m_points) {
+    p.machine = m_machine;
+    p.threadsMatter = findEngine(p.engine) && findEngine(p.engine)->usesThreads;
+  }
   if (m_opt.shardKeys)
     std::erase_if(m_points, [&](const SweepPoint& p) { return !m_opt.shardKeys->count(p.settingsKey()); });
   m_state.assign(m_points.size(), PointState{});
@@ -749,6 +732,7 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
   double renderSum = 0, wallSum = 0;
   for (auto _ : state) {
     RenderResult r;
+    const auto t0 = std::chrono::steady_clock::now();
     try {
       r = engine.render(st.settings, {});
     } catch (const Error& e) {
@@ -756,7 +740,10 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
       state.SkipWithError(st.failure.c_str());
       break;
     }
-    if (gpu) state.SetIterationTime(std::max(r.renderSeconds, 1e-9));
+    // Manual time for every engine (GPU: its timestamps; CPU: the render call), so that benchmark
+    // names end alike ("/manual_time") and compare.py pairs engines and runs.
+    const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(std::max(gpu ? r.renderSeconds : callSeconds, 1e-9));
     renderSum += r.renderSeconds, wallSum += r.wallSeconds;
     if (!gpu) {
       if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
@@ -776,6 +763,8 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
     }
   }
   const double n = double(state.iterations());
+  // Google Benchmark's own "threads" is its thread count (1); the engine's is this counter.
+  state.counters["threads_used"] = double(st.threadsUsed);
   state.counters["build_ms"] = st.buildSeconds * 1e3;
   state.counters["render_ms"] = renderSum / n * 1e3;
   state.counters["wall_ms"] = wallSum / n * 1e3;
@@ -842,7 +831,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   } else {
     std::vector<double> t;
     double iterations = 0;
-    for (const auto& r : runs) t.push_back(r.GetAdjustedRealTime()), iterations += double(r.iterations);
+    for (const auto& r : runs) t.push_back(runMilliseconds(r)), iterations += double(r.iterations);
     std::vector<double> sorted = t;
     std::sort(sorted.begin(), sorted.end());
     const std::size_t k = sorted.size();
@@ -917,6 +906,7 @@ int Harness::run() {
   m_codeVersion = m_opt.codeVersion.empty() ? builtCodeVersion() : m_opt.codeVersion;
   m_cpuModel = host.cpuModel;
   m_haveOiio = imageFormatSupported("x.exr") && imageFormatSupported("x.png");
+  parseGbenchFlags(m_opt.benchmarkFlags);  // a bad --benchmark_format is refused before any work
   if (m_opt.list) {
     m_table.load((m_out / kTableFile).string());
     resolvePoints();
@@ -957,15 +947,10 @@ int Harness::run() {
       s.erase(std::remove(s.begin(), s.end(), ':'), s.end());
       return s;
     }();
-    const fs::path json = m_out / "gbench" / ("benchmark-" + stamp + ".json");
-    const fs::path partial = json.string() + ".partial";
-    // A user's --benchmark_out replaces ours (Google Benchmark keeps the last): the manifest then
-    // names the user's file.
-    std::string userOut;
-    for (const std::string& f : m_opt.benchmarkFlags)
-      if (f.rfind("--benchmark_out=", 0) == 0) userOut = f.substr(std::strlen("--benchmark_out="));
+    // One JSON per run, named by its start and its index in the manifest, never overwritten.
+    const std::string rel = "gbench/benchmark-" + stamp + "-run" + std::to_string(m_runIndex) + ".json";
+    const GbenchFlags flags = parseGbenchFlags(m_opt.benchmarkFlags);
     std::vector<std::string> args = {"rtbench"};
-    if (userOut.empty()) args.insert(args.end(), {"--benchmark_out=" + partial.string(), "--benchmark_out_format=json"});
     for (const std::string& f : m_opt.benchmarkFlags) args.push_back(f);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
@@ -980,22 +965,21 @@ int Harness::run() {
       const SweepPoint& p = m_points[index];
       auto* b = benchmark::RegisterBenchmark(p.benchmarkName().c_str(),
                                              [this, index](benchmark::State& s) { benchmarkPoint(s, index); });
-      b->Unit(benchmark::kMillisecond)->Repetitions(m_opt.repetitions);
+      // Microseconds: compare.py prints whole numbers of the unit, and renders of a few ms are common.
+      b->Unit(benchmark::kMicrosecond)->Repetitions(m_opt.repetitions)->UseManualTime();
       if (m_opt.minTime > 0) b->MinTime(m_opt.minTime);
       else b->Iterations(1);
-      if (isGpu(p.engine)) b->UseManualTime();
-      else b->UseRealTime();
     }
-    RecordingReporter reporter(*this);
+    m_manifest["runs"][m_runIndex]["benchmark_json"] = rel;
+    if (!flags.out.empty()) m_manifest["runs"][m_runIndex]["benchmark_out"] = fs::absolute(flags.out).lexically_normal().string();
+    saveManifest();
+    RtbenchReporter reporter(flags, (m_out / rel).string(), [this](const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+      finishPoint(runs.front().run_name.function_name, runs);
+    });
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
     std::error_code ec;
-    if (userOut.empty()) {
-      fs::rename(partial, json, ec);
-      if (!ec) m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::relative(json, m_out).string();
-    } else if (fs::is_regular_file(userOut, ec)) {
-      m_manifest["runs"][m_runIndex]["benchmark_json"] = fs::absolute(userOut).lexically_normal().string();
-    }
+    if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec)) m_manifest["runs"][m_runIndex].erase("benchmark_out");
   }
   m_manifest["runs"][m_runIndex]["finished"] = utcNow();
   m_manifest["runs"][m_runIndex]["ran"] = m_ran;

@@ -185,7 +185,8 @@ std::string referencePartOf(const std::string& key) {
 std::string SweepPoint::benchmarkName() const {
   std::ostringstream o;
   o << scene << "/" << engine << "/" << width << "x" << height << "/spp:" << spp << "/depth:" << maxDepth
-    << "/" << offsetName(offset) << "/threads:" << threads;
+    << "/" << offsetName(offset);
+  if (threadsMatter && threads != 0) o << "/threads:" << threads;
   if (bias != 0.001f) o << "/bias:" << formatFloat(bias);
   if (seed != 0) o << "/seed:" << seed;
   return o.str();

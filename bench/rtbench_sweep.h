@@ -27,6 +27,7 @@ struct SweepPoint {
   std::string referenceEngine = "auto";
   float referenceMinWeight = 0.0f;
   std::string machine;  // the machine id the row is recorded under
+  bool threadsMatter = true;  // false for engines the thread count does not change (naive, GPU)
 
   RenderSettings settings() const;
   // What is rendered and timed: scene, engine and render settings, in a fixed order.
@@ -35,7 +36,9 @@ struct SweepPoint {
   // (the reference settings and the machine). Two points are the same measurement exactly when
   // their keys are equal.
   std::string key() const;
-  // Google Benchmark name, e.g. "pen-glass/embree/320x240/spp:4/depth:5/bias/threads:0".
+  // Google Benchmark name, e.g. "pen-glass/embree/320x240/spp:4/depth:5/bias/threads:2". The
+  // thread count is left out where it says nothing (0: all cores; engines it does not change), so
+  // that points of two engines differ only in the engine ("compare.py filters F naive embree").
   std::string benchmarkName() const;
   // A file-name-safe form of the key (for images).
   std::string fileStem() const;

@@ -60,6 +60,34 @@ TEST(Sweep, DuplicatesAcrossSweepsAppearOnce) {
   EXPECT_EQ(expandSweeps({a, b}, testResolver()).size(), 3u);
 }
 
+// Google Benchmark names of two engines at the same settings differ only in the engine (so that
+// compare.py's filters mode pairs them); a thread count that changes the run stays in the name.
+TEST(Sweep, BenchmarkNamesOfEnginesDifferOnlyInTheEngine) {
+  SweepPoint naive;
+  naive.scene = "pen-glass", naive.engine = "naive", naive.width = 8, naive.height = 6, naive.threads = 1;
+  naive.threadsMatter = false;
+  SweepPoint embree = naive;
+  embree.engine = "embree", embree.threads = 0, embree.threadsMatter = true;
+  EXPECT_EQ(naive.benchmarkName(), "pen-glass/naive/8x6/spp:1/depth:0/bias");
+  EXPECT_EQ(embree.benchmarkName(), "pen-glass/embree/8x6/spp:1/depth:0/bias");
+  embree.threads = 2;
+  EXPECT_EQ(embree.benchmarkName(), "pen-glass/embree/8x6/spp:1/depth:0/bias/threads:2");
+}
+
+TEST(Sweep, UnknownScenesAreRefusedWithTheClosestName) {
+  Sweep s;
+  s.scenes = {"pen-glass", "pen-glas"};
+  try {
+    checkSceneSpecs({s});
+    FAIL() << "pen-glas accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scene 'pen-glas': no built-in scene of that name ("), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did you mean 'pen-glass'?"), std::string::npos) << e.what();
+  }
+  s.scenes = {"pen-glass:tess=2"};
+  EXPECT_NO_THROW(checkSceneSpecs({s}));
+}
+
 TEST(Sweep, KeyNamesEverySetting) {
   SweepPoint p;
   p.scene = "pen-glass:tess=2", p.engine = "embree", p.width = 32, p.height = 24, p.spp = 4, p.maxDepth = 5;

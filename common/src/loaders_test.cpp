@@ -273,3 +273,46 @@ TEST(LoadScene, AcceptsBuiltinsAndBareMeshes) {
 
 }  // namespace
 }  // namespace rtb
+
+namespace rtb {
+namespace {
+
+std::string cameraScene(const std::string& camera, const std::string& mesh = "quad.geo", const std::string& pattern = "") {
+  return R"({"camera": )" + camera + R"(, "materials": {"m": {"type": "diffuse")" + pattern + R"(}}, "meshes": [{"file": ")" +
+         mesh + R"(", "material": "m"}]})";
+}
+
+TEST(SceneJson, AnEyeAboveTheTargetNamesTheUpVector) {
+  const fs::path d = tempDir();
+  std::ofstream(d / "quad.geo") << kQuadGeo;
+  const std::string above = R"({"eye": [0, 5, 0], "target": [0, 0, 0]})";
+  const std::string e = errorOf([&] { parseSceneJson(cameraScene(above), "s.json", d.string()); });
+  EXPECT_NE(e.find("s.json: camera: the view direction (target - eye = 0, -5, 0) is parallel to up (0, 1, 0)"),
+            std::string::npos) << e;
+  EXPECT_EQ(e.find("not finite"), std::string::npos) << e;
+  // With another "up" the same camera loads, and looks down: its forward axis (-z) maps to -y.
+  const Scene s = parseSceneJson(cameraScene(R"({"eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 0, -1]})"), "s.json", d.string());
+  const glm::vec4 forward = s.camera.cameraToWorld * glm::vec4(0, 0, -1, 0);
+  EXPECT_NEAR(forward.y, -1.0f, 1e-6f);
+  const std::string zero = errorOf([&] {
+    parseSceneJson(cameraScene(R"({"eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 0, 0]})"), "s.json", d.string());
+  });
+  EXPECT_NE(zero.find("camera.up: must not be zero"), std::string::npos) << zero;
+}
+
+TEST(SceneJson, StripesOnAMeshWithoutUvsWarn) {
+  const fs::path d = tempDir();
+  std::ofstream(d / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(d / "tri_uv.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+  const std::string stripes = R"(, "pattern": {"type": "stripes", "angle": 0, "scale": 4})";
+  const std::string cam = R"({"eye": [0, 0, 5], "target": [0, 0, 0]})";
+  const Scene flat = parseSceneJson(cameraScene(cam, "tri.obj", stripes), "s.json", d.string());
+  ASSERT_EQ(flat.warnings.size(), 1u);
+  EXPECT_NE(flat.warnings[0].find("meshes[0] (" + (d / "tri.obj").string() + "): material 'm' has stripes, but the mesh "
+                                  "has no texture coordinates"), std::string::npos) << flat.warnings[0];
+  EXPECT_TRUE(parseSceneJson(cameraScene(cam, "tri_uv.obj", stripes), "s.json", d.string()).warnings.empty());
+  EXPECT_TRUE(parseSceneJson(cameraScene(cam, "tri.obj"), "s.json", d.string()).warnings.empty());
+}
+
+}  // namespace
+}  // namespace rtb

@@ -1,0 +1,119 @@
+#include "rtbench_gbench.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+
+#include "rtb/error.h"
+#include "rtb/files.h"
+
+namespace rtb::bench {
+namespace {
+
+std::optional<bool> parseBool(std::string v, const std::string& flag) {
+  std::transform(v.begin(), v.end(), v.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (v == "true" || v == "yes" || v == "1" || v == "on" || v == "force") return true;
+  if (v == "false" || v == "no" || v == "0" || v == "off") return false;
+  if (v == "auto") return std::nullopt;
+  throw Error(flag + "=" + v + ": expected true, false or auto");
+}
+
+// Debian's libbenchmark is built without NDEBUG, so every console context starts with this line;
+// it concerns the library's own bookkeeping, not the renders rtbench times (README says so).
+constexpr const char* kDebugWarning = "Library was built as DEBUG";
+
+}  // namespace
+
+GbenchFlags parseGbenchFlags(const std::vector<std::string>& flags) {
+  GbenchFlags g;
+  for (const std::string& f : flags) {
+    const std::size_t eq = f.find('=');
+    const std::string name = f.substr(0, eq), value = eq == std::string::npos ? "" : f.substr(eq + 1);
+    if (name == "--benchmark_format") {
+      if (value != "console" && value != "json" && value != "csv")
+        throw Error(f + ": expected --benchmark_format=console, json or csv");
+      g.format = value;
+    } else if (name == "--benchmark_color") {
+      g.colour = eq == std::string::npos ? std::optional<bool>(true) : parseBool(value, name);
+    } else if (name == "--benchmark_counters_tabular") {
+      g.tabular = eq == std::string::npos || parseBool(value, name).value_or(false);
+    } else if (name == "--benchmark_out") {
+      if (value.empty()) throw Error(f + ": expected --benchmark_out=FILE (one argument, with '=')");
+      g.out = value;
+    }
+  }
+  return g;
+}
+
+bool consoleColour(const GbenchFlags& flags) {
+  if (flags.colour) return *flags.colour;
+  const char* noColour = std::getenv("NO_COLOR");
+  if (noColour && *noColour) return false;
+  const char* term = std::getenv("TERM");
+  return ::isatty(1) && term && *term && std::string(term) != "dumb";
+}
+
+double runMilliseconds(const benchmark::BenchmarkReporter::Run& run) {
+  return run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit) * 1e3;
+}
+
+RtbenchReporter::RtbenchReporter(const GbenchFlags& flags, std::string jsonPath, PointDone pointDone)
+    : m_jsonPath(std::move(jsonPath)), m_pointDone(std::move(pointDone)) {
+  if (flags.format == "json") {
+    m_display = std::make_unique<benchmark::JSONReporter>();
+  } else if (flags.format == "csv") {
+    m_display = std::make_unique<benchmark::CSVReporter>();
+  } else {
+    int o = benchmark::ConsoleReporter::OO_None;
+    if (consoleColour(flags)) o |= benchmark::ConsoleReporter::OO_Color;
+    if (flags.tabular) o |= benchmark::ConsoleReporter::OO_Tabular;
+    m_display = std::make_unique<benchmark::ConsoleReporter>(benchmark::ConsoleReporter::OutputOptions(o));
+  }
+}
+
+bool RtbenchReporter::ReportContext(const Context& context) {
+  m_context.emplace(context);
+  std::ostringstream err;
+  m_display->SetOutputStream(&GetOutputStream());
+  m_display->SetErrorStream(&err);
+  const bool ok = m_display->ReportContext(context);
+  std::istringstream lines(err.str());
+  for (std::string line; std::getline(lines, line);)
+    if (line.find(kDebugWarning) == std::string::npos) GetErrorStream() << line << "\n";
+  m_display->SetErrorStream(&GetErrorStream());
+  rewriteJson();
+  return ok;
+}
+
+void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
+  m_display->ReportRuns(runs);
+  m_runs.insert(m_runs.end(), runs.begin(), runs.end());
+  rewriteJson();
+  std::vector<Run> iterations;
+  for (const Run& r : runs)
+    if (r.run_type == Run::RT_Iteration) iterations.push_back(r);
+  if (!iterations.empty()) m_pointDone(iterations);
+}
+
+void RtbenchReporter::Finalize() {
+  m_display->Finalize();
+  rewriteJson();
+}
+
+// The whole document again, replaced atomically: valid JSON whenever the run stops.
+void RtbenchReporter::rewriteJson() {
+  if (!m_context) return;
+  std::ostringstream out, err;
+  benchmark::JSONReporter json;
+  json.SetOutputStream(&out);
+  json.SetErrorStream(&err);
+  json.ReportContext(*m_context);
+  if (!m_runs.empty()) json.ReportRuns(m_runs);
+  json.Finalize();
+  writeFileAtomic(m_jsonPath, out.str());
+}
+
+}  // namespace rtb::bench

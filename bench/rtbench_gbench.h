@@ -1,0 +1,51 @@
+// rtbench's side of Google Benchmark: the reporter that shows what --benchmark_format and
+// --benchmark_color ask for, keeps this run's JSON complete on disk after every point (an
+// interrupted run leaves valid JSON of the points it finished), and hands each point to the harness.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+namespace rtb::bench {
+
+// The --benchmark_* flags rtbench itself must honour (the rest go to Google Benchmark as given).
+struct GbenchFlags {
+  std::string format = "console";  // --benchmark_format: console | json | csv
+  std::optional<bool> colour;      // --benchmark_color: true/false; unset or auto: decide by the terminal
+  bool tabular = false;            // --benchmark_counters_tabular
+  std::string out;                 // --benchmark_out (written by Google Benchmark itself)
+};
+
+// Throws rtb::Error on a value Google Benchmark would not accept (e.g. --benchmark_format=xml).
+GbenchFlags parseGbenchFlags(const std::vector<std::string>& flags);
+
+// Colour on the console: an explicit --benchmark_color wins; otherwise only on a terminal (stdout)
+// whose TERM is set and not "dumb", and never when NO_COLOR is set (https://no-color.org).
+bool consoleColour(const GbenchFlags& flags);
+
+// Milliseconds of one run (Google Benchmark reports in the benchmark's own unit).
+double runMilliseconds(const benchmark::BenchmarkReporter::Run& run);
+
+class RtbenchReporter : public benchmark::BenchmarkReporter {
+ public:
+  using PointDone = std::function<void(const std::vector<Run>& iterations)>;
+  RtbenchReporter(const GbenchFlags& flags, std::string jsonPath, PointDone pointDone);
+  bool ReportContext(const Context& context) override;
+  void ReportRuns(const std::vector<Run>& runs) override;
+  void Finalize() override;
+
+ private:
+  void rewriteJson();
+  std::unique_ptr<benchmark::BenchmarkReporter> m_display;
+  std::string m_jsonPath;
+  PointDone m_pointDone;
+  std::optional<Context> m_context;
+  std::vector<Run> m_runs;
+};
+
+}  // namespace rtb::bench
