@@ -107,7 +107,8 @@ TEST(RtbenchGbench, EngineNamesPairAsCompareFiltersPairThem) {
   const Output o = rtbench(a, d);
   ASSERT_EQ(o.code, 0) << o.err;
   std::set<std::string> naive, embree;
-  for (const json& b : json::parse(o.out)["benchmarks"]) {
+  const json all = json::parse(o.out);
+  for (const json& b : all["benchmarks"]) {
     const std::string name = b["name"];
     if (name.find("/naive/") != std::string::npos) naive.insert(std::regex_replace(name, std::regex("naive"), "[x]"));
     if (name.find("/embree/") != std::string::npos) {
@@ -115,7 +116,7 @@ TEST(RtbenchGbench, EngineNamesPairAsCompareFiltersPairThem) {
       EXPECT_GE(b["threads_used"].get<double>(), 1.0);
     }
   }
-  if (embree.empty()) GTEST_SKIP() << "this rtbench has no Embree engine";
+  if (embree.empty()) GTEST_SKIP() << "this rtbench has no Embree engine: ";
   EXPECT_EQ(naive, embree);
   EXPECT_EQ(naive.size(), 2u);
   fs::remove_all(d);
