@@ -5,12 +5,14 @@
 #include <signal.h>
 
 #include <chrono>
+#include <map>
 #include <regex>
 #include <set>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "rtb/image.h"
 #include "rtbench_test_util.h"
 
 namespace rtb::bench {
@@ -190,6 +192,25 @@ TEST(RtbenchPlan, SweepFileScenesResolveBesideTheSweepFile) {
   const Output o = rtbench({"--sweep", (d / "study" / "sweep.json").string(), "--list", "--out", (d / "out").string()}, d);
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.out.find("todo    " + (d / "study" / "scenes" / "quad.json").string() + "/naive/8x6"), std::string::npos) << o.out;
+  fs::remove_all(d);
+}
+
+// The sweep's images say which point they are (the row has the timings).
+TEST(RtbenchImages, CarryTheirPoint) {
+  if (!imageFormatKeepsAttributes("x.exr")) GTEST_SKIP() << "no OpenImageIO in this build";
+  const fs::path d = tempDir("images");
+  auto a = tinySweep(d / "out", "1");
+  a.push_back("--no-reference");
+  ASSERT_EQ(runRtbench(a, d / "log.txt"), 0) << readFile(d / "log.txt");
+  const Row row = readTable(d / "out").rows().at(0);
+  std::map<std::string, std::string> attr;
+  for (const ImageAttribute& x : readImageAttributes((d / "out" / row.at("image")).string())) attr[x.name] = x.text();
+  EXPECT_EQ(attr["rtb:program"], "rtbench");
+  EXPECT_EQ(attr["rtb:point"], row.at("key"));
+  EXPECT_EQ(attr["rtb:engine"], "naive");
+  EXPECT_EQ(attr["rtb:max_depth"], "1");
+  EXPECT_EQ(attr["rtb:commit"], row.at("commit"));
+  EXPECT_EQ(attr.count("rtb:render_seconds"), 0u);
   fs::remove_all(d);
 }
 

@@ -28,6 +28,7 @@
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtb/provenance.h"
 #include "rtb/render.h"
 #include "rtb/scene_loaders.h"
 #include "rtbench_engines.h"
@@ -189,7 +190,7 @@ class Harness {
                         float minWeight, std::string& how);
   const Image* referenceFor(std::size_t index);
   const Image* naiveImageFor(const SweepPoint& p, PointState& st);
-  std::string writeRender(const Image& image, const std::string& stem);
+  std::string writeRender(const Image& image, const SweepPoint& point, const RenderResult& run);
   std::string writeHeatmap(const Image& a, const Image& b, const std::string& stem);
   bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
 
@@ -485,10 +486,19 @@ double Harness::predictSeconds(const std::string& engine, std::uint32_t threads,
   return series[s.maxDepth] * scale;
 }
 
-std::string Harness::writeRender(const Image& image, const std::string& stem) {
+// The point's image (EXR and an sRGB PNG, or PFM and PPM), with its provenance in the EXR/PNG; its
+// timings are the row's, measured over the repetitions, so the files carry none.
+std::string Harness::writeRender(const Image& image, const SweepPoint& point, const RenderResult& run) {
+  const std::string stem = point.fileStem();
+  WriteOptions linear;
+  linear.attributes = renderProvenance("rtbench", point.scene, point.settings(), run);
+  std::erase_if(linear.attributes, [](const ImageAttribute& a) {
+    return a.name.ends_with("_seconds") || a.name == "rtb:rays_total";
+  });
+  linear.attributes.push_back({"rtb:point", point.key()});
   const std::string rel = std::string("images/") + stem + (m_haveOiio ? ".exr" : ".pfm");
-  writeImage(image, (m_out / rel).string());
-  WriteOptions srgb;
+  writeImage(image, (m_out / rel).string(), linear);
+  WriteOptions srgb = linear;
   srgb.srgb = true;
   writeImage(image, (m_out / ("images/" + stem + (m_haveOiio ? ".png" : ".ppm"))).string(), srgb);
   return rel;
@@ -635,7 +645,7 @@ const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
   RenderResult r = engineFor(n.engine, n.threads, true).render(n.settings(), {});
   if (!rel.empty() && m_opt.writeImages) {
     Row fixed = *row;
-    fixed["image"] = writeRender(r.image, n.fileStem());
+    fixed["image"] = writeRender(r.image, n, r);
     fixed["image_checksum"] = fileChecksum((m_out / fixed["image"]).string());
     m_table.upsert(fixed);
   }
@@ -688,7 +698,9 @@ void Harness::measure(std::size_t index) {
   st.nonFinite = st.image.nonFiniteCount();
   const std::string stem = p.fileStem();
   if (m_opt.writeImages) {
-    st.imagePath = writeRender(st.image, stem);
+    RenderResult run;
+    run.engine = st.engineName, run.device = st.device, run.threads = st.threadsUsed;
+    st.imagePath = writeRender(st.image, p, run);
     st.imageChecksum = fileChecksum((m_out / st.imagePath).string());
   }
   if (const Image* ref = referenceFor(index)) {
