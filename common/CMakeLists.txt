@@ -35,6 +35,13 @@ if(RTB_WITH_OIIO)
   add_dependencies(rtb_common rtb_oiio)
   target_link_libraries(rtb_common PRIVATE ${CMAKE_DL_LIBS})
   target_compile_definitions(rtb_common PRIVATE RTB_WITH_OIIO=1 RTB_OIIO_PLUGIN_PATH="$<TARGET_FILE:rtb_oiio>")
+  # Sanitizer builds link the plugin's code in instead: LeakSanitizer's exit-time scan (GCC 12,
+  # glibc 2.36) crashes on the dynamic TLS of a dlopen'ed OpenImageIO ("Tracer caught signal 11").
+  if(RTB_SANITIZE OR RTB_FUZZ)
+    target_sources(rtb_common PRIVATE src/oiio_plugin.cpp)
+    target_link_libraries(rtb_common PRIVATE OpenImageIO::OpenImageIO)
+    target_compile_definitions(rtb_common PUBLIC RTB_OIIO_LINKED=1)
+  endif()
 endif()
 
 rtb_add_test(rtb_common_test

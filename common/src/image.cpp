@@ -198,6 +198,10 @@ std::string executableFolder() {
 }
 
 const oiio_plugin::Api* loadPlugin(std::string& failure) {
+#ifdef RTB_OIIO_LINKED
+  (void)failure;
+  return rtb_oiio_plugin_api();  // sanitizer builds: linked in (common/CMakeLists.txt says why)
+#endif
   std::vector<std::string> candidates;
   if (const char* env = std::getenv("RTB_OIIO_PLUGIN"); env && *env) {
     candidates.push_back(env);

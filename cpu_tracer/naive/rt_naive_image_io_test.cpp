@@ -53,6 +53,9 @@ std::string attribute(const std::vector<ImageAttribute>& all, const std::string&
 
 // The dynamic linker's own record (LD_DEBUG=files) of what the process loaded.
 TEST_F(CliImages, PfmOutputNeverLoadsOpenImageIO) {
+#ifdef RTB_OIIO_LINKED
+  GTEST_SKIP() << "this sanitizer build links OpenImageIO in (common/CMakeLists.txt)";
+#endif
   const Outcome pfm = naive("--quiet --out " + p("a.pfm"), "LD_DEBUG=files");
   ASSERT_EQ(pfm.code, 0) << pfm.err;
   EXPECT_EQ(pfm.err.find("libOpenImageIO"), std::string::npos);
@@ -94,6 +97,9 @@ TEST_F(CliImages, SrgbOnAFloatFormatWarns) {
 }
 
 TEST_F(CliImages, MissingPluginIsNamedAndPfmStillWorks) {
+#ifdef RTB_OIIO_LINKED
+  GTEST_SKIP() << "this sanitizer build links OpenImageIO in (common/CMakeLists.txt)";
+#endif
   const std::string env = "RTB_OIIO_PLUGIN=" + p("nowhere/librtb_oiio.so");
   const Outcome exr = naive("--quiet --out " + p("a.exr"), env);
   EXPECT_EQ(exr.code, 1);
