@@ -27,6 +27,7 @@
 #include "rtb/files.h"
 #include "rtb/interrupt.h"
 #include "rtb/progress_report.h"
+#include "rtb/provenance.h"
 #include "rtb/ray_record.h"
 #include "rtb/scene_loaders.h"
 
@@ -278,6 +279,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (app.count("--out")) {
       checkOutputPath(out, "--out " + out);
       if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
+      // Float formats store linear radiance; the sRGB curve is only for 8-bit viewing copies.
+      if (srgb && imageFormatIsFloat(out))
+        std::fprintf(stderr, "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
+                             "write a .png or .ppm for an sRGB image\n", spec.program.c_str(), out.c_str());
     }
     if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
     // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
@@ -285,6 +290,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
         maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18)) : 0};
     phase("parse");
     Scene scene = loadScene(sceneSpec, budget);
+    for (const std::string& w : scene.warnings) std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
     RenderSettings s = scene.settings;
     std::tie(s.width, s.height) = resolveResolution(s.width, s.height, width, height);
     if (spp) s.spp = *spp;
@@ -343,7 +349,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
     // Outputs are staged and committed together: a failure in any leaves every one untouched.
     std::vector<StagedFile> outputs;
-    if (!out.empty()) outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb}));
+    if (!out.empty()) {
+      WriteOptions wo{srgb, renderProvenance(spec.program, sceneSpec, s, r, options.minWeight)};
+      outputs.emplace_back(out, encodeImage(r.image, out, wo));
+    }
     if (!costImage.empty()) {
       if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
       outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage));
