@@ -82,24 +82,62 @@ class WhittedIntegrator {
     m_background = vec3r(scene.background);
   }
 
+  // A shadow query of a diffuse hit: from o along d with t in (0, tMax); contrib is the light's
+  // term, added to the hit's radiance when nothing occludes the query.
+  struct ShadowQuery {
+    vec3r o, d;
+    Real tMax;
+    vec3r contrib;
+    std::uint32_t light;  // index in the scene's lights, for tracers that group queries by light
+  };
+
+  // Sample k of pixel (i, j): the primary ray of DESIGN §2.
+  void primaryRay(std::uint32_t i, std::uint32_t j, std::uint32_t k, vec3r& o, vec3r& d) const {
+    const vec2 off = sampleOffset(j * m_settings.width + i, k, m_settings.seed, m_settings.spp);
+    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+    d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
+    o = vec3r(m_scene.camPos);
+  }
+
   // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
   glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
-    const std::uint32_t pixel = j * m_settings.width + i;
     vec3r sum(0);
     for (std::uint32_t k = 0; k < m_settings.spp; ++k) {
-      vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
-      vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
-      vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
-      sum += trace(vec3r(m_scene.camPos), d, 0, Kind::Primary, Real(1), rays);
+      vec3r o, d;
+      primaryRay(i, j, k, o, d);
+      sum += trace(o, d, 0, Kind::Primary, Real(1), rays);
     }
-    return glm::vec3(sum / Real(m_settings.spp));
+    return pixelValue(sum);
   }
+
+  // The pixel value from the sum of its spp sample values.
+  glm::vec3 pixelValue(const vec3r& sum) const { return glm::vec3(sum / Real(m_settings.spp)); }
+  const vec3r& background() const { return m_background; }
+  const RenderSettings& settings() const { return m_settings; }
+  std::size_t lightCount() const { return m_scene.lights.size(); }
 
   // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image.
   void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
                   std::uint32_t rowEnd, Image& image, RayCounts& rays) const {
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
+  }
+
+  // For packet tracers, which find a primary ray's hit themselves (its query already counted):
+  // a diffuse hit appends its shadow queries (in light order) to `out` and returns true, leaving the
+  // queries to the caller (radiance = the sum, in order, of the unoccluded queries' contrib, each
+  // query counted as a shadow ray); any other hit returns false and its radiance in `radiance`,
+  // the recursion below it traced through the intersector as by trace().
+  template <class Queries>
+  bool shadePrimaryHit(const vec3r& o, const vec3r& d, const Hit<Real>& hit, Queries& out, vec3r& radiance,
+                       RayCounts& rays) const {
+    const Surface s = surface(o, d, hit);
+    if (s.m->type == MaterialType::Diffuse) {
+      diffuseQueries(s, hit, [&](const ShadowQuery& q) { out.push_back(q); });
+      return true;
+    }
+    radiance = shadeSpecular(d, s, 0, Real(1), rays);
+    return false;
   }
 
  private:
@@ -131,49 +169,80 @@ class WhittedIntegrator {
     count(kind, rays);
     Hit<Real> hit;
     if (!m_isect.intersect(o, d, hit)) return m_background;
+    const Surface s = surface(o, d, hit);
+    if (s.m->type != MaterialType::Diffuse) return shadeSpecular(d, s, depth, weight, rays);
+    vec3r sum(0);
+    diffuseQueries(s, hit, [&](const ShadowQuery& q) {
+      ++rays.shadow;
+      if (!m_isect.occluded(q.o, q.d, q.tMax)) sum += q.contrib;
+    });
+    return sum;
+  }
 
-    const std::uint32_t t3 = hit.tri * 3;
+  // What shading needs of a hit: point, geometric and shading normals, material.
+  struct Surface {
+    vec3r p, ng, n;
+    std::uint32_t t3;
+    const Material* m;
+  };
+
+  Surface surface(const vec3r& o, const vec3r& d, const Hit<Real>& hit) const {
+    Surface s;
+    s.t3 = hit.tri * 3;
+    const std::uint32_t t3 = s.t3;
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    const vec3r ng = normalize(cross(p1 - p0, p2 - p0));
-    const vec3r p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2)
-                                                            : o + d * hit.t;
-    const vec3r n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]),
-                                              vec3r(m_scene.n[t3 + 2]), hit.b1, hit.b2));
-    const Material& m = m_scene.materialOf(hit.tri);
+    s.ng = normalize(cross(p1 - p0, p2 - p0));
+    s.p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2) : o + d * hit.t;
+    s.n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]), vec3r(m_scene.n[t3 + 2]),
+                                    hit.b1, hit.b2));
+    s.m = &m_scene.materialOf(hit.tri);
+    return s;
+  }
 
-    switch (m.type) {
-      case MaterialType::Diffuse: {
-        vec3r albedo(m.albedo);
-        if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
-          const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]),
-                                           vec2r(m_scene.uv[t3 + 2]), hit.b1, hit.b2);
-          const glm::vec2 cs = stripeCosSin(m);
-          albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
-        }
-        vec3r sum(0);
-        if constexpr ((Features & features::kLights) == 0) return sum;
-        for (const Light& light : m_scene.lights) {
-          vec3r travel, e = vec3r(light.color) * Real(light.intensity);
-          Real tMax = std::numeric_limits<Real>::infinity();
-          if (light.type == LightType::Distant) {
-            travel = vec3r(light.direction);
-          } else {
-            vec3r toP = p - vec3r(light.position);
-            Real dist2 = dot(toP, toP);
-            tMax = std::sqrt(dist2);
-            travel = toP / tMax;
-            e *= S::pointFalloff(dist2);
-          }
-          const Real lam = S::lambert(n, travel);
-          if (!(lam > Real(0))) continue;
-          ++rays.shadow;
-          const vec3r so = spawn(p, n, Real(1), ng, -travel);
-          if (light.type == LightType::Point) tMax = glm::length(vec3r(light.position) - so);
-          if (m_isect.occluded(so, -travel, tMax)) continue;
-          sum += albedo * e * lam;
-        }
-        return sum;
+  // Calls visit(query) for each light facing the diffuse surface s, in light order.
+  template <class Visit>
+  void diffuseQueries(const Surface& s, const Hit<Real>& hit, Visit&& visit) const {
+    if constexpr ((Features & features::kLights) == 0) return;
+    const Material& m = *s.m;
+    vec3r albedo(m.albedo);
+    if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
+      const std::uint32_t t3 = s.t3;
+      const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
+                                       hit.b1, hit.b2);
+      const glm::vec2 cs = stripeCosSin(m);
+      albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
+    }
+    for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
+      const Light& light = m_scene.lights[l];
+      vec3r travel, e = vec3r(light.color) * Real(light.intensity);
+      Real tMax = std::numeric_limits<Real>::infinity();
+      if (light.type == LightType::Distant) {
+        travel = vec3r(light.direction);
+      } else {
+        vec3r toP = s.p - vec3r(light.position);
+        Real dist2 = dot(toP, toP);
+        tMax = std::sqrt(dist2);
+        travel = toP / tMax;
+        e *= S::pointFalloff(dist2);
       }
+      const Real lam = S::lambert(s.n, travel);
+      if (!(lam > Real(0))) continue;
+      ShadowQuery q;
+      q.o = spawn(s.p, s.n, Real(1), s.ng, -travel);
+      q.d = -travel;
+      q.tMax = light.type == LightType::Point ? glm::length(vec3r(light.position) - q.o) : tMax;
+      q.contrib = albedo * e * lam;
+      q.light = l;
+      visit(q);
+    }
+  }
+
+  // Mirror and dielectric hits: the recursion of DESIGN §2.
+  vec3r shadeSpecular(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight, RayCounts& rays) const {
+    const Material& m = *s.m;
+    const vec3r &p = s.p, &n = s.n, &ng = s.ng;
+    switch (m.type) {
+      case MaterialType::Diffuse: break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
         const vec3r tint(m.albedo);

@@ -1,4 +1,4 @@
-add_library(rtb_embree embree_device.cpp embree_intersector.cpp embree_engine.cpp)
+add_library(rtb_embree embree_device.cpp embree_intersector.cpp embree_packets.cpp embree_engine.cpp)
 target_include_directories(rtb_embree PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rtb_embree PUBLIC rtb_integrator embree PRIVATE TBB::tbb)
 

@@ -15,6 +15,7 @@
 
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
+#include "embree/embree_packet_tracer.h"
 #include "rtb/error.h"
 
 namespace rtb {
@@ -63,6 +64,9 @@ class EmbreeEngine final : public Engine {
       : m_options(options), m_config(config) {
     if (options.doublePrecision) throw Error("--real double: the embree engine traces float rays only");
     RTB_CHECK(config.tileSize > 0);
+    RTB_CHECK(config.packetWidth == 0 || config.packetWidth == 4 || config.packetWidth == 8 || config.packetWidth == 16);
+    if (options.trace != "packet" && options.trace != "single")
+      throw Error("--trace: expected packet or single, got '" + options.trace + "'");
     m_threads = options.threads ? options.threads : std::uint32_t(tbb::info::default_concurrency());
   }
   std::string name() const override { return "embree"; }
@@ -72,6 +76,9 @@ class EmbreeEngine final : public Engine {
     m_isect.reset();
     m_scene = nullptr;
     if (!m_device) m_device.emplace();
+    m_packetWidth = m_options.trace == "single" ? 1
+                    : m_config.packetWidth     ? m_config.packetWidth
+                                               : nativePacketWidth(m_device->handle());
 
     const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memAvailableBytes();
     EmbreeBuildOptions build;
@@ -116,15 +123,21 @@ class EmbreeEngine final : public Engine {
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
     withFeatureVariant(m_variant, [&](auto variant) {
-      const WhittedIntegrator<float, EmbreeIntersector, variant.value> integrator(*m_scene, *m_isect, settings,
-                                                                                  m_options.minWeight);
+      using Integrator = WhittedIntegrator<float, EmbreeIntersector, variant.value>;
+      const Integrator integrator(*m_scene, *m_isect, settings, m_options.minWeight);
+      tbb::enumerable_thread_specific<PacketScratch<Integrator>> scratch;
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
           RayCounts& rays = counts.local();
           for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
             const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-            integrator.renderRect(x0, std::min(x0 + tile, settings.width), y0,
-                                  std::min(y0 + tile, settings.height), r.image, rays);
+            const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
+            switch (m_packetWidth) {
+              case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
+              case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
+              case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
+              default: integrator.renderRect(x0, x1, y0, y1, r.image, rays);
+            }
             if (progress) {
               std::lock_guard<std::mutex> lock(progressMutex);
               const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
@@ -143,7 +156,8 @@ class EmbreeEngine final : public Engine {
                {"bvh_bytes_per_triangle", s.triangles ? double(s.bvhBytes) / double(s.triangles) : 0.0},
                {"embree_buffer_bytes", double(s.bufferBytes)},
                {"embree_peak_bytes", double(s.peakBytes)},
-               {"shadow_masks", s.masks ? 1.0 : 0.0}};
+               {"shadow_masks", s.masks ? 1.0 : 0.0},
+               {"packet_width", double(m_packetWidth)}};
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
   }
@@ -152,6 +166,7 @@ class EmbreeEngine final : public Engine {
   EngineOptions m_options;
   EmbreeConfig m_config;
   std::uint32_t m_threads = 1;
+  int m_packetWidth = 1;  // 1: single rays
   std::optional<EmbreeDevice> m_device;
   std::optional<EmbreeIntersector> m_isect;  // destroyed before m_device (declared after it)
   const FlatScene* m_scene = nullptr;

@@ -19,13 +19,19 @@ struct EmbreeConfig {
   // The memory Embree may use; 0: MemAvailable from /proc/meminfo at build time.
   std::uint64_t memoryLimitBytes = 0;
   std::uint32_t tileSize = 16;
+  // Primary and shadow packet width with options.trace == "packet": 4, 8 or 16; 0: the widest
+  // this Embree traces natively here (nativePacketWidth, embree_packets.h).
+  int packetWidth = 0;
 };
 
-// options.threads (0 = all cores), options.robustBuild (RTC_SCENE_FLAG_ROBUST) and
+// options.threads (0 = all cores), options.robustBuild (RTC_SCENE_FLAG_ROBUST), options.trace
+// (packet: primary and shadow rays in packets, embree_packet_tracer.h; single: one ray at a time;
+// the same image and ray counts either way; anything else throws rtb::Error) and
 // options.minWeight are used; options.doublePrecision is refused (Embree traces float rays).
 // build() throws rtb::Error before any work when the scene's estimated peak memory exceeds the
 // limit, and on any Embree error. RenderResult::extra carries the BVH's size:
-// bvh_bytes, bvh_bytes_per_triangle, embree_peak_bytes, embree_buffer_bytes, shadow_masks (0/1).
+// bvh_bytes, bvh_bytes_per_triangle, embree_peak_bytes, embree_buffer_bytes, shadow_masks (0/1),
+// packet_width (1: single rays).
 std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options);
 std::unique_ptr<Engine> makeEmbreeEngine(const EngineOptions& options, const EmbreeConfig& config);
 

@@ -89,11 +89,13 @@ class EmbreeIntersector {
     return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
   }
 
- private:
+  // For packet tracers (embree_packets.h): the scenes, the shadow rays' mask, the triangle index.
   static constexpr unsigned kVisibleMask = 1u, kCasterMask = 2u;
+  RTCScene scene() const { return m_scene; }
+  RTCScene shadowScene() const { return m_shadowScene; }
+  unsigned shadowMask() const { return m_shadowMask; }
+  std::uint32_t triangle(unsigned geomID, unsigned primID) const { return m_firstTri[geomID] + primID; }
 
-  void build(EmbreeDevice& device, const FlatScene& scene, const EmbreeBuildOptions& options);
-  void release();
 
   // std::nextafter(x, 0.0f) for x > 0 (FLT_MAX for +inf) without the libm call; x <= 0 unchanged.
   static float floatBelow(float x) {
@@ -104,6 +106,10 @@ class EmbreeIntersector {
     std::memcpy(&x, &bits, sizeof bits);
     return x;
   }
+
+ private:
+  void build(EmbreeDevice& device, const FlatScene& scene, const EmbreeBuildOptions& options);
+  void release();
 
   static void setRay(RTCRay& r, const vec3r& o, const vec3r& d, float tMax, unsigned mask) {
     r.org_x = o.x, r.org_y = o.y, r.org_z = o.z, r.tnear = 0.0f;

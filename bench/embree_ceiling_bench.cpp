@@ -1,0 +1,301 @@
+// The CPU ceiling (issue 16): the rays an Embree render traces, dumped once per scene
+// (embree_rays.h), traced again with no shading by each method of embree_ray_methods.h, against
+// the whole Embree engine (single rays and packets) rendering the same image, in one process so
+// that the ratios engine / ceiling compare runs on the same machine under the same load.
+//
+//   ceiling/<scene>/<kind>/<method>/threads:N       Rays/s of one kind's rays (real time)
+//   engine/<scene>/depth:D/trace:<t>/threads:N      Rays/s of the engine (its render clock)
+//
+// Extra arguments (after Google Benchmark's own): --width W --height H (default 512x374, 1 spp),
+// --scenes a,b (default pen-glass,pen-glass:tess=8), --threads 1,2 (default 1 and all cores),
+// --depths 0,10 (engine). Run with --benchmark_repetitions=R --benchmark_enable_random_interleaving
+// so the repetitions of every figure interleave; the summary after the table gives medians over the
+// repetitions and the ratios of the medians. scripts/ceiling.sh makes results/cpu-2core/ceiling.
+#include <benchmark/benchmark.h>
+#include <tbb/blocked_range.h>
+#include <tbb/info.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "embree/embree_device.h"
+#include "embree/embree_engine.h"
+#include "embree_ray_methods.h"
+#include "embree_rays.h"
+#include "rtb/error.h"
+#include "rtb/scene_loaders.h"
+
+namespace {
+
+using namespace rtb;
+using namespace rtb::bench;
+
+struct Args {
+  std::uint32_t width = 512, height = 374;
+  std::vector<std::string> scenes = {"pen-glass", "pen-glass:tess=8"};
+  std::vector<std::uint32_t> threads, depths = {0, 10};
+} g_args;
+
+// One scene, kept for the whole run so that interleaved repetitions find it built.
+struct Prepared {
+  FlatScene flat;
+  RenderSettings settings;  // depth 10; engines override maxDepth
+  std::unique_ptr<EmbreeDevice> device;
+  std::unique_ptr<EmbreeIntersector> isect;
+  DumpedRays rays;
+  std::uint64_t digest[std::size_t(RayKind::Count)] = {};  // single rays on one thread
+  std::map<std::string, std::unique_ptr<Engine>> engines;
+};
+std::map<std::string, std::unique_ptr<Prepared>> g_scenes;
+
+Prepared& prepare(const std::string& spec) {
+  auto& slot = g_scenes[spec];
+  if (slot) return *slot;
+  auto p = std::make_unique<Prepared>();
+  const Scene scene = makeBuiltinScene(spec);
+  p->flat = flatten(scene);
+  p->settings = scene.settings;
+  p->settings.width = g_args.width, p->settings.height = g_args.height, p->settings.spp = 1, p->settings.maxDepth = 10;
+  p->device = std::make_unique<EmbreeDevice>();
+  p->isect = std::make_unique<EmbreeIntersector>(*p->device, p->flat, EmbreeBuildOptions{});
+  p->rays = dumpRays(p->flat, *p->isect, p->settings);
+  for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+    const RayList& l = p->rays.kind[k];
+    p->digest[k] = traceRays(*p->isect, l, 0, l.size(), isShadow(RayKind(k)), Method::Single, false);
+  }
+  slot = std::move(p);
+  return *slot;
+}
+
+std::map<std::string, double> g_bvhPerTri;  // by engine benchmark name
+
+std::uint64_t traceAll(const Prepared& p, RayKind kind, Method m, std::uint32_t threads) {
+  const RayList& l = p.rays.of(kind);
+  const bool shadow = isShadow(kind);
+  // Streams and packets: coherent where the rays share an origin or a direction.
+  const bool coherent = m != Method::Single && (kind == RayKind::Primary || kind == RayKind::ShadowOfPrimary);
+  if (threads == 1) return traceRays(*p.isect, l, 0, l.size(), shadow, m, coherent);
+  tbb::task_arena arena{int(threads)};
+  return arena.execute([&] {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, (l.size() + 1023) / 1024), std::uint64_t(0),
+        [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t acc) {
+          return acc + traceRays(*p.isect, l, r.begin() * 1024, std::min(l.size(), r.end() * 1024), shadow, m, coherent);
+        },
+        [](std::uint64_t a, std::uint64_t b) { return a + b; });
+  });
+}
+
+void ceiling(benchmark::State& state, const std::string& spec, RayKind kind, Method m, std::uint32_t threads) {
+  const Prepared& p = prepare(spec);
+  const std::size_t n = p.rays.of(kind).size();
+  if (n == 0) return state.SkipWithError("no rays of this kind");
+  std::uint64_t digest = 0;
+  for (auto _ : state) digest = traceAll(p, kind, m, threads);
+  if (digest != p.digest[std::size_t(kind)]) return state.SkipWithError("answers differ from rtcIntersect1's");
+  const double rays = double(n) * double(state.iterations());
+  state.counters["Rays/s"] = benchmark::Counter(rays, benchmark::Counter::kIsRate);
+  state.counters["rays"] = double(n);
+  state.counters["same_answers"] = 1;
+}
+
+void engine(benchmark::State& state, const std::string& spec, std::uint32_t depth, const std::string& trace,
+            std::uint32_t threads, const std::string& name) {
+  Prepared& p = prepare(spec);
+  const std::string key = trace + "/" + std::to_string(threads);
+  auto& e = p.engines[key];
+  if (!e) {
+    EngineOptions o;
+    o.threads = threads, o.trace = trace;
+    e = makeEmbreeEngine(o);
+    e->build(p.flat);
+  }
+  RenderSettings s = p.settings;
+  s.maxDepth = depth;
+  std::uint64_t rays = 0;
+  double seconds = 0;
+  RenderResult r;
+  for (auto _ : state) {
+    r = e->render(s, {});
+    rays += r.rays.total(), seconds += r.renderSeconds;
+    state.SetIterationTime(r.renderSeconds);
+  }
+  for (const auto& [k, v] : r.extra)
+    if (k == "bvh_bytes_per_triangle") g_bvhPerTri[name] = v;
+  state.counters["Rays/s"] = double(rays) / seconds;
+  state.counters["rays"] = double(r.rays.total());
+}
+
+std::string ceilingName(const std::string& spec, RayKind k, Method m, std::uint32_t t) {
+  return "ceiling/" + spec + "/" + rayKindName(k) + "/" + methodName(m) + "/threads:" + std::to_string(t);
+}
+std::string engineName(const std::string& spec, std::uint32_t depth, const std::string& trace, std::uint32_t t) {
+  return "engine/" + spec + "/depth:" + std::to_string(depth) + "/trace:" + trace + "/threads:" + std::to_string(t);
+}
+
+void registerAll() {
+  for (const std::string& spec : g_args.scenes)
+    for (std::uint32_t t : g_args.threads) {
+      for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k)
+        for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
+          const std::string name = ceilingName(spec, RayKind(k), Method(m), t);
+          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
+            ceiling(st, spec, RayKind(k), Method(m), t);
+          })->Unit(benchmark::kMillisecond)->UseRealTime();
+        }
+      for (std::uint32_t depth : g_args.depths)
+        for (const char* trace : {"single", "packet"}) {
+          const std::string name = engineName(spec, depth, trace, t);
+          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
+            engine(st, spec, depth, trace, t, name);
+          })->Unit(benchmark::kMillisecond)->UseManualTime();
+        }
+    }
+}
+
+std::vector<std::uint32_t> parseList(const char* s) {
+  std::vector<std::uint32_t> v;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    v.push_back(item == "all" ? std::uint32_t(tbb::info::default_concurrency()) : std::uint32_t(std::stoul(item)));
+  return v;
+}
+
+}  // namespace
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// Markdown tables of the medians over the repetitions (Mrays/s) and the engine / ceiling ratios.
+void summarize(const std::map<std::string, std::vector<double>>& rates) {
+  auto med = [&](const std::string& name) {
+    auto it = rates.find(name);
+    return it == rates.end() ? 0.0 : median(it->second) / 1e6;
+  };
+  auto reps = [&](const std::string& name) {
+    auto it = rates.find(name);
+    return it == rates.end() ? std::size_t(0) : it->second.size();
+  };
+  std::printf("\n## Summary: %ux%u, 1 spp; medians over repetitions, Mrays/s\n", g_args.width, g_args.height);
+  for (const std::string& spec : g_args.scenes) {
+    const Prepared& p = prepare(spec);
+    for (std::uint32_t t : g_args.threads) {
+      std::printf("\n### %s (%zu triangles), threads %u: ceiling (no shading)\n\n| kind | rays |", spec.c_str(),
+                  p.flat.triangleCount(), t);
+      for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) std::printf(" %s |", methodName(Method(m)));
+      std::printf("\n|---|---:|");
+      for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) std::printf("---:|");
+      std::printf("\n");
+      double best[std::size_t(RayKind::Count)] = {};
+      for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+        std::printf("| %s | %zu |", rayKindName(RayKind(k)), p.rays.kind[k].size());
+        for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
+          const double r = med(ceilingName(spec, RayKind(k), Method(m), t));
+          best[k] = std::max(best[k], r);
+          std::printf(" %.2f |", r);
+        }
+        std::printf("\n");
+      }
+      // Single-ray time for exactly a render's rays: depth 0 traces the primary rays and their
+      // shadow rays, depth 10 every kind (the dump is a depth-10 render).
+      auto mix = [&](std::uint32_t depth, bool bestMethod) {
+        double rays = 0, seconds = 0;
+        for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+          if (depth == 0 && RayKind(k) != RayKind::Primary && RayKind(k) != RayKind::ShadowOfPrimary) continue;
+          const double n = double(p.rays.kind[k].size());
+          const double r = bestMethod ? best[k] : med(ceilingName(spec, RayKind(k), Method::Single, t));
+          if (n == 0) continue;
+          if (r <= 0) return 0.0;
+          rays += n, seconds += n / r;
+        }
+        return seconds > 0 ? rays / seconds : 0.0;
+      };
+      const double c1 = med(ceilingName(spec, RayKind::Primary, Method::Single, t));
+      std::printf("\n### %s, threads %u: engine against the ceiling\n\n", spec.c_str(), t);
+      std::printf("C1 = primary rays through rtcIntersect1 (%.2f); Cmix = the same render's rays, each kind "
+                  "through rtcIntersect1/rtcOccluded1; Cbest = each kind by its fastest method.\n\n", c1);
+      std::printf("| depth | trace | reps | engine | engine/C1 | Cmix | engine/Cmix | Cbest | engine/Cbest | BVH B/tri |\n");
+      std::printf("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      for (std::uint32_t depth : g_args.depths)
+        for (const char* trace : {"single", "packet"}) {
+          const std::string name = engineName(spec, depth, trace, t);
+          const double e = med(name);
+          const bool known = depth == 0 || depth == p.settings.maxDepth;
+          const double cm = known ? mix(depth, false) : 0.0, cb = known ? mix(depth, true) : 0.0;
+          std::printf("| %u | %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f |\n", depth, trace, reps(name), e,
+                      c1 > 0 ? e / c1 : 0.0, cm, cm > 0 ? e / cm : 0.0, cb, cb > 0 ? e / cb : 0.0,
+                      g_bvhPerTri.count(name) ? g_bvhPerTri.at(name) : 0.0);
+        }
+    }
+    if (g_args.threads.size() > 1) {
+      const std::uint32_t t0 = g_args.threads.front(), tn = g_args.threads.back();
+      std::printf("\n### %s: thread scaling, engine %u threads / %u\n\n| depth | single | packet |\n|---:|---:|---:|\n",
+                  spec.c_str(), tn, t0);
+      for (std::uint32_t depth : g_args.depths) {
+        auto sc = [&](const char* trace) {
+          const double a = med(engineName(spec, depth, trace, t0));
+          return a > 0 ? med(engineName(spec, depth, trace, tn)) / a : 0.0;
+        };
+        std::printf("| %u | %.2f | %.2f |\n", depth, sc("single"), sc("packet"));
+      }
+    }
+  }
+}
+
+// Google Benchmark reports a ceiling's rate only in its table; the summary needs each
+// repetition's, so a reporter wrapper keeps them (real time, the rate's denominator).
+class KeepRates : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs)
+      if (r.run_type == Run::RT_Iteration && !r.error_occurred) {
+        std::string name = r.benchmark_name();
+        for (const char* suffix : {"/real_time", "/manual_time"})
+          if (name.find(suffix) != std::string::npos) name = name.substr(0, name.find(suffix));
+        auto it = r.counters.find("Rays/s");
+        if (it != r.counters.end()) m_rates[name].push_back(it->second.value);
+      }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  std::map<std::string, std::vector<double>> m_rates;
+};
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  for (int i = 1; i < argc; ++i) {
+    const bool hasValue = i + 1 < argc;
+    if (!std::strcmp(argv[i], "--width") && hasValue) g_args.width = std::uint32_t(std::stoul(argv[++i]));
+    else if (!std::strcmp(argv[i], "--height") && hasValue) g_args.height = std::uint32_t(std::stoul(argv[++i]));
+    else if (!std::strcmp(argv[i], "--threads") && hasValue) g_args.threads = parseList(argv[++i]);
+    else if (!std::strcmp(argv[i], "--depths") && hasValue) g_args.depths = parseList(argv[++i]);
+    else if (!std::strcmp(argv[i], "--scenes") && hasValue) {
+      g_args.scenes.clear();
+      std::stringstream in(argv[++i]);
+      std::string item;
+      while (std::getline(in, item, ',')) g_args.scenes.push_back(item);
+    } else {
+      std::fprintf(stderr, "rtb_ceiling_bench: unknown argument '%s'\n", argv[i]);
+      return 2;
+    }
+  }
+  if (g_args.threads.empty()) g_args.threads = parseList("1,all");
+  registerAll();
+  KeepRates reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  summarize(reporter.m_rates);
+  g_scenes.clear();
+  return 0;
+}
