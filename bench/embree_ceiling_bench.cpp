@@ -4,11 +4,12 @@
 // that the ratios engine / ceiling compare runs on the same machine under the same load.
 //
 //   ceiling/<scene>/<kind>/<method>/threads:N       Rays/s of one kind's rays (real time)
-//   engine/<scene>/depth:D/trace:<t>/threads:N      Rays/s of the engine (its render clock)
+//   engine/<scene>/depth:D/trace:<t>/threads:N      Rays/s of the engine, t = single, packet, wavefront
 //
 // Extra arguments (after Google Benchmark's own): --width W --height H (default 512x374, 1 spp),
 // --scenes a,b (default pen-glass,pen-glass:tess=8), --threads 1,2 (default 1 and all cores),
-// --depths 0,10 (engine). Run with --benchmark_repetitions=R --benchmark_enable_random_interleaving
+// --depths 0,10 (engine). One thread is timed in CPU seconds (the ceiling's in its own thread, the
+// engine's over the process), several in wall seconds. Run with --benchmark_repetitions=R --benchmark_enable_random_interleaving
 // so the repetitions of every figure interleave; the summary after the table gives medians over the
 // repetitions and the ratios of the medians. scripts/ceiling.sh makes results/cpu-2core/ceiling.
 #include <benchmark/benchmark.h>
@@ -18,6 +19,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -65,17 +67,32 @@ Prepared& prepare(const std::string& spec) {
   p->settings = scene.settings;
   p->settings.width = g_args.width, p->settings.height = g_args.height, p->settings.spp = 1, p->settings.maxDepth = 10;
   p->device = std::make_unique<EmbreeDevice>();
-  p->isect = std::make_unique<EmbreeIntersector>(*p->device, p->flat, EmbreeBuildOptions{});
-  p->rays = dumpRays(p->flat, *p->isect, p->settings);
-  for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
-    const RayList& l = p->rays.kind[k];
-    p->digest[k] = traceRays(*p->isect, l, 0, l.size(), isShadow(RayKind(k)), Method::Single, false);
-  }
   slot = std::move(p);
   return *slot;
 }
 
+// The ray dump, made on first use so that engine-only runs (profiles) do no tracing besides theirs.
+Prepared& prepareRays(const std::string& spec) {
+  Prepared& p = prepare(spec);
+  if (p.isect) return p;
+  p.isect = std::make_unique<EmbreeIntersector>(*p.device, p.flat, EmbreeBuildOptions{});
+  p.rays = dumpRays(p.flat, *p.isect, p.settings);
+  for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+    const RayList& l = p.rays.kind[k];
+    p.digest[k] = traceRays(*p.isect, l, 0, l.size(), isShadow(RayKind(k)), Method::Single, false);
+  }
+  return p;
+}
+
 std::map<std::string, double> g_bvhPerTri;  // by engine benchmark name
+
+// One thread is timed in CPU seconds: on a shared machine the time spent waiting for the core is
+// not the tracer's. Several threads are timed in wall seconds.
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 std::uint64_t traceAll(const Prepared& p, RayKind kind, Method m, std::uint32_t threads) {
   const RayList& l = p.rays.of(kind);
@@ -95,7 +112,7 @@ std::uint64_t traceAll(const Prepared& p, RayKind kind, Method m, std::uint32_t 
 }
 
 void ceiling(benchmark::State& state, const std::string& spec, RayKind kind, Method m, std::uint32_t threads) {
-  const Prepared& p = prepare(spec);
+  const Prepared& p = prepareRays(spec);
   const std::size_t n = p.rays.of(kind).size();
   if (n == 0) return state.SkipWithError("no rays of this kind");
   std::uint64_t digest = 0;
@@ -124,9 +141,11 @@ void engine(benchmark::State& state, const std::string& spec, std::uint32_t dept
   double seconds = 0;
   RenderResult r;
   for (auto _ : state) {
+    const double cpu0 = processCpuSeconds();
     r = e->render(s, {});
-    rays += r.rays.total(), seconds += r.renderSeconds;
-    state.SetIterationTime(r.renderSeconds);
+    const double t = threads == 1 ? processCpuSeconds() - cpu0 : r.renderSeconds;
+    rays += r.rays.total(), seconds += t;
+    state.SetIterationTime(t);
   }
   for (const auto& [k, v] : r.extra)
     if (k == "bvh_bytes_per_triangle") g_bvhPerTri[name] = v;
@@ -147,12 +166,13 @@ void registerAll() {
       for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k)
         for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
           const std::string name = ceilingName(spec, RayKind(k), Method(m), t);
-          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
+          auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
             ceiling(st, spec, RayKind(k), Method(m), t);
-          })->Unit(benchmark::kMillisecond)->UseRealTime();
+          })->Unit(benchmark::kMillisecond);
+          if (t > 1) b->UseRealTime();
         }
       for (std::uint32_t depth : g_args.depths)
-        for (const char* trace : {"single", "packet"}) {
+        for (const char* trace : {"single", "packet", "wavefront"}) {
           const std::string name = engineName(spec, depth, trace, t);
           benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
             engine(st, spec, depth, trace, t, name);
@@ -200,6 +220,7 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       std::printf("\n");
       double best[std::size_t(RayKind::Count)] = {};
       for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+        if (!p.isect) break;  // ceilings filtered out of this run
         std::printf("| %s | %zu |", rayKindName(RayKind(k)), p.rays.kind[k].size());
         for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
           const double r = med(ceilingName(spec, RayKind(k), Method(m), t));
@@ -229,7 +250,7 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       std::printf("| depth | trace | reps | engine | engine/C1 | Cmix | engine/Cmix | Cbest | engine/Cbest | BVH B/tri |\n");
       std::printf("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
       for (std::uint32_t depth : g_args.depths)
-        for (const char* trace : {"single", "packet"}) {
+        for (const char* trace : {"single", "packet", "wavefront"}) {
           const std::string name = engineName(spec, depth, trace, t);
           const double e = med(name);
           const bool known = depth == 0 || depth == p.settings.maxDepth;

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   std::optional<ShardSpec> shard;
   bool noImages = false, noReference = false, listEngines = false;
   app.add_option("--sweep", sweepFile, "JSON sweep file (see bench/sweeps/)")->check(CLI::ExistingFile);
-  app.add_option("--engines", engines, "Comma-separated engines: all, naive, naive-double, embree, vulkan, vulkan:query, vulkan:pipeline");
+  app.add_option("--engines", engines, "Comma-separated engines: all, naive, naive-double, embree, embree:single, embree:wavefront, vulkan, vulkan:query, vulkan:pipeline");
   app.add_option("--scenes", scenes, "Comma-separated scene specs (e.g. pen-glass,pen-glass:tess=4)");
   app.add_option("--sizes", sizes, "Comma-separated image sizes WxH");
   app.add_option("--depths", depths, "Comma-separated max depths");

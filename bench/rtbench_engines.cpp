@@ -41,6 +41,8 @@ const std::vector<EngineInfo>& knownEngines() {
       {"naive", true, "", false, false},
       {"naive-double", true, "", false, false},
       {"embree", kEmbree, noEmbree, true, false},
+      {"embree:single", kEmbree, noEmbree, true, false},
+      {"embree:wavefront", kEmbree, noEmbree, true, false},
       {"vulkan", kVulkan, noVulkan, false, true},
       {"vulkan:query", kVulkan, noVulkan, false, true},
       {"vulkan:pipeline", kVulkan, noVulkan, false, true},
@@ -85,7 +87,10 @@ std::unique_ptr<Engine> createEngine(const std::string& spec, EngineOptions o) {
     return makeNaiveEngine(o);
   }
 #ifdef RTBENCH_HAVE_EMBREE
-  if (spec == "embree") return makeEmbreeEngine(o);
+  if (spec.rfind("embree", 0) == 0) {  // embree is its packet path, embree:single its single rays
+    o.trace = spec == "embree" ? "packet" : spec.substr(spec.find(':') + 1);
+    return makeEmbreeEngine(o);
+  }
 #endif
 #ifdef RTBENCH_HAVE_VULKAN
   if (spec.rfind("vulkan", 0) == 0) {

@@ -1,6 +1,6 @@
 // The engines this rtbench binary was built with, created by spec ("naive", "naive-double",
-// "embree", "vulkan", "vulkan:query", "vulkan:pipeline"). Engines left out of the build are listed
-// with a note and never stood in for by another engine.
+// "embree", "embree:single", "embree:wavefront", "vulkan", "vulkan:query", "vulkan:pipeline").
+// Engines left out of the build are listed with a note and never stood in for by another engine.
 #pragma once
 
 #include <cstdint>

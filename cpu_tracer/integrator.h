@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <vector>
 
 #include "rtb/render.h"
 #include "rtb/scene.h"
@@ -80,6 +81,7 @@ class WhittedIntegrator {
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
+    for (const Material& m : scene.materials) m_stripeCosSin.push_back(stripeCosSin(m));  // not per hit
   }
 
   // A shadow query of a diffuse hit: from o along d with t in (0, tMax); contrib is the light's
@@ -123,24 +125,8 @@ class WhittedIntegrator {
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
   }
 
-  // For packet tracers, which find a primary ray's hit themselves (its query already counted):
-  // a diffuse hit appends its shadow queries (in light order) to `out` and returns true, leaving the
-  // queries to the caller (radiance = the sum, in order, of the unoccluded queries' contrib, each
-  // query counted as a shadow ray); any other hit returns false and its radiance in `radiance`,
-  // the recursion below it traced through the intersector as by trace().
-  template <class Queries>
-  bool shadePrimaryHit(const vec3r& o, const vec3r& d, const Hit<Real>& hit, Queries& out, vec3r& radiance,
-                       RayCounts& rays) const {
-    const Surface s = surface(o, d, hit);
-    if (s.m->type == MaterialType::Diffuse) {
-      diffuseQueries(s, hit, [&](const ShadowQuery& q) { out.push_back(q); });
-      return true;
-    }
-    radiance = shadeSpecular(d, s, 0, Real(1), rays);
-    return false;
-  }
-
- private:
+  // The pieces of trace() that packet tracers call (cpu_tracer/embree/embree_packet_tracer.h: a
+  // wavefront that traces a tile's rays depth by depth and combines them as trace() does).
   enum class Kind { Primary, Reflection, Refraction };
 
   static void count(Kind kind, RayCounts& rays) {
@@ -151,6 +137,7 @@ class WhittedIntegrator {
     }
   }
 
+ private:
   // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
   // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
   // turned towards dir.
@@ -159,6 +146,7 @@ class WhittedIntegrator {
     return S::offsetBias(p, n, side, Real(m_settings.bias));
   }
 
+ public:
   // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
   // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
   // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
@@ -182,7 +170,7 @@ class WhittedIntegrator {
   // What shading needs of a hit: point, geometric and shading normals, material.
   struct Surface {
     vec3r p, ng, n;
-    std::uint32_t t3;
+    std::uint32_t t3, material;
     const Material* m;
   };
 
@@ -191,11 +179,13 @@ class WhittedIntegrator {
     s.t3 = hit.tri * 3;
     const std::uint32_t t3 = s.t3;
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    s.ng = normalize(cross(p1 - p0, p2 - p0));
+    // Only robust offsets read the geometric normal (spawn): bias mode skips its normalize.
+    s.ng = m_settings.offset == OffsetMode::Robust ? normalize(cross(p1 - p0, p2 - p0)) : vec3r(0);
     s.p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2) : o + d * hit.t;
     s.n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]), vec3r(m_scene.n[t3 + 2]),
                                     hit.b1, hit.b2));
-    s.m = &m_scene.materialOf(hit.tri);
+    s.material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
+    s.m = &m_scene.materials[s.material];
     return s;
   }
 
@@ -209,7 +199,7 @@ class WhittedIntegrator {
       const std::uint32_t t3 = s.t3;
       const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
                                        hit.b1, hit.b2);
-      const glm::vec2 cs = stripeCosSin(m);
+      const glm::vec2 cs = m_stripeCosSin[s.material];
       albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
     }
     for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
@@ -239,48 +229,93 @@ class WhittedIntegrator {
 
   // Mirror and dielectric hits: the recursion of DESIGN §2.
   vec3r shadeSpecular(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight, RayCounts& rays) const {
+    const Specular sp = specular(d, s, weight);
+    vec3r r[2];
+    for (int c = 0; c < sp.n; ++c)
+      r[c] = trace(sp.child[c].o, sp.child[c].d, depth + 1, sp.child[c].kind, sp.child[c].weight, rays);
+    return combine(sp, r);
+  }
+
+ public:
+  // A mirror or dielectric hit's secondary rays, in the order the recursion traces them, and what
+  // combines their radiance. Public for packet tracers that trace the rays ahead (wavefront).
+  struct Child {
+    vec3r o, d;
+    Kind kind;
+    Real weight;
+  };
+  struct Specular {
+    enum { Background, Mirror, Dielectric } type = Background;
+    int n = 0, refr = -1, refl = -1;  // children, and which is the refraction / reflection (-1: none)
+    Child child[2];
+    vec3r tint;
+    Real kr = 0;
+  };
+
+  Specular specular(const vec3r& d, const Surface& s, Real weight) const {
     const Material& m = *s.m;
     const vec3r &p = s.p, &n = s.n, &ng = s.ng;
+    Specular sp;
     switch (m.type) {
       case MaterialType::Diffuse: break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
-        const vec3r tint(m.albedo);
-        const Real w = weight * std::max(tint.x, std::max(tint.y, tint.z));
-        if (w < Real(m_minWeight)) return vec3r(0);
+        sp.type = Specular::Mirror;
+        sp.tint = vec3r(m.albedo);
+        const Real w = weight * std::max(sp.tint.x, std::max(sp.tint.y, sp.tint.z));
+        if (w < Real(m_minWeight)) break;
         const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
         const vec3r r = S::reflectDir(d, n);
-        return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, Kind::Reflection, w, rays);
+        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, Kind::Reflection, w};
+        break;
       }
       case MaterialType::Dielectric: {
         if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
+        sp.type = Specular::Dielectric;
         const auto f = S::dielectricInterface(d, n, Real(m.ior));
+        sp.kr = f.kr;
         const bool outside = dot(d, n) < Real(0);
-        vec3r refr(0), refl(0);
         if (f.kr < Real(1)) {
           const Real w = weight * (Real(1) - f.kr);
-          if (!(w < Real(m_minWeight)))
-            refr = trace(spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                         depth + 1, Kind::Refraction, w, rays);
+          if (!(w < Real(m_minWeight))) {
+            sp.refr = sp.n;
+            sp.child[sp.n++] = {spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
+                                Kind::Refraction, w};
+          }
         }
         const Real w = weight * f.kr;
         if (!(w < Real(m_minWeight))) {
           const vec3r r = normalize(S::reflectDir(d, n));
-          refl = trace(spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, depth + 1,
-                       Kind::Reflection, w, rays);
+          sp.refl = sp.n;
+          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, Kind::Reflection, w};
         }
-        return refl * f.kr + refr * (Real(1) - f.kr);
+        break;
       }
+    }
+    return sp;
+  }
+
+  // The hit's radiance from its children's (r[c] for child c).
+  vec3r combine(const Specular& sp, const vec3r* r) const {
+    switch (sp.type) {
+      case Specular::Mirror: return sp.n ? sp.tint * r[0] : vec3r(0);
+      case Specular::Dielectric: {
+        const vec3r refr = sp.refr >= 0 ? r[sp.refr] : vec3r(0), refl = sp.refl >= 0 ? r[sp.refl] : vec3r(0);
+        return refl * sp.kr + refr * (Real(1) - sp.kr);
+      }
+      case Specular::Background: break;
     }
     return m_background;
   }
 
+ private:
   const FlatScene& m_scene;
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
   Real m_tanHalfFov, m_aspect;
   vec3r m_background;
+  std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
 };
 
 }  // namespace rtb

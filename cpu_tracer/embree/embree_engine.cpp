@@ -65,8 +65,8 @@ class EmbreeEngine final : public Engine {
     if (options.doublePrecision) throw Error("--real double: the embree engine traces float rays only");
     RTB_CHECK(config.tileSize > 0);
     RTB_CHECK(config.packetWidth == 0 || config.packetWidth == 4 || config.packetWidth == 8 || config.packetWidth == 16);
-    if (options.trace != "packet" && options.trace != "single")
-      throw Error("--trace: expected packet or single, got '" + options.trace + "'");
+    if (options.trace != "packet" && options.trace != "wavefront" && options.trace != "single")
+      throw Error("--trace: expected packet, wavefront or single, got '" + options.trace + "'");
     m_threads = options.threads ? options.threads : std::uint32_t(tbb::info::default_concurrency());
   }
   std::string name() const override { return "embree"; }
@@ -126,6 +126,7 @@ class EmbreeEngine final : public Engine {
       using Integrator = WhittedIntegrator<float, EmbreeIntersector, variant.value>;
       const Integrator integrator(*m_scene, *m_isect, settings, m_options.minWeight);
       tbb::enumerable_thread_specific<PacketScratch<Integrator>> scratch;
+      const bool wavefront = m_options.trace == "wavefront";
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
           RayCounts& rays = counts.local();
@@ -133,9 +134,9 @@ class EmbreeEngine final : public Engine {
             const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
             const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
             switch (m_packetWidth) {
-              case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
-              case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
-              case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local()); break;
+              case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
+              case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
+              case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
               default: integrator.renderRect(x0, x1, y0, y1, r.image, rays);
             }
             if (progress) {

@@ -19,14 +19,15 @@ struct EmbreeConfig {
   // The memory Embree may use; 0: MemAvailable from /proc/meminfo at build time.
   std::uint64_t memoryLimitBytes = 0;
   std::uint32_t tileSize = 16;
-  // Primary and shadow packet width with options.trace == "packet": 4, 8 or 16; 0: the widest
+  // Packet width of the packet and wavefront paths: 4, 8 or 16; 0: the widest
   // this Embree traces natively here (nativePacketWidth, embree_packets.h).
   int packetWidth = 0;
 };
 
 // options.threads (0 = all cores), options.robustBuild (RTC_SCENE_FLAG_ROBUST), options.trace
-// (packet: primary and shadow rays in packets, embree_packet_tracer.h; single: one ray at a time;
-// the same image and ray counts either way; anything else throws rtb::Error) and
+// (packet: primary and shadow rays in packets, secondary rays depth first one at a time;
+// wavefront: secondary rays in packets too, depth by depth (embree_packet_tracer.h); single: one
+// ray at a time; the same image and ray counts in all three; anything else throws rtb::Error) and
 // options.minWeight are used; options.doublePrecision is refused (Embree traces float rays).
 // build() throws rtb::Error before any work when the scene's estimated peak memory exceeds the
 // limit, and on any Embree error. RenderResult::extra carries the BVH's size:

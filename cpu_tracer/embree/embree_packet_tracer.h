@@ -1,9 +1,14 @@
-// The Embree engine's packet path: a tile is traced in blocks of W pixels (4x4 for 16, 4x2 for 8,
-// 2x2 for 4), one W-wide packet of primary rays per block and sample; the shadow queries of the
-// block's diffuse hits go out together, W at a time, grouped by light (parallel or converging rays,
-// as coherent as the primaries); mirror and dielectric hits continue through the integrator's own
-// recursion with single rays. Every value comes from the same integrator code as the single path
-// (integrator.h), summed in the same order, so image and ray counts are bit for bit the same.
+// The Embree engine's packet paths: a wavefront over one tile and sample. Depth 0 is the tile's
+// primary rays, one W-wide packet per block of W pixels (4x4 for 16, 4x2 for 8, 2x2 for 4). With
+// `wavefront`, each later depth is the secondary rays the previous one spawned, refractions then
+// reflections, in pixel order, so that neighbouring pixels' rays share a packet (a packet with
+// fewer than minLanes rays goes as single rays); without, a mirror or glass hit of a primary ray
+// continues depth first through the integrator's recursion with single rays (faster on pen-glass:
+// results/cpu-2core/ceiling). The shadow queries of every diffuse hit go out last, W at a time,
+// grouped by light. The radiance is then combined from the deepest rays up
+// exactly as the integrator's trace() does, from the integrator's own pieces (surface,
+// diffuseQueries, specular, combine) in the same order, so the image and the ray counts are bit for
+// bit those of the single-ray path (EmbreePackets tests).
 #pragma once
 
 #include <cstdint>
@@ -17,91 +22,171 @@ namespace rtb {
 
 template <class Integrator>
 struct PacketScratch {
+  using Kind = typename Integrator::Kind;
+  struct Node {
+    glm::vec3 o, d;
+    float weight;
+    std::uint32_t depth;
+    Kind kind;
+    bool found = false, diffuse = false, shaded = false;  // shaded: value is its radiance
+    glm::vec3 value;
+    Hit<float> hit;
+    std::uint32_t qBegin = 0, qEnd = 0;  // diffuse: its shadow queries
+    int child[2] = {-1, -1};             // specular: its children's nodes, -1 past max depth
+    typename Integrator::Specular sp;
+  };
+  std::vector<Node> nodes;
+  std::vector<std::uint32_t> level, refr, refl, blockEnd, pixelNode;
   std::vector<typename Integrator::ShadowQuery> queries;
   std::vector<unsigned char> occluded;
+  std::vector<glm::vec3> radiance, acc;
 };
+
 
 template <int W, class Integrator>
 void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, std::uint32_t colBegin,
                        std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd, Image& image,
-                       RayCounts& rays, PacketScratch<Integrator>& scratch) {
+                       RayCounts& rays, PacketScratch<Integrator>& sc, bool wavefront, int minLanes = 4) {
+  using Kind = typename Integrator::Kind;
+  using Node = typename PacketScratch<Integrator>::Node;
   constexpr std::uint32_t kBw = W == 4 ? 2 : 4, kBh = W / kBw;
-  using vec3r = glm::vec3;
   const RenderSettings& st = integ.settings();
-  const std::uint32_t lights = std::uint32_t(integ.lightCount());
-  auto& queries = scratch.queries;
-  auto& occluded = scratch.occluded;
-  vec3r o[W], d[W], radiance[W], acc[W];
-  std::uint32_t qBegin[W], qEnd[W];
-  bool diffuse[W];
-  EmbreePacket<W> primary, shadow;
+  const std::uint32_t tileW = colEnd - colBegin, pixels = tileW * (rowEnd - rowBegin);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  sc.acc.assign(pixels, glm::vec3(0));
+  sc.pixelNode.resize(pixels);
+  EmbreePacket<W> packet;
 
-  for (std::uint32_t by = rowBegin; by < rowEnd; by += kBh)
-    for (std::uint32_t bx = colBegin; bx < colEnd; bx += kBw) {
-      for (int l = 0; l < W; ++l) acc[l] = vec3r(0);
-      for (std::uint32_t k = 0; k < st.spp; ++k) {
-        primary.clear();
+  // Traces nodes level[b, e) (at most W) as one packet, or as single rays when few.
+  auto traceChunk = [&](std::size_t b, std::size_t e, bool coherent) {
+    if (!coherent && int(e - b) < minLanes) {
+      for (std::size_t k = b; k < e; ++k) {
+        Node& n = sc.nodes[sc.level[k]];
+        n.hit.t = kInf;
+        n.found = isect.intersect(n.o, n.d, n.hit);
+      }
+      return;
+    }
+    packet.clear();
+    for (std::size_t k = b; k < e; ++k) {
+      const Node& n = sc.nodes[sc.level[k]];
+      packet.set(int(k - b), n.o, n.d, kInf);
+    }
+    packet.intersect(isect, coherent);
+    for (std::size_t k = b; k < e; ++k) {
+      Node& n = sc.nodes[sc.level[k]];
+      n.found = packet.hit(int(k - b), isect, n.hit);
+    }
+  };
+
+  for (std::uint32_t sample = 0; sample < st.spp; ++sample) {
+    sc.nodes.clear(), sc.level.clear(), sc.blockEnd.clear(), sc.queries.clear();
+    for (std::uint32_t by = rowBegin; by < rowEnd; by += kBh) {
+      for (std::uint32_t bx = colBegin; bx < colEnd; bx += kBw) {
         for (std::uint32_t l = 0; l < std::uint32_t(W); ++l) {
           const std::uint32_t i = bx + l % kBw, j = by + l / kBw;
           if (i >= colEnd || j >= rowEnd) continue;
-          integ.primaryRay(i, j, k, o[l], d[l]);
-          primary.set(int(l), o[l], d[l], std::numeric_limits<float>::infinity());
-          ++rays.primary;
+          Node n;
+          integ.primaryRay(i, j, sample, n.o, n.d);
+          n.weight = 1.0f, n.depth = 0, n.kind = Kind::Primary;
+          sc.pixelNode[(j - rowBegin) * tileW + (i - colBegin)] = std::uint32_t(sc.nodes.size());
+          sc.level.push_back(std::uint32_t(sc.nodes.size()));
+          sc.nodes.push_back(n);
         }
-        primary.intersect(isect, true);
-
-        queries.clear();
-        for (int l = 0; l < W; ++l) {
-          qBegin[l] = qEnd[l] = 0;
-          diffuse[l] = false;
-          if (!primary.active(l)) continue;
-          Hit<float> h;
-          if (!primary.hit(l, isect, h)) {
-            radiance[l] = integ.background();
-            continue;
-          }
-          qBegin[l] = std::uint32_t(queries.size());
-          diffuse[l] = integ.shadePrimaryHit(o[l], d[l], h, queries, radiance[l], rays);
-          qEnd[l] = std::uint32_t(queries.size());
-        }
-        rays.shadow += queries.size();
-
-        // Shadow packets, one light at a time: the queries of one light are the coherent ones.
-        occluded.assign(queries.size(), 0);
-        std::uint32_t slot[W];
-        int n = 0;
-        auto flush = [&] {
-          shadow.occlude(isect, true);
-          for (int m = 0; m < n; ++m) occluded[slot[m]] = shadow.occluded(m);
-          shadow.clear();
-          n = 0;
-        };
-        for (std::uint32_t light = 0; light < lights; ++light) {
-          for (std::uint32_t q = 0; q < queries.size(); ++q) {
-            if (queries[q].light != light) continue;
-            shadow.set(n, queries[q].o, queries[q].d, queries[q].tMax);
-            slot[n++] = q;
-            if (n == W) flush();
-          }
-          if (n) flush();
-        }
-
-        for (int l = 0; l < W; ++l) {
-          if (!primary.active(l)) continue;
-          if (diffuse[l]) {
-            vec3r sum(0);
-            for (std::uint32_t q = qBegin[l]; q < qEnd[l]; ++q)
-              if (!occluded[q]) sum += queries[q].contrib;
-            radiance[l] = sum;
-          }
-          acc[l] += radiance[l];
-        }
-      }
-      for (std::uint32_t l = 0; l < std::uint32_t(W); ++l) {
-        const std::uint32_t i = bx + l % kBw, j = by + l / kBw;
-        if (i < colEnd && j < rowEnd) image.set(i, j, integ.pixelValue(acc[l]));
+        sc.blockEnd.push_back(std::uint32_t(sc.level.size()));
       }
     }
+
+    for (std::uint32_t depth = 0; !sc.level.empty(); ++depth) {
+      if (depth == 0) {
+        std::size_t b = 0;
+        for (std::uint32_t e : sc.blockEnd) traceChunk(b, e, true), b = e;
+      } else {
+        for (std::size_t b = 0; b < sc.level.size(); b += W) traceChunk(b, std::min(sc.level.size(), b + W), false);
+      }
+      sc.refr.clear(), sc.refl.clear();
+      for (std::uint32_t idx : sc.level) {
+        Integrator::count(sc.nodes[idx].kind, rays);
+        if (!sc.nodes[idx].found) continue;
+        const Node& n = sc.nodes[idx];
+        const auto s = integ.surface(n.o, n.d, n.hit);
+        if (s.m->type == MaterialType::Diffuse) {
+          const std::uint32_t qBegin = std::uint32_t(sc.queries.size());
+          integ.diffuseQueries(s, n.hit, [&](const auto& q) { sc.queries.push_back(q); });
+          Node& m = sc.nodes[idx];
+          m.diffuse = true, m.qBegin = qBegin, m.qEnd = std::uint32_t(sc.queries.size());
+          continue;
+        }
+        if (!wavefront) {  // depth first from here, single rays, by the integrator's own recursion
+          Node& m = sc.nodes[idx];
+          m.value = integ.shadeSpecular(m.d, s, m.depth, m.weight, rays);
+          m.shaded = true;
+          continue;
+        }
+        const auto sp = integ.specular(n.d, s, n.weight);
+        const std::uint32_t childDepth = n.depth + 1;
+        sc.nodes[idx].sp = sp;
+        if (childDepth > st.maxDepth) continue;  // trace() answers the background without a query
+        for (int c = 0; c < sp.n; ++c) {
+          Node child;
+          child.o = sp.child[c].o, child.d = sp.child[c].d, child.weight = sp.child[c].weight;
+          child.depth = childDepth, child.kind = sp.child[c].kind;
+          const std::uint32_t ci = std::uint32_t(sc.nodes.size());
+          sc.nodes[idx].child[c] = int(ci);
+          (child.kind == Kind::Refraction ? sc.refr : sc.refl).push_back(ci);
+          sc.nodes.push_back(child);
+        }
+      }
+      sc.level.assign(sc.refr.begin(), sc.refr.end());
+      sc.level.insert(sc.level.end(), sc.refl.begin(), sc.refl.end());
+    }
+
+    // Shadow packets, one light at a time: the queries of one light are the coherent ones.
+    rays.shadow += sc.queries.size();
+    sc.occluded.assign(sc.queries.size(), 0);
+    std::uint32_t slot[W];
+    int lanes = 0;
+    auto flush = [&] {
+      packet.occlude(isect, true);
+      for (int m = 0; m < lanes; ++m) sc.occluded[slot[m]] = packet.occluded(m);
+      packet.clear();
+      lanes = 0;
+    };
+    packet.clear();
+    for (std::uint32_t light = 0; light < integ.lightCount(); ++light) {
+      for (std::uint32_t q = 0; q < sc.queries.size(); ++q) {
+        if (sc.queries[q].light != light) continue;
+        packet.set(lanes, sc.queries[q].o, sc.queries[q].d, sc.queries[q].tMax);
+        slot[lanes++] = q;
+        if (lanes == W) flush();
+      }
+      if (lanes) flush();
+    }
+
+    // Children are made after their parents: walking the nodes backwards combines each one's
+    // children before it, as trace()'s recursion returns them.
+    sc.radiance.resize(sc.nodes.size());
+    for (std::size_t k = sc.nodes.size(); k-- > 0;) {
+      const Node& n = sc.nodes[k];
+      glm::vec3 value = integ.background();
+      if (n.shaded) {
+        value = n.value;
+      } else if (n.found && n.diffuse) {
+        value = glm::vec3(0);
+        for (std::uint32_t q = n.qBegin; q < n.qEnd; ++q)
+          if (!sc.occluded[q]) value += sc.queries[q].contrib;
+      } else if (n.found) {
+        glm::vec3 r[2];
+        for (int c = 0; c < n.sp.n; ++c) r[c] = n.child[c] >= 0 ? sc.radiance[std::size_t(n.child[c])] : integ.background();
+        value = integ.combine(n.sp, r);
+      }
+      sc.radiance[k] = value;
+    }
+    for (std::uint32_t p = 0; p < pixels; ++p) sc.acc[p] += sc.radiance[sc.pixelNode[p]];
+  }
+  for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+    for (std::uint32_t i = colBegin; i < colEnd; ++i)
+      image.set(i, j, integ.pixelValue(sc.acc[(j - rowBegin) * tileW + (i - colBegin)]));
 }
 
 }  // namespace rtb

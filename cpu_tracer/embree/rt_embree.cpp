@@ -13,8 +13,9 @@ int main(int argc, char** argv) {
     auto* cli = static_cast<CLI::App*>(app);
     cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, 4096u));
     cli->add_option("--trace", o.trace,
-                    "packet: primary and shadow rays in packets of the widest native width; single: one ray at a time")
-        ->check(CLI::IsMember({"packet", "single"}))
+                    "packet: primary and shadow rays in packets of the widest native width, the rest one at a time; "
+                    "wavefront: secondary rays in packets too, depth by depth; single: every ray one at a time")
+        ->check(CLI::IsMember({"packet", "wavefront", "single"}))
         ->capture_default_str();
     cli->add_flag("--robust-build", o.robustBuild,
                   "Build the BVH with RTC_SCENE_FLAG_ROBUST (no accuracy-reducing optimizations)");

@@ -53,7 +53,7 @@ struct EngineOptions {
                                  // CPU integrator template variants (--no-specialize)
   bool countRays = true;         // vulkan: ray counters (timing runs turn them off)
   bool robustBuild = false;      // embree: RTC_SCENE_FLAG_ROBUST
-  std::string trace = "packet";  // embree: packet | single (--trace)
+  std::string trace = "packet";  // embree: packet | wavefront | single (--trace)
   float minWeight = 0.0f;        // skip secondary branches whose path weight falls below it
 };
 
