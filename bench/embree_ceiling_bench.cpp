@@ -140,13 +140,18 @@ void engine(benchmark::State& state, const std::string& spec, std::uint32_t dept
   std::uint64_t rays = 0;
   double seconds = 0;
   RenderResult r;
+  double wall = 0, cpu = 0;
   for (auto _ : state) {
     const double cpu0 = processCpuSeconds();
     r = e->render(s, {});
-    const double t = threads == 1 ? processCpuSeconds() - cpu0 : r.renderSeconds;
-    rays += r.rays.total(), seconds += t;
+    const double c = processCpuSeconds() - cpu0, t = threads == 1 ? c : r.renderSeconds;
+    rays += r.rays.total(), seconds += t, wall += r.renderSeconds, cpu += c;
     state.SetIterationTime(t);
   }
+  // Thread scaling needs wall time at every thread count, and rays per CPU-second (the parallel
+  // efficiency) is what a loaded machine still measures.
+  state.counters["Rays/wall-s"] = double(rays) / wall;
+  state.counters["Rays/cpu-s"] = double(rays) / cpu;
   for (const auto& [k, v] : r.extra)
     if (k == "bvh_bytes_per_triangle") g_bvhPerTri[name] = v;
   state.counters["Rays/s"] = double(rays) / seconds;
@@ -262,14 +267,19 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
     }
     if (g_args.threads.size() > 1) {
       const std::uint32_t t0 = g_args.threads.front(), tn = g_args.threads.back();
-      std::printf("\n### %s: thread scaling, engine %u threads / %u\n\n| depth | single | packet |\n|---:|---:|---:|\n",
+      std::printf("\n### %s: thread scaling, engine %u threads / %u: wall-clock rate ratio (parallel speedup) and "
+                  "rays-per-CPU-second ratio (parallel efficiency, 1 = none lost)\n\n"
+                  "| depth | single wall | packet wall | wavefront wall | single cpu | packet cpu | wavefront cpu |\n"
+                  "|---:|---:|---:|---:|---:|---:|---:|\n",
                   spec.c_str(), tn, t0);
       for (std::uint32_t depth : g_args.depths) {
-        auto sc = [&](const char* trace) {
-          const double a = med(engineName(spec, depth, trace, t0));
-          return a > 0 ? med(engineName(spec, depth, trace, tn)) / a : 0.0;
+        auto sc = [&](const char* trace, const char* clock) {
+          const double a = med(engineName(spec, depth, trace, t0) + clock);
+          return a > 0 ? med(engineName(spec, depth, trace, tn) + clock) / a : 0.0;
         };
-        std::printf("| %u | %.2f | %.2f |\n", depth, sc("single"), sc("packet"));
+        std::printf("| %u | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", depth, sc("single", "#wall-s"),
+                    sc("packet", "#wall-s"), sc("wavefront", "#wall-s"), sc("single", "#cpu-s"), sc("packet", "#cpu-s"),
+                    sc("wavefront", "#cpu-s"));
       }
     }
   }
@@ -285,8 +295,11 @@ class KeepRates : public benchmark::ConsoleReporter {
         std::string name = r.benchmark_name();
         for (const char* suffix : {"/real_time", "/manual_time"})
           if (name.find(suffix) != std::string::npos) name = name.substr(0, name.find(suffix));
-        auto it = r.counters.find("Rays/s");
-        if (it != r.counters.end()) m_rates[name].push_back(it->second.value);
+        for (const char* counter : {"Rays/s", "Rays/wall-s", "Rays/cpu-s"}) {
+          auto it = r.counters.find(counter);
+          const std::string suffix = std::string(counter) == "Rays/s" ? "" : std::string("#") + (counter + 5);
+          if (it != r.counters.end()) m_rates[name + suffix].push_back(it->second.value);
+        }
       }
     ConsoleReporter::ReportRuns(runs);
   }

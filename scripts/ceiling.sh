@@ -30,7 +30,7 @@ if [ ! -x "$bench" ]; then
 fi
 mkdir -p "$out"
 common=(--width "$w" --height "$h" --scenes "$scenes" --benchmark_repetitions="$reps"
-        --benchmark_enable_random_interleaving=true --benchmark_min_time=0.2)
+        --benchmark_enable_random_interleaving=true --benchmark_min_time=0.2 --benchmark_color=false)
 
 echo "== one thread, pinned to core $core" >&2
 taskset -c "$core" "$bench" "${common[@]}" --threads 1 \
