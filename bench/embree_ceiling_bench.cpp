@@ -38,7 +38,7 @@
 namespace {
 
 using namespace rtb;
-using namespace rtb::bench;
+using namespace rtb::bench;  // its RayKind (by hit kind) is spelt bench::RayKind: rtb has one too (rtb/ray_record.h)
 
 struct Args {
   std::uint32_t width = 512, height = 374;
@@ -53,7 +53,7 @@ struct Prepared {
   std::unique_ptr<EmbreeDevice> device;
   std::unique_ptr<EmbreeIntersector> isect;
   DumpedRays rays;
-  std::uint64_t digest[std::size_t(RayKind::Count)] = {};  // single rays on one thread
+  std::uint64_t digest[std::size_t(bench::RayKind::Count)] = {};  // single rays on one thread
   std::map<std::string, std::unique_ptr<Engine>> engines;
 };
 std::map<std::string, std::unique_ptr<Prepared>> g_scenes;
@@ -77,9 +77,9 @@ Prepared& prepareRays(const std::string& spec) {
   if (p.isect) return p;
   p.isect = std::make_unique<EmbreeIntersector>(*p.device, p.flat, EmbreeBuildOptions{});
   p.rays = dumpRays(p.flat, *p.isect, p.settings);
-  for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+  for (std::size_t k = 0; k < std::size_t(bench::RayKind::Count); ++k) {
     const RayList& l = p.rays.kind[k];
-    p.digest[k] = traceRays(*p.isect, l, 0, l.size(), isShadow(RayKind(k)), Method::Single, false);
+    p.digest[k] = traceRays(*p.isect, l, 0, l.size(), isShadow(bench::RayKind(k)), Method::Single, false);
   }
   return p;
 }
@@ -94,11 +94,11 @@ double processCpuSeconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
-std::uint64_t traceAll(const Prepared& p, RayKind kind, Method m, std::uint32_t threads) {
+std::uint64_t traceAll(const Prepared& p, bench::RayKind kind, Method m, std::uint32_t threads) {
   const RayList& l = p.rays.of(kind);
   const bool shadow = isShadow(kind);
   // Streams and packets: coherent where the rays share an origin or a direction.
-  const bool coherent = m != Method::Single && (kind == RayKind::Primary || kind == RayKind::ShadowOfPrimary);
+  const bool coherent = m != Method::Single && (kind == bench::RayKind::Primary || kind == bench::RayKind::ShadowOfPrimary);
   if (threads == 1) return traceRays(*p.isect, l, 0, l.size(), shadow, m, coherent);
   tbb::task_arena arena{int(threads)};
   return arena.execute([&] {
@@ -111,7 +111,7 @@ std::uint64_t traceAll(const Prepared& p, RayKind kind, Method m, std::uint32_t 
   });
 }
 
-void ceiling(benchmark::State& state, const std::string& spec, RayKind kind, Method m, std::uint32_t threads) {
+void ceiling(benchmark::State& state, const std::string& spec, bench::RayKind kind, Method m, std::uint32_t threads) {
   const Prepared& p = prepareRays(spec);
   const std::size_t n = p.rays.of(kind).size();
   if (n == 0) return state.SkipWithError("no rays of this kind");
@@ -158,7 +158,7 @@ void engine(benchmark::State& state, const std::string& spec, std::uint32_t dept
   state.counters["rays"] = double(r.rays.total());
 }
 
-std::string ceilingName(const std::string& spec, RayKind k, Method m, std::uint32_t t) {
+std::string ceilingName(const std::string& spec, bench::RayKind k, Method m, std::uint32_t t) {
   return "ceiling/" + spec + "/" + rayKindName(k) + "/" + methodName(m) + "/threads:" + std::to_string(t);
 }
 std::string engineName(const std::string& spec, std::uint32_t depth, const std::string& trace, std::uint32_t t) {
@@ -168,11 +168,11 @@ std::string engineName(const std::string& spec, std::uint32_t depth, const std::
 void registerAll() {
   for (const std::string& spec : g_args.scenes)
     for (std::uint32_t t : g_args.threads) {
-      for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k)
+      for (std::size_t k = 0; k < std::size_t(bench::RayKind::Count); ++k)
         for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
-          const std::string name = ceilingName(spec, RayKind(k), Method(m), t);
+          const std::string name = ceilingName(spec, bench::RayKind(k), Method(m), t);
           auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
-            ceiling(st, spec, RayKind(k), Method(m), t);
+            ceiling(st, spec, bench::RayKind(k), Method(m), t);
           })->Unit(benchmark::kMillisecond);
           if (t > 1) b->UseRealTime();
         }
@@ -223,12 +223,12 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       std::printf("\n|---|---:|");
       for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) std::printf("---:|");
       std::printf("\n");
-      double best[std::size_t(RayKind::Count)] = {};
-      for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
+      double best[std::size_t(bench::RayKind::Count)] = {};
+      for (std::size_t k = 0; k < std::size_t(bench::RayKind::Count); ++k) {
         if (!p.isect) break;  // ceilings filtered out of this run
-        std::printf("| %s | %zu |", rayKindName(RayKind(k)), p.rays.kind[k].size());
+        std::printf("| %s | %zu |", rayKindName(bench::RayKind(k)), p.rays.kind[k].size());
         for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
-          const double r = med(ceilingName(spec, RayKind(k), Method(m), t));
+          const double r = med(ceilingName(spec, bench::RayKind(k), Method(m), t));
           best[k] = std::max(best[k], r);
           std::printf(" %.2f |", r);
         }
@@ -238,17 +238,17 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       // shadow rays, depth 10 every kind (the dump is a depth-10 render).
       auto mix = [&](std::uint32_t depth, bool bestMethod) {
         double rays = 0, seconds = 0;
-        for (std::size_t k = 0; k < std::size_t(RayKind::Count); ++k) {
-          if (depth == 0 && RayKind(k) != RayKind::Primary && RayKind(k) != RayKind::ShadowOfPrimary) continue;
+        for (std::size_t k = 0; k < std::size_t(bench::RayKind::Count); ++k) {
+          if (depth == 0 && bench::RayKind(k) != bench::RayKind::Primary && bench::RayKind(k) != bench::RayKind::ShadowOfPrimary) continue;
           const double n = double(p.rays.kind[k].size());
-          const double r = bestMethod ? best[k] : med(ceilingName(spec, RayKind(k), Method::Single, t));
+          const double r = bestMethod ? best[k] : med(ceilingName(spec, bench::RayKind(k), Method::Single, t));
           if (n == 0) continue;
           if (r <= 0) return 0.0;
           rays += n, seconds += n / r;
         }
         return seconds > 0 ? rays / seconds : 0.0;
       };
-      const double c1 = med(ceilingName(spec, RayKind::Primary, Method::Single, t));
+      const double c1 = med(ceilingName(spec, bench::RayKind::Primary, Method::Single, t));
       std::printf("\n### %s, threads %u: engine against the ceiling\n\n", spec.c_str(), t);
       std::printf("C1 = primary rays through rtcIntersect1 (%.2f); Cmix = the same render's rays, each kind "
                   "through rtcIntersect1/rtcOccluded1; Cbest = each kind by its fastest method.\n\n", c1);

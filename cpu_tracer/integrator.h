@@ -7,6 +7,7 @@
 //   bool occluded(const vec3r& o, const vec3r& d, Real tMax) const;         // any shadow caster
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -16,6 +17,7 @@
 #include "rtb/render.h"
 #include "rtb/scene.h"
 #include "rtb/shading.h"
+#include "ray_recorder.h"
 
 namespace rtb {
 
@@ -68,7 +70,9 @@ struct Hit {
   Real b1 = 0, b2 = 0;  // barycentric weights of vertices 1 and 2
 };
 
-template <class Real, class Intersector, unsigned Features = features::kAll>
+// Record = true (--trace-pixel only) writes every ray into a RayTreeRecorder; the rendering
+// instantiations have Record = false and compile none of it.
+template <class Real, class Intersector, unsigned Features = features::kAll, bool Record = false>
 class WhittedIntegrator {
  public:
   using S = Shading<Real>;
@@ -76,8 +80,9 @@ class WhittedIntegrator {
   using vec3r = typename S::vec3r;
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
-                    float minWeight = 0.0f)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight) {
+                    float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
+      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
+    RTB_CHECK(Record == (recorder != nullptr));
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
@@ -101,14 +106,25 @@ class WhittedIntegrator {
     o = vec3r(m_scene.camPos);
   }
 
+  // Sample k of pixel (i, j): trace(o, d, 0) of its camera ray.
+  vec3r sampleRadiance(std::uint32_t i, std::uint32_t j, std::uint32_t k, RayCounts& rays) const {
+    vec3r o, d;
+    primaryRay(i, j, k, o, d);
+    return trace(o, d, 0, RayKind::Primary, Real(1), rays);
+  }
+
+  // Adds samples [k0, k1) of pixel (i, j) to sum in order, so that passes over consecutive ranges
+  // add the same values in the same order as one loop over all spp (sample_passes.h relies on it;
+  // so does the packet tracer, embree_packet_tracer.h, which adds the same values in the same order).
+  void accumulatePixel(std::uint32_t i, std::uint32_t j, std::uint32_t k0, std::uint32_t k1, vec3r& sum,
+                       RayCounts& rays) const {
+    for (std::uint32_t k = k0; k < k1; ++k) sum += sampleRadiance(i, j, k, rays);
+  }
+
   // The mean of the pixel's spp samples (box filter), accumulating the rays it traced.
   glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
     vec3r sum(0);
-    for (std::uint32_t k = 0; k < m_settings.spp; ++k) {
-      vec3r o, d;
-      primaryRay(i, j, k, o, d);
-      sum += trace(o, d, 0, Kind::Primary, Real(1), rays);
-    }
+    accumulatePixel(i, j, 0, m_settings.spp, sum, rays);
     return pixelValue(sum);
   }
 
@@ -118,26 +134,69 @@ class WhittedIntegrator {
   const RenderSettings& settings() const { return m_settings; }
   std::size_t lightCount() const { return m_scene.lights.size(); }
 
-  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image.
+  // Adds samples [k0, k1) of every pixel of the rectangle to sums (row-major, width wide); with a
+  // cost image (sized for the whole image), also adds each pixel's rays and time (--cost-image).
+  void accumulateRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
+                      std::uint32_t k0, std::uint32_t k1, vec3r* sums, RayCounts& rays,
+                      CostImage* cost = nullptr) const {
+    if (cost) return accumulateRectCosted(colBegin, colEnd, rowBegin, rowEnd, k0, k1, sums, rays, *cost);
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i)
+        accumulatePixel(i, j, k0, k1, sums[std::size_t(j) * m_settings.width + i], rays);
+  }
+
+  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image; with a cost image
+  // (sized for the whole image), also each pixel's rays and time (--cost-image).
   void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
-                  std::uint32_t rowEnd, Image& image, RayCounts& rays) const {
+                  std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage* cost = nullptr) const {
+    if (cost) return renderRectCosted(colBegin, colEnd, rowBegin, rowEnd, image, rays, *cost);
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
   }
 
   // The pieces of trace() that packet tracers call (cpu_tracer/embree/embree_packet_tracer.h: a
   // wavefront that traces a tile's rays depth by depth and combines them as trace() does).
-  enum class Kind { Primary, Reflection, Refraction };
-
-  static void count(Kind kind, RayCounts& rays) {
+  static void count(RayKind kind, RayCounts& rays) {
     switch (kind) {
-      case Kind::Primary: ++rays.primary; break;
-      case Kind::Reflection: ++rays.reflection; break;
-      case Kind::Refraction: ++rays.refraction; break;
+      case RayKind::Primary: ++rays.primary; break;
+      case RayKind::Reflection: ++rays.reflection; break;
+      case RayKind::Refraction: ++rays.refraction; break;
+      default: break;  // shadow rays are counted where they are cast
     }
   }
 
  private:
+  // Out of line, so that the clock reads stay out of the plain loop (the cost image's overhead is
+  // paid only when asked for).
+  [[gnu::noinline]] void accumulateRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
+                                              std::uint32_t rowEnd, std::uint32_t k0, std::uint32_t k1, vec3r* sums,
+                                              RayCounts& rays, CostImage& cost) const {
+    using Clock = std::chrono::steady_clock;
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) {
+        const std::size_t p = std::size_t(j) * m_settings.width + i;
+        const std::uint64_t before = rays.total();
+        const auto t0 = Clock::now();
+        accumulatePixel(i, j, k0, k1, sums[p], rays);
+        cost.seconds[p] += std::chrono::duration<float>(Clock::now() - t0).count();
+        cost.rays[p] += rays.total() - before;
+      }
+  }
+
+  [[gnu::noinline]] void renderRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
+                                          std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage& cost) const {
+    using Clock = std::chrono::steady_clock;
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) {
+        const std::uint64_t before = rays.total();
+        const auto t0 = Clock::now();
+        image.set(i, j, renderPixel(i, j, rays));
+        const std::size_t p = std::size_t(j) * m_settings.width + i;
+        cost.seconds[p] = std::chrono::duration<float>(Clock::now() - t0).count();
+        cost.rays[p] = rays.total() - before;
+      }
+  }
+
   // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
   // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
   // turned towards dir.
@@ -151,18 +210,31 @@ class WhittedIntegrator {
   // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
   // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
   // ray on still-life (callgrind), the "specialized is slower" of results/cpu-2core/stability.
-  [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, Kind kind, Real weight,
+  [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, RayKind kind, Real weight,
                                 RayCounts& rays) const {
-    if (depth > m_settings.maxDepth) return m_background;
+    if (depth > m_settings.maxDepth) {
+      if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
+      return m_background;
+    }
     count(kind, rays);
+    [[maybe_unused]] const RecordScope<Record> scope(m_rec, kind, depth, o, d);
     Hit<Real> hit;
-    if (!m_isect.intersect(o, d, hit)) return m_background;
+    if (!m_isect.intersect(o, d, hit)) {
+      if constexpr (Record) m_rec->add(glm::dvec3(m_background));
+      return m_background;
+    }
+    if constexpr (Record) m_rec->hit(scope.index, hit.t, hit.tri, hit.b1, hit.b2);
     const Surface s = surface(o, d, hit);
     if (s.m->type != MaterialType::Diffuse) return shadeSpecular(d, s, depth, weight, rays);
     vec3r sum(0);
     diffuseQueries(s, hit, [&](const ShadowQuery& q) {
       ++rays.shadow;
-      if (!m_isect.occluded(q.o, q.d, q.tMax)) sum += q.contrib;
+      const bool occluded = m_isect.occluded(q.o, q.d, q.tMax);
+      if constexpr (Record)
+        m_rec->shadow(glm::dvec3(q.o), glm::dvec3(q.d),
+                      m_scene.lights[q.light].type == LightType::Point ? std::optional<double>(q.tMax) : std::nullopt,
+                      occluded, occluded ? glm::dvec3(0) : glm::dvec3(q.contrib));
+      if (!occluded) sum += q.contrib;
     });
     return sum;
   }
@@ -231,8 +303,12 @@ class WhittedIntegrator {
   vec3r shadeSpecular(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight, RayCounts& rays) const {
     const Specular sp = specular(d, s, weight);
     vec3r r[2];
-    for (int c = 0; c < sp.n; ++c)
+    for (int c = 0; c < sp.n; ++c) {
+      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(childFactor(sp, c)));
       r[c] = trace(sp.child[c].o, sp.child[c].d, depth + 1, sp.child[c].kind, sp.child[c].weight, rays);
+    }
+    if constexpr (Record)
+      if (sp.type == Specular::Background) m_rec->add(glm::dvec3(m_background));  // a material not compiled in
     return combine(sp, r);
   }
 
@@ -241,7 +317,7 @@ class WhittedIntegrator {
   // combines their radiance. Public for packet tracers that trace the rays ahead (wavefront).
   struct Child {
     vec3r o, d;
-    Kind kind;
+    RayKind kind;
     Real weight;
   };
   struct Specular {
@@ -266,7 +342,7 @@ class WhittedIntegrator {
         if (w < Real(m_minWeight)) break;
         const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
         const vec3r r = S::reflectDir(d, n);
-        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, Kind::Reflection, w};
+        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, RayKind::Reflection, w};
         break;
       }
       case MaterialType::Dielectric: {
@@ -280,19 +356,25 @@ class WhittedIntegrator {
           if (!(w < Real(m_minWeight))) {
             sp.refr = sp.n;
             sp.child[sp.n++] = {spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                                Kind::Refraction, w};
+                                RayKind::Refraction, w};
           }
         }
         const Real w = weight * f.kr;
         if (!(w < Real(m_minWeight))) {
           const vec3r r = normalize(S::reflectDir(d, n));
           sp.refl = sp.n;
-          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, Kind::Reflection, w};
+          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, RayKind::Reflection, w};
         }
         break;
       }
     }
     return sp;
+  }
+
+  // What child c's weight is of its parent's (--trace-pixel): the mirror's tint, 1 - kr or kr.
+  vec3r childFactor(const Specular& sp, int c) const {
+    if (sp.type == Specular::Mirror) return sp.tint;
+    return vec3r(c == sp.refr ? Real(1) - sp.kr : sp.kr);
   }
 
   // The hit's radiance from its children's (r[c] for child c).
@@ -316,6 +398,7 @@ class WhittedIntegrator {
   Real m_tanHalfFov, m_aspect;
   vec3r m_background;
   std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
+  RayTreeRecorder* m_rec;  // Record only
 };
 
 }  // namespace rtb

@@ -30,7 +30,8 @@ rtb_compile_shader(miss.rmiss miss_rmiss)
 rtb_compile_shader(shadow.rmiss shadow_rmiss)
 add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
 
-add_library(rtb_vulkan vk_loader.cpp vk_context.cpp accel.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+add_library(rtb_vulkan vk_loader.cpp vk_instance.cpp vk_device_info.cpp vk_context.cpp accel.cpp debug_buffers.cpp
+                       vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
 add_dependencies(rtb_vulkan rtb_vulkan_shaders)
 target_include_directories(rtb_vulkan
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..
@@ -46,7 +47,7 @@ target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
 
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
-rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
+rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
 
 # The GLSL contract math on the device, against the C++ tables (shading_probe.comp).
 rtb_compile_shader(shading_probe.comp shading_probe_comp)
@@ -58,9 +59,21 @@ if(TARGET rtb_shading_probe_test)
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
 
-# rt-vulkan without a loader, a driver or a device, and with the device lost mid-render.
+# rt-vulkan without a loader, a driver or a device, with a driver that cannot start (failing_icd),
+# and with the device lost mid-render.
 rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS nlohmann_json::nlohmann_json)
 if(TARGET rtb_rt_vulkan_test)
-  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>")
-  add_dependencies(rtb_rt_vulkan_test rt-vulkan)
+  add_library(rtb_failing_icd MODULE failing_icd.cpp)
+  target_link_libraries(rtb_failing_icd PRIVATE Vulkan::Headers)
+  target_compile_definitions(rtb_rt_vulkan_test PRIVATE RT_VULKAN_EXE="$<TARGET_FILE:rt-vulkan>"
+                                                        RTB_FAILING_ICD="$<TARGET_FILE:rtb_failing_icd>")
+  add_dependencies(rtb_rt_vulkan_test rt-vulkan rtb_failing_icd)
+endif()
+
+# The debug paths (--trace-pixel, --cost-image) fold away when their specialization constants are off.
+find_program(RTB_SPIRV_OPT spirv-opt)
+find_program(RTB_SPIRV_DIS spirv-dis)
+if(RTB_WITH_TESTS AND RTB_SPIRV_OPT AND RTB_SPIRV_DIS)
+  add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_debug_paths.sh ${RTB_GLSLANG_VALIDATOR} ${RTB_SPIRV_OPT} ${RTB_SPIRV_DIS})
 endif()

@@ -17,11 +17,21 @@ struct DeviceInfo {
   std::uint32_t index = 0;
   std::string name, driver, type;
   std::uint32_t apiVersion = 0;
-  bool accelerationStructure = false, rayQuery = false, rayTracingPipeline = false;
+  bool accelerationStructure = false, rayQuery = false, rayTracingPipeline = false;  // the extensions
   std::uint32_t maxRayRecursionDepth = 0;
-  bool usable() const { return apiVersion >= VK_API_VERSION_1_2 && accelerationStructure && (rayQuery || rayTracingPipeline); }
-  std::string describe() const;  // one line
+  // Why the engine will not run --mode query / --mode pipeline on this device (a missing extension,
+  // feature or subgroup operation); empty: it will.
+  std::string queryWhyNot, pipelineWhyNot;
+  bool canQuery() const { return queryWhyNot.empty(); }
+  bool canPipeline() const { return pipelineWhyNot.empty(); }
+  bool usable() const { return canQuery() || canPipeline(); }
+  std::string describe() const;  // one line: the device, then the modes the engine will run and why not the others
 };
+
+// Describes a physical device as the engine sees it (vk_device_info.cpp). index: its position in
+// the instance's list.
+DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index);
+// Drivers that cannot start are skipped (vk_instance.h).
 
 // A VkBuffer with its own memory; host-visible ones stay mapped. Move-only.
 class Buffer {
@@ -57,8 +67,9 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
-  // Creates a throw-away instance and describes every physical device.
-  static std::vector<DeviceInfo> listDevices();
+  // Creates a throw-away instance and describes every physical device; drivers that fail to start
+  // are skipped and named in `skipped` ("manifest: reason"). Throws rtb::Error when none is left.
+  static std::vector<DeviceInfo> listDevices(std::vector<std::string>* skipped = nullptr);
 
   Buffer createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind memory, const char* what);
   // A device-local buffer filled from host data through a staging buffer (size may be 0: one

@@ -22,8 +22,12 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "rtb/cli_estimate.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/interrupt.h"
+#include "rtb/progress_report.h"
+#include "rtb/ray_record.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -77,30 +81,6 @@ double shortestDouble(float v) {
   return ec == std::errc() ? std::strtod(std::string(buf, end).c_str(), nullptr) : double(v);
 }
 
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : m_enabled(enabled), m_t0(std::chrono::steady_clock::now()) {}
-  void operator()(double f) {
-    if (!m_enabled) return;
-    const int pct = int(f * 100);
-    if (pct == m_last) return;
-    m_last = pct;
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_t0).count();
-    const int w = 40, filled = int(f * w);
-    std::string bar(std::size_t(filled), '#');
-    bar.resize(w, '.');
-    const double eta = f > 0 ? s / f - s : 0;
-    std::fprintf(stderr, "\r[%s] %3d%% %6.1fs elapsed, %6.1fs left", bar.c_str(), pct, s, eta);
-    if (pct >= 100) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool m_enabled;
-  int m_last = -1;
-  std::chrono::steady_clock::time_point m_t0;
-};
-
 }  // namespace
 
 void checkRenderSettings(const RenderSettings& s) {
@@ -134,6 +114,9 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["threads"] = r.threads;
   j["settings"] = {{"width", st.width}, {"height", st.height}, {"spp", st.spp}, {"max_depth", st.maxDepth},
                    {"bias", shortestDouble(st.bias)}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+  // A render stopped early (Ctrl-C, SIGTERM) is the mean of the samples it reached.
+  j["partial"] = r.samplesDone < st.spp;
+  j["spp_reached"] = r.samplesDone;
   j["triangles"] = f.triangles;
   j["features"] = f.describe();
   j["rays"] = {{"primary", r.rays.primary}, {"reflection", r.rays.reflection}, {"refraction", r.rays.refraction},
@@ -216,10 +199,10 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   };
   CLI::App app(spec.description, spec.program);
   app.set_version_flag("--version", "rtbench 0.1.0");
-  std::string sceneSpec = "pen-glass", out, stats, offset;
+  std::string sceneSpec = "pen-glass", out, stats, offset, tracePixel, costImage;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
-  bool listScenes = false, quiet = false, srgb = false;
+  bool listScenes = false, quiet = false, srgb = false, noEstimate = false, estimateOnly = false;
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
   app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
@@ -244,11 +227,21 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       ->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
   app.add_option("--stats", stats, "Write render statistics as JSON to this file");
+  app.add_option("--trace-pixel", tracePixel,
+                 "Print the ray tree of pixel X,Y (of sample SAMPLE, else of every sample) as JSON lines on "
+                 "standard output, one ray per line, instead of rendering");
+  app.add_option("--cost-image", costImage,
+                 "Also write the render's cost per pixel as a float image (.pfm, .exr): R rays traced, "
+                 "G microseconds (CPU engines; 0 on the GPU)");
   app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
   app.add_option("--max-memory", maxMemoryMiB, "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
-  app.add_flag("--quiet,-q", quiet, "No progress bar or summary");
+  app.add_flag("--quiet,-q", quiet, "No progress, estimate or summary (warnings still)");
+  auto* noEstimateFlag =
+      app.add_flag("--no-estimate", noEstimate, "Start rendering at once: no pilot renders, no estimate of rays and time");
+  app.add_flag("--estimate-only", estimateOnly, "Print the estimate of rays and time, then exit without rendering")
+      ->excludes(noEstimateFlag);
   if (spec.addOptions) spec.addOptions(&app, options);
   try {
     app.parse(argc, argv);
@@ -267,6 +260,20 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       return 0;
     }
     if (spec.preRun && spec.preRun()) return 0;
+    std::optional<PixelSample> tracing;
+    if (app.count("--trace-pixel")) {
+      tracing = parsePixelSample(tracePixel, "--trace-pixel");
+      if (app.count("--out") || app.count("--stats") || app.count("--cost-image"))
+        throw Error("--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
+    }
+    if (app.count("--cost-image")) {
+      checkOutputPath(costImage, "--cost-image " + costImage);
+      const std::string ext = std::filesystem::path(costImage).extension().string();
+      if (ext != ".pfm" && ext != ".exr")
+        throw Error("--cost-image " + costImage + ": needs a float format, .pfm or .exr (counts exceed 8 bits)");
+      if (!imageFormatSupported(costImage)) throw Error("--cost-image " + costImage + ": unsupported image format in this build");
+      options.costImage = true;
+    }
     // Every output is checked before any work, so a bad path does not cost a render.
     if (app.count("--out")) {
       checkOutputPath(out, "--out " + out);
@@ -286,6 +293,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (seed) s.seed = *seed;
     if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
     checkRenderSettings(s);
+    if (tracing) checkPixelSample(*tracing, s, "--trace-pixel");
     const SceneFeatures features = analyzeScene(scene);
     phase("scene");
     auto engine = spec.factory(options);
@@ -297,9 +305,38 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("flatten");
     engine->build(flat);
     phase("build");
-    ProgressBar bar(!quiet && ::isatty(2));
+    if (tracing) {
+      const std::vector<RayRecord> rays = engine->tracePixel(s, tracing->x, tracing->y, tracing->sample);
+      const std::string text = rayTreeJsonLines(rays, engine->name().find("double") == std::string::npos);
+      if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
+        throw Error("--trace-pixel: cannot write to standard output");
+      if (!quiet)
+        std::fprintf(stderr, "%s: pixel (%u, %u)%s: %zu rays\n", spec.program.c_str(), tracing->x, tracing->y,
+                     tracing->sample ? (" sample " + std::to_string(*tracing->sample)).c_str() : " every sample",
+                     rays.size());
+      return 0;
+    }
+    // From here a signal stops the render after its pass in flight and keeps what is done.
+    InterruptGuard interrupts(spec.program);
+    if (!noEstimate) {
+      const RenderEstimate estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
+      if ((estimate.ran && !quiet) || estimateOnly)
+        std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
+      if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
+      if (estimateOnly) return 0;
+      phase("estimate");
+    }
+    const bool terminal = ::isatty(2);
+    ProgressReport report(spec.program, s.spp, terminal, [](const std::string& text) {
+      std::fputs(text.c_str(), stderr);
+      std::fflush(stderr);
+    });
     const auto t0 = std::chrono::steady_clock::now();
-    RenderResult r = engine->render(s, [&bar](double f) { bar(f); });
+    RenderResult r = engine->render(s, [&](const RenderProgress& p) {
+      if (!quiet) report.update(p, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      return InterruptGuard::received() == 0;
+    });
+    report.finish();
     if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     phase("render");
     const std::size_t bad = r.image.nonFiniteCount();
@@ -307,9 +344,21 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     // Outputs are staged and committed together: a failure in any leaves every one untouched.
     std::vector<StagedFile> outputs;
     if (!out.empty()) outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb}));
+    if (!costImage.empty()) {
+      if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
+      outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage));
+    }
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
     if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
     commitAll(outputs);
+    if (const int sig = InterruptGuard::received()) {
+      std::string wrote;
+      for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
+      std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(), sig == SIGINT ? "SIGINT" : "SIGTERM",
+                   r.samplesDone, s.spp, r.samplesDone < s.spp ? " (a partial render)" : "",
+                   wrote.empty() ? ", nothing to write (no --out or --stats)" : ("; wrote " + wrote).c_str());
+      return 128 + sig;
+    }
     if (!quiet) {
       std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
                    spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,

@@ -12,11 +12,14 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
 #include "embree/embree_packet_tracer.h"
+#include "sample_passes.h"
 #include "rtb/error.h"
+#include "trace_pixel.h"
 
 namespace rtb {
 namespace {
@@ -111,14 +114,14 @@ class EmbreeEngine final : public Engine {
     r.device = cpuModel();
     r.threads = m_threads;
     r.buildSeconds = m_buildSeconds;
-    r.image = Image(settings.width, settings.height);
+    r.cost = makeCostImage(settings, m_options.costImage);
+    CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
 
     const std::uint32_t tile = m_config.tileSize;
     const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
     const std::uint32_t tiles = tilesX * tilesY;
-    tbb::enumerable_thread_specific<RayCounts> counts;
-    std::mutex progressMutex;
-    std::uint32_t tilesDone = 0, lastPercent = 0;
+    std::vector<glm::vec3> sums(std::size_t(settings.width) * settings.height, glm::vec3(0));
+    std::mutex progressMutex;  // part() is called one thread at a time
 
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
@@ -128,27 +131,31 @@ class EmbreeEngine final : public Engine {
       tbb::enumerable_thread_specific<PacketScratch<Integrator>> scratch;
       const bool wavefront = m_options.trace == "wavefront";
       arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-          RayCounts& rays = counts.local();
-          for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
-            const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-            const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
-            switch (m_packetWidth) {
-              case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
-              case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
-              case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, r.image, rays, scratch.local(), wavefront); break;
-              default: integrator.renderRect(x0, x1, y0, y1, r.image, rays);
-            }
-            if (progress) {
+        r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
+          tbb::enumerable_thread_specific<RayCounts> counts;
+          tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+            RayCounts& rays = counts.local();
+            for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
+              const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+              const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
+              // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
+              switch (cost ? 1 : m_packetWidth) {
+                case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
+                case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
+                case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
+                default: integrator.accumulateRect(x0, x1, y0, y1, k0, k1, sums.data(), rays, cost);
+              }
               std::lock_guard<std::mutex> lock(progressMutex);
-              const std::uint32_t percent = std::uint32_t(std::uint64_t(++tilesDone) * 100 / tiles);
-              if (percent > lastPercent) progress(double(tilesDone) / tiles), lastPercent = percent;
+              part(double(x1 - x0) * (y1 - y0) * (k1 - k0));
             }
-          }
+          });
+          RayCounts pass;
+          for (const RayCounts& c : counts) pass += c;
+          return pass;
         });
       });
     });
-    for (const RayCounts& c : counts) r.rays += c;
+    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
     m_device->throwIfError("rendering");
     r.renderSeconds = secondsSince(t0);
 
@@ -158,9 +165,18 @@ class EmbreeEngine final : public Engine {
                {"embree_buffer_bytes", double(s.bufferBytes)},
                {"embree_peak_bytes", double(s.peakBytes)},
                {"shadow_masks", s.masks ? 1.0 : 0.0},
-               {"packet_width", double(m_packetWidth)}};
+               {"packet_width", cost ? 1.0 : double(m_packetWidth)}};
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
+  }
+
+  // On the calling thread: one pixel is no work to spread over tiles.
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
+    RTB_CHECK(m_scene != nullptr);
+    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
+    m_device->throwIfError("tracing a pixel");
+    return rays;
   }
 
  private:

@@ -1,4 +1,5 @@
-// The Embree engine's packet paths: a wavefront over one tile and sample. Depth 0 is the tile's
+// The Embree engine's packet paths: a wavefront over one tile and sample, for each sample of a
+// pass [k0, k1) (sample_passes.h). Depth 0 is the tile's
 // primary rays, one W-wide packet per block of W pixels (4x4 for 16, 4x2 for 8, 2x2 for 4). With
 // `wavefront`, each later depth is the secondary rays the previous one spawned, refractions then
 // reflections, in pixel order, so that neighbouring pixels' rays share a packet (a packet with
@@ -8,7 +9,8 @@
 // grouped by light. The radiance is then combined from the deepest rays up
 // exactly as the integrator's trace() does, from the integrator's own pieces (surface,
 // diffuseQueries, specular, combine) in the same order, so the image and the ray counts are bit for
-// bit those of the single-ray path (EmbreePackets tests).
+// bit those of the single-ray path (EmbreePackets tests). Each sample's radiance is added into the
+// pass's per-pixel sums in sample order, as WhittedIntegrator::accumulatePixel adds it.
 #pragma once
 
 #include <cstdint>
@@ -22,12 +24,11 @@ namespace rtb {
 
 template <class Integrator>
 struct PacketScratch {
-  using Kind = typename Integrator::Kind;
   struct Node {
     glm::vec3 o, d;
     float weight;
     std::uint32_t depth;
-    Kind kind;
+    RayKind kind;
     bool found = false, diffuse = false, shaded = false;  // shaded: value is its radiance
     glm::vec3 value;
     Hit<float> hit;
@@ -39,21 +40,22 @@ struct PacketScratch {
   std::vector<std::uint32_t> level, refr, refl, blockEnd, pixelNode;
   std::vector<typename Integrator::ShadowQuery> queries;
   std::vector<unsigned char> occluded;
-  std::vector<glm::vec3> radiance, acc;
+  std::vector<glm::vec3> radiance;
 };
 
 
+// Adds samples [k0, k1) of every pixel of the tile to sums (row-major, the image's width wide), as
+// WhittedIntegrator::accumulateRect does.
 template <int W, class Integrator>
 void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, std::uint32_t colBegin,
-                       std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd, Image& image,
-                       RayCounts& rays, PacketScratch<Integrator>& sc, bool wavefront, int minLanes = 4) {
-  using Kind = typename Integrator::Kind;
+                       std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd, std::uint32_t k0,
+                       std::uint32_t k1, typename Integrator::vec3r* sums, RayCounts& rays,
+                       PacketScratch<Integrator>& sc, bool wavefront, int minLanes = 4) {
   using Node = typename PacketScratch<Integrator>::Node;
   constexpr std::uint32_t kBw = W == 4 ? 2 : 4, kBh = W / kBw;
   const RenderSettings& st = integ.settings();
   const std::uint32_t tileW = colEnd - colBegin, pixels = tileW * (rowEnd - rowBegin);
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  sc.acc.assign(pixels, glm::vec3(0));
   sc.pixelNode.resize(pixels);
   EmbreePacket<W> packet;
 
@@ -79,7 +81,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
     }
   };
 
-  for (std::uint32_t sample = 0; sample < st.spp; ++sample) {
+  for (std::uint32_t sample = k0; sample < k1; ++sample) {
     sc.nodes.clear(), sc.level.clear(), sc.blockEnd.clear(), sc.queries.clear();
     for (std::uint32_t by = rowBegin; by < rowEnd; by += kBh) {
       for (std::uint32_t bx = colBegin; bx < colEnd; bx += kBw) {
@@ -88,7 +90,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
           if (i >= colEnd || j >= rowEnd) continue;
           Node n;
           integ.primaryRay(i, j, sample, n.o, n.d);
-          n.weight = 1.0f, n.depth = 0, n.kind = Kind::Primary;
+          n.weight = 1.0f, n.depth = 0, n.kind = RayKind::Primary;
           sc.pixelNode[(j - rowBegin) * tileW + (i - colBegin)] = std::uint32_t(sc.nodes.size());
           sc.level.push_back(std::uint32_t(sc.nodes.size()));
           sc.nodes.push_back(n);
@@ -133,7 +135,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
           child.depth = childDepth, child.kind = sp.child[c].kind;
           const std::uint32_t ci = std::uint32_t(sc.nodes.size());
           sc.nodes[idx].child[c] = int(ci);
-          (child.kind == Kind::Refraction ? sc.refr : sc.refl).push_back(ci);
+          (child.kind == RayKind::Refraction ? sc.refr : sc.refl).push_back(ci);
           sc.nodes.push_back(child);
         }
       }
@@ -182,11 +184,10 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
       }
       sc.radiance[k] = value;
     }
-    for (std::uint32_t p = 0; p < pixels; ++p) sc.acc[p] += sc.radiance[sc.pixelNode[p]];
+    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
+      for (std::uint32_t i = colBegin; i < colEnd; ++i)
+        sums[std::size_t(j) * st.width + i] += sc.radiance[sc.pixelNode[(j - rowBegin) * tileW + (i - colBegin)]];
   }
-  for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
-    for (std::uint32_t i = colBegin; i < colEnd; ++i)
-      image.set(i, j, integ.pixelValue(sc.acc[(j - rowBegin) * tileW + (i - colBegin)]));
 }
 
 }  // namespace rtb

@@ -70,6 +70,41 @@ TEST(EmbreePackets, RobustOffsetsAndDepthZeroToo) {
   }
 }
 
+// The packet paths render in sample passes too: a render stopped after its first pass (always one
+// sample) keeps the single path's first pass, and the cost image (single rays) changes nothing.
+TEST(EmbreePackets, AStoppedRenderKeepsTheSingleRayPassesAndTheCostImageChangesNothing) {
+  const Scene scene = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(scene);
+  RenderSettings s = scene.settings;
+  s.width = 37, s.height = 29, s.spp = 5, s.maxDepth = 4;
+  auto stopped = [&](const std::string& trace, int width) {
+    EngineOptions o;
+    o.threads = 2, o.trace = trace;
+    EmbreeConfig c;
+    c.packetWidth = width, c.tileSize = 8;
+    auto e = makeEmbreeEngine(o, c);
+    e->build(flat);
+    return e->render(s, [](const RenderProgress& p) { return p.samplesDone < 1; });
+  };
+  const RenderResult single = stopped("single", 0);
+  EXPECT_EQ(single.samplesDone, 1u);
+  for (const char* trace : {"packet", "wavefront"})
+    for (int w : {4, 16}) {
+      const RenderResult p = stopped(trace, w);
+      EXPECT_EQ(p.samplesDone, 1u);
+      expectSameRender(p, single, std::string("stopped ") + trace + " " + std::to_string(w));
+    }
+  EngineOptions o;
+  o.threads = 2, o.costImage = true;
+  auto e = makeEmbreeEngine(o);
+  e->build(flat);
+  const RenderResult costed = e->render(s, {});
+  ASSERT_FALSE(costed.cost.empty());
+  EXPECT_EQ(costed.cost.totalRays(), costed.rays.total());
+  EXPECT_EQ(extra(costed, "packet_width"), 1.0);
+  expectSameRender(costed, render(flat, s, "packet", 8), "cost image");
+}
+
 // The default packet width is the widest one Embree reports native on this CPU.
 TEST(EmbreePackets, DefaultWidthIsTheNativeOneAndUnknownTraceModesAreRefused) {
   EmbreeDevice device;
