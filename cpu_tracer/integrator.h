@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <vector>
 
 #include "rtb/render.h"
 #include "rtb/scene.h"
@@ -85,19 +86,36 @@ class WhittedIntegrator {
     m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
     m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
+    for (const Material& m : scene.materials) m_stripeCosSin.push_back(stripeCosSin(m));  // not per hit
+  }
+
+  // A shadow query of a diffuse hit: from o along d with t in (0, tMax); contrib is the light's
+  // term, added to the hit's radiance when nothing occludes the query.
+  struct ShadowQuery {
+    vec3r o, d;
+    Real tMax;
+    vec3r contrib;
+    std::uint32_t light;  // index in the scene's lights, for tracers that group queries by light
+  };
+
+  // Sample k of pixel (i, j): the primary ray of DESIGN §2.
+  void primaryRay(std::uint32_t i, std::uint32_t j, std::uint32_t k, vec3r& o, vec3r& d) const {
+    const vec2 off = sampleOffset(j * m_settings.width + i, k, m_settings.seed, m_settings.spp);
+    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+    d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
+    o = vec3r(m_scene.camPos);
   }
 
   // Sample k of pixel (i, j): trace(o, d, 0) of its camera ray.
   vec3r sampleRadiance(std::uint32_t i, std::uint32_t j, std::uint32_t k, RayCounts& rays) const {
-    const std::uint32_t pixel = j * m_settings.width + i;
-    vec2 off = sampleOffset(pixel, k, m_settings.seed, m_settings.spp);
-    vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
-    vec3r d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
-    return trace(vec3r(m_scene.camPos), d, 0, RayKind::Primary, Real(1), rays);
+    vec3r o, d;
+    primaryRay(i, j, k, o, d);
+    return trace(o, d, 0, RayKind::Primary, Real(1), rays);
   }
 
   // Adds samples [k0, k1) of pixel (i, j) to sum in order, so that passes over consecutive ranges
-  // add the same values in the same order as one loop over all spp (sample_passes.h relies on it).
+  // add the same values in the same order as one loop over all spp (sample_passes.h relies on it;
+  // so does the packet tracer, embree_packet_tracer.h, which adds the same values in the same order).
   void accumulatePixel(std::uint32_t i, std::uint32_t j, std::uint32_t k0, std::uint32_t k1, vec3r& sum,
                        RayCounts& rays) const {
     for (std::uint32_t k = k0; k < k1; ++k) sum += sampleRadiance(i, j, k, rays);
@@ -107,8 +125,14 @@ class WhittedIntegrator {
   glm::vec3 renderPixel(std::uint32_t i, std::uint32_t j, RayCounts& rays) const {
     vec3r sum(0);
     accumulatePixel(i, j, 0, m_settings.spp, sum, rays);
-    return glm::vec3(sum / Real(m_settings.spp));
+    return pixelValue(sum);
   }
+
+  // The pixel value from the sum of its spp sample values.
+  glm::vec3 pixelValue(const vec3r& sum) const { return glm::vec3(sum / Real(m_settings.spp)); }
+  const vec3r& background() const { return m_background; }
+  const RenderSettings& settings() const { return m_settings; }
+  std::size_t lightCount() const { return m_scene.lights.size(); }
 
   // Adds samples [k0, k1) of every pixel of the rectangle to sums (row-major, width wide); with a
   // cost image (sized for the whole image), also adds each pixel's rays and time (--cost-image).
@@ -130,8 +154,18 @@ class WhittedIntegrator {
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
   }
 
+  // The pieces of trace() that packet tracers call (cpu_tracer/embree/embree_packet_tracer.h: a
+  // wavefront that traces a tile's rays depth by depth and combines them as trace() does).
+  static void count(RayKind kind, RayCounts& rays) {
+    switch (kind) {
+      case RayKind::Primary: ++rays.primary; break;
+      case RayKind::Reflection: ++rays.reflection; break;
+      case RayKind::Refraction: ++rays.refraction; break;
+      default: break;  // shadow rays are counted where they are cast
+    }
+  }
+
  private:
-  // Out of line, so the clock reads stay out of the plain loop.
   // Out of line, so that the clock reads stay out of the plain loop (the cost image's overhead is
   // paid only when asked for).
   [[gnu::noinline]] void accumulateRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
@@ -163,15 +197,6 @@ class WhittedIntegrator {
       }
   }
 
-  static void count(RayKind kind, RayCounts& rays) {
-    switch (kind) {
-      case RayKind::Primary: ++rays.primary; break;
-      case RayKind::Reflection: ++rays.reflection; break;
-      case RayKind::Refraction: ++rays.refraction; break;
-      default: break;  // shadow rays are counted where they are cast
-    }
-  }
-
   // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
   // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
   // turned towards dir.
@@ -180,6 +205,7 @@ class WhittedIntegrator {
     return S::offsetBias(p, n, side, Real(m_settings.bias));
   }
 
+ public:
   // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
   // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
   // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
@@ -198,96 +224,180 @@ class WhittedIntegrator {
       return m_background;
     }
     if constexpr (Record) m_rec->hit(scope.index, hit.t, hit.tri, hit.b1, hit.b2);
+    const Surface s = surface(o, d, hit);
+    if (s.m->type != MaterialType::Diffuse) return shadeSpecular(d, s, depth, weight, rays);
+    vec3r sum(0);
+    diffuseQueries(s, hit, [&](const ShadowQuery& q) {
+      ++rays.shadow;
+      const bool occluded = m_isect.occluded(q.o, q.d, q.tMax);
+      if constexpr (Record)
+        m_rec->shadow(glm::dvec3(q.o), glm::dvec3(q.d),
+                      m_scene.lights[q.light].type == LightType::Point ? std::optional<double>(q.tMax) : std::nullopt,
+                      occluded, occluded ? glm::dvec3(0) : glm::dvec3(q.contrib));
+      if (!occluded) sum += q.contrib;
+    });
+    return sum;
+  }
 
-    const std::uint32_t t3 = hit.tri * 3;
+  // What shading needs of a hit: point, geometric and shading normals, material.
+  struct Surface {
+    vec3r p, ng, n;
+    std::uint32_t t3, material;
+    const Material* m;
+  };
+
+  Surface surface(const vec3r& o, const vec3r& d, const Hit<Real>& hit) const {
+    Surface s;
+    s.t3 = hit.tri * 3;
+    const std::uint32_t t3 = s.t3;
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    const vec3r ng = normalize(cross(p1 - p0, p2 - p0));
-    const vec3r p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2)
-                                                            : o + d * hit.t;
-    const vec3r n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]),
-                                              vec3r(m_scene.n[t3 + 2]), hit.b1, hit.b2));
-    const Material& m = m_scene.materialOf(hit.tri);
+    // Only robust offsets read the geometric normal (spawn): bias mode skips its normalize.
+    s.ng = m_settings.offset == OffsetMode::Robust ? normalize(cross(p1 - p0, p2 - p0)) : vec3r(0);
+    s.p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2) : o + d * hit.t;
+    s.n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]), vec3r(m_scene.n[t3 + 2]),
+                                    hit.b1, hit.b2));
+    s.material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
+    s.m = &m_scene.materials[s.material];
+    return s;
+  }
 
-    switch (m.type) {
-      case MaterialType::Diffuse: {
-        vec3r albedo(m.albedo);
-        if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
-          const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]),
-                                           vec2r(m_scene.uv[t3 + 2]), hit.b1, hit.b2);
-          const glm::vec2 cs = stripeCosSin(m);
-          albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
-        }
-        vec3r sum(0);
-        if constexpr ((Features & features::kLights) == 0) return sum;
-        for (const Light& light : m_scene.lights) {
-          vec3r travel, e = vec3r(light.color) * Real(light.intensity);
-          Real tMax = std::numeric_limits<Real>::infinity();
-          if (light.type == LightType::Distant) {
-            travel = vec3r(light.direction);
-          } else {
-            vec3r toP = p - vec3r(light.position);
-            Real dist2 = dot(toP, toP);
-            tMax = std::sqrt(dist2);
-            travel = toP / tMax;
-            e *= S::pointFalloff(dist2);
-          }
-          const Real lam = S::lambert(n, travel);
-          if (!(lam > Real(0))) continue;
-          ++rays.shadow;
-          const vec3r so = spawn(p, n, Real(1), ng, -travel);
-          if (light.type == LightType::Point) tMax = glm::length(vec3r(light.position) - so);
-          const bool occluded = m_isect.occluded(so, -travel, tMax);
-          if constexpr (Record)
-            m_rec->shadow(glm::dvec3(so), glm::dvec3(-travel),
-                          light.type == LightType::Point ? std::optional<double>(tMax) : std::nullopt, occluded,
-                          occluded ? glm::dvec3(0) : glm::dvec3(albedo * e * lam));
-          if (occluded) continue;
-          sum += albedo * e * lam;
-        }
-        return sum;
+  // Calls visit(query) for each light facing the diffuse surface s, in light order.
+  template <class Visit>
+  void diffuseQueries(const Surface& s, const Hit<Real>& hit, Visit&& visit) const {
+    if constexpr ((Features & features::kLights) == 0) return;
+    const Material& m = *s.m;
+    vec3r albedo(m.albedo);
+    if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
+      const std::uint32_t t3 = s.t3;
+      const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
+                                       hit.b1, hit.b2);
+      const glm::vec2 cs = m_stripeCosSin[s.material];
+      albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
+    }
+    for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
+      const Light& light = m_scene.lights[l];
+      vec3r travel, e = vec3r(light.color) * Real(light.intensity);
+      Real tMax = std::numeric_limits<Real>::infinity();
+      if (light.type == LightType::Distant) {
+        travel = vec3r(light.direction);
+      } else {
+        vec3r toP = s.p - vec3r(light.position);
+        Real dist2 = dot(toP, toP);
+        tMax = std::sqrt(dist2);
+        travel = toP / tMax;
+        e *= S::pointFalloff(dist2);
       }
+      const Real lam = S::lambert(s.n, travel);
+      if (!(lam > Real(0))) continue;
+      ShadowQuery q;
+      q.o = spawn(s.p, s.n, Real(1), s.ng, -travel);
+      q.d = -travel;
+      q.tMax = light.type == LightType::Point ? glm::length(vec3r(light.position) - q.o) : tMax;
+      q.contrib = albedo * e * lam;
+      q.light = l;
+      visit(q);
+    }
+  }
+
+  // Mirror and dielectric hits: the recursion of DESIGN §2.
+  vec3r shadeSpecular(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight, RayCounts& rays) const {
+    const Specular sp = specular(d, s, weight);
+    vec3r r[2];
+    for (int c = 0; c < sp.n; ++c) {
+      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(childFactor(sp, c)));
+      r[c] = trace(sp.child[c].o, sp.child[c].d, depth + 1, sp.child[c].kind, sp.child[c].weight, rays);
+    }
+    if constexpr (Record)
+      if (sp.type == Specular::Background) m_rec->add(glm::dvec3(m_background));  // a material not compiled in
+    return combine(sp, r);
+  }
+
+ public:
+  // A mirror or dielectric hit's secondary rays, in the order the recursion traces them, and what
+  // combines their radiance. Public for packet tracers that trace the rays ahead (wavefront).
+  struct Child {
+    vec3r o, d;
+    RayKind kind;
+    Real weight;
+  };
+  struct Specular {
+    enum { Background, Mirror, Dielectric } type = Background;
+    int n = 0, refr = -1, refl = -1;  // children, and which is the refraction / reflection (-1: none)
+    Child child[2];
+    vec3r tint;
+    Real kr = 0;
+  };
+
+  Specular specular(const vec3r& d, const Surface& s, Real weight) const {
+    const Material& m = *s.m;
+    const vec3r &p = s.p, &n = s.n, &ng = s.ng;
+    Specular sp;
+    switch (m.type) {
+      case MaterialType::Diffuse: break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
-        const vec3r tint(m.albedo);
-        const Real w = weight * std::max(tint.x, std::max(tint.y, tint.z));
-        if (w < Real(m_minWeight)) return vec3r(0);
+        sp.type = Specular::Mirror;
+        sp.tint = vec3r(m.albedo);
+        const Real w = weight * std::max(sp.tint.x, std::max(sp.tint.y, sp.tint.z));
+        if (w < Real(m_minWeight)) break;
         const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
         const vec3r r = S::reflectDir(d, n);
-        if constexpr (Record) m_rec->setChildFactor(glm::dvec3(tint));
-        return tint * trace(spawn(p, n, side, ng, r), r, depth + 1, RayKind::Reflection, w, rays);
+        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, RayKind::Reflection, w};
+        break;
       }
       case MaterialType::Dielectric: {
         if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
+        sp.type = Specular::Dielectric;
         const auto f = S::dielectricInterface(d, n, Real(m.ior));
+        sp.kr = f.kr;
         const bool outside = dot(d, n) < Real(0);
-        vec3r refr(0), refl(0);
         if (f.kr < Real(1)) {
           const Real w = weight * (Real(1) - f.kr);
-          if constexpr (Record) m_rec->setChildFactor(glm::dvec3(double(Real(1) - f.kr)));
-          if (!(w < Real(m_minWeight)))
-            refr = trace(spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                         depth + 1, RayKind::Refraction, w, rays);
+          if (!(w < Real(m_minWeight))) {
+            sp.refr = sp.n;
+            sp.child[sp.n++] = {spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
+                                RayKind::Refraction, w};
+          }
         }
         const Real w = weight * f.kr;
         if (!(w < Real(m_minWeight))) {
           const vec3r r = normalize(S::reflectDir(d, n));
-          if constexpr (Record) m_rec->setChildFactor(glm::dvec3(double(f.kr)));
-          refl = trace(spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, depth + 1,
-                       RayKind::Reflection, w, rays);
+          sp.refl = sp.n;
+          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, RayKind::Reflection, w};
         }
-        return refl * f.kr + refr * (Real(1) - f.kr);
+        break;
       }
     }
-    if constexpr (Record) m_rec->add(glm::dvec3(m_background));
+    return sp;
+  }
+
+  // What child c's weight is of its parent's (--trace-pixel): the mirror's tint, 1 - kr or kr.
+  vec3r childFactor(const Specular& sp, int c) const {
+    if (sp.type == Specular::Mirror) return sp.tint;
+    return vec3r(c == sp.refr ? Real(1) - sp.kr : sp.kr);
+  }
+
+  // The hit's radiance from its children's (r[c] for child c).
+  vec3r combine(const Specular& sp, const vec3r* r) const {
+    switch (sp.type) {
+      case Specular::Mirror: return sp.n ? sp.tint * r[0] : vec3r(0);
+      case Specular::Dielectric: {
+        const vec3r refr = sp.refr >= 0 ? r[sp.refr] : vec3r(0), refl = sp.refl >= 0 ? r[sp.refl] : vec3r(0);
+        return refl * sp.kr + refr * (Real(1) - sp.kr);
+      }
+      case Specular::Background: break;
+    }
     return m_background;
   }
 
+ private:
   const FlatScene& m_scene;
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
   Real m_tanHalfFov, m_aspect;
   vec3r m_background;
+  std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
   RayTreeRecorder* m_rec;  // Record only
 };
 
