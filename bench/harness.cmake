@@ -91,6 +91,12 @@ if(TARGET rtb_bench_test)
                                                     RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
 endif()
 
+# The behaviour lock (render_lock.txt): every built-in scene, engine and mode, hashed.
+rtb_add_test(rtb_render_lock_test SOURCES render_lock_test.cpp LIBS rtb_bench_core COST 40)
+if(TARGET rtb_render_lock_test)
+  target_compile_definitions(rtb_render_lock_test PRIVATE RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # scripts/plot.py from an interpreter without matplotlib, and the command its README names.
 if(RTB_WITH_TESTS)
   find_package(Python3 COMPONENTS Interpreter QUIET)
