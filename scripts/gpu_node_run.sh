@@ -11,6 +11,9 @@
 #   coldstart  scripts/cold_start.py: one process per render, phase by phase -> cold_start.csv
 #   stability  rtbench-stability's studies (RTB_STUDIES), each bounded by RTB_STUDY_SECONDS (default 120)
 #              -> stability/
+#   lock       the behaviour lock's Vulkan cases on this GPU (rtb_render_lock_test, printed, not
+#              compared: the locked hashes are lavapipe's) -> render_lock_gpu.txt
+#   ceiling    scripts/ceiling.sh on this host's cores (Embree ceiling and thread scaling) -> ceiling/
 #   sweep      the rtbench sweep (RTB_SWEEP, default bench/sweeps/gpu.json), stopped with SIGINT after
 #              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again (carry that
 #              folder); RTB_SWEEP_FLAGS adds rtbench flags (e.g. "--engines vulkan,embree")
@@ -69,6 +72,19 @@ if [[ $stages == *" probe "* ]]; then
     tee "$results/glsl_shading_probe.txt"
   say "probe exit ${PIPESTATUS[0]}"
   pack "probe"
+fi
+if [[ $stages == *" lock "* ]]; then
+  rm -f "$results/render_lock_gpu.txt"
+  RTB_VALIDATION=0 RTB_RENDER_LOCK_WRITE=$PWD/$results/render_lock_gpu.txt timeout "$(bounded 120)" \
+    "$bundle/run.sh" rtb_render_lock_test --gtest_filter='RenderLock.Vulkan*' 2>&1 | tail -5
+  say "lock exit ${PIPESTATUS[0]}"
+  pack "lock"
+fi
+if [[ $stages == *" ceiling "* ]]; then
+  timeout --signal=INT "$(bounded 300)" env BENCH="$bundle/bin/rtb_ceiling_bench" NO_PERF=1 REPS="${RTB_CEILING_REPS:-3}" \
+    scripts/ceiling.sh "$results/ceiling" 2>&1 | tail -40
+  say "ceiling exit ${PIPESTATUS[0]}"
+  pack "ceiling"
 fi
 if [[ $stages == *" coldstart "* ]]; then
   # Per engine the settings it can afford: Vulkan up to depth 16 and 64 spp, Embree to 4 spp, naive
