@@ -1,4 +1,4 @@
-// The CPU ceiling (issue 16): the rays an Embree render traces, dumped once per scene
+// The CPU ceiling: the rays an Embree render traces, dumped once per scene
 // (embree_rays.h), traced again with no shading by each method of embree_ray_methods.h, against
 // the whole Embree engine (single rays and packets) rendering the same image, in one process so
 // that the ratios engine / ceiling compare runs on the same machine under the same load.

@@ -5,7 +5,7 @@ if(RTB_WITH_EMBREE)
   target_link_libraries(rtb_engines_bench PRIVATE rtb_embree rtb_naive benchmark::benchmark TBB::tbb)
 endif()
 
-# The ceiling (issue 16): the engine's own rays traced with no shading by single rays, packets and
+# The ceiling: the engine's own rays traced with no shading by single rays, packets and
 # streams, side by side with the engine, single and packet paths.
 if(RTB_WITH_EMBREE)
   add_executable(rtb_ceiling_bench ${CMAKE_CURRENT_LIST_DIR}/embree_ceiling_bench.cpp

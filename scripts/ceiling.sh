@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces results/cpu-2core/ceiling (issue 16): the Embree ceiling benchmark (the engine's own
+# Reproduces results/cpu-2core/ceiling: the Embree ceiling benchmark (the engine's own
 # rays traced with no shading, by single rays, packets and streams) side by side with the engine's
 # single, packet and wavefront paths, then where the engine's time goes (perf).
 #

@@ -143,7 +143,7 @@ TEST(SceneJson, LoadsTheDocumentedExample) {
   EXPECT_EQ(s.materials[s.meshes[0].material].pattern, Pattern::Stripes);
 }
 
-// README.md "Errors and defaults" (issue 15): a syntax error is placed by line and column.
+// README.md "Errors and defaults": a syntax error is placed by line and column.
 TEST(SceneJson, SyntaxErrorGivesLineAndColumn) {
   const fs::path d = tempDir();
   const std::string path = (d / "syntax.json").string();
