@@ -10,6 +10,8 @@
 #   SIZE=512x374      image size (1 spp, depth 10 ray dump; engines at depths 0 and 10)
 #   SCENES=pen-glass,pen-glass:tess=8
 #   NO_PERF=1         skip the profile
+#   THREADS=1,all     the thread counts of run (2)
+#   ONLY_THREADS=1    run (2) alone
 # Three runs: (1) one thread pinned to CORE, every ray kind and method, rates per CPU-second;
 # (2) 1 and all threads unpinned, rates per wall second (thread scaling); (3) perf profiles of the
 # engine on one pinned thread. Each run prints Markdown tables at its end; README.md is written by
@@ -22,6 +24,7 @@ core=${CORE:-1}
 reps=${REPS:-5}
 size=${SIZE:-512x374}
 scenes=${SCENES:-pen-glass,pen-glass:tess=8}
+threads=${THREADS:-1,all}
 w=${size%x*}
 h=${size#*x}
 if [ ! -x "$bench" ]; then
@@ -32,12 +35,14 @@ mkdir -p "$out"
 common=(--width "$w" --height "$h" --scenes "$scenes" --benchmark_repetitions="$reps"
         --benchmark_enable_random_interleaving=true --benchmark_min_time=0.2 --benchmark_color=false)
 
-echo "== one thread, pinned to core $core" >&2
-taskset -c "$core" "$bench" "${common[@]}" --threads 1 \
-  --benchmark_out="$out/one_thread.json" --benchmark_out_format=json >"$out/one_thread.txt"
+if [ -z "${ONLY_THREADS:-}" ]; then
+  echo "== one thread, pinned to core $core" >&2
+  taskset -c "$core" "$bench" "${common[@]}" --threads 1 \
+    --benchmark_out="$out/one_thread.json" --benchmark_out_format=json >"$out/one_thread.txt"
+fi
 
-echo "== 1 and all threads" >&2
-"$bench" "${common[@]}" --threads 1,all \
+echo "== threads $threads" >&2
+"$bench" "${common[@]}" --threads "$threads" \
   --benchmark_filter='engine/|ceiling/.*/(single|packet16|streamNp)/' \
   --benchmark_out="$out/threads.json" --benchmark_out_format=json >"$out/threads.txt"
 
