@@ -19,6 +19,7 @@
 #include "spirv/trace_pipeline_subgroup_rgen.h"
 #include "spirv/trace_query_comp.h"
 #include "vk_context.h"
+#include "vk_descriptors.h"
 
 namespace rtb {
 namespace {
@@ -242,37 +243,8 @@ class VulkanEngine final : public Engine {
 
   void createLayouts() {
     const VkDevice dev = m_ctx.device;
-    std::array<VkDescriptorSetLayoutBinding, gpu::kBindingCount> b{};
-    for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i) {
-      b[i].binding = i;
-      b[i].descriptorCount = 1;
-      b[i].stageFlags = m_stages;
-      b[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    }
-    b[gpu::kBindingTlas].descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
-    b[gpu::kBindingFrame].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    li.bindingCount = std::uint32_t(b.size());
-    li.pBindings = b.data();
-    VkDescriptorSetLayout setLayout;
-    RTB_VK(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout));
-    m_setLayout = DescriptorSetLayout(dev, setLayout);
-    m_layout = pipelineLayout(dev, setLayout, VkPushConstantRange{m_stages, 0, sizeof(gpu::BatchPush)});
-    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 1},
-                                          {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, gpu::kBindingCount - 2}};
-    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    dpi.maxSets = 1;
-    dpi.poolSizeCount = 3;
-    dpi.pPoolSizes = sizes;
-    VkDescriptorPool pool;
-    RTB_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool));
-    m_descriptorPool = DescriptorPool(dev, pool);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout;
-    RTB_VK(vkAllocateDescriptorSets(dev, &ai, &m_set));
+    m_descriptors = DescriptorSet(dev, m_stages);
+    m_layout = pipelineLayout(dev, m_descriptors.layout(), VkPushConstantRange{m_stages, 0, sizeof(gpu::BatchPush)});
     VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
     qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
     qi.queryCount = 2;
@@ -433,31 +405,19 @@ class VulkanEngine final : public Engine {
       m_countersHost = m_ctx.createBuffer(8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                           MemoryKind::HostVisible, "ray counters for progress");
 
-    const VkAccelerationStructureKHR tlas = m_accel->tlas();
-    VkWriteDescriptorSetAccelerationStructureKHR asw{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
-    asw.accelerationStructureCount = 1;
-    asw.pAccelerationStructures = &tlas;
-    const Buffer* buffers[gpu::kBindingCount] = {nullptr,    &m_frame,     &m_positions, &m_normals,
-                                                 &m_uvs,     &m_meshes,    &m_materials, &m_lights,
-                                                 &m_accum,   &m_counters,  &m_debug.trace(), &m_debug.cost()};
-    std::array<VkDescriptorBufferInfo, gpu::kBindingCount> infos{};
-    std::array<VkWriteDescriptorSet, gpu::kBindingCount> writes{};
-    for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i) {
-      writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-      writes[i].dstSet = m_set;
-      writes[i].dstBinding = i;
-      writes[i].descriptorCount = 1;
-      if (i == gpu::kBindingTlas) {
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
-        writes[i].pNext = &asw;
-      } else {
-        writes[i].descriptorType =
-            i == gpu::kBindingFrame ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        infos[i] = {buffers[i]->handle, 0, VK_WHOLE_SIZE};
-        writes[i].pBufferInfo = &infos[i];
-      }
-    }
-    vkUpdateDescriptorSets(m_ctx.device, gpu::kBindingCount, writes.data(), 0, nullptr);
+    BindingBuffers buffers{};
+    buffers[gpu::kBindingFrame] = &m_frame;
+    buffers[gpu::kBindingPositions] = &m_positions;
+    buffers[gpu::kBindingNormals] = &m_normals;
+    buffers[gpu::kBindingUvs] = &m_uvs;
+    buffers[gpu::kBindingMeshes] = &m_meshes;
+    buffers[gpu::kBindingMaterials] = &m_materials;
+    buffers[gpu::kBindingLights] = &m_lights;
+    buffers[gpu::kBindingAccum] = &m_accum;
+    buffers[gpu::kBindingCounters] = &m_counters;
+    buffers[gpu::kBindingTrace] = &m_debug.trace();
+    buffers[gpu::kBindingCost] = &m_debug.cost();
+    m_descriptors.write(m_accel->tlas(), buffers);
   }
 
   // The ray counters as the last submit with copyCounters left them.
@@ -487,7 +447,8 @@ class VulkanEngine final : public Engine {
                              0, 1, &mb, 0, nullptr, 0, nullptr);
       }
       vkCmdBindPipeline(cmd, bind, pipeline);
-      vkCmdBindDescriptorSets(cmd, bind, m_layout, 0, 1, &m_set, 0, nullptr);
+      const VkDescriptorSet set = m_descriptors.get();
+      vkCmdBindDescriptorSets(cmd, bind, m_layout, 0, 1, &set, 0, nullptr);
       vkCmdPushConstants(cmd, m_layout, m_stages, 0, sizeof b, &b);
       const std::uint32_t rows = b.rowEnd - b.rowBegin;
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, m_timestamps, 0);
@@ -526,10 +487,8 @@ class VulkanEngine final : public Engine {
   Context m_ctx;
   bool m_query = true;
   VkShaderStageFlags m_stages = 0;
-  DescriptorSetLayout m_setLayout;
+  DescriptorSet m_descriptors;
   PipelineLayout m_layout;
-  DescriptorPool m_descriptorPool;
-  VkDescriptorSet m_set = VK_NULL_HANDLE;
   QueryPool m_timestamps;
   std::map<std::vector<std::uint32_t>, RtPipeline> m_pipelines;
   RtPipeline* m_current = nullptr;
