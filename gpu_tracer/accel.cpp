@@ -8,8 +8,6 @@
 namespace rtb::vk {
 namespace {
 
-VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
-
 VkDeviceAddress asAddress(VkDevice device, VkAccelerationStructureKHR as) {
   VkAccelerationStructureDeviceAddressInfoKHR ai{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_DEVICE_ADDRESS_INFO_KHR};
   ai.accelerationStructure = as;

@@ -53,6 +53,9 @@ class Buffer {
 
 enum class MemoryKind { DeviceLocal, HostVisible };
 
+// v rounded up to a multiple of a (offsets and addresses Vulkan wants aligned).
+constexpr VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
+
 // Number of validation-layer warnings and errors reported since the process started (only counted
 // when validation is on: RTB_VALIDATION=1).
 std::uint64_t validationMessageCount();

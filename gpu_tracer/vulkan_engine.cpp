@@ -20,6 +20,7 @@
 #include "spirv/trace_query_comp.h"
 #include "vk_context.h"
 #include "vk_descriptors.h"
+#include "vk_shader_binding_table.h"
 
 namespace rtb {
 namespace {
@@ -41,7 +42,15 @@ static_assert(std::uint32_t(OffsetMode::Robust) == gpu::kOffsetRobust);
 constexpr double kSubmitTargetSeconds = 0.2;
 constexpr std::uint64_t kFirstSubmitSamples = 16384;  // pixel-samples
 
-VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
+// The ray-counter buffer (kBindingCounters): a 64-bit counter per ray kind as (low, high) words.
+constexpr VkDeviceSize kCounterBytes = 2 * gpu::kRayKinds * sizeof(std::uint32_t);
+std::array<std::uint64_t, gpu::kRayKinds> rayCounters(const void* buffer) {
+  std::uint32_t c[2 * gpu::kRayKinds];
+  std::memcpy(c, buffer, sizeof c);
+  std::array<std::uint64_t, gpu::kRayKinds> n;
+  for (std::uint32_t kind = 0; kind < gpu::kRayKinds; ++kind) n[kind] = std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+  return n;
+}
 
 class VulkanEngine final : public Engine {
  public:
@@ -175,25 +184,23 @@ class VulkanEngine final : public Engine {
     // Read back the sums and the counters; the mean is formed here as the CPU engines form it.
     const auto tReadback = Clock::now();
     const VkDeviceSize accumBytes = pixels * 3 * sizeof(float);
-    Buffer readback = m_ctx.createBuffer(accumBytes + 8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+    Buffer readback = m_ctx.createBuffer(accumBytes + kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                          MemoryKind::HostVisible, "image readback");
     m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
       VkBufferCopy a{0, 0, accumBytes};
       vkCmdCopyBuffer(cmd, m_accum.handle, readback.handle, 1, &a);
-      VkBufferCopy c{0, accumBytes, 8 * sizeof(std::uint32_t)};
+      VkBufferCopy c{0, accumBytes, kCounterBytes};
       vkCmdCopyBuffer(cmd, m_counters.handle, readback.handle, 1, &c);
     });
     const float* sums = static_cast<const float*>(readback.mapped);
     r.image = Image(settings.width, settings.height);
     const float spp = float(r.samplesDone);
     for (std::size_t i = 0; i < pixels * 3; ++i) r.image.rgb[i] = sums[i] / spp;
-    std::uint32_t c[8];
-    std::memcpy(c, static_cast<const char*>(readback.mapped) + accumBytes, sizeof c);
-    auto counter = [&](std::uint32_t kind) { return std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind]; };
-    r.rays.primary = counter(gpu::kRayPrimary);
-    r.rays.reflection = counter(gpu::kRayReflection);
-    r.rays.refraction = counter(gpu::kRayRefraction);
-    r.rays.shadow = counter(gpu::kRayShadow);
+    const auto counter = rayCounters(static_cast<const char*>(readback.mapped) + accumBytes);
+    r.rays.primary = counter[gpu::kRayPrimary];
+    r.rays.reflection = counter[gpu::kRayReflection];
+    r.rays.refraction = counter[gpu::kRayRefraction];
+    r.rays.shadow = counter[gpu::kRayShadow];
     if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
     (void)scene;
     const double readbackSeconds = secondsSince(tReadback);
@@ -237,8 +244,7 @@ class VulkanEngine final : public Engine {
  private:
   struct RtPipeline {
     Pipeline pipeline;
-    Buffer sbt;
-    VkStridedDeviceAddressRegionKHR raygen{}, miss{}, hit{}, callable{};
+    ShaderBindingTable sbt;  // empty for the compute pipeline
   };
 
   void createLayouts() {
@@ -342,34 +348,7 @@ class VulkanEngine final : public Engine {
     RTB_VK(vkCreateRayTracingPipelinesKHR(dev, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
     p.pipeline = Pipeline(dev, pl);
 
-    // Shader binding table: raygen | miss, shadow miss | hit group, each region base-aligned.
-    const auto& rp = m_ctx.rtProps;
-    const VkDeviceSize handle = rp.shaderGroupHandleSize;
-    const VkDeviceSize stride = alignUp(handle, rp.shaderGroupHandleAlignment);
-    const VkDeviceSize base = rp.shaderGroupBaseAlignment;
-    const VkDeviceSize rgenSize = alignUp(stride, base), missSize = alignUp(2 * stride, base), hitSize = alignUp(stride, base);
-    std::vector<std::uint8_t> handles(4 * handle);
-    RTB_VK(vkGetRayTracingShaderGroupHandlesKHR(dev, p.pipeline, 0, 4, handles.size(), handles.data()));
-    std::vector<std::uint8_t> table(rgenSize + missSize + hitSize + base, 0);
-    p.sbt = m_ctx.createBuffer(table.size(),
-                               VK_BUFFER_USAGE_SHADER_BINDING_TABLE_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT |
-                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                               MemoryKind::DeviceLocal, "shader binding table");
-    const VkDeviceAddress start = alignUp(p.sbt.address, base);
-    const VkDeviceSize shift = start - p.sbt.address;
-    std::memcpy(&table[shift], &handles[0], handle);
-    std::memcpy(&table[shift + rgenSize], &handles[handle], handle);
-    std::memcpy(&table[shift + rgenSize + stride], &handles[2 * handle], handle);
-    std::memcpy(&table[shift + rgenSize + missSize], &handles[3 * handle], handle);
-    Buffer staging = m_ctx.createBuffer(table.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostVisible, "SBT staging");
-    std::memcpy(staging.mapped, table.data(), table.size());
-    m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
-      VkBufferCopy c{0, 0, table.size()};
-      vkCmdCopyBuffer(cmd, staging.handle, p.sbt.handle, 1, &c);
-    });
-    p.raygen = {start, rgenSize, rgenSize};
-    p.miss = {start + rgenSize, stride, missSize};
-    p.hit = {start + rgenSize + missSize, stride, hitSize};
+    p.sbt = makeShaderBindingTable(m_ctx, p.pipeline, 2, 1);  // miss, shadow miss | closest hit
   }
 
   // Frame constants, accumulation and counter buffers, descriptor set.
@@ -397,12 +376,12 @@ class VulkanEngine final : public Engine {
                                        VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    MemoryKind::DeviceLocal, "image accumulation buffer");
     if (!m_counters.handle)
-      m_counters = m_ctx.createBuffer(8 * sizeof(std::uint32_t),
+      m_counters = m_ctx.createBuffer(kCounterBytes,
                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                           VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                       MemoryKind::DeviceLocal, "ray counters");
     if (!m_countersHost.handle)
-      m_countersHost = m_ctx.createBuffer(8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+      m_countersHost = m_ctx.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                           MemoryKind::HostVisible, "ray counters for progress");
 
     BindingBuffers buffers{};
@@ -422,10 +401,8 @@ class VulkanEngine final : public Engine {
 
   // The ray counters as the last submit with copyCounters left them.
   std::uint64_t countersTotal() const {
-    std::uint32_t c[8];
-    std::memcpy(c, m_countersHost.mapped, sizeof c);
     std::uint64_t sum = 0;
-    for (std::uint32_t kind = 0; kind < 4; ++kind) sum += std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+    for (const std::uint64_t n : rayCounters(m_countersHost.mapped)) sum += n;
     return sum;
   }
 
@@ -456,8 +433,8 @@ class VulkanEngine final : public Engine {
         vkCmdDispatch(cmd, (s.width + gpu::kWorkgroupX - 1) / gpu::kWorkgroupX,
                       (rows + gpu::kWorkgroupY - 1) / gpu::kWorkgroupY, 1);
       } else {
-        vkCmdTraceRaysKHR(cmd, &m_current->raygen, &m_current->miss, &m_current->hit, &m_current->callable, s.width,
-                          rows, 1);
+        const ShaderBindingTable& t = m_current->sbt;
+        vkCmdTraceRaysKHR(cmd, &t.raygen, &t.miss, &t.hit, &t.callable, s.width, rows, 1);
       }
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, m_timestamps, 1);
       if (copyCounters) {
@@ -466,7 +443,7 @@ class VulkanEngine final : public Engine {
         toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
         vkCmdPipelineBarrier(cmd, m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
                              VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
-        VkBufferCopy c{0, 0, 8 * sizeof(std::uint32_t)};
+        VkBufferCopy c{0, 0, kCounterBytes};
         vkCmdCopyBuffer(cmd, m_counters.handle, m_countersHost.handle, 1, &c);
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         toHost.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
