@@ -239,6 +239,10 @@ class VulkanEngine final : public Engine {
     }
   }
 
+  // Both counter variants are pipelines of their own (kSpecCountRays), compiled on first use and
+  // kept, so switching costs no device, no BVH and no recompile.
+  void setCountRays(bool on) override { m_options.countRays = on; }
+
   const VulkanBuildStats* buildStats() const { return m_built ? &m_buildStats : nullptr; }
 
  private:
@@ -458,7 +462,7 @@ class VulkanEngine final : public Engine {
     return m_ctx.ticksToSeconds(ts[0], ts[1]);
   }
 
-  EngineOptions m_options;
+  EngineOptions m_options;  // countRays: as setCountRays last set it
   Clock::time_point m_created;
   double m_deviceSeconds = 0;
   Context m_ctx;

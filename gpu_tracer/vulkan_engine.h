@@ -15,7 +15,8 @@ namespace rtb {
 
 // options.mode: "auto" (query where the device has it, else pipeline), "query" or "pipeline";
 // options.device: index from listVulkanDevices(), -1 = first device with ray tracing;
-// options.specialize, options.countRays, options.minWeight as documented in rtb/render.h.
+// options.specialize, options.countRays, options.minWeight as documented in rtb/render.h; countRays
+// is the initial value of Engine::setCountRays.
 // Throws rtb::Error with one line when there is no Vulkan loader, no device, no ray-tracing
 // support, or the requested mode is not available on the device. RTB_VALIDATION=1 in the
 // environment enables VK_LAYER_KHRONOS_validation (messages go to stderr and are counted).

@@ -61,6 +61,19 @@ Engine* vulkanEngine(const std::string& mode, std::string& reason) {
   return it->second.first.get();
 }
 
+// The paths this device runs, each with its cached engine; why the others cannot run goes to
+// `skipped` ("mode: reason; ") or, without it, to stdout.
+std::vector<std::pair<std::string, Engine*>> vulkanPaths(std::string* skipped = nullptr) {
+  std::vector<std::pair<std::string, Engine*>> paths;
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    if (Engine* e = vulkanEngine(mode, reason)) paths.emplace_back(mode, e);
+    else if (skipped) *skipped += mode + ": " + reason + "; ";
+    else std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
+  }
+  return paths;
+}
+
 struct Reference {
   Scene scene;
   FlatScene flat;
@@ -121,17 +134,10 @@ class VulkanAgreement : public testing::TestWithParam<std::string> {};
 
 TEST_P(VulkanAgreement, BothPathsMatchNaive) {
   const std::string sceneName = GetParam();
-  bool ranAny = false;
   std::string reasons;
-  for (const std::string mode : {"query", "pipeline"}) {
+  const auto paths = vulkanPaths(&reasons);
+  for (const auto& [mode, engine] : paths) {
     SCOPED_TRACE(mode);
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      reasons += mode + ": " + reason + "; ";
-      continue;
-    }
-    ranAny = true;
     const Reference& ref = reference(sceneName);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     engine->build(ref.flat);
@@ -158,7 +164,7 @@ TEST_P(VulkanAgreement, BothPathsMatchNaive) {
     expectCountNear("shadow", r.rays.shadow, ref.naive.rays.shadow);
     EXPECT_EQ(vulkanValidationMessages(), messagesBefore) << "validation-layer messages (see stderr)";
   }
-  if (!ranAny) GTEST_SKIP() << reasons;
+  if (paths.empty()) GTEST_SKIP() << reasons;
 }
 
 std::vector<std::string> sceneNames() {
@@ -182,11 +188,8 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
   RenderSettings s = scene.settings;
   s.width = 64, s.height = 47, s.spp = 1, s.maxDepth = 10, s.offset = OffsetMode::Robust;
   std::optional<RenderResult> naive;
-  for (const std::string mode : {"query", "pipeline"}) {
+  for (const auto& [mode, engine] : vulkanPaths()) {
     SCOPED_TRACE(mode);
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
     if (!naive) naive = naiveReference(flat, s);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     engine->build(flat);
@@ -225,13 +228,8 @@ FlatScene emptyView() {
 }
 
 TEST(VulkanEngine, BackgroundOnlyIsExact) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
-      continue;
-    }
+  for (const auto& [mode, engine] : vulkanPaths()) {
+    SCOPED_TRACE(mode);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     const FlatScene scene = emptyView();
     engine->build(scene);
@@ -270,13 +268,7 @@ TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
     return n;
   };
   ASSERT_GT(hits(ref.image), 0u);
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
-      continue;
-    }
+  for (const auto& [mode, engine] : vulkanPaths()) {
     engine->build(flat);
     const RenderResult r = engine->render(st, {});
     EXPECT_EQ(hits(r.image), hits(ref.image)) << mode;
@@ -313,13 +305,44 @@ TEST(VulkanEngine, SpecializationAndCountersDoNotChangeTheImage) {
   EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
 }
 
+// Counting rays is a setting of one engine (one device, one BVH): off, the counters and the
+// progress read zero; on again, the render counts what a fresh engine counts, to the pixel.
+TEST(VulkanEngine, CountRaysIsASettingOfOneEngine) {
+  const Scene scene = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(scene);
+  RenderSettings s = scene.settings;
+  s.width = 64, s.height = 47, s.spp = 2, s.maxDepth = 6;
+  for (const auto& [mode, engine] : vulkanPaths()) {
+    SCOPED_TRACE(mode);
+    const std::uint64_t messagesBefore = vulkanValidationMessages();
+    std::uint64_t progressRays = 0;
+    const ProgressFn progress = [&](const RenderProgress& p) {
+      progressRays = p.rays;
+      return true;
+    };
+    engine->build(flat);
+    engine->setCountRays(false);
+    const RenderResult off = engine->render(s, progress);
+    EXPECT_EQ(off.rays.total(), 0u);
+    EXPECT_EQ(progressRays, 0u);
+    engine->setCountRays(true);
+    const RenderResult on = engine->render(s, progress);
+    EXPECT_EQ(progressRays, on.rays.total());
+    auto fresh = makeVulkanEngine(vulkanOptions(mode));
+    fresh->build(flat);
+    const RenderResult f = fresh->render(s, {});
+    EXPECT_GT(f.rays.refraction, 0u);
+    EXPECT_EQ(on.rays, f.rays);
+    EXPECT_EQ(on.image.rgb, f.image.rgb);
+    EXPECT_LE(compareImages(on.image, off.image).maxAbs, 1e-5);
+    EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+  }
+}
+
 // A build that fails leaves no state of the scene before it: no build statistics, and a render is
 // a clear error instead of a CHECK.
 TEST(VulkanEngine, AFailedBuildLeavesNothingOfThePreviousScene) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     const FlatScene good = emptyView();
     engine->build(good);
     ASSERT_NE(vulkanBuildStats(*engine), nullptr);
@@ -340,10 +363,7 @@ TEST(VulkanEngine, AFailedBuildLeavesNothingOfThePreviousScene) {
 // buildSeconds covers the whole build() (buffer uploads included), wallSeconds the whole render()
 // call and never the build: the same meaning as in the CPU engines.
 TEST(VulkanEngine, BuildSecondsIncludeUploadsAndWallSecondsTheRenderCallOnly) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     const FlatScene flat = flatten(makeBuiltinScene("pen-glass"));
     engine->build(flat);
     const VulkanBuildStats* b = vulkanBuildStats(*engine);
@@ -394,10 +414,7 @@ TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
   s.background = {0.25f, 0.5f, 0.75f};
   RenderSettings st;
   st.width = 3, st.height = 3, st.maxDepth = 1, st.bias = 0;
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     engine->build(s);
     const glm::vec3 c = engine->render(st, {}).image.at(1, 1);
     EXPECT_EQ(c, glm::vec3(0.5f)) << mode << ": " << c.r << " " << c.g << " " << c.b << " (red: hit at t = 0)";
