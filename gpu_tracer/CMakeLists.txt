@@ -31,7 +31,7 @@ rtb_compile_shader(shadow.rmiss shadow_rmiss)
 add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
 
 add_library(rtb_vulkan vk_loader.cpp vk_instance.cpp vk_device_info.cpp vk_context.cpp vk_descriptors.cpp accel.cpp
-                       debug_buffers.cpp vk_shader_binding_table.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+                       debug_buffers.cpp vk_shader_binding_table.cpp vk_pipeline.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
 add_dependencies(rtb_vulkan rtb_vulkan_shaders)
 target_include_directories(rtb_vulkan
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..

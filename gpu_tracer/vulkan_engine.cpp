@@ -12,15 +12,9 @@
 #include "debug_buffers.h"
 #include "rtb/error.h"
 #include "shaders/host_device.h"
-#include "spirv/closest_hit_rchit.h"
-#include "spirv/miss_rmiss.h"
-#include "spirv/shadow_rmiss.h"
-#include "spirv/trace_pipeline_rgen.h"
-#include "spirv/trace_pipeline_subgroup_rgen.h"
-#include "spirv/trace_query_comp.h"
 #include "vk_context.h"
 #include "vk_descriptors.h"
-#include "vk_shader_binding_table.h"
+#include "vk_pipeline.h"
 
 namespace rtb {
 namespace {
@@ -246,11 +240,6 @@ class VulkanEngine final : public Engine {
   const VulkanBuildStats* buildStats() const { return m_built ? &m_buildStats : nullptr; }
 
  private:
-  struct RtPipeline {
-    Pipeline pipeline;
-    ShaderBindingTable sbt;  // empty for the compute pipeline
-  };
-
   void createLayouts() {
     const VkDevice dev = m_ctx.device;
     m_descriptors = DescriptorSet(dev, m_stages);
@@ -288,71 +277,11 @@ class VulkanEngine final : public Engine {
       m_current = &it->second;
       return it->second.pipeline;
     }
-    std::array<VkSpecializationMapEntry, gpu::kSpecCount> entries;
-    for (std::uint32_t i = 0; i < gpu::kSpecCount; ++i) entries[i] = {i, i * 4u, 4};
-    VkSpecializationInfo spec{gpu::kSpecCount, entries.data(), values.size() * 4, values.data()};
-    const VkDevice dev = m_ctx.device;
-    RtPipeline p;
-    if (m_query) {
-      ShaderModule module = shaderModule(dev, trace_query_comp);
-      VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-      ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
-      ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-      ci.stage.module = module;
-      ci.stage.pName = "main";
-      ci.stage.pSpecializationInfo = &spec;
-      ci.layout = m_layout;
-      VkPipeline pl;
-      RTB_VK(vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
-      p.pipeline = Pipeline(dev, pl);
-    } else {
-      createRtPipeline(p, spec);
-    }
+    TracePipeline p =
+        m_query ? createQueryPipeline(m_ctx, m_layout, key) : createRayTracingPipeline(m_ctx, m_layout, key);
     auto [it, _] = m_pipelines.emplace(std::move(key), std::move(p));
     m_current = &it->second;
     return it->second.pipeline;
-  }
-
-  void createRtPipeline(RtPipeline& p, const VkSpecializationInfo& spec) {
-    const VkDevice dev = m_ctx.device;
-    ShaderModule rgen = m_ctx.subgroupArithmeticRaygen ? shaderModule(dev, trace_pipeline_subgroup_rgen)
-                                                       : shaderModule(dev, trace_pipeline_rgen);
-    ShaderModule miss = shaderModule(dev, miss_rmiss), shadow = shaderModule(dev, shadow_rmiss);
-    ShaderModule chit = shaderModule(dev, closest_hit_rchit);
-    std::array<VkPipelineShaderStageCreateInfo, 4> stages{};
-    const std::pair<VkShaderStageFlagBits, VkShaderModule> mods[] = {{VK_SHADER_STAGE_RAYGEN_BIT_KHR, rgen},
-                                                                     {VK_SHADER_STAGE_MISS_BIT_KHR, miss},
-                                                                     {VK_SHADER_STAGE_MISS_BIT_KHR, shadow},
-                                                                     {VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR, chit}};
-    for (std::size_t i = 0; i < 4; ++i) {
-      stages[i] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
-      stages[i].stage = mods[i].first;
-      stages[i].module = mods[i].second;
-      stages[i].pName = "main";
-    }
-    stages[0].pSpecializationInfo = &spec;
-    std::array<VkRayTracingShaderGroupCreateInfoKHR, 4> groups{};
-    for (std::uint32_t i = 0; i < 4; ++i) {
-      groups[i] = {VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR};
-      groups[i].type = VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR;
-      groups[i].generalShader = i;
-      groups[i].closestHitShader = groups[i].anyHitShader = groups[i].intersectionShader = VK_SHADER_UNUSED_KHR;
-    }
-    groups[3].type = VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR;
-    groups[3].generalShader = VK_SHADER_UNUSED_KHR;
-    groups[3].closestHitShader = 3;
-    VkRayTracingPipelineCreateInfoKHR ci{VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR};
-    ci.stageCount = 4;
-    ci.pStages = stages.data();
-    ci.groupCount = 4;
-    ci.pGroups = groups.data();
-    ci.maxPipelineRayRecursionDepth = 1;  // raygen traces; hit and miss shaders never do
-    ci.layout = m_layout;
-    VkPipeline pl;
-    RTB_VK(vkCreateRayTracingPipelinesKHR(dev, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
-    p.pipeline = Pipeline(dev, pl);
-
-    p.sbt = makeShaderBindingTable(m_ctx, p.pipeline, 2, 1);  // miss, shadow miss | closest hit
   }
 
   // Frame constants, accumulation and counter buffers, descriptor set.
@@ -471,8 +400,8 @@ class VulkanEngine final : public Engine {
   DescriptorSet m_descriptors;
   PipelineLayout m_layout;
   QueryPool m_timestamps;
-  std::map<std::vector<std::uint32_t>, RtPipeline> m_pipelines;
-  RtPipeline* m_current = nullptr;
+  std::map<std::vector<std::uint32_t>, TracePipeline> m_pipelines;
+  TracePipeline* m_current = nullptr;
 
   const FlatScene* m_scene = nullptr;
   SceneFeatures m_features;

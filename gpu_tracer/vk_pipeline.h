@@ -1,0 +1,24 @@
+// The engine's trace pipelines, from the SPIR-V compiled into the binary: the query path's compute
+// shader, or the pipeline path's raygen, miss, shadow miss and closest hit with their shader
+// binding table.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "vk_context.h"
+#include "vk_shader_binding_table.h"
+
+namespace rtb::vk {
+
+struct TracePipeline {
+  Pipeline pipeline;
+  ShaderBindingTable sbt;  // empty for the compute pipeline
+};
+
+// `specValues`: one 32-bit value per specialization constant, by id (shaders/host_device.h kSpec*),
+// read by the compute shader or the raygen shader. Throw rtb::Error when Vulkan fails.
+TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues);
+TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues);
+
+}  // namespace rtb::vk
