@@ -100,42 +100,19 @@ Context::Context(int deviceIndex) {
       }
     if (!haveQueue) throw Error("Vulkan device " + info.name + " has no compute queue with timestamps");
 
-    // Features: query what the device has, enable what the engine uses.
-    VkPhysicalDeviceRayTracingPipelineFeaturesKHR rtf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
-    VkPhysicalDeviceRayQueryFeaturesKHR rqf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
-    VkPhysicalDeviceAccelerationStructureFeaturesKHR asf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
-    VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    f2.pNext = &f12;
-    f12.pNext = &asf;
-    void** tail = &asf.pNext;
-    if (info.rayQuery) *tail = &rqf, tail = &rqf.pNext;
-    if (info.rayTracingPipeline) *tail = &rtf, tail = &rtf.pNext;
-    vkGetPhysicalDeviceFeatures2(physical, &f2);
-    if (!f12.bufferDeviceAddress || !f12.scalarBlockLayout || !asf.accelerationStructure)
-      throw Error("Vulkan device " + info.name + " lacks bufferDeviceAddress, scalarBlockLayout or "
-                  "accelerationStructure");
-    // Enable only what describeDevice found the engine can use.
+    // Enable only what describeDevice found the engine can use (it checked the features).
     info.rayQuery = info.canQuery();
     info.rayTracingPipeline = info.canPipeline();
-    VkPhysicalDeviceVulkan12Features e12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    e12.bufferDeviceAddress = VK_TRUE;
-    e12.scalarBlockLayout = VK_TRUE;
-    VkPhysicalDeviceAccelerationStructureFeaturesKHR eas{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
-    eas.accelerationStructure = VK_TRUE;
-    VkPhysicalDeviceRayQueryFeaturesKHR erq{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
-    erq.rayQuery = VK_TRUE;
-    VkPhysicalDeviceRayTracingPipelineFeaturesKHR ert{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
-    ert.rayTracingPipeline = VK_TRUE;
-    VkPhysicalDeviceFeatures2 enable{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    enable.pNext = &e12;
-    e12.pNext = &eas;
-    tail = &eas.pNext;
+    FeatureChain enable(true, info.rayQuery, info.rayTracingPipeline);
+    enable.v12.bufferDeviceAddress = VK_TRUE;
+    enable.v12.scalarBlockLayout = VK_TRUE;
+    enable.as.accelerationStructure = VK_TRUE;
+    enable.rq.rayQuery = VK_TRUE;
+    enable.rt.rayTracingPipeline = VK_TRUE;
     std::vector<const char*> exts = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
                                      VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
-    if (info.rayQuery) exts.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME), *tail = &erq, tail = &erq.pNext;
-    if (info.rayTracingPipeline)
-      exts.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME), *tail = &ert, tail = &ert.pNext;
+    if (info.rayQuery) exts.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME);
+    if (info.rayTracingPipeline) exts.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
 
     const float priority = 1.0f;
     VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -143,7 +120,7 @@ Context::Context(int deviceIndex) {
     qci.queueCount = 1;
     qci.pQueuePriorities = &priority;
     VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
-    dci.pNext = &enable;
+    dci.pNext = &enable.head;
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
     dci.enabledExtensionCount = std::uint32_t(exts.size());

@@ -28,6 +28,21 @@ struct DeviceInfo {
   std::string describe() const;  // one line: the device, then the modes the engine will run and why not the others
 };
 
+// The feature structs the engine uses, chained in one order for both vkGetPhysicalDeviceFeatures2
+// (what a device offers) and vkCreateDevice (what the engine enables): Vulkan 1.2, then acceleration
+// structures, ray query and the ray-tracing pipeline where their extension is there. Not movable:
+// the chain points into itself.
+struct FeatureChain {
+  FeatureChain(bool accelerationStructure, bool rayQuery, bool rayTracingPipeline);
+  FeatureChain(const FeatureChain&) = delete;
+  FeatureChain& operator=(const FeatureChain&) = delete;
+  VkPhysicalDeviceFeatures2 head{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  VkPhysicalDeviceVulkan12Features v12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  VkPhysicalDeviceAccelerationStructureFeaturesKHR as{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+  VkPhysicalDeviceRayQueryFeaturesKHR rq{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+  VkPhysicalDeviceRayTracingPipelineFeaturesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+};
+
 // Describes a physical device as the engine sees it (vk_device_info.cpp). index: its position in
 // the instance's list.
 DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index);

@@ -45,6 +45,14 @@ bool faultNoSubgroupArithmetic() {
 
 }  // namespace
 
+FeatureChain::FeatureChain(bool accelerationStructure, bool rayQuery, bool rayTracingPipeline) {
+  head.pNext = &v12;
+  void** tail = &v12.pNext;
+  if (accelerationStructure) *tail = &as, tail = &as.pNext;
+  if (rayQuery) *tail = &rq, tail = &rq.pNext;
+  if (rayTracingPipeline) *tail = &rt, tail = &rt.pNext;
+}
+
 DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   DeviceInfo info;
   info.index = index;
@@ -72,35 +80,27 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
   info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
 
-  // What the engine enables (Context): the same checks, so the listing says what a render will do.
-  VkPhysicalDeviceRayTracingPipelineFeaturesKHR rtf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
-  VkPhysicalDeviceRayQueryFeaturesKHR rqf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
-  VkPhysicalDeviceAccelerationStructureFeaturesKHR asf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
-  VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-  VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-  f2.pNext = &f12;
-  void** tail = &f12.pNext;
-  if (info.accelerationStructure) *tail = &asf, tail = &asf.pNext;
-  if (info.rayQuery) *tail = &rqf, tail = &rqf.pNext;
-  if (info.rayTracingPipeline) *tail = &rtf, tail = &rtf.pNext;
-  vkGetPhysicalDeviceFeatures2(pd, &f2);
+  // The one check of what the engine enables (Context takes only devices that pass it), so the
+  // listing says what a render will do.
+  FeatureChain f(info.accelerationStructure, info.rayQuery, info.rayTracingPipeline);
+  vkGetPhysicalDeviceFeatures2(pd, &f.head);
   std::string common;
   if (!info.accelerationStructure) common = "no VK_KHR_acceleration_structure";
-  else if (!asf.accelerationStructure) common = "no accelerationStructure feature";
-  else if (!f12.bufferDeviceAddress) common = "no bufferDeviceAddress feature";
-  else if (!f12.scalarBlockLayout) common = "no scalarBlockLayout feature";
+  else if (!f.as.accelerationStructure) common = "no accelerationStructure feature";
+  else if (!f.v12.bufferDeviceAddress) common = "no bufferDeviceAddress feature";
+  else if (!f.v12.scalarBlockLayout) common = "no scalarBlockLayout feature";
   const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
   const bool computeArithmetic = (sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                                  (sg.supportedOperations & need) == need && !faultNoSubgroupArithmetic();
   info.queryWhyNot = !common.empty()      ? common
                      : !info.rayQuery     ? "no VK_KHR_ray_query"
-                     : !rqf.rayQuery      ? "no rayQuery feature"
+                     : !f.rq.rayQuery     ? "no rayQuery feature"
                      : !computeArithmetic ? "no subgroup arithmetic in compute shaders (the query path sums its ray "
                                             "counters per subgroup)"
                                           : "";
   info.pipelineWhyNot = !common.empty()            ? common
                         : !info.rayTracingPipeline ? "no VK_KHR_ray_tracing_pipeline"
-                        : !rtf.rayTracingPipeline  ? "no rayTracingPipeline feature"
+                        : !f.rt.rayTracingPipeline ? "no rayTracingPipeline feature"
                                                    : "";
   return info;
 }
