@@ -245,20 +245,23 @@ TEST(VulkanEngine, BackgroundOnlyIsExact) {
 }
 
 // At the coordinate limit both paths hit exactly the pixels the float naive engine hits: the limit
-// (kMaxCoordinate, README "The coordinate limit") holds in float for every engine.
+// (kMaxCoordinate, README "The coordinate limit") holds in float for every engine. The square is
+// a unit one scaled to the limit, so the object-to-world transform is taken there too.
 TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
-  Scene sc;
-  Mesh m;
   const float L = kMaxCoordinate;
-  m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
-  m.indices = {0, 1, 2, 0, 2, 3};
-  sc.meshes.push_back(m);
-  sc.materials.push_back(Material{});
+  Scene sc;
+  sc.meshes.resize(1);
+  sc.meshes[0].positions = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}};
+  sc.meshes[0].indices = {0, 1, 2, 0, 2, 3};
+  sc.meshes[0].objectToWorld = glm::mat4(L);
+  sc.meshes[0].objectToWorld[3][3] = 1;
+  sc.materials.resize(1);
   sc.background = glm::vec3(1);  // no lights: black where hit, white where not
   sc.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
   sc.camera.fovDeg = 60;
   validateScene(sc, "limit");
   const FlatScene flat = flatten(sc);
+  ASSERT_EQ(flat.p[0], glm::vec3(-L)) << "the corners are not exactly at the limit";
   RenderSettings st;
   st.width = 16, st.height = 12, st.maxDepth = 0;
   const RenderResult ref = naiveReference(flat, st);
