@@ -6,29 +6,36 @@
 
 namespace rtb::vk {
 
-DescriptorSet::DescriptorSet(VkDevice dev, VkShaderStageFlags stages) : m_device(dev) {
-  std::array<VkDescriptorSetLayoutBinding, gpu::kBindingCount> b{};
+namespace {
+
+// Room for exactly one set: a descriptor per binding, counted by type.
+std::vector<VkDescriptorPoolSize> poolSizes() {
   std::vector<VkDescriptorPoolSize> sizes;
   for (const BindingSlot& slot : kBindings) {
-    b[slot.binding].binding = slot.binding;
-    b[slot.binding].descriptorCount = 1;
-    b[slot.binding].stageFlags = stages;
-    b[slot.binding].descriptorType = slot.type;
     auto it = sizes.begin();
     while (it != sizes.end() && it->type != slot.type) ++it;
     if (it == sizes.end()) sizes.push_back({slot.type, 1});
     else ++it->descriptorCount;
   }
+  return sizes;
+}
+
+}  // namespace
+
+DescriptorSet::DescriptorSet(VkDevice dev, VkShaderStageFlags stages) : m_device(dev) {
+  std::array<VkDescriptorSetLayoutBinding, gpu::kBindingCount> b{};
+  for (const BindingSlot& slot : kBindings) b[slot.binding] = {slot.binding, slot.type, 1, stages, nullptr};
   VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   li.bindingCount = std::uint32_t(b.size());
   li.pBindings = b.data();
   VkDescriptorSetLayout setLayout;
   RTB_VK(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout));
   m_layout = DescriptorSetLayout(dev, setLayout);
-  VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  dpi.maxSets = 1;
-  dpi.poolSizeCount = std::uint32_t(sizes.size());
-  dpi.pPoolSizes = sizes.data();
+  const std::vector<VkDescriptorPoolSize> sizes = poolSizes();
+  const VkDescriptorPoolCreateInfo dpi{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO,
+                                       .maxSets = 1,
+                                       .poolSizeCount = std::uint32_t(sizes.size()),
+                                       .pPoolSizes = sizes.data()};
   VkDescriptorPool pool;
   RTB_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool));
   m_pool = DescriptorPool(dev, pool);
