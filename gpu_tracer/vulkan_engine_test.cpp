@@ -105,7 +105,7 @@ std::string countsText(const RayCounts& r) {
          std::to_string(r.refraction) + ", shadow " + std::to_string(r.shadow);
 }
 
-// Bounds just beyond what lavapipe measured (see the closing note of issue 4). Differences come
+// Bounds just beyond what lavapipe measures (the [agreement] lines print it). Differences come
 // only from rounding (GPU intersection, division and normalize precision), which moves a handful
 // of samples onto the other side of a silhouette, a shadow boundary or total internal reflection:
 // each such sample shows in one pixel as up to 1/spp of the brightest path.
@@ -201,7 +201,7 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
     std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
                 d.maxI, d.maxJ, tracePixelCommand("naive", "pen-glass", s, d.maxI, d.maxJ, "naive.jsonl").c_str(),
                 tracePixelCommand(r.engine, "pen-glass", s, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
-    EXPECT_GE(d.psnr, 120.0);  // measured 136.8 dB on lavapipe, identical counts
+    EXPECT_GE(d.psnr, 120.0);  // with room below lavapipe's figure (the [robust] line prints it)
     EXPECT_LE(d.pixelsOver, 1u);
     EXPECT_EQ(r.rays.primary, naive->rays.primary);
     expectCountNear("reflection", r.rays.reflection, naive->rays.reflection);
