@@ -344,6 +344,8 @@ class VulkanEngine final : public Engine {
   double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, const RenderSettings& s, bool clear,
                      bool copyCounters) {
     const VkPipelineBindPoint bind = m_query ? VK_PIPELINE_BIND_POINT_COMPUTE : VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR;
+    const VkPipelineStageFlags trace =
+        m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
     m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
       vkCmdResetQueryPool(cmd, m_timestamps, 0, 2);
       if (clear) {
@@ -352,9 +354,7 @@ class VulkanEngine final : public Engine {
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
         mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                             0, 1, &mb, 0, nullptr, 0, nullptr);
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, trace, 0, 1, &mb, 0, nullptr, 0, nullptr);
       }
       vkCmdBindPipeline(cmd, bind, pipeline);
       const VkDescriptorSet set = m_descriptors.get();
@@ -374,8 +374,7 @@ class VulkanEngine final : public Engine {
         VkMemoryBarrier toCopy{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         toCopy.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
         toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        vkCmdPipelineBarrier(cmd, m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
+        vkCmdPipelineBarrier(cmd, trace, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
         VkBufferCopy c{0, 0, kCounterBytes};
         vkCmdCopyBuffer(cmd, m_counters.handle, m_countersHost.handle, 1, &c);
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
