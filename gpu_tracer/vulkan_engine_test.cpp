@@ -61,6 +61,19 @@ Engine* vulkanEngine(const std::string& mode, std::string& reason) {
   return it->second.first.get();
 }
 
+// The paths this device runs, each with its cached engine; why the others cannot run goes to
+// `skipped` ("mode: reason; ") or, without it, to stdout.
+std::vector<std::pair<std::string, Engine*>> vulkanPaths(std::string* skipped = nullptr) {
+  std::vector<std::pair<std::string, Engine*>> paths;
+  for (const std::string mode : {"query", "pipeline"}) {
+    std::string reason;
+    if (Engine* e = vulkanEngine(mode, reason)) paths.emplace_back(mode, e);
+    else if (skipped) *skipped += mode + ": " + reason + "; ";
+    else std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
+  }
+  return paths;
+}
+
 struct Reference {
   Scene scene;
   FlatScene flat;
@@ -92,7 +105,7 @@ std::string countsText(const RayCounts& r) {
          std::to_string(r.refraction) + ", shadow " + std::to_string(r.shadow);
 }
 
-// Bounds just beyond what lavapipe measured (see the closing note of issue 4). Differences come
+// Bounds just beyond what lavapipe measures (the [agreement] lines print it). Differences come
 // only from rounding (GPU intersection, division and normalize precision), which moves a handful
 // of samples onto the other side of a silhouette, a shadow boundary or total internal reflection:
 // each such sample shows in one pixel as up to 1/spp of the brightest path.
@@ -121,17 +134,10 @@ class VulkanAgreement : public testing::TestWithParam<std::string> {};
 
 TEST_P(VulkanAgreement, BothPathsMatchNaive) {
   const std::string sceneName = GetParam();
-  bool ranAny = false;
   std::string reasons;
-  for (const std::string mode : {"query", "pipeline"}) {
+  const auto paths = vulkanPaths(&reasons);
+  for (const auto& [mode, engine] : paths) {
     SCOPED_TRACE(mode);
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      reasons += mode + ": " + reason + "; ";
-      continue;
-    }
-    ranAny = true;
     const Reference& ref = reference(sceneName);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     engine->build(ref.flat);
@@ -158,7 +164,7 @@ TEST_P(VulkanAgreement, BothPathsMatchNaive) {
     expectCountNear("shadow", r.rays.shadow, ref.naive.rays.shadow);
     EXPECT_EQ(vulkanValidationMessages(), messagesBefore) << "validation-layer messages (see stderr)";
   }
-  if (!ranAny) GTEST_SKIP() << reasons;
+  if (paths.empty()) GTEST_SKIP() << reasons;
 }
 
 std::vector<std::string> sceneNames() {
@@ -182,11 +188,8 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
   RenderSettings s = scene.settings;
   s.width = 64, s.height = 47, s.spp = 1, s.maxDepth = 10, s.offset = OffsetMode::Robust;
   std::optional<RenderResult> naive;
-  for (const std::string mode : {"query", "pipeline"}) {
+  for (const auto& [mode, engine] : vulkanPaths()) {
     SCOPED_TRACE(mode);
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
     if (!naive) naive = naiveReference(flat, s);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     engine->build(flat);
@@ -198,7 +201,7 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
     std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
                 d.maxI, d.maxJ, tracePixelCommand("naive", "pen-glass", s, d.maxI, d.maxJ, "naive.jsonl").c_str(),
                 tracePixelCommand(r.engine, "pen-glass", s, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
-    EXPECT_GE(d.psnr, 120.0);  // measured 136.8 dB on lavapipe, identical counts
+    EXPECT_GE(d.psnr, 120.0);  // with room below lavapipe's figure (the [robust] line prints it)
     EXPECT_LE(d.pixelsOver, 1u);
     EXPECT_EQ(r.rays.primary, naive->rays.primary);
     expectCountNear("reflection", r.rays.reflection, naive->rays.reflection);
@@ -225,13 +228,8 @@ FlatScene emptyView() {
 }
 
 TEST(VulkanEngine, BackgroundOnlyIsExact) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
-      continue;
-    }
+  for (const auto& [mode, engine] : vulkanPaths()) {
+    SCOPED_TRACE(mode);
     const std::uint64_t messagesBefore = vulkanValidationMessages();
     const FlatScene scene = emptyView();
     engine->build(scene);
@@ -247,20 +245,23 @@ TEST(VulkanEngine, BackgroundOnlyIsExact) {
 }
 
 // At the coordinate limit both paths hit exactly the pixels the float naive engine hits: the limit
-// (kMaxCoordinate, README "The coordinate limit") holds in float for every engine.
+// (kMaxCoordinate, README "The coordinate limit") holds in float for every engine. The square is
+// a unit one scaled to the limit, so the object-to-world transform is taken there too.
 TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
-  Scene sc;
-  Mesh m;
   const float L = kMaxCoordinate;
-  m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
-  m.indices = {0, 1, 2, 0, 2, 3};
-  sc.meshes.push_back(m);
-  sc.materials.push_back(Material{});
+  Scene sc;
+  sc.meshes.resize(1);
+  sc.meshes[0].positions = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}};
+  sc.meshes[0].indices = {0, 1, 2, 0, 2, 3};
+  sc.meshes[0].objectToWorld = glm::mat4(L);
+  sc.meshes[0].objectToWorld[3][3] = 1;
+  sc.materials.resize(1);
   sc.background = glm::vec3(1);  // no lights: black where hit, white where not
   sc.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
   sc.camera.fovDeg = 60;
   validateScene(sc, "limit");
   const FlatScene flat = flatten(sc);
+  ASSERT_EQ(flat.p[0], glm::vec3(-L)) << "the corners are not exactly at the limit";
   RenderSettings st;
   st.width = 16, st.height = 12, st.maxDepth = 0;
   const RenderResult ref = naiveReference(flat, st);
@@ -270,13 +271,7 @@ TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
     return n;
   };
   ASSERT_GT(hits(ref.image), 0u);
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) {
-      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
-      continue;
-    }
+  for (const auto& [mode, engine] : vulkanPaths()) {
     engine->build(flat);
     const RenderResult r = engine->render(st, {});
     EXPECT_EQ(hits(r.image), hits(ref.image)) << mode;
@@ -313,13 +308,44 @@ TEST(VulkanEngine, SpecializationAndCountersDoNotChangeTheImage) {
   EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
 }
 
+// Counting rays is a setting of one engine (one device, one BVH): off, the counters and the
+// progress read zero; on again, the render counts what a fresh engine counts, to the pixel.
+TEST(VulkanEngine, CountRaysIsASettingOfOneEngine) {
+  const Scene scene = makeBuiltinScene("pen-glass");
+  const FlatScene flat = flatten(scene);
+  RenderSettings s = scene.settings;
+  s.width = 64, s.height = 47, s.spp = 2, s.maxDepth = 6;
+  for (const auto& [mode, engine] : vulkanPaths()) {
+    SCOPED_TRACE(mode);
+    const std::uint64_t messagesBefore = vulkanValidationMessages();
+    std::uint64_t progressRays = 0;
+    const ProgressFn progress = [&](const RenderProgress& p) {
+      progressRays = p.rays;
+      return true;
+    };
+    engine->build(flat);
+    engine->setCountRays(false);
+    const RenderResult off = engine->render(s, progress);
+    EXPECT_EQ(off.rays.total(), 0u);
+    EXPECT_EQ(progressRays, 0u);
+    engine->setCountRays(true);
+    const RenderResult on = engine->render(s, progress);
+    EXPECT_EQ(progressRays, on.rays.total());
+    auto fresh = makeVulkanEngine(vulkanOptions(mode));
+    fresh->build(flat);
+    const RenderResult f = fresh->render(s, {});
+    EXPECT_GT(f.rays.refraction, 0u);
+    EXPECT_EQ(on.rays, f.rays);
+    EXPECT_EQ(on.image.rgb, f.image.rgb);
+    EXPECT_LE(compareImages(on.image, off.image).maxAbs, 1e-5);
+    EXPECT_EQ(vulkanValidationMessages(), messagesBefore);
+  }
+}
+
 // A build that fails leaves no state of the scene before it: no build statistics, and a render is
 // a clear error instead of a CHECK.
 TEST(VulkanEngine, AFailedBuildLeavesNothingOfThePreviousScene) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     const FlatScene good = emptyView();
     engine->build(good);
     ASSERT_NE(vulkanBuildStats(*engine), nullptr);
@@ -340,10 +366,7 @@ TEST(VulkanEngine, AFailedBuildLeavesNothingOfThePreviousScene) {
 // buildSeconds covers the whole build() (buffer uploads included), wallSeconds the whole render()
 // call and never the build: the same meaning as in the CPU engines.
 TEST(VulkanEngine, BuildSecondsIncludeUploadsAndWallSecondsTheRenderCallOnly) {
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     const FlatScene flat = flatten(makeBuiltinScene("pen-glass"));
     engine->build(flat);
     const VulkanBuildStats* b = vulkanBuildStats(*engine);
@@ -394,10 +417,7 @@ TEST(VulkanEngine, ARayStartingOnATriangleDoesNotHitItAtTZero) {
   s.background = {0.25f, 0.5f, 0.75f};
   RenderSettings st;
   st.width = 3, st.height = 3, st.maxDepth = 1, st.bias = 0;
-  for (const std::string mode : {"query", "pipeline"}) {
-    std::string reason;
-    Engine* engine = vulkanEngine(mode, reason);
-    if (!engine) continue;
+  for (const auto& [mode, engine] : vulkanPaths()) {
     engine->build(s);
     const glm::vec3 c = engine->render(st, {}).image.at(1, 1);
     EXPECT_EQ(c, glm::vec3(0.5f)) << mode << ": " << c.r << " " << c.g << " " << c.b << " (red: hit at t = 0)";
