@@ -2,39 +2,30 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cerrno>
-#include <cmath>
-#include <cstdio>
-#include <cstring>
+#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <thread>
-
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/file.h>
-#include <unistd.h>
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
-#include "flip.h"
-#include "rtb/cost_estimate.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"
-#include "rtb/metrics.h"
-#include "rtb/provenance.h"
 #include "rtb/render.h"
 #include "rtb/scene_loaders.h"
 #include "rtbench_engines.h"
 #include "rtbench_gbench.h"
 #include "rtbench_manifest.h"
+#include "rtbench_output.h"
+#include "rtbench_pilot.h"
+#include "rtbench_point.h"
+#include "rtbench_reference.h"
+#include "rtbench_row.h"
 #include "rtbench_table.h"
 
 namespace rtb::bench {
@@ -43,123 +34,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-// SIGINT and SIGTERM end the sweep at once, like SIGKILL would: every recorded point is already in
-// the CSV (written by temp file and rename), so there is nothing to flush; the handler only says so.
-char g_interruptMessage[512] = "rtbench: interrupted\n";
-extern "C" void onInterrupt(int sig) {
-  const ssize_t n = ::write(2, g_interruptMessage, std::strlen(g_interruptMessage));
-  (void)n;
-  ::_exit(128 + sig);
-}
-
-void installInterruptHandlers(const fs::path& table) {
-  std::snprintf(g_interruptMessage, sizeof g_interruptMessage,
-                "\nrtbench: interrupted; finished points are in %s; run the same command again to continue\n",
-                table.c_str());
-  struct sigaction sa {};
-  sa.sa_handler = onInterrupt;
-  sigemptyset(&sa.sa_mask);
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
-}
-
-// One rtbench per output folder: an advisory lock held for the process's life (the kernel drops it
-// when the process dies, however it dies).
-int lockOutputFolder(const fs::path& out) {
-  const fs::path lock = out / ".rtbench.lock";
-  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw Error(lock.string() + ": cannot create the lock file: " + std::strerror(errno));
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd);
-    throw Error(out.string() + ": another rtbench is writing this folder; wait for it or choose another --out");
-  }
-  return fd;
-}
-
-// The output folder and its subfolders (created by run(), swept by removeStaleTempFiles).
-constexpr const char* kOutputFolders[] = {"", "images", "heatmaps", "reference", "gbench"};
-
-// Temp files of writes cut off by a kill (".NAME.tmpN" beside their target): never results, removed
-// before the sweep goes on. Safe under the folder lock. (Each run's Google Benchmark JSON is
-// complete after every point and is kept.)
-int removeStaleTempFiles(const fs::path& out) {
-  int removed = 0;
-  for (const char* d : kOutputFolders) {
-    std::error_code ec;
-    for (const fs::directory_entry& e : fs::directory_iterator(out / d, ec)) {
-      const std::string name = e.path().filename().string();
-      const bool temp = name.size() > 1 && name[0] == '.' && name.find(".tmp") != std::string::npos;
-      if (temp && e.is_regular_file() && fs::remove(e.path(), ec)) ++removed;
-    }
-  }
-  return removed;
-}
-
-std::string num(double v, int digits = 6) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
-// Errors of one image against another: the metrics module's statistics plus FLIP.
-struct ErrorSet {
-  bool valid = false;
-  ImageDiff diff;
-  double flip = 0;
-};
-
-ErrorSet measureError(const Image& reference, const Image& test) {
-  ErrorSet e;
-  e.diff = compareImages(reference, test);
-  e.flip = flipMean(reference, test);
-  e.valid = true;
-  return e;
-}
-
-void putErrors(Row& row, const std::string& prefix, const ErrorSet& e) {
-  if (!e.valid) return;
-  row[prefix + "_rmse"] = num(e.diff.rmse, 8);
-  row[prefix + "_psnr"] = num(e.diff.psnr, 8);
-  row[prefix + "_max_abs"] = num(e.diff.maxAbs, 8);
-  row[prefix + "_mean_abs"] = num(e.diff.meanAbs, 8);
-  row[prefix + "_flip"] = num(e.flip, 8);
-}
-
-// Google Benchmark's JSON has no spelling for infinity: only finite counters are published there
-// (the CSV keeps "inf").
-void putCounter(benchmark::State& state, const std::string& name, double v,
-                benchmark::Counter::Flags flags = benchmark::Counter::kDefaults) {
-  if (std::isfinite(v)) state.counters[name] = benchmark::Counter(v, flags);
-}
-
-// Per-point state, kept across the calls Google Benchmark makes for one point (iteration-count
-// probing and repetitions).
-struct PointState {
-  bool prepared = false;
-  bool skipped = false;     // by the time budget
-  std::string failure;      // skip or error message
-  double predictedSeconds = -1;
-  RenderSettings settings;
-  std::size_t triangles = 0;
-  double buildSeconds = 0;
-  RayCounts rays;
-  bool raysKnown = false;
-  bool raysStable = true;   // every render traced the same rays
-  std::string engineName, device;
-  std::uint32_t threadsUsed = 0;
-  Image image;              // the latest render
-  bool measured = false;    // errors computed and images written
-  ErrorSet vsReference, vsNaive;
-  std::string referenceHash, referenceEngine;
-  RenderSettings referenceSettings;
-  std::string naiveRaysMatch;
-  std::string naiveNote;    // why the naive image was rendered again, if it was
-  std::size_t nonFinite = 0;
-  std::string imagePath, imageChecksum, heatmapRefPath, heatmapNaivePath;
-};
 
 // The naive engine's point at the same settings: the agreement baseline of `p`.
 SweepPoint naiveCounterpart(const SweepPoint& p) {
@@ -171,7 +45,7 @@ SweepPoint naiveCounterpart(const SweepPoint& p) {
 
 class Harness {
  public:
-  explicit Harness(const RunOptions& o) : m_opt(o) {}
+  explicit Harness(const RunOptions& o) : m_opt(o), m_out(o.outDir) {}
   int run();
   void finishPoint(const std::string& benchmarkName, const std::vector<benchmark::BenchmarkReporter::Run>& runs);
 
@@ -191,9 +65,8 @@ class Harness {
   double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                         float minWeight, std::string& how);
   const Image* referenceFor(std::size_t index);
+  const Image* renderReference(const SweepPoint& p, PointState& st);
   const Image* naiveImageFor(const SweepPoint& p, PointState& st);
-  std::string writeRender(const Image& image, const SweepPoint& point, const RenderResult& run);
-  std::string writeHeatmap(const Image& a, const Image& b, const std::string& stem);
   bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
 
   RunOptions m_opt;
@@ -211,7 +84,7 @@ class Harness {
   std::map<std::string, std::string> m_sceneHashes;  // scene spec -> sceneContentHash; empty: did not load
   int m_ran = 0, m_skipped = 0, m_errors = 0;
   bool m_vulkanRecorded = false;
-  bool m_haveOiio = false;
+  std::optional<ImageWriter> m_images;
   std::string m_cpuModel;
 
   // The scene being measured, and what is built for it (released when the sweep moves on).
@@ -220,9 +93,9 @@ class Harness {
   FlatScene m_flat;
   SceneFeatures m_features;
   std::map<std::string, std::unique_ptr<Engine>> m_engines;
-  std::map<std::string, Image> m_references;  // by hash
+  ReferenceCache m_references{m_out, m_manifest};
   std::map<std::string, Image> m_naiveImages;  // by naive point key
-  std::map<std::string, PilotSeries> m_pilots;  // by engine configuration and pilot size
+  Pilots m_pilots;
 };
 
 void Harness::resolvePoints() {
@@ -417,9 +290,9 @@ void Harness::saveManifest() {
 void Harness::useScene(const std::string& spec) {
   if (m_scene && m_sceneSpec == spec) return;
   m_engines.clear();
-  m_references.clear();
+  m_references.forget();
   m_naiveImages.clear();
-  m_pilots.clear();
+  m_pilots.forget();
   m_scene.reset();
   m_scene = loadScene(spec);
   m_sceneSpec = spec;
@@ -430,7 +303,7 @@ void Harness::useScene(const std::string& spec) {
 
 Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
   const std::string key = spec + "|" + std::to_string(threads) + (countRays ? "|count" : "|timed") + "|" +
-                          num(minWeight, 9);
+                          csvNumber(minWeight, 9);
   auto it = m_engines.find(key);
   if (it == m_engines.end()) {
     std::unique_ptr<Engine> e = createEngine(spec, threads, countRays, minWeight);
@@ -440,113 +313,27 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
   return *it->second;
 }
 
-// One render's predicted time (rtb/cost_estimate.h: pilots at one sample per pixel, climbing through
-// shallower depths, extrapolated past the pilot limit). CPU pilots are a quarter of the width and
-// height; GPU pilots keep the full size (a quarter-size pilot predicted the H100 14x too slow and
-// skipped points that fit: results/h100/node_runs.md).
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
-  const bool gpu = isGpu(engine);
-  const RenderSettings pilot = pilotSettings(s, gpu);
-  std::ostringstream key;
-  key << engine << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|"
-      << s.bias << "|" << s.seed << "|" << minWeight;
-  PilotPolicy policy{std::max(2.0, m_opt.maxSecondsPerPoint / 4.0), true};
-  policy.fullSize = gpu;
-  const CostEstimate e = predictCost(m_pilots[key.str()], s, policy, [&](const RenderSettings& ps) {
-    Engine& eng = engineFor(engine, threads, !isGpu(engine), minWeight);
-    // A GPU driver may compile the pipeline's shaders lazily, at their first dispatch (lavapipe does:
-    // over a second on this machine, inside the timestamps); that render warms up, the second is timed.
-    if (isGpu(engine)) eng.render(ps, {});
-    const RenderResult r = eng.render(ps, {});
-    return PilotRun{r.renderSeconds, r.rays.total()};
-  });
-  how = e.how;
-  return e.seconds;
+  return m_pilots.predict(engine, threads, isGpu(engine), s, minWeight, m_opt.maxSecondsPerPoint,
+                          [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
 }
 
-// The point's image (EXR and an sRGB PNG, or PFM and PPM), with its provenance in the EXR/PNG; its
-// timings are the row's, measured over the repetitions, so the files carry none.
-std::string Harness::writeRender(const Image& image, const SweepPoint& point, const RenderResult& run) {
-  const std::string stem = point.fileStem();
-  WriteOptions linear;
-  linear.attributes = renderProvenance("rtbench", point.scene, point.settings(), run);
-  std::erase_if(linear.attributes, [](const ImageAttribute& a) {
-    return a.name.ends_with("_seconds") || a.name == "rtb:rays_total";
-  });
-  linear.attributes.push_back({"rtb:point", point.key()});
-  const std::string rel = std::string("images/") + stem + (m_haveOiio ? ".exr" : ".pfm");
-  writeImage(image, (m_out / rel).string(), linear);
-  WriteOptions srgb = linear;
-  srgb.srgb = true;
-  writeImage(image, (m_out / ("images/" + stem + (m_haveOiio ? ".png" : ".ppm"))).string(), srgb);
-  return rel;
-}
-
-std::string Harness::writeHeatmap(const Image& a, const Image& b, const std::string& stem) {
-  const std::string rel = "heatmaps/" + stem + (m_haveOiio ? ".png" : ".ppm");
-  writeImage(diffHeatmap(a, b, m_opt.heatmapMax), (m_out / rel).string());
-  return rel;
-}
-
-// The reference of a point: from memory, from the cache folder, or rendered now by the fastest
-// engine of this build (chosen by pilot renders at the reference settings).
+// The reference of a point: from memory, from the cache folder, or rendered now.
 const Image* Harness::referenceFor(std::size_t index) {
   const SweepPoint& p = m_points[index];
   PointState& st = m_state[index];
   if (!p.reference) return nullptr;
+  st.referenceHash = referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, *p.reference, p.referenceMinWeight);
+  st.referenceSettings = *p.reference;
+  if (const Image* cached = m_references.find(st.referenceHash, p.scene, st.referenceEngine)) return cached;
+  return renderReference(p, st);
+}
+
+// Rendered by the point's reference engine, or by the fastest engine of this build (chosen by pilot
+// renders at the reference settings).
+const Image* Harness::renderReference(const SweepPoint& p, PointState& st) {
   const RenderSettings& rs = *p.reference;
-  const std::string hash = referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, rs, p.referenceMinWeight);
-  st.referenceHash = hash;
-  st.referenceSettings = rs;
-  if (auto it = m_references.find(hash); it != m_references.end()) {
-    st.referenceEngine = m_manifest["references"].value(hash, json::object()).value("engine", "");
-    return &it->second;
-  }
-  const fs::path file = m_out / "reference" / (hash + ".pfm");
-  // The sidecar <hash>.json holds the reference's record and is written after the image: it is the
-  // commit marker of the cache, so a run killed between the image and the manifest still knows which
-  // engine rendered it, and an image with no record is rendered again. Folders written before the
-  // sidecar existed have the record in the manifest only (saved after the image): it is trusted too,
-  // and copied into a sidecar. Either way the image must match the checksum its record holds.
-  const fs::path sidecar = m_out / "reference" / (hash + ".json");
-  json& entry = m_manifest["references"][hash];
-  if (fs::exists(file)) {
-    auto namesEngine = [](const json& r) {
-      return r.is_object() && r.value("engine", "") != "" && r.value("checksum", "") != "";
-    };
-    json record;
-    try {
-      std::ifstream in(sidecar);
-      if (in) record = json::parse(in);
-    } catch (const json::exception&) {
-      record = json();
-    }
-    if (!namesEngine(record) && namesEngine(entry)) {
-      record = entry;
-      writeFileAtomic(sidecar.string(), record.dump(2) + "\n");
-    }
-    Image cached;
-    if (namesEngine(record)) {
-      try {
-        cached = readImage(file.string());
-      } catch (const Error&) {
-      }
-      if (imageChecksum(cached) != record.value("checksum", "")) {
-        std::cerr << "rtbench: " << fs::relative(file, m_out).string()
-                  << " does not match its recorded checksum (changed since it was rendered); rendering it again\n";
-        record = json();
-      }
-    }
-    if (namesEngine(record)) {
-      m_references[hash] = std::move(cached);
-      entry = record;
-      entry["last_used"] = utcNow();
-      st.referenceEngine = entry.value("engine", "");
-      std::cerr << "rtbench: reference " << hash << " for " << p.scene << " from the cache\n";
-      return &m_references[hash];
-    }
-  }
   std::string engine = p.referenceEngine;
   json candidates = json::object();
   if (engine == "auto") {
@@ -569,27 +356,20 @@ const Image* Harness::referenceFor(std::size_t index) {
             << ", spp " << rs.spp << ", depth " << rs.maxDepth << ", min weight " << p.referenceMinWeight
             << ") with " << engine << "\n";
   const RenderResult r = engineFor(engine, 0, !isGpu(engine), p.referenceMinWeight).render(rs, {});
-  fs::create_directories(file.parent_path());
-  writeImage(r.image, file.string());
-  if (m_haveOiio) {
-    WriteOptions srgb;
-    srgb.srgb = true;
-    writeImage(r.image, (m_out / "reference" / (hash + ".png")).string(), srgb);
-  }
-  entry = {{"scene", p.scene}, {"scene_hash", m_sceneHashes[p.scene]}, {"code_version", m_codeVersion},
-           {"commit", m_commit}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
-           {"height", rs.height}, {"spp", rs.spp}, {"max_depth", rs.maxDepth}, {"offset", offsetName(rs.offset)},
-           {"bias", rs.bias}, {"seed", rs.seed},
-           {"seed_from", "referenceSeed(" + std::to_string(p.seed) + "): an independent sample stream"},
-           {"min_weight", p.referenceMinWeight}, {"checksum", imageChecksum(r.image)},
-           {"render_seconds", r.renderSeconds},
-           {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
-           {"file", "reference/" + hash + ".pfm"}, {"rendered", utcNow()}, {"last_used", utcNow()}};
-  if (!candidates.empty()) entry["pilot_predicted_seconds"] = candidates;
-  writeFileAtomic(sidecar.string(), entry.dump(2) + "\n");
+  json record = {{"scene", p.scene}, {"scene_hash", m_sceneHashes[p.scene]}, {"code_version", m_codeVersion},
+                 {"commit", m_commit}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
+                 {"height", rs.height}, {"spp", rs.spp}, {"max_depth", rs.maxDepth}, {"offset", offsetName(rs.offset)},
+                 {"bias", rs.bias}, {"seed", rs.seed},
+                 {"seed_from", "referenceSeed(" + std::to_string(p.seed) + "): an independent sample stream"},
+                 {"min_weight", p.referenceMinWeight}, {"checksum", imageChecksum(r.image)},
+                 {"render_seconds", r.renderSeconds},
+                 {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
+                 {"rendered", utcNow()}, {"last_used", utcNow()}};
+  if (!candidates.empty()) record["pilot_predicted_seconds"] = candidates;
+  const Image& image = m_references.store(st.referenceHash, r.image, std::move(record), m_images->haveOiio());
   saveManifest();
   st.referenceEngine = r.engine;
-  return &(m_references[hash] = r.image);
+  return &image;
 }
 
 // The naive engine's image at p's settings: from memory, or the naive row's file when it matches
@@ -609,13 +389,8 @@ const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
     problem = "was not written (--no-images)";
   } else if (!fs::exists(file)) {
     problem = "is missing";
-  } else {
-    try {
-      stored = readImage(file.string());
-    } catch (const Error&) {
-    }
-    if (imageChecksum(stored) != row->at("image_checksum"))
-      problem = "does not match its recorded checksum (changed since it was recorded)";
+  } else if (!readImageMatching(file, row->at("image_checksum"), stored)) {
+    problem = "does not match its recorded checksum (changed since it was recorded)";
   }
   if (problem.empty()) return &(m_naiveImages[key] = std::move(stored));
 
@@ -624,7 +399,7 @@ const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
   RenderResult r = engineFor(n.engine, n.threads, true).render(n.settings(), {});
   if (!rel.empty() && m_opt.writeImages) {
     Row fixed = *row;
-    fixed["image"] = writeRender(r.image, n, r);
+    fixed["image"] = m_images->writeRender(r.image, n, r);
     fixed["image_checksum"] = fileChecksum((m_out / fixed["image"]).string());
     m_table.upsert(fixed);
   }
@@ -647,13 +422,11 @@ void Harness::prepare(std::size_t index) {
   if (m_opt.maxSecondsPerPoint > 0) {
     std::string how;
     st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
-    fullWarmUp = st.predictedSeconds <= 1.0;
-    const double cost = st.predictedSeconds * (m_opt.repetitions + (fullWarmUp ? 1 : 0) + (gpu ? 1 : 0));
-    if (cost > m_opt.maxSecondsPerPoint) {
+    const BudgetVerdict budget = checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint);
+    fullWarmUp = budget.fullWarmUp;
+    if (!budget.skipped.empty()) {
       st.skipped = true;
-      st.failure = "skipped: predicted " + num(st.predictedSeconds, 3) + " s per render" +
-                   (how.empty() ? "" : " (" + how + ")") + ", " + num(cost, 3) + " s for the point > budget " +
-                   num(m_opt.maxSecondsPerPoint, 3) + " s";
+      st.failure = budget.skipped;
       return;
     }
   }
@@ -679,18 +452,18 @@ void Harness::measure(std::size_t index) {
   if (m_opt.writeImages) {
     RenderResult run;
     run.engine = st.engineName, run.device = st.device, run.threads = st.threadsUsed;
-    st.imagePath = writeRender(st.image, p, run);
+    st.imagePath = m_images->writeRender(st.image, p, run);
     st.imageChecksum = fileChecksum((m_out / st.imagePath).string());
   }
   if (const Image* ref = referenceFor(index)) {
     st.vsReference = measureError(*ref, st.image);
-    if (m_opt.writeImages) st.heatmapRefPath = writeHeatmap(*ref, st.image, stem + "_vs_ref");
+    if (m_opt.writeImages) st.heatmapRefPath = m_images->writeHeatmap(*ref, st.image, stem + "_vs_ref");
   }
   if (p.engine == "naive") {
     m_naiveImages[p.key()] = st.image;
   } else if (const Image* naive = naiveImageFor(p, st)) {
     st.vsNaive = measureError(*naive, st.image);
-    if (m_opt.writeImages) st.heatmapNaivePath = writeHeatmap(*naive, st.image, stem + "_vs_naive");
+    if (m_opt.writeImages) st.heatmapNaivePath = m_images->writeHeatmap(*naive, st.image, stem + "_vs_naive");
     const Row* row = m_table.find(naiveCounterpart(p).key());
     if (row && st.raysKnown) {
       const bool same = row->at("rays_primary") == std::to_string(st.rays.primary) &&
@@ -720,29 +493,7 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
   }
   const bool gpu = isGpu(p.engine);
   Engine& engine = engineFor(p.engine, p.threads, !gpu);
-  double renderSum = 0, wallSum = 0;
-  for (auto _ : state) {
-    RenderResult r;
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      r = engine.render(st.settings, {});
-    } catch (const Error& e) {
-      st.failure = e.what();
-      state.SkipWithError(st.failure.c_str());
-      break;
-    }
-    // Manual time for every engine (GPU: its timestamps; CPU: the render call), so that benchmark
-    // names end alike ("/manual_time") and compare.py pairs engines and runs.
-    const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    state.SetIterationTime(std::max(gpu ? r.renderSeconds : callSeconds, 1e-9));
-    renderSum += r.renderSeconds, wallSum += r.wallSeconds;
-    if (!gpu) {
-      if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
-      st.rays = r.rays, st.raysKnown = true;
-    }
-    st.buildSeconds = r.buildSeconds, st.engineName = r.engine, st.device = r.device, st.threadsUsed = r.threads;
-    st.image = std::move(r.image);
-  }
+  const TimedRenders sums = timeRenders(state, engine, gpu, st);
   if (state.error_occurred()) return;
   if (!st.measured) {
     try {
@@ -753,25 +504,7 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
       return;
     }
   }
-  const double n = double(state.iterations());
-  // Google Benchmark's own "threads" is its thread count (1); the engine's is this counter.
-  state.counters["threads_used"] = double(st.threadsUsed);
-  state.counters["build_ms"] = st.buildSeconds * 1e3;
-  state.counters["render_ms"] = renderSum / n * 1e3;
-  state.counters["wall_ms"] = wallSum / n * 1e3;
-  state.counters["rays_primary"] = double(st.rays.primary);
-  state.counters["rays_reflection"] = double(st.rays.reflection);
-  state.counters["rays_refraction"] = double(st.rays.refraction);
-  state.counters["rays_shadow"] = double(st.rays.shadow);
-  state.counters["Mrays"] = benchmark::Counter(double(st.rays.total()) * n / 1e6, benchmark::Counter::kIsRate);
-  for (const auto& [prefix, e] : {std::pair{"ref_", &st.vsReference}, {"naive_", &st.vsNaive}}) {
-    if (!e->valid) continue;
-    putCounter(state, std::string(prefix) + "rmse", e->diff.rmse);
-    putCounter(state, std::string(prefix) + "psnr", e->diff.psnr);
-    putCounter(state, std::string(prefix) + "max_abs", e->diff.maxAbs);
-    putCounter(state, std::string(prefix) + "mean_abs", e->diff.meanAbs);
-    putCounter(state, std::string(prefix) + "flip", e->flip);
-  }
+  publishCounters(state, st, sums);
 }
 
 void Harness::finishPoint(const std::string& name, const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
@@ -781,93 +514,13 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   const SweepPoint& p = m_points[index];
   const PointState& st = m_state[index];
 
-  Row row;
-  row["key"] = p.key();
-  row["machine"] = m_machine;
-  row["commit"] = m_commit;
-  row["code_version"] = m_codeVersion;
-  row["timestamp"] = utcNow();
-  row["scene"] = p.scene;
-  row["scene_hash"] = m_sceneHashes[p.scene];
-  row["triangles"] = st.triangles ? std::to_string(st.triangles) : "";
-  row["engine"] = p.engine;
-  row["engine_name"] = st.engineName;
-  // CPU engines may leave the device empty: it is this host's CPU.
-  row["device"] = !st.device.empty() || isGpu(p.engine) || st.engineName.empty() ? st.device : m_cpuModel;
-  row["width"] = std::to_string(p.width);
-  row["height"] = std::to_string(p.height);
-  row["spp"] = std::to_string(p.spp);
-  row["max_depth"] = std::to_string(p.maxDepth);
-  row["offset"] = offsetName(p.offset);
-  row["bias"] = num(p.bias, 9);
-  row["seed"] = std::to_string(p.seed);
-  row["threads"] = std::to_string(p.threads);
-  row["threads_used"] = st.engineName.empty() ? "" : std::to_string(st.threadsUsed);
-  row["predicted_s"] = st.predictedSeconds >= 0 ? num(st.predictedSeconds, 4) : "";
-  if (p.reference) {
-    row["ref_hash"] = st.referenceHash;
-    row["ref_engine"] = st.referenceEngine;
-    row["ref_spp"] = std::to_string(p.reference->spp);
-    row["ref_depth"] = std::to_string(p.reference->maxDepth);
-    row["ref_seed"] = std::to_string(p.reference->seed);
-    row["ref_offset"] = offsetName(p.reference->offset);
-    row["ref_min_weight"] = num(p.referenceMinWeight, 9);
-  }
-
-  const bool failed = std::any_of(runs.begin(), runs.end(), [](const auto& r) { return r.error_occurred; });
-  if (failed) {
-    row["status"] = st.skipped ? "skipped" : "error";
-    row["note"] = st.failure.empty() ? runs.front().error_message : st.failure;
-    (st.skipped ? m_skipped : m_errors)++;
+  const RowContext context{m_machine, m_commit, m_codeVersion, m_sceneHashes[p.scene], m_cpuModel, isGpu(p.engine), utcNow()};
+  const Row row = pointRow(p, st, context, runs);
+  if (row.at("status") == "skipped") {
+    ++m_skipped;
+  } else if (row.at("status") == "error") {
+    ++m_errors;
   } else {
-    std::vector<double> t;
-    double iterations = 0;
-    for (const auto& r : runs) t.push_back(runMilliseconds(r)), iterations += double(r.iterations);
-    std::vector<double> sorted = t;
-    std::sort(sorted.begin(), sorted.end());
-    const std::size_t k = sorted.size();
-    const double median = k % 2 ? sorted[k / 2] : 0.5 * (sorted[k / 2 - 1] + sorted[k / 2]);
-    double mean = 0;
-    for (double v : t) mean += v;
-    mean /= double(k);
-    double var = 0;
-    for (double v : t) var += (v - mean) * (v - mean);
-    const double stddev = k > 1 ? std::sqrt(var / double(k - 1)) : 0.0;
-    auto counterMean = [&](const std::string& c) {
-      double s = 0;
-      for (const auto& r : runs) s += r.counters.count(c) ? double(r.counters.at(c)) : 0.0;
-      return s / double(runs.size());
-    };
-    row["status"] = "ok";
-    std::string note;
-    if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
-    if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
-    if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
-    row["note"] = note;
-    row["repetitions"] = std::to_string(runs.size());
-    row["iterations"] = num(iterations, 12);
-    row["time_ms_mean"] = num(mean, 8);
-    row["time_ms_median"] = num(median, 8);
-    row["time_ms_stddev"] = num(stddev, 8);
-    row["time_ms_min"] = num(sorted.front(), 8);
-    row["time_ms_max"] = num(sorted.back(), 8);
-    row["build_ms"] = num(counterMean("build_ms"), 8);
-    row["render_ms"] = num(counterMean("render_ms"), 8);
-    row["wall_ms"] = num(counterMean("wall_ms"), 8);
-    row["rays_primary"] = std::to_string(st.rays.primary);
-    row["rays_reflection"] = std::to_string(st.rays.reflection);
-    row["rays_refraction"] = std::to_string(st.rays.refraction);
-    row["rays_shadow"] = std::to_string(st.rays.shadow);
-    row["rays_total"] = std::to_string(st.rays.total());
-    row["mrays_per_s"] = num(double(st.rays.total()) / (mean * 1e-3) / 1e6, 8);
-    putErrors(row, "ref", st.vsReference);
-    putErrors(row, "naive", st.vsNaive);
-    row["naive_rays_match"] = st.naiveRaysMatch;
-    row["nonfinite_pixels"] = std::to_string(st.nonFinite);
-    row["image"] = st.imagePath;
-    row["image_checksum"] = st.imageChecksum;
-    row["heatmap_ref"] = st.heatmapRefPath;
-    row["heatmap_naive"] = st.heatmapNaivePath;
     ++m_ran;
     if (isGpu(p.engine) && !m_vulkanRecorded) {
       m_vulkanRecorded = true;
@@ -889,14 +542,13 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
 }
 
 int Harness::run() {
-  m_out = m_opt.outDir;
   if (m_out.empty()) throw Error("--out: empty folder name");
   const HostInfo host = hostInfo();
   m_machine = m_opt.machine.empty() ? host.hostname : m_opt.machine;
   m_commit = buildCommit();
   m_codeVersion = m_opt.codeVersion.empty() ? builtCodeVersion() : m_opt.codeVersion;
   m_cpuModel = host.cpuModel;
-  m_haveOiio = imageFormatSupported("x.exr") && imageFormatSupported("x.png");
+  m_images.emplace(m_out, imageFormatSupported("x.exr") && imageFormatSupported("x.png"), m_opt.heatmapMax);
   parseGbenchFlags(m_opt.benchmarkFlags);  // a bad --benchmark_format is refused before any work
   if (m_opt.list) {
     m_table.load((m_out / kTableFile).string());
@@ -904,14 +556,7 @@ int Harness::run() {
     listPoints();
     return 0;
   }
-  for (const char* d : kOutputFolders) {
-    std::error_code ec;
-    fs::create_directories(m_out / d, ec);
-    if (ec) throw Error("--out " + m_out.string() + ": cannot create folder '" + (m_out / d).string() + "': " + ec.message());
-    // create_directories succeeds on an existing folder it cannot write in: say so before any work.
-    if (::access((m_out / d).c_str(), W_OK | X_OK) != 0)
-      throw Error("--out " + m_out.string() + ": cannot write in folder '" + (m_out / d).string() + "': " + std::strerror(errno));
-  }
+  createOutputFolders(m_out);
   if (!m_opt.waitBeforeLock.empty()) {
     writeFileAtomic(m_opt.waitBeforeLock + ".waiting", "");
     while (!fs::exists(m_opt.waitBeforeLock)) std::this_thread::sleep_for(std::chrono::milliseconds(10));

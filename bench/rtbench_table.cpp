@@ -1,6 +1,8 @@
 #include "rtbench_table.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -10,6 +12,14 @@
 #include "rtb/image.h"
 
 namespace rtb::bench {
+
+std::string csvNumber(double v, int digits) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
 
 const std::vector<std::string>& tableColumns() {
   static const std::vector<std::string> kColumns = {

@@ -14,6 +14,9 @@ const std::vector<std::string>& tableColumns();
 
 using Row = std::map<std::string, std::string>;
 
+// A number as the table (and rtbench's messages) write it: %.*g, or "nan", "inf", "-inf".
+std::string csvNumber(double v, int digits = 6);
+
 class ResultTable {
  public:
   // Loads `path` if it exists (a missing file is an empty table). Throws rtb::Error when the file

@@ -1,0 +1,76 @@
+#include "rtbench_point.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "flip.h"
+#include "rtb/error.h"
+
+namespace rtb::bench {
+
+namespace {
+
+void putCounter(benchmark::State& state, const std::string& name, double v) {
+  if (std::isfinite(v)) state.counters[name] = benchmark::Counter(v);
+}
+
+}  // namespace
+
+ErrorSet measureError(const Image& reference, const Image& test) {
+  ErrorSet e;
+  e.diff = compareImages(reference, test);
+  e.flip = flipMean(reference, test);
+  e.valid = true;
+  return e;
+}
+
+TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, PointState& st) {
+  TimedRenders sums;
+  for (auto _ : state) {
+    RenderResult r;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      r = engine.render(st.settings, {});
+    } catch (const Error& e) {
+      st.failure = e.what();
+      state.SkipWithError(st.failure.c_str());
+      break;
+    }
+    const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(std::max(gpu ? r.renderSeconds : callSeconds, 1e-9));
+    sums.renderSeconds += r.renderSeconds, sums.wallSeconds += r.wallSeconds;
+    if (!gpu) {
+      if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
+      st.rays = r.rays, st.raysKnown = true;
+    }
+    st.buildSeconds = r.buildSeconds, st.engineName = r.engine, st.device = r.device, st.threadsUsed = r.threads;
+    st.image = std::move(r.image);
+  }
+  return sums;
+}
+
+void publishCounters(benchmark::State& state, const PointState& st, const TimedRenders& sums) {
+  const double n = double(state.iterations());
+  // Google Benchmark's own "threads" is its thread count (1); the engine's is this counter.
+  state.counters["threads_used"] = double(st.threadsUsed);
+  state.counters["build_ms"] = st.buildSeconds * 1e3;
+  state.counters["render_ms"] = sums.renderSeconds / n * 1e3;
+  state.counters["wall_ms"] = sums.wallSeconds / n * 1e3;
+  state.counters["rays_primary"] = double(st.rays.primary);
+  state.counters["rays_reflection"] = double(st.rays.reflection);
+  state.counters["rays_refraction"] = double(st.rays.refraction);
+  state.counters["rays_shadow"] = double(st.rays.shadow);
+  state.counters["Mrays"] = benchmark::Counter(double(st.rays.total()) * n / 1e6, benchmark::Counter::kIsRate);
+  for (const auto& [prefix, e] : {std::pair{"ref_", &st.vsReference}, {"naive_", &st.vsNaive}}) {
+    if (!e->valid) continue;
+    putCounter(state, std::string(prefix) + "rmse", e->diff.rmse);
+    putCounter(state, std::string(prefix) + "psnr", e->diff.psnr);
+    putCounter(state, std::string(prefix) + "max_abs", e->diff.maxAbs);
+    putCounter(state, std::string(prefix) + "mean_abs", e->diff.meanAbs);
+    putCounter(state, std::string(prefix) + "flip", e->flip);
+  }
+}
+
+}  // namespace rtb::bench

@@ -1,0 +1,65 @@
+// One sweep point under Google Benchmark: what is kept of it across the calls Google Benchmark
+// makes (iteration-count probing and repetitions), its timed renders, its errors against the
+// reference and the naive engine, and the counters it publishes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "rtb/image.h"
+#include "rtb/metrics.h"
+#include "rtb/render.h"
+
+namespace rtb::bench {
+
+// Errors of one image against another: the metrics module's statistics plus FLIP.
+struct ErrorSet {
+  bool valid = false;
+  ImageDiff diff;
+  double flip = 0;
+};
+ErrorSet measureError(const Image& reference, const Image& test);
+
+struct PointState {
+  bool prepared = false;
+  bool skipped = false;     // by the time budget
+  std::string failure;      // skip or error message
+  double predictedSeconds = -1;
+  RenderSettings settings;
+  std::size_t triangles = 0;
+  double buildSeconds = 0;
+  RayCounts rays;
+  bool raysKnown = false;
+  bool raysStable = true;   // every render traced the same rays
+  std::string engineName, device;
+  std::uint32_t threadsUsed = 0;
+  Image image;              // the latest render
+  bool measured = false;    // errors computed and images written
+  ErrorSet vsReference, vsNaive;
+  std::string referenceHash, referenceEngine;
+  RenderSettings referenceSettings;
+  std::string naiveRaysMatch;
+  std::string naiveNote;    // why the naive image was rendered again, if it was
+  std::size_t nonFinite = 0;
+  std::string imagePath, imageChecksum, heatmapRefPath, heatmapNaivePath;
+};
+
+// Sums over one repetition's timed renders.
+struct TimedRenders {
+  double renderSeconds = 0, wallSeconds = 0;
+};
+
+// Google Benchmark's loop over renders of `st.settings`: manual time for every engine (GPU: its
+// timestamps; CPU: the render call), so that names end alike ("/manual_time") and compare.py pairs
+// engines. CPU renders' rays are kept (and checked to repeat); a GPU's are counted apart. A render
+// error skips the repetition with its message (state.error_occurred()).
+TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, PointState& st);
+
+// The repetition's counters: engine threads, build, render and wall times, rays, Mrays/s and the
+// errors (Google Benchmark's JSON has no infinity: only finite errors are published).
+void publishCounters(benchmark::State& state, const PointState& st, const TimedRenders& sums);
+
+}  // namespace rtb::bench

@@ -1,0 +1,118 @@
+#include "rtbench_row.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rtbench_gbench.h"
+
+namespace rtb::bench {
+
+namespace {
+
+void putErrors(Row& row, const std::string& prefix, const ErrorSet& e) {
+  if (!e.valid) return;
+  row[prefix + "_rmse"] = csvNumber(e.diff.rmse, 8);
+  row[prefix + "_psnr"] = csvNumber(e.diff.psnr, 8);
+  row[prefix + "_max_abs"] = csvNumber(e.diff.maxAbs, 8);
+  row[prefix + "_mean_abs"] = csvNumber(e.diff.meanAbs, 8);
+  row[prefix + "_flip"] = csvNumber(e.flip, 8);
+}
+
+void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowContext& c) {
+  row["key"] = p.key();
+  row["machine"] = c.machine;
+  row["commit"] = c.commit;
+  row["code_version"] = c.codeVersion;
+  row["timestamp"] = c.timestamp;
+  row["scene"] = p.scene;
+  row["scene_hash"] = c.sceneHash;
+  row["triangles"] = st.triangles ? std::to_string(st.triangles) : "";
+  row["engine"] = p.engine;
+  row["engine_name"] = st.engineName;
+  // CPU engines may leave the device empty: it is this host's CPU.
+  row["device"] = !st.device.empty() || c.gpu || st.engineName.empty() ? st.device : c.cpuModel;
+  row["width"] = std::to_string(p.width);
+  row["height"] = std::to_string(p.height);
+  row["spp"] = std::to_string(p.spp);
+  row["max_depth"] = std::to_string(p.maxDepth);
+  row["offset"] = offsetName(p.offset);
+  row["bias"] = csvNumber(p.bias, 9);
+  row["seed"] = std::to_string(p.seed);
+  row["threads"] = std::to_string(p.threads);
+  row["threads_used"] = st.engineName.empty() ? "" : std::to_string(st.threadsUsed);
+  row["predicted_s"] = st.predictedSeconds >= 0 ? csvNumber(st.predictedSeconds, 4) : "";
+  if (p.reference) {
+    row["ref_hash"] = st.referenceHash;
+    row["ref_engine"] = st.referenceEngine;
+    row["ref_spp"] = std::to_string(p.reference->spp);
+    row["ref_depth"] = std::to_string(p.reference->maxDepth);
+    row["ref_seed"] = std::to_string(p.reference->seed);
+    row["ref_offset"] = offsetName(p.reference->offset);
+    row["ref_min_weight"] = csvNumber(p.referenceMinWeight, 9);
+  }
+}
+
+}  // namespace
+
+Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
+             const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+  Row row;
+  putSettings(row, p, st, c);
+  const bool failed = std::any_of(runs.begin(), runs.end(), [](const auto& r) { return r.error_occurred; });
+  if (failed) {
+    row["status"] = st.skipped ? "skipped" : "error";
+    row["note"] = st.failure.empty() ? runs.front().error_message : st.failure;
+    return row;
+  }
+  std::vector<double> t;
+  double iterations = 0;
+  for (const auto& r : runs) t.push_back(runMilliseconds(r)), iterations += double(r.iterations);
+  std::vector<double> sorted = t;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t k = sorted.size();
+  const double median = k % 2 ? sorted[k / 2] : 0.5 * (sorted[k / 2 - 1] + sorted[k / 2]);
+  double mean = 0;
+  for (double v : t) mean += v;
+  mean /= double(k);
+  double var = 0;
+  for (double v : t) var += (v - mean) * (v - mean);
+  const double stddev = k > 1 ? std::sqrt(var / double(k - 1)) : 0.0;
+  auto counterMean = [&](const std::string& name) {
+    double s = 0;
+    for (const auto& r : runs) s += r.counters.count(name) ? double(r.counters.at(name)) : 0.0;
+    return s / double(runs.size());
+  };
+  row["status"] = "ok";
+  std::string note;
+  if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
+  if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
+  if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
+  row["note"] = note;
+  row["repetitions"] = std::to_string(runs.size());
+  row["iterations"] = csvNumber(iterations, 12);
+  row["time_ms_mean"] = csvNumber(mean, 8);
+  row["time_ms_median"] = csvNumber(median, 8);
+  row["time_ms_stddev"] = csvNumber(stddev, 8);
+  row["time_ms_min"] = csvNumber(sorted.front(), 8);
+  row["time_ms_max"] = csvNumber(sorted.back(), 8);
+  row["build_ms"] = csvNumber(counterMean("build_ms"), 8);
+  row["render_ms"] = csvNumber(counterMean("render_ms"), 8);
+  row["wall_ms"] = csvNumber(counterMean("wall_ms"), 8);
+  row["rays_primary"] = std::to_string(st.rays.primary);
+  row["rays_reflection"] = std::to_string(st.rays.reflection);
+  row["rays_refraction"] = std::to_string(st.rays.refraction);
+  row["rays_shadow"] = std::to_string(st.rays.shadow);
+  row["rays_total"] = std::to_string(st.rays.total());
+  row["mrays_per_s"] = csvNumber(double(st.rays.total()) / (mean * 1e-3) / 1e6, 8);
+  putErrors(row, "ref", st.vsReference);
+  putErrors(row, "naive", st.vsNaive);
+  row["naive_rays_match"] = st.naiveRaysMatch;
+  row["nonfinite_pixels"] = std::to_string(st.nonFinite);
+  row["image"] = st.imagePath;
+  row["image_checksum"] = st.imageChecksum;
+  row["heatmap_ref"] = st.heatmapRefPath;
+  row["heatmap_naive"] = st.heatmapNaivePath;
+  return row;
+}
+
+}  // namespace rtb::bench

@@ -1,0 +1,29 @@
+// The CSV row of one sweep point (rtbench_table.h's schema): its settings and provenance, and
+// either its outcome (skipped, error) or its statistics over the repetitions, rays and errors.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "rtbench_point.h"
+#include "rtbench_sweep.h"
+#include "rtbench_table.h"
+
+namespace rtb::bench {
+
+// What a row records beside the point and its measurement.
+struct RowContext {
+  std::string machine, commit, codeVersion, sceneHash;
+  std::string cpuModel;  // the device of a CPU engine that names none
+  bool gpu = false;
+  std::string timestamp;
+};
+
+// The row of `p`. runs: the repetitions Google Benchmark reported for it (iterations, then its
+// aggregates); any in error makes the row "skipped" (by the budget) or "error", with the note.
+Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
+             const std::vector<benchmark::BenchmarkReporter::Run>& runs);
+
+}  // namespace rtb::bench
