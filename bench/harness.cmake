@@ -9,11 +9,14 @@ add_library(rtb_bench_core STATIC
   rtbench_engines.cpp
   rtbench_manifest.cpp
   rtbench_run.cpp
+  rtbench_measure.cpp
   rtbench_output.cpp
   rtbench_reference.cpp
   rtbench_pilot.cpp
   rtbench_point.cpp
   rtbench_row.cpp
+  rtbench_resume.cpp
+  rtbench_scene.cpp
   rtbench_gbench.cpp
   rtbench_shard.cpp
   rtbench_merge.cpp)

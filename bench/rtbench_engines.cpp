@@ -1,5 +1,9 @@
 #include "rtbench_engines.h"
 
+#include <algorithm>
+#include <map>
+#include <memory>
+
 #include "naive/naive_engine.h"
 #include "rtb/error.h"
 
@@ -109,6 +113,37 @@ std::unique_ptr<Engine> createEngine(const std::string& spec, std::uint32_t thre
   o.countRays = countRays;
   o.minWeight = minWeight;
   return createEngine(spec, o);
+}
+
+std::function<std::vector<std::string>(const std::string& spec)> usableEngines(
+    std::vector<std::pair<std::string, std::string>>& notes) {
+  auto usable = std::make_shared<std::map<std::string, bool>>();
+  return [&notes, usable](const std::string& spec) {
+    std::vector<std::string> out;
+    for (const std::string& e : expandEngineSpec(spec)) {
+      const EngineInfo* info = findEngine(e);
+      if (!info->built) {
+        const std::pair<std::string, std::string> note{e, "skipped, " + info->note};
+        if (std::find(notes.begin(), notes.end(), note) == notes.end()) notes.push_back(note);
+        continue;
+      }
+      if (info->gpu) {
+        // A build with Vulkan on a machine without a ray-tracing device: skipped with the reason.
+        if (!usable->count(e)) {
+          try {
+            createEngine(e, 0, true);
+            (*usable)[e] = true;
+          } catch (const Error& err) {
+            (*usable)[e] = false;
+            notes.push_back({e, std::string("skipped, no usable device (") + err.what() + ")"});
+          }
+        }
+        if (!(*usable)[e]) continue;
+      }
+      out.push_back(e);
+    }
+    return out;
+  };
 }
 
 std::vector<std::pair<std::string, std::string>> libraryVersions() {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,6 +27,12 @@ const EngineInfo* findEngine(const std::string& spec);
 // "all" -> the built engines of the default set (naive, embree, vulkan); a known engine -> itself.
 // Throws rtb::Error for a name that is not an engine.
 std::vector<std::string> expandEngineSpec(const std::string& spec);
+
+// Expands an engine spec to the engines of it that can run here: those not built are left out with
+// a note, and so are GPU engines without a usable device (with the reason). Notes are (engine,
+// note), each once; a GPU's device is probed once per engine.
+std::function<std::vector<std::string>(const std::string& spec)> usableEngines(
+    std::vector<std::pair<std::string, std::string>>& notes);
 
 // Single-threaded and GPU engines ignore the thread count: it is fixed (1, resp. 0) so that sweep
 // points differing only in threads collapse.

@@ -56,6 +56,36 @@ bool consoleColour(const GbenchFlags& flags) {
   return ::isatty(1) && term && *term && std::string(term) != "dumb";
 }
 
+bool initializeGbench(const std::vector<std::string>& flags,
+                      const std::vector<std::pair<std::string, std::string>>& context) {
+  // Google Benchmark keeps argv[0] (the JSON's "executable") for the process's life.
+  static std::vector<std::string> args;
+  args = {"rtbench"};
+  for (const std::string& f : flags) args.push_back(f);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  int argc = int(argv.size());
+  argv.push_back(nullptr);
+  benchmark::Initialize(&argc, argv.data());
+  if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) return false;
+  for (const auto& [name, value] : context) benchmark::AddCustomContext(name, value);
+  return true;
+}
+
+void registerPoint(const std::string& name, int repetitions, double minTime,
+                   std::function<void(benchmark::State&)> body) {
+  auto* b = benchmark::RegisterBenchmark(name.c_str(), std::move(body));
+  // Microseconds: compare.py prints whole numbers of the unit, and renders of a few ms are common.
+  b->Unit(benchmark::kMicrosecond)->Repetitions(repetitions)->UseManualTime();
+  if (minTime > 0) b->MinTime(minTime);
+  else b->Iterations(1);
+}
+
+std::string gbenchJsonName(std::string started, std::size_t runIndex) {
+  started.erase(std::remove(started.begin(), started.end(), ':'), started.end());
+  return "benchmark-" + started + "-run" + std::to_string(runIndex) + ".json";
+}
+
 double runMilliseconds(const benchmark::BenchmarkReporter::Run& run) {
   return run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit) * 1e3;
 }

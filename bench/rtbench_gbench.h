@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -27,6 +28,20 @@ GbenchFlags parseGbenchFlags(const std::vector<std::string>& flags);
 // Colour on the console: an explicit --benchmark_color wins; otherwise only on a terminal (stdout)
 // whose TERM is set and not "dumb", and never when NO_COLOR is set (https://no-color.org).
 bool consoleColour(const GbenchFlags& flags);
+
+// Hands Google Benchmark the flags (as if after argv[0] "rtbench") and the run's context (name,
+// value). False when it refuses an argument (it says which on stderr).
+bool initializeGbench(const std::vector<std::string>& flags,
+                      const std::vector<std::pair<std::string, std::string>>& context);
+
+// Registers one sweep point: `repetitions` of manual time, in microseconds, for at least minTime
+// seconds each (0: one iteration).
+void registerPoint(const std::string& name, int repetitions, double minTime,
+                   std::function<void(benchmark::State&)> body);
+
+// The name of one run's Google Benchmark JSON, from its start (utcNow()) and its index in the
+// manifest, so that no run overwrites another's: benchmark-20240131T123456Z-run3.json.
+std::string gbenchJsonName(std::string started, std::size_t runIndex);
 
 // Milliseconds of one run (Google Benchmark reports in the benchmark's own unit).
 double runMilliseconds(const benchmark::BenchmarkReporter::Run& run);

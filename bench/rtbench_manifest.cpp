@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -14,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtbench_engines.h"
 #include "rtbench_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
 
@@ -35,6 +38,60 @@ std::string runCommand(const std::string& cmd) {
 }
 
 }  // namespace
+
+nlohmann::json readManifest(const std::string& path) {
+  using nlohmann::json;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return json::object();
+  json m;
+  try {
+    m = json::parse(readRegularFile(path, std::uint64_t(1) << 30));
+  } catch (const json::parse_error&) {
+    throw Error(path + ": not valid JSON; move it away to start a new manifest");
+  }
+  const std::string away = "; move it away to start a new manifest";
+  if (!m.is_object()) throw Error(path + ": expected a JSON object, found " + m.type_name() + away);
+  for (const auto& [field, array] : std::initializer_list<std::pair<const char*, bool>>{
+           {"runs", true}, {"engines", false}, {"references", false}, {"scenes", false}, {"host", false},
+           {"build", false}, {"libraries", false}, {"gpu", false}}) {
+    if (!m.contains(field)) continue;
+    const json& v = m[field];
+    if (array ? !v.is_array() : !v.is_object())
+      throw Error(path + ": \"" + field + "\" should be " + (array ? "a list" : "an object") + ", is " +
+                  v.type_name() + away);
+    for (const auto& [k, e] : v.items())
+      if (std::string(field) != "host" && std::string(field) != "build" && std::string(field) != "libraries" &&
+          std::string(field) != "gpu" && !e.is_object())
+        throw Error(path + ": \"" + field + "\" entry " + k + " should be an object, is " + e.type_name() + away);
+  }
+  return m;
+}
+
+void stampManifest(nlohmann::json& manifest, const std::string& commit, const std::string& codeVersion,
+                   const std::string& machine, const std::vector<std::pair<std::string, std::string>>& notes) {
+  using nlohmann::json;
+  const json hb = json::parse(hostAndBuildJson());
+  for (const auto& [k, v] : hb.items()) manifest[k] = v;
+  // One commit per run, in "runs"; the build's here.
+  manifest["build"]["commit"] = commit;
+  manifest["build"]["code_version"] = codeVersion;
+  manifest.erase("git_commit");
+  manifest["machine"] = machine;
+  manifest["generator"] = "rtbench";
+  if (!manifest.contains("created")) manifest["created"] = utcNow();
+  manifest["updated"] = utcNow();
+  json engines = manifest.value("engines", json::object());
+  for (const EngineInfo& e : knownEngines()) {
+    json& j = engines[e.spec];
+    j["built"] = e.built;
+    if (!e.note.empty()) j["note"] = e.note;
+  }
+  for (const auto& [spec, n] : notes) engines[spec]["note"] = n;
+  manifest["engines"] = engines;
+  if (!manifest.contains("references")) manifest["references"] = json::object();
+  if (!manifest.contains("scenes")) manifest["scenes"] = json::object();
+  if (!manifest.contains("runs")) manifest["runs"] = json::array();
+}
 
 HostInfo hostInfo() {
   HostInfo h;

@@ -4,6 +4,10 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace rtb::bench {
 
@@ -13,6 +17,17 @@ struct HostInfo {
   unsigned long long memoryBytes = 0;
 };
 HostInfo hostInfo();
+
+// The manifest at `path`, an empty object when there is none. Throws rtb::Error (one line, naming
+// the file) for one that is not JSON or whose known fields have the wrong types: refused up front,
+// as a wrongly typed field would otherwise abort every later run on a JSON type error.
+nlohmann::json readManifest(const std::string& path);
+
+// Brings a manifest up to this run: host and build (with the commit and the code version the
+// harness keys on), machine, times, the engines of this binary and the notes of this sweep
+// ((engine, note)); "references", "scenes" and "runs" exist afterwards.
+void stampManifest(nlohmann::json& manifest, const std::string& commit, const std::string& codeVersion,
+                   const std::string& machine, const std::vector<std::pair<std::string, std::string>>& notes);
 
 // The fields of manifest.json that describe this binary and host (an object as JSON text).
 std::string hostAndBuildJson();

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <thread>
 #include <cstdio>
 #include <cstring>
 
@@ -11,6 +13,7 @@
 #include <unistd.h>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/metrics.h"
 #include "rtb/provenance.h"
 
@@ -65,6 +68,11 @@ int removeStaleTempFiles(const fs::path& out) {
     }
   }
   return removed;
+}
+
+void waitForPath(const std::string& path) {
+  writeFileAtomic(path + ".waiting", "");
+  while (!fs::exists(path)) std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 
 void installInterruptHandlers(const fs::path& table) {

@@ -27,6 +27,10 @@ int lockOutputFolder(const std::filesystem::path& out);
 // and its subfolders); returns how many. Only safe under the folder lock.
 int removeStaleTempFiles(const std::filesystem::path& out);
 
+// Testing: creates path + ".waiting", then waits until `path` exists (so that a test can let
+// another run go first at exactly that moment).
+void waitForPath(const std::string& path);
+
 // SIGINT and SIGTERM end the process at once with 128 + signal, after one line naming `table`.
 void installInterruptHandlers(const std::filesystem::path& table);
 

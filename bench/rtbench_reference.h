@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rtb/image.h"
+#include "rtb/render.h"
+#include "rtbench_sweep.h"
 
 namespace rtb::bench {
 
@@ -37,5 +39,10 @@ class ReferenceCache {
   nlohmann::json& m_manifest;
   std::map<std::string, Image> m_images;  // by hash
 };
+
+// The record of p's reference rendered as `r`: what it shows, by which build and engine, its
+// checksum (the cache's test of the image), cost and when.
+nlohmann::json referenceRecord(const SweepPoint& p, const RenderResult& r, const std::string& sceneHash,
+                               const std::string& codeVersion, const std::string& commit);
 
 }  // namespace rtb::bench

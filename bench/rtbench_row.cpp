@@ -54,6 +54,13 @@ void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowC
 
 }  // namespace
 
+bool sameRays(const Row& row, const RayCounts& rays) {
+  return row.at("rays_primary") == std::to_string(rays.primary) &&
+         row.at("rays_reflection") == std::to_string(rays.reflection) &&
+         row.at("rays_refraction") == std::to_string(rays.refraction) &&
+         row.at("rays_shadow") == std::to_string(rays.shadow);
+}
+
 Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
              const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   Row row;

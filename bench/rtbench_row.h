@@ -26,4 +26,7 @@ struct RowContext {
 Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
              const std::vector<benchmark::BenchmarkReporter::Run>& runs);
 
+// Whether a row recorded exactly these rays of each kind.
+bool sameRays(const Row& row, const RayCounts& rays);
+
 }  // namespace rtb::bench

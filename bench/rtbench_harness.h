@@ -1,0 +1,89 @@
+// The harness behind runSweep: the sweep's points and the output folder they are recorded in
+// (rtbench_run.cpp), and the measurement of one point, with its scene, engines and the images it is
+// compared with (rtbench_measure.cpp). Private to those two files.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+
+#include "rtb/image.h"
+#include "rtb/render.h"
+#include "rtbench_engines.h"
+#include "rtbench_output.h"
+#include "rtbench_pilot.h"
+#include "rtbench_point.h"
+#include "rtbench_reference.h"
+#include "rtbench_run.h"
+#include "rtbench_scene.h"
+#include "rtbench_table.h"
+
+namespace rtb::bench {
+
+// The naive engine's point at the same settings: the agreement baseline of `p`.
+inline SweepPoint naiveCounterpart(const SweepPoint& p) {
+  SweepPoint n = p;
+  n.engine = "naive";
+  n.threads = normalizeThreads("naive", p.threads);
+  return n;
+}
+
+class Harness {
+ public:
+  explicit Harness(const RunOptions& o) : m_opt(o), m_out(o.outDir) {}
+  int run();
+  void finishPoint(const std::string& benchmarkName, const std::vector<benchmark::BenchmarkReporter::Run>& runs);
+
+ private:
+  void resolvePoints();
+  void hashScenes();
+  void checkResume();
+  void listPoints() const;
+  void loadManifest();
+  void saveManifest();
+  void benchmarkPoint(benchmark::State& state, std::size_t index);
+  void prepare(std::size_t index);
+  void measure(std::size_t index);
+  void useScene(const std::string& spec);
+  Engine& engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight = 0.0f);
+  double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
+                        float minWeight, std::string& how);
+  const Image* referenceFor(std::size_t index);
+  const Image* renderReference(const SweepPoint& p, PointState& st);
+  const Image* naiveImageFor(const SweepPoint& p, PointState& st);
+  bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
+
+  RunOptions m_opt;
+  std::filesystem::path m_out;
+  int m_lockFd = -1;  // held until the process exits
+  std::string m_machine, m_commit, m_codeVersion;
+  ResultTable m_table;
+  nlohmann::json m_manifest;
+  std::size_t m_runIndex = 0;
+  std::vector<SweepPoint> m_points;
+  std::vector<PointState> m_state;
+  std::vector<std::size_t> m_todo;
+  std::map<std::string, std::size_t> m_byName;
+  std::vector<std::pair<std::string, std::string>> m_notes;  // (engine spec, note)
+  std::map<std::string, std::string> m_sceneHashes;  // scene spec -> sceneContentHash; empty: did not load
+  int m_ran = 0, m_skipped = 0, m_errors = 0;
+  bool m_vulkanRecorded = false;
+  std::optional<ImageWriter> m_images;
+  std::string m_cpuModel;
+
+  // The scene being measured, and what is built for it (released when the sweep moves on).
+  MeasuredScene m_scene;
+  ReferenceCache m_references{m_out, m_manifest};
+  std::map<std::string, Image> m_naiveImages;  // by naive point key
+  Pilots m_pilots;
+};
+
+}  // namespace rtb::bench

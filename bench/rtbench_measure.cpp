@@ -1,0 +1,210 @@
+// One point's measurement: its scene and engines, the reference and naive images it is compared
+// with, its budget and warm-up, the timed renders and what is computed from their image.
+#include <iostream>
+#include <string>
+
+#include "rtb/error.h"
+#include "rtbench_harness.h"
+#include "rtbench_row.h"
+#include "rtbench_sweep.h"
+
+namespace rtb::bench {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void Harness::useScene(const std::string& spec) {
+  if (m_scene.holds(spec)) return;
+  m_references.forget();
+  m_naiveImages.clear();
+  m_pilots.forget();
+  m_scene.load(spec);
+  const SceneFeatures& f = m_scene.features();
+  m_manifest["scenes"][spec] = {{"triangles", f.triangles}, {"features", f.describe()}};
+}
+
+Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
+  return m_scene.engine(spec, threads, countRays, minWeight);
+}
+
+double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
+                               float minWeight, std::string& how) {
+  return m_pilots.predict(engine, threads, isGpu(engine), s, minWeight, m_opt.maxSecondsPerPoint,
+                          [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
+}
+
+// The reference of a point: from memory, from the cache folder, or rendered now.
+const Image* Harness::referenceFor(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  if (!p.reference) return nullptr;
+  st.referenceHash = referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, *p.reference, p.referenceMinWeight);
+  st.referenceSettings = *p.reference;
+  if (const Image* cached = m_references.find(st.referenceHash, p.scene, st.referenceEngine)) return cached;
+  return renderReference(p, st);
+}
+
+// Rendered by the point's reference engine, or by the fastest engine of this build (chosen by pilot
+// renders at the reference settings).
+const Image* Harness::renderReference(const SweepPoint& p, PointState& st) {
+  const RenderSettings& rs = *p.reference;
+  std::string engine = p.referenceEngine;
+  json candidates = json::object();
+  if (engine == "auto") {
+    double best = 0;
+    engine.clear();
+    for (const char* e : {"vulkan", "embree", "naive"}) {
+      if (!findEngine(e)->built) continue;
+      try {
+        std::string how;
+        const double t = predictSeconds(e, 0, rs, p.referenceMinWeight, how);
+        candidates[e] = t;
+        if (engine.empty() || t < best) engine = e, best = t;
+      } catch (const Error& err) {
+        candidates[e] = std::string("unavailable: ") + err.what();
+      }
+    }
+    if (engine.empty()) throw Error("no engine could render the reference for " + p.scene);
+  }
+  std::cerr << "rtbench: rendering the reference for " << p.scene << " (" << rs.width << "x" << rs.height
+            << ", spp " << rs.spp << ", depth " << rs.maxDepth << ", min weight " << p.referenceMinWeight
+            << ") with " << engine << "\n";
+  const RenderResult r = engineFor(engine, 0, !isGpu(engine), p.referenceMinWeight).render(rs, {});
+  json record = referenceRecord(p, r, m_sceneHashes[p.scene], m_codeVersion, m_commit);
+  if (!candidates.empty()) record["pilot_predicted_seconds"] = candidates;
+  const Image& image = m_references.store(st.referenceHash, r.image, std::move(record), m_images->haveOiio());
+  saveManifest();
+  st.referenceEngine = r.engine;
+  return &image;
+}
+
+// The naive engine's image at p's settings: from memory, or the naive row's file when it matches
+// the checksum recorded with it; a missing or altered file is rendered again (and rewritten), and
+// p's row says so.
+const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
+  const SweepPoint n = naiveCounterpart(p);
+  const std::string key = n.key();
+  if (auto it = m_naiveImages.find(key); it != m_naiveImages.end()) return &it->second;
+  const Row* row = m_table.find(key);
+  if (!row || row->at("status") != "ok") return nullptr;
+  const std::string rel = row->at("image");
+  const fs::path file = m_out / rel;
+  std::string problem;
+  Image stored;
+  if (rel.empty()) {
+    problem = "was not written (--no-images)";
+  } else if (!fs::exists(file)) {
+    problem = "is missing";
+  } else if (!readImageMatching(file, row->at("image_checksum"), stored)) {
+    problem = "does not match its recorded checksum (changed since it was recorded)";
+  }
+  if (problem.empty()) return &(m_naiveImages[key] = std::move(stored));
+
+  std::cerr << "rtbench: naive image " << (rel.empty() ? key : rel) << " " << problem << "; rendering it again\n";
+  st.naiveNote = "naive image rendered again: it " + problem;
+  RenderResult r = engineFor(n.engine, n.threads, true).render(n.settings(), {});
+  if (!rel.empty() && m_opt.writeImages) {
+    Row fixed = *row;
+    fixed["image"] = m_images->writeRender(r.image, n, r);
+    fixed["image_checksum"] = fileChecksum((m_out / fixed["image"]).string());
+    m_table.upsert(fixed);
+  }
+  return &(m_naiveImages[key] = std::move(r.image));
+}
+
+void Harness::prepare(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  st.prepared = true;
+  st.settings = p.settings();
+  useScene(p.scene);
+  st.triangles = m_scene.features().triangles;
+  const bool gpu = isGpu(p.engine);
+  Engine& engine = engineFor(p.engine, p.threads, !gpu);
+  referenceFor(index);
+
+  // Without a budget there is nothing to predict: every point runs, with a full warm-up.
+  bool fullWarmUp = true;
+  if (m_opt.maxSecondsPerPoint > 0) {
+    std::string how;
+    st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
+    const BudgetVerdict budget = checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint);
+    fullWarmUp = budget.fullWarmUp;
+    if (!budget.skipped.empty()) {
+      st.skipped = true;
+      st.failure = budget.skipped;
+      return;
+    }
+  }
+  // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
+  // warm enough after its pilot.
+  if (fullWarmUp) {
+    const RenderResult r = engine.render(st.settings, {});
+    if (!gpu) st.rays = r.rays, st.raysKnown = true;
+  }
+  if (gpu) {
+    // Timed GPU renders run without ray counters; one counted render gives the (deterministic) counts.
+    const RenderResult r = engineFor(p.engine, p.threads, true).render(st.settings, {});
+    st.rays = r.rays, st.raysKnown = true;
+  }
+}
+
+void Harness::measure(std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  st.measured = true;
+  st.nonFinite = st.image.nonFiniteCount();
+  const std::string stem = p.fileStem();
+  if (m_opt.writeImages) {
+    RenderResult run;
+    run.engine = st.engineName, run.device = st.device, run.threads = st.threadsUsed;
+    st.imagePath = m_images->writeRender(st.image, p, run);
+    st.imageChecksum = fileChecksum((m_out / st.imagePath).string());
+  }
+  if (const Image* ref = referenceFor(index)) {
+    st.vsReference = measureError(*ref, st.image);
+    if (m_opt.writeImages) st.heatmapRefPath = m_images->writeHeatmap(*ref, st.image, stem + "_vs_ref");
+  }
+  if (p.engine == "naive") {
+    m_naiveImages[p.key()] = st.image;
+  } else if (const Image* naive = naiveImageFor(p, st)) {
+    st.vsNaive = measureError(*naive, st.image);
+    if (m_opt.writeImages) st.heatmapNaivePath = m_images->writeHeatmap(*naive, st.image, stem + "_vs_naive");
+    const Row* row = m_table.find(naiveCounterpart(p).key());
+    if (row && st.raysKnown) st.naiveRaysMatch = sameRays(*row, st.rays) ? "yes" : "no";
+  }
+}
+
+void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
+  const SweepPoint& p = m_points[index];
+  PointState& st = m_state[index];
+  if (!st.prepared) {
+    try {
+      prepare(index);
+    } catch (const Error& e) {
+      st.failure = e.what();
+    } catch (const std::bad_alloc&) {
+      st.failure = "out of memory";
+    }
+  }
+  if (!st.failure.empty()) {
+    state.SkipWithError(st.failure.c_str());
+    return;
+  }
+  const bool gpu = isGpu(p.engine);
+  Engine& engine = engineFor(p.engine, p.threads, !gpu);
+  const TimedRenders sums = timeRenders(state, engine, gpu, st);
+  if (state.error_occurred()) return;
+  if (!st.measured) {
+    try {
+      measure(index);
+    } catch (const Error& e) {
+      st.failure = e.what();
+      state.SkipWithError(st.failure.c_str());
+      return;
+    }
+  }
+  publishCounters(state, st, sums);
+}
+
+}  // namespace rtb::bench
