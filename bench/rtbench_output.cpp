@@ -87,6 +87,7 @@ void installInterruptHandlers(const fs::path& table) {
 }
 
 bool readImageMatching(const fs::path& file, const std::string& checksum, Image& image) {
+  image = Image();
   try {
     image = readImage(file.string());
   } catch (const Error&) {

@@ -1,0 +1,99 @@
+#include "rtbench_point.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "fake_engine_test_util.h"
+#include "rtbench_gbench.h"
+
+namespace rtb::bench {
+namespace {
+
+using GbRun = benchmark::BenchmarkReporter::Run;
+
+struct Capture : benchmark::BenchmarkReporter {
+  std::vector<GbRun> runs;
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<GbRun>& r) override { runs.insert(runs.end(), r.begin(), r.end()); }
+};
+
+// Runs `body` as the only benchmark, in this process, as rtbench registers a point.
+std::vector<GbRun> runPoint(int repetitions, std::function<void(benchmark::State&)> body) {
+  benchmark::ClearRegisteredBenchmarks();
+  registerPoint("point", repetitions, 0, std::move(body));
+  Capture capture;
+  benchmark::RunSpecifiedBenchmarks(&capture);
+  benchmark::ClearRegisteredBenchmarks();
+  return capture.runs;
+}
+
+PointState stateAt(std::uint32_t w, std::uint32_t h) {
+  PointState st;
+  st.settings.width = w, st.settings.height = h;
+  return st;
+}
+
+TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
+  FakeEngine engine;
+  PointState st = stateAt(8, 6);
+  st.rays = {1, 2, 3, 4}, st.raysKnown = true;  // counted apart, by a render that counts
+  const std::vector<GbRun> runs = runPoint(1, [&](benchmark::State& s) {
+    const TimedRenders sums = timeRenders(s, engine, true, st);
+    publishCounters(s, st, sums);
+  });
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_FALSE(runs[0].error_occurred);
+  EXPECT_NEAR(runMilliseconds(runs[0]), 10.0, 1e-6);
+  EXPECT_EQ(st.rays, (RayCounts{1, 2, 3, 4})) << "a GPU's timed renders do not count rays";
+  EXPECT_EQ(st.engineName, "fake");
+  EXPECT_EQ(st.image.width, 8u);
+  const auto& c = runs[0].counters;
+  EXPECT_DOUBLE_EQ(double(c.at("threads_used")), 3);
+  EXPECT_DOUBLE_EQ(double(c.at("build_ms")), 500);
+  EXPECT_NEAR(double(c.at("render_ms")), 10, 1e-9);
+  EXPECT_NEAR(double(c.at("wall_ms")), 20, 1e-9);
+  EXPECT_DOUBLE_EQ(double(c.at("rays_shadow")), 4);
+  EXPECT_EQ(c.count("ref_rmse"), 0u);
+}
+
+TEST(RtbenchPoint, CpuRaysAreKeptAndTheirVariationNoticed) {
+  FakeEngine engine;
+  engine.rays = [](int n) { return n < 2 ? RayCounts{100, 0, 0, 0} : RayCounts{101, 0, 0, 0}; };
+  PointState st = stateAt(4, 3);
+  int calls = 0;
+  runPoint(3, [&](benchmark::State& s) {
+    timeRenders(s, engine, false, st);
+    EXPECT_EQ(st.raysStable, ++calls < 3) << "after render " << calls;
+  });
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(st.rays.primary, 101u);
+}
+
+TEST(RtbenchPoint, ARenderErrorSkipsTheRepetitionWithItsMessage) {
+  FakeEngine engine;
+  engine.failAt = 0;
+  PointState st = stateAt(4, 3);
+  const std::vector<GbRun> runs = runPoint(1, [&](benchmark::State& s) { timeRenders(s, engine, false, st); });
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_TRUE(runs[0].error_occurred);
+  EXPECT_EQ(runs[0].error_message, "fake device lost");
+  EXPECT_EQ(st.failure, "fake device lost");
+}
+
+TEST(RtbenchPoint, ErrorsOfAnImageAgainstItselfAndAnOffsetOne) {
+  Image a(8, 6), b(8, 6);
+  for (float& v : b.rgb) v = 0.125f;
+  const ErrorSet same = measureError(a, a);
+  EXPECT_TRUE(same.valid);
+  EXPECT_EQ(same.diff.rmse, 0.0);
+  EXPECT_EQ(same.flip, 0.0);
+  const ErrorSet off = measureError(a, b);
+  EXPECT_NEAR(off.diff.rmse, 0.125, 1e-9);
+  EXPECT_NEAR(off.diff.maxAbs, 0.125, 1e-9);
+  EXPECT_GT(off.flip, 0.0);
+}
+
+}  // namespace
+}  // namespace rtb::bench
