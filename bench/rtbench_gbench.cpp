@@ -77,6 +77,8 @@ void registerPoint(const std::string& name, int repetitions, double minTime,
   auto* b = benchmark::RegisterBenchmark(name.c_str(), std::move(body));
   // Microseconds: compare.py prints whole numbers of the unit, and renders of a few ms are common.
   b->Unit(benchmark::kMicrosecond)->Repetitions(repetitions)->UseManualTime();
+  b->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
+  b->ComputeStatistics("max", [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); });
   if (minTime > 0) b->MinTime(minTime);
   else b->Iterations(1);
 }
@@ -122,13 +124,28 @@ void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
   m_display->ReportRuns(runs);
   m_runs.insert(m_runs.end(), runs.begin(), runs.end());
   rewriteJson();
-  std::vector<Run> iterations;
-  for (const Run& r : runs)
-    if (r.run_type == Run::RT_Iteration) iterations.push_back(r);
-  if (!iterations.empty()) m_pointDone(iterations);
+  if (runs.empty()) return;
+  if (!m_point.empty() && ( runs.front().benchmark_name() != m_point.front().benchmark_name() ||
+                           runs.front().run_type == Run::RT_Iteration))
+    handOver();  // aggregates that never came
+  const std::size_t ok = std::count_if(runs.begin(), runs.end(), [](const Run& r) {
+    return r.run_type == Run::RT_Iteration && !r.error_occurred;
+  });
+  const bool errors = std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.error_occurred; });
+  m_point.insert(m_point.end(), runs.begin(), runs.end());
+  // Aggregates follow successful repetitions only from two on.
+  if (errors || ok < 2 || runs.front().run_type == Run::RT_Aggregate) handOver();
+}
+
+void RtbenchReporter::handOver() {
+  std::vector<Run> point;
+  point.swap(m_point);
+  if (std::any_of(point.begin(), point.end(), [](const Run& r) { return r.run_type == Run::RT_Iteration; }))
+    m_pointDone(point);
 }
 
 void RtbenchReporter::Finalize() {
+  if (!m_point.empty()) handOver();
   m_display->Finalize();
   rewriteJson();
 }

@@ -35,7 +35,7 @@ bool initializeGbench(const std::vector<std::string>& flags,
                       const std::vector<std::pair<std::string, std::string>>& context);
 
 // Registers one sweep point: `repetitions` of manual time, in microseconds, for at least minTime
-// seconds each (0: one iteration).
+// seconds each (0: one iteration), with min and max beside Google Benchmark's own statistics.
 void registerPoint(const std::string& name, int repetitions, double minTime,
                    std::function<void(benchmark::State&)> body);
 
@@ -46,9 +46,12 @@ std::string gbenchJsonName(std::string started, std::size_t runIndex);
 // Milliseconds of one run (Google Benchmark reports in the benchmark's own unit).
 double runMilliseconds(const benchmark::BenchmarkReporter::Run& run);
 
+// Shows the runs as the flags ask, keeps the JSON on disk, and hands each point's runs to the
+// harness once they are complete: its repetitions, then the aggregates Google Benchmark computed
+// from them (mean, median, stddev, cv, min, max), which come only from two successful ones on.
 class RtbenchReporter : public benchmark::BenchmarkReporter {
  public:
-  using PointDone = std::function<void(const std::vector<Run>& iterations)>;
+  using PointDone = std::function<void(const std::vector<Run>& runs)>;
   RtbenchReporter(const GbenchFlags& flags, std::string jsonPath, PointDone pointDone);
   bool ReportContext(const Context& context) override;
   void ReportRuns(const std::vector<Run>& runs) override;
@@ -56,11 +59,13 @@ class RtbenchReporter : public benchmark::BenchmarkReporter {
 
  private:
   void rewriteJson();
+  void handOver();
   std::unique_ptr<benchmark::BenchmarkReporter> m_display;
   std::string m_jsonPath;
   PointDone m_pointDone;
   std::optional<Context> m_context;
   std::vector<Run> m_runs;
+  std::vector<Run> m_point;  // the point whose aggregates are still to come
 };
 
 }  // namespace rtb::bench

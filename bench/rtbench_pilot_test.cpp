@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "fake_engine_test_util.h"
+#include "rtbench_unit_test_util.h"
 
 namespace rtb::bench {
 namespace {

@@ -5,29 +5,11 @@
 #include <cmath>
 #include <functional>
 
-#include "fake_engine_test_util.h"
 #include "rtbench_gbench.h"
+#include "rtbench_unit_test_util.h"
 
 namespace rtb::bench {
 namespace {
-
-using GbRun = benchmark::BenchmarkReporter::Run;
-
-struct Capture : benchmark::BenchmarkReporter {
-  std::vector<GbRun> runs;
-  bool ReportContext(const Context&) override { return true; }
-  void ReportRuns(const std::vector<GbRun>& r) override { runs.insert(runs.end(), r.begin(), r.end()); }
-};
-
-// Runs `body` as the only benchmark, in this process, as rtbench registers a point.
-std::vector<GbRun> runPoint(int repetitions, std::function<void(benchmark::State&)> body) {
-  benchmark::ClearRegisteredBenchmarks();
-  registerPoint("point", repetitions, 0, std::move(body));
-  Capture capture;
-  benchmark::RunSpecifiedBenchmarks(&capture);
-  benchmark::ClearRegisteredBenchmarks();
-  return capture.runs;
-}
 
 PointState stateAt(std::uint32_t w, std::uint32_t h) {
   PointState st;

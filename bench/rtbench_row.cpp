@@ -1,8 +1,8 @@
 #include "rtbench_row.h"
 
 #include <algorithm>
-#include <cmath>
 
+#include "rtb/error.h"
 #include "rtbench_gbench.h"
 
 namespace rtb::bench {
@@ -52,7 +52,28 @@ void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowC
   }
 }
 
+// The aggregate of this name, or the single repetition when there are none.
+const benchmark::BenchmarkReporter::Run& aggregate(const std::vector<benchmark::BenchmarkReporter::Run>& runs,
+                                                 const std::string& name) {
+  for (const auto& r : runs)
+    if (r.run_type == benchmark::BenchmarkReporter::Run::RT_Aggregate && r.aggregate_name == name) return r;
+  RTB_CHECK(runs.size() == 1 && runs.front().run_type == benchmark::BenchmarkReporter::Run::RT_Iteration);
+  return runs.front();
+}
+
 }  // namespace
+
+TimeStats timeStatistics(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+  TimeStats t;
+  t.mean = runMilliseconds(aggregate(runs, "mean"));
+  t.median = runMilliseconds(aggregate(runs, "median"));
+  t.min = runMilliseconds(aggregate(runs, "min"));
+  t.max = runMilliseconds(aggregate(runs, "max"));
+  // The stddev of one repetition is 0 (its time is the only one).
+  const auto& sd = aggregate(runs, "stddev");
+  t.stddev = sd.run_type == benchmark::BenchmarkReporter::Run::RT_Aggregate ? runMilliseconds(sd) : 0.0;
+  return t;
+}
 
 bool sameRays(const Row& row, const RayCounts& rays) {
   return row.at("rays_primary") == std::to_string(rays.primary) &&
@@ -71,23 +92,14 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
     row["note"] = st.failure.empty() ? runs.front().error_message : st.failure;
     return row;
   }
-  std::vector<double> t;
   double iterations = 0;
-  for (const auto& r : runs) t.push_back(runMilliseconds(r)), iterations += double(r.iterations);
-  std::vector<double> sorted = t;
-  std::sort(sorted.begin(), sorted.end());
-  const std::size_t k = sorted.size();
-  const double median = k % 2 ? sorted[k / 2] : 0.5 * (sorted[k / 2 - 1] + sorted[k / 2]);
-  double mean = 0;
-  for (double v : t) mean += v;
-  mean /= double(k);
-  double var = 0;
-  for (double v : t) var += (v - mean) * (v - mean);
-  const double stddev = k > 1 ? std::sqrt(var / double(k - 1)) : 0.0;
+  std::size_t repetitions = 0;
+  for (const auto& r : runs)
+    if (r.run_type == benchmark::BenchmarkReporter::Run::RT_Iteration) iterations += double(r.iterations), ++repetitions;
+  const TimeStats t = timeStatistics(runs);
+  const benchmark::UserCounters& counters = aggregate(runs, "mean").counters;
   auto counterMean = [&](const std::string& name) {
-    double s = 0;
-    for (const auto& r : runs) s += r.counters.count(name) ? double(r.counters.at(name)) : 0.0;
-    return s / double(runs.size());
+    return counters.count(name) ? double(counters.at(name)) : 0.0;
   };
   row["status"] = "ok";
   std::string note;
@@ -95,13 +107,13 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
   if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
   row["note"] = note;
-  row["repetitions"] = std::to_string(runs.size());
+  row["repetitions"] = std::to_string(repetitions);
   row["iterations"] = csvNumber(iterations, 12);
-  row["time_ms_mean"] = csvNumber(mean, 8);
-  row["time_ms_median"] = csvNumber(median, 8);
-  row["time_ms_stddev"] = csvNumber(stddev, 8);
-  row["time_ms_min"] = csvNumber(sorted.front(), 8);
-  row["time_ms_max"] = csvNumber(sorted.back(), 8);
+  row["time_ms_mean"] = csvNumber(t.mean, 8);
+  row["time_ms_median"] = csvNumber(t.median, 8);
+  row["time_ms_stddev"] = csvNumber(t.stddev, 8);
+  row["time_ms_min"] = csvNumber(t.min, 8);
+  row["time_ms_max"] = csvNumber(t.max, 8);
   row["build_ms"] = csvNumber(counterMean("build_ms"), 8);
   row["render_ms"] = csvNumber(counterMean("render_ms"), 8);
   row["wall_ms"] = csvNumber(counterMean("wall_ms"), 8);
@@ -110,7 +122,7 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   row["rays_refraction"] = std::to_string(st.rays.refraction);
   row["rays_shadow"] = std::to_string(st.rays.shadow);
   row["rays_total"] = std::to_string(st.rays.total());
-  row["mrays_per_s"] = csvNumber(double(st.rays.total()) / (mean * 1e-3) / 1e6, 8);
+  row["mrays_per_s"] = csvNumber(double(st.rays.total()) / (t.mean * 1e-3) / 1e6, 8);
   putErrors(row, "ref", st.vsReference);
   putErrors(row, "naive", st.vsNaive);
   row["naive_rays_match"] = st.naiveRaysMatch;

@@ -21,6 +21,13 @@ struct RowContext {
   std::string timestamp;
 };
 
+// A point's time per render over its repetitions, in milliseconds: Google Benchmark's aggregates
+// (mean, median, stddev, and the custom min and max); one repetition is all of them, stddev 0.
+struct TimeStats {
+  double mean = 0, median = 0, stddev = 0, min = 0, max = 0;
+};
+TimeStats timeStatistics(const std::vector<benchmark::BenchmarkReporter::Run>& runs);
+
 // The row of `p`. runs: the repetitions Google Benchmark reported for it (iterations, then its
 // aggregates); any in error makes the row "skipped" (by the budget) or "error", with the note.
 Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,

@@ -1,0 +1,60 @@
+// Helpers of the harness pieces' unit tests: an engine that renders nothing, reports what the test
+// sets and remembers what it was asked; and one point run under Google Benchmark in this process.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "rtb/error.h"
+#include "rtb/render.h"
+#include "rtbench_gbench.h"
+
+namespace rtb::bench {
+
+struct FakeEngine : Engine {
+  std::function<double(int render)> seconds = [](int) { return 0.01; };  // renderSeconds
+  std::function<RayCounts(int render)> rays = [](int) { return RayCounts{100, 10, 5, 20}; };
+  int failAt = -1;                                 // the render (0-based) that throws rtb::Error
+  std::vector<RenderSettings> renders;             // every render's settings, in order
+
+  std::string name() const override { return "fake"; }
+  void build(const FlatScene&) override {}
+  RenderResult render(const RenderSettings& s, const ProgressFn&) override {
+    const int n = int(renders.size());
+    renders.push_back(s);
+    if (n == failAt) throw Error("fake device lost");
+    RenderResult r;
+    r.engine = "fake", r.device = "fake device", r.threads = 3;
+    r.renderSeconds = seconds(n), r.wallSeconds = 2 * seconds(n), r.buildSeconds = 0.5;
+    r.rays = rays(n);
+    r.image = Image(s.width, s.height);
+    return r;
+  }
+  std::vector<RayRecord> tracePixel(const RenderSettings&, std::uint32_t, std::uint32_t,
+                                    std::optional<std::uint32_t>) override {
+    return {};
+  }
+};
+
+using GbRun = benchmark::BenchmarkReporter::Run;
+
+struct CaptureReporter : benchmark::BenchmarkReporter {
+  std::vector<GbRun> runs;
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<GbRun>& r) override { runs.insert(runs.end(), r.begin(), r.end()); }
+};
+
+// Runs `body` as the only benchmark, registered as rtbench registers a point; returns every run
+// reported (repetitions, then aggregates).
+inline std::vector<GbRun> runPoint(int repetitions, std::function<void(benchmark::State&)> body) {
+  benchmark::ClearRegisteredBenchmarks();
+  registerPoint("point", repetitions, 0, std::move(body));
+  CaptureReporter capture;
+  benchmark::RunSpecifiedBenchmarks(&capture);
+  benchmark::ClearRegisteredBenchmarks();
+  return capture.runs;
+}
+
+}  // namespace rtb::bench
