@@ -5,6 +5,7 @@
 add_library(rtb_bench_core STATIC
   flip.cpp
   rtbench_sweep.cpp
+  rtbench_checksums.cpp
   rtbench_table.cpp
   rtbench_engines.cpp
   rtbench_manifest.cpp

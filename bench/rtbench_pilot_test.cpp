@@ -1,7 +1,11 @@
+// Pilots and the budget: directly, then through rtbench (points skipped with their prediction).
 #include "rtbench_pilot.h"
+
+#include <algorithm>
 
 #include <gtest/gtest.h>
 
+#include "rtbench_test_util.h"
 #include "rtbench_unit_test_util.h"
 
 namespace rtb::bench {
@@ -75,6 +79,87 @@ TEST(RtbenchPilot, TheBudgetCountsRepetitionsWarmUpAndTheGpuCountingRender) {
   EXPECT_EQ(v.skipped,
             "skipped: predicted 2 s per render (extrapolated from pilots at depths 3 and 5), 8 s for the point > budget "
             "7 s");
+}
+
+TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
+  const fs::path out = tempDir("budget");
+  auto args = tinySweep(out, "0,2");
+  args.push_back("--no-reference");
+  auto tight = args;
+  *(std::find(tight.begin(), tight.end(), "--max-seconds-per-point") + 1) = "0.000000001";
+  ASSERT_EQ(runRtbench(tight, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("status"), "skipped");
+    EXPECT_GT(std::stod(r.at("predicted_s")), 0.0);
+    EXPECT_NE(r.at("note").find("predicted"), std::string::npos);
+    EXPECT_TRUE(r.at("time_ms_mean").empty());  // nothing invented
+    EXPECT_TRUE(r.at("image").empty());
+  }
+  EXPECT_TRUE(fs::is_empty(out / "images"));
+
+  // With the budget lifted the same points run, replacing their skipped rows.
+  ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) EXPECT_EQ(r.at("status"), "ok");
+  fs::remove_all(out);
+}
+
+// A point deep enough that its own pilot would take long is predicted from shallower pilots even
+// when no shallower point is in the sweep (a resumed sweep has only its unfinished points): naive
+// pen-glass at 160x117 depth 16 (a 40x29 pilot of ~0.4 M rays, several seconds) is extrapolated.
+TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
+  const fs::path out = tempDir("deep");
+  const std::vector<std::string> args = {"--engines", "naive", "--sizes", "160x117", "--depths", "16", "--spp", "1",
+                                         "--repetitions", "1", "--min-time", "0", "--max-seconds-per-point", "1",
+                                         "--no-reference", "--no-images", "--out", out.string(), "--machine", "m"};
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 1u);
+  const Row& r = t.rows().front();
+  EXPECT_EQ(r.at("status"), "skipped");
+  EXPECT_NE(r.at("note").find("extrapolated from pilots at depths"), std::string::npos) << r.at("note");
+  fs::remove_all(out);
+}
+
+// The pilot's time is scaled by pixels x spp. That holds on a CPU at a quarter of the size, not on a
+// GPU, whose small renders leave it idle: GPU pilots keep the point's size (and its depth and seed).
+TEST(Rtbench, GpuPilotsKeepTheFullSizeCpuPilotsAQuarter) {
+  rtb::RenderSettings point;
+  point.width = 1024, point.height = 747, point.spp = 64, point.maxDepth = 10, point.seed = 9;
+  const rtb::RenderSettings cpu = rtb::pilotSettings(point, false);
+  EXPECT_EQ(cpu.width, 256u);
+  EXPECT_EQ(cpu.height, 186u);
+  EXPECT_EQ(cpu.spp, 1u);
+  const rtb::RenderSettings gpu = rtb::pilotSettings(point, true);
+  EXPECT_EQ(gpu.width, 1024u);
+  EXPECT_EQ(gpu.height, 747u);
+  EXPECT_EQ(gpu.spp, 1u);
+  for (const rtb::RenderSettings& p : {cpu, gpu}) {
+    EXPECT_EQ(p.maxDepth, 10u);
+    EXPECT_EQ(p.seed, 9u);
+  }
+  // predictCost pilots at that size and scales by pixels x spp: a full-size pilot by spp alone.
+  for (bool full : {false, true}) {
+    rtb::PilotSeries series;
+    rtb::PilotPolicy policy;
+    policy.climb = false;
+    policy.fullSize = full;
+    std::uint32_t pilotWidth = 0;
+    const rtb::CostEstimate e = rtb::predictCost(series, point, policy, [&](const rtb::RenderSettings& ps) {
+      pilotWidth = ps.width;
+      return rtb::PilotRun{0.5, 1000};
+    });
+    EXPECT_EQ(pilotWidth, full ? 1024u : 256u);
+    const double scale = full ? 64.0 : 64.0 * (1024.0 * 747.0) / (256.0 * 186.0);
+    EXPECT_DOUBLE_EQ(e.seconds, 0.5 * scale);
+    EXPECT_DOUBLE_EQ(e.rays, 1000 * scale);
+  }
+  point.width = 8, point.height = 6;  // never below 4x3
+  EXPECT_EQ(rtb::pilotSettings(point, false).width, 4u);
+  EXPECT_EQ(rtb::pilotSettings(point, false).height, 3u);
 }
 
 }  // namespace

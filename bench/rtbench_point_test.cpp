@@ -1,10 +1,13 @@
+// One point under Google Benchmark, and the error measures it records against known values.
 #include "rtbench_point.h"
-
-#include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
 
+#include <gtest/gtest.h>
+
+#include "flip.h"
+#include "rtb/metrics.h"
 #include "rtbench_gbench.h"
 #include "rtbench_unit_test_util.h"
 
@@ -75,6 +78,19 @@ TEST(RtbenchPoint, ErrorsOfAnImageAgainstItselfAndAnOffsetOne) {
   EXPECT_NEAR(off.diff.rmse, 0.125, 1e-9);
   EXPECT_NEAR(off.diff.maxAbs, 0.125, 1e-9);
   EXPECT_GT(off.flip, 0.0);
+}
+
+// The error measures recorded per point, on images with known answers.
+TEST(ErrorMetrics, PsnrAndRmseOfAConstantOffset) {
+  Image a(8, 8), b(8, 8);
+  for (float& v : b.rgb) v = 0.1f;
+  const ImageDiff d = compareImages(a, b);
+  EXPECT_NEAR(d.rmse, 0.1, 1e-6);
+  EXPECT_NEAR(d.psnr, 20.0, 1e-4);  // 10 log10(1 / 0.01)
+  EXPECT_NEAR(d.maxAbs, 0.1, 1e-6);
+  EXPECT_NEAR(d.meanAbs, 0.1, 1e-6);
+  EXPECT_TRUE(std::isinf(compareImages(a, a).psnr));
+  EXPECT_EQ(flipMean(a, a), 0.0);
 }
 
 }  // namespace

@@ -1,9 +1,19 @@
+// What a resumed sweep keeps: the rules directly, then rtbench refusing or re-measuring rows of
+// another code version, machine, reference or scene content.
 #include "rtbench_resume.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "rtb/files.h"
+#include "rtbench_test_util.h"
 
 namespace rtb::bench {
 namespace {
+
+using nlohmann::json;
 
 SweepPoint point(std::uint32_t depth) {
   SweepPoint p;
@@ -74,6 +84,150 @@ TEST(RtbenchResume, ListedStatusTellsTodoStaleAndTheRowsOwn) {
   EXPECT_EQ(listedStatus(&ok, "v1"), "ok");
   EXPECT_EQ(listedStatus(&skipped, "v1"), "skipped");
   EXPECT_EQ(listedStatus(&old, "v1"), "stale");
+}
+
+TEST(RtbenchProvenance, EveryRowCarriesCommitCodeVersionAndMachineAndEveryRunHasItsEntry) {
+  const fs::path out = tempDir("provenance");
+  auto args = tinySweep(out, "0");
+  args.push_back("--no-reference");
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  args[5] = "0,1";
+  ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("machine"), "test-machine");
+    EXPECT_GE(r.at("commit").size(), 7u) << r.at("commit");
+    EXPECT_EQ(r.at("code_version").size(), 16u) << r.at("code_version");
+    EXPECT_EQ(r.at("code_version").find_first_not_of("0123456789abcdef"), std::string::npos);
+    EXPECT_NE(r.at("key").find("machine=test-machine"), std::string::npos) << r.at("key");
+  }
+  const json manifest = json::parse(readFile(out / "manifest.json"));
+  EXPECT_FALSE(manifest.contains("git_commit")) << "one commit for the folder is overwritten by every run";
+  ASSERT_EQ(manifest["runs"].size(), 2u);
+  for (const json& run : manifest["runs"]) {
+    EXPECT_EQ(run["commit"], t.rows()[0].at("commit"));
+    EXPECT_EQ(run["code_version"], t.rows()[0].at("code_version"));
+    EXPECT_TRUE(run.contains("started") && run.contains("finished"));
+  }
+  EXPECT_EQ(manifest["runs"][0]["points"], 1);
+  EXPECT_EQ(manifest["runs"][1]["points"], 2);
+  fs::remove_all(out);
+}
+
+// A rebuild after a change to a shading, integrator or engine source gives another code version
+// (RTBENCH_CODE_VERSION); --code-version-for-testing stands in for that rebuild.
+TEST(RtbenchProvenance, ResumeWithAnotherCodeVersionIsRefusedOrRemeasuredNeverMixed) {
+  const fs::path out = tempDir("codeversion");
+  auto args = tinySweep(out, "0,1");
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  auto as = [&](const std::string& version) {
+    auto a = args;
+    a.insert(a.end(), {"--code-version-for-testing", version});
+    return a;
+  };
+  ASSERT_EQ(runRtbench(as("00000000000000aa"), out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const std::string before = readFile(out / "rtbench.csv");
+  const std::string oldRef = readTable(out).rows()[0].at("ref_hash");
+
+  // A new point makes the run want to resume: refused, naming the code versions; nothing written.
+  auto more = as("00000000000000bb");
+  more[5] = "0,1,2";
+  EXPECT_EQ(runRtbench(more, out / "log2.txt"), 1);
+  const std::string refusal = lastLine(out / "log2.txt");
+  EXPECT_NE(refusal.find("code version 00000000000000aa"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("00000000000000bb"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("--remeasure"), std::string::npos) << refusal;
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+  auto list = more;
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list.txt"), 0);
+  EXPECT_NE(readFile(out / "list.txt").find("stale   pen-glass/naive/16x12/spp:1/depth:1"), std::string::npos)
+      << readFile(out / "list.txt");
+  EXPECT_NE(readFile(out / "list.txt").find("3 points, 0 done"), std::string::npos) << readFile(out / "list.txt");
+
+  // --remeasure measures the old points again, with a reference of the new code version.
+  more.push_back("--remeasure");
+  ASSERT_EQ(runRtbench(more, out / "log3.txt"), 0) << readFile(out / "log3.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 3u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("code_version"), "00000000000000bb") << r.at("key");
+    EXPECT_NE(r.at("ref_hash"), oldRef) << "the reference cache is keyed on the code version";
+  }
+  EXPECT_NE(readFile(out / "log3.txt").find("rendering the reference"), std::string::npos);
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorAndEngineSources) {
+  const std::string files = RTBENCH_CODE_VERSION_FILES;
+  const fs::path root = RTB_SOURCE_DIR;
+  std::vector<fs::path> must = {root / "cpu_tracer/integrator.h", root / "cpu_tracer/naive/naive_engine.cpp",
+                                root / "cpu_tracer/embree/embree_engine.cpp", root / "gpu_tracer/vulkan_engine.cpp",
+                                root / "gpu_tracer/shaders/integrator.glsl.h", root / "common/src/scene.cpp"};
+  for (const auto& e : fs::directory_iterator(root / "common/shading")) must.push_back(e.path());
+  for (const fs::path& f : must) {
+    if (!fs::exists(f)) continue;  // an engine left out of this build
+    EXPECT_NE(files.find(f.lexically_normal().string()), std::string::npos) << f << " is not in the code version";
+  }
+  EXPECT_EQ(files.find("_test.cpp"), std::string::npos) << "tests do not change images or timings";
+}
+
+TEST(RtbenchProvenance, ResumeWithOtherReferenceSettingsOrMachineIsRefused) {
+  const fs::path out = tempDir("refsettings");
+  auto args = tinySweep(out, "0,1");
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  const std::string before = readFile(out / "rtbench.csv");
+
+  auto otherRef = args;
+  *(std::find(otherRef.begin(), otherRef.end(), "--reference-spp") + 1) = "4";
+  EXPECT_EQ(runRtbench(otherRef, out / "log2.txt"), 1);
+  EXPECT_NE(lastLine(out / "log2.txt").find("reference"), std::string::npos) << lastLine(out / "log2.txt");
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+
+  auto otherMachine = args;
+  *(std::find(otherMachine.begin(), otherMachine.end(), "--machine") + 1) = "another-machine";
+  EXPECT_EQ(runRtbench(otherMachine, out / "log3.txt"), 1);
+  EXPECT_NE(lastLine(out / "log3.txt").find("machine test-machine"), std::string::npos) << lastLine(out / "log3.txt");
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+
+  otherRef.push_back("--remeasure");
+  ASSERT_EQ(runRtbench(otherRef, out / "log4.txt"), 0) << readFile(out / "log4.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) EXPECT_EQ(r.at("ref_spp"), "4");
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, ACsvTruncatedInsideItsLastFieldIsRefused) {
+  const fs::path out = tempDir("truncated");
+  auto args = tinySweep(out, "0");
+  args[1] = "naive,naive-double";  // the last row is naive-double's: its last field (heatmap_naive) is set
+  args.insert(args.end(), {"--reference-spp", "2", "--reference-depth", "2", "--reference-engine", "naive"});
+  ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  std::string csv = readFile(out / "rtbench.csv");
+  ASSERT_TRUE(csv.ends_with(".png\n") || csv.ends_with(".ppm\n")) << csv.substr(csv.size() - 40);
+  csv.resize(csv.size() - 3);
+  writeFileAtomic((out / "rtbench.csv").string(), csv);
+  EXPECT_EQ(runRtbench(args, out / "log2.txt"), 1);
+  EXPECT_NE(lastLine(out / "log2.txt").find("truncated"), std::string::npos) << lastLine(out / "log2.txt");
+  fs::remove_all(out);
+}
+
+TEST(RtbenchProvenance, AManifestOfWrongTypesIsOneClearLine) {
+  const fs::path out = tempDir("manifesttypes");
+  auto args = tinySweep(out, "0");
+  args.push_back("--no-reference");
+  for (const char* bad : {R"({"runs": 5})", R"({"engines": "x"})", R"({"references": [1]})", R"([1, 2])"}) {
+    SCOPED_TRACE(bad);
+    fs::remove_all(out);
+    fs::create_directories(out);
+    writeFileAtomic((out / "manifest.json").string(), bad);
+    EXPECT_EQ(runRtbench(args, out / "log.txt"), 1) << readFile(out / "log.txt");
+    EXPECT_NE(lastLine(out / "log.txt").find("manifest.json"), std::string::npos) << readFile(out / "log.txt");
+  }
+  fs::remove_all(out);
 }
 
 }  // namespace

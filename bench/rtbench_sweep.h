@@ -10,6 +10,7 @@
 
 #include "rtb/image.h"
 #include "rtb/scene.h"
+#include "rtbench_checksums.h"
 
 namespace rtb::bench {
 
@@ -51,9 +52,9 @@ struct ReferenceSpec {
   std::uint32_t spp = 0;        // 0: 4x the largest spp of the sweep
   std::uint32_t maxDepth = 0;   // 0: max(32, the largest depth of the sweep)
   OffsetMode offset = OffsetMode::Bias;
-  // Branches whose path weight falls below this are not traced (EngineOptions::minWeight). Without
-  // pruning, a glass's Whitted ray tree grows ~1.5x per depth level; at 1e-5 pen-glass changes by
-  // < 2e-4 per pixel at depth 16 while tracing ~25x fewer rays.
+  // Branches whose path weight falls below this are not traced (EngineOptions::minWeight): a glass's
+  // Whitted tree grows geometrically with depth, and its faint branches barely change the image
+  // (results/h100/stability/README.md, "--min-weight").
   float minWeight = 1e-5f;
   // The reference's sampling seed; unset: referenceSeed(the sweep's seed), independent of the
   // samples of the images it grades (DESIGN §6).
@@ -124,15 +125,5 @@ std::uint32_t referenceSeed(std::uint32_t sweepSeed);
 // image's cache name. 16 hex digits (FNV-1a 64).
 std::string referenceHash(const std::string& scene, const std::string& sceneHash, const std::string& codeVersion,
                           const RenderSettings& settings, float minWeight);
-std::string fnv1aHex(const std::string& bytes);
-// FNV-1a 64 of an image's size and pixels (16 hex digits). Of the pixels, not the file's bytes: an
-// EXR writer's metadata differs from one write to the next.
-std::string imageChecksum(const Image& image);
-// imageChecksum of the image in a file; empty when it cannot be read.
-std::string fileChecksum(const std::string& path);
-// FNV-1a 64 of what the engines trace (geometry, materials, lights, camera, background), so that a
-// scene file or a mesh it names edited in place is another scene, and a file merely rewritten
-// (whitespace, comments) is not.
-std::string sceneContentHash(const FlatScene& scene);
 
 }  // namespace rtb::bench

@@ -1,5 +1,5 @@
 // Helpers of the rtbench end-to-end tests (rtbench as a subprocess on tiny sweeps), shared by
-// rtbench_test.cpp and rtbench_gbench_test.cpp.
+// the test files of the harness's pieces.
 #pragma once
 
 #include <fcntl.h>
@@ -76,6 +76,15 @@ inline ResultTable readTable(const fs::path& out) {
   ResultTable t;
   t.load((out / "rtbench.csv").string());
   return t;
+}
+
+// The last non-empty line of a log (the one-line error of a refused run).
+inline std::string lastLine(const fs::path& log) {
+  std::istringstream in(readFile(log));
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
 }
 
 // The points of a tiny sweep: naive, 16x12, 1 spp, the given depths.
