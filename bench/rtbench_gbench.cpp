@@ -125,7 +125,7 @@ void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
   m_runs.insert(m_runs.end(), runs.begin(), runs.end());
   rewriteJson();
   if (runs.empty()) return;
-  if (!m_point.empty() && ( runs.front().benchmark_name() != m_point.front().benchmark_name() ||
+  if (!m_point.empty() && (runs.front().run_name.str() != m_point.front().run_name.str() ||
                            runs.front().run_type == Run::RT_Iteration))
     handOver();  // aggregates that never came
   const std::size_t ok = std::count_if(runs.begin(), runs.end(), [](const Run& r) {

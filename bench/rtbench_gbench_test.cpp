@@ -4,21 +4,63 @@
 // of the scenes a sweep names.
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "rtb/image.h"
+#include "rtbench_gbench.h"
+#include "rtbench_point.h"
 #include "rtbench_test_util.h"
+#include "rtbench_unit_test_util.h"
 
 namespace rtb::bench {
 namespace {
 
 using nlohmann::json;
+
+// The reporter in this process: a point of three repetitions comes with its aggregates, one of a
+// single repetition alone, one that failed at once; each exactly once, in order.
+TEST(RtbenchGbench, TheReporterHandsOverEachPointWithItsAggregates) {
+  const fs::path dir = tempDir("reporter");
+  benchmark::ClearRegisteredBenchmarks();
+  FakeEngine engine;
+  PointState three, one;
+  registerPoint("three", 3, 0, [&](benchmark::State& s) { timeRenders(s, engine, true, three); });
+  registerPoint("one", 1, 0, [&](benchmark::State& s) { timeRenders(s, engine, true, one); });
+  registerPoint("failed", 2, 0, [&](benchmark::State& s) { s.SkipWithError("no device"); });
+  std::vector<std::vector<GbRun>> points;
+  GbenchFlags flags;
+  flags.format = "json";
+  RtbenchReporter reporter(flags, (dir / "out.json").string(), [&](const std::vector<GbRun>& runs) { points.push_back(runs); });
+  std::ostringstream out, err;
+  reporter.SetOutputStream(&out);
+  reporter.SetErrorStream(&err);
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::ClearRegisteredBenchmarks();
+  ASSERT_EQ(points.size(), 3u);
+  std::vector<std::string> aggregates;
+  for (const GbRun& r : points[0]) {
+    EXPECT_EQ(r.run_name.function_name, "three");
+    if (r.run_type == GbRun::RT_Aggregate) aggregates.push_back(r.aggregate_name);
+  }
+  EXPECT_EQ(points[0].size(), 3u + aggregates.size());
+  for (const char* a : {"mean", "median", "stddev", "min", "max"})
+    EXPECT_NE(std::find(aggregates.begin(), aggregates.end(), a), aggregates.end()) << a;
+  ASSERT_EQ(points[1].size(), 1u);
+  EXPECT_EQ(points[1][0].run_name.function_name, "one");
+  ASSERT_FALSE(points[2].empty());
+  EXPECT_TRUE(points[2][0].error_occurred);
+  EXPECT_EQ(points[2][0].run_name.function_name, "failed");
+  EXPECT_NO_THROW(json::parse(readFile(dir / "out.json")));
+  fs::remove_all(dir);
+}
 
 struct Output {
   int code = -1;

@@ -23,8 +23,12 @@ void Harness::useScene(const std::string& spec) {
   m_manifest["scenes"][spec] = {{"triangles", f.triangles}, {"features", f.describe()}};
 }
 
+// One engine per configuration: timed renders and the one that counts a GPU's rays differ only in
+// this setting.
 Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
-  return m_scene.engine(spec, threads, countRays, minWeight);
+  Engine& e = m_scene.engine(spec, threads, minWeight);
+  e.setCountRays(countRays);
+  return e;
 }
 
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
@@ -120,7 +124,7 @@ void Harness::prepare(std::size_t index) {
   useScene(p.scene);
   st.triangles = m_scene.features().triangles;
   const bool gpu = isGpu(p.engine);
-  Engine& engine = engineFor(p.engine, p.threads, !gpu);
+  engineFor(p.engine, p.threads, !gpu);  // built before the reference's engines, as the sweep orders them
   referenceFor(index);
 
   // Without a budget there is nothing to predict: every point runs, with a full warm-up.
@@ -139,11 +143,12 @@ void Harness::prepare(std::size_t index) {
   // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
   // warm enough after its pilot.
   if (fullWarmUp) {
-    const RenderResult r = engine.render(st.settings, {});
+    const RenderResult r = engineFor(p.engine, p.threads, !gpu).render(st.settings, {});
     if (!gpu) st.rays = r.rays, st.raysKnown = true;
   }
   if (gpu) {
-    // Timed GPU renders run without ray counters; one counted render gives the (deterministic) counts.
+    // Timed GPU renders run without ray counters; one counted render of the same engine gives the
+    // (deterministic) counts.
     const RenderResult r = engineFor(p.engine, p.threads, true).render(st.settings, {});
     st.rays = r.rays, st.raysKnown = true;
   }

@@ -15,12 +15,11 @@ void MeasuredScene::load(const std::string& spec) {
   m_features = analyzeScene(*m_scene);
 }
 
-Engine& MeasuredScene::engine(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
-  const std::string key = spec + "|" + std::to_string(threads) + (countRays ? "|count" : "|timed") + "|" +
-                          csvNumber(minWeight, 9);
+Engine& MeasuredScene::engine(const std::string& spec, std::uint32_t threads, float minWeight) {
+  const std::string key = spec + "|" + std::to_string(threads) + "|" + csvNumber(minWeight, 9);
   auto it = m_engines.find(key);
   if (it == m_engines.end()) {
-    std::unique_ptr<Engine> e = createEngine(spec, threads, countRays, minWeight);
+    std::unique_ptr<Engine> e = createEngine(spec, threads, true, minWeight);
     e->build(m_flat);
     it = m_engines.emplace(key, std::move(e)).first;
   }

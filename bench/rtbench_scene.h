@@ -19,9 +19,10 @@ class MeasuredScene {
   // Drops the engines and the scene, then loads `spec`. Throws rtb::Error for a scene that does
   // not load (nothing is held then).
   void load(const std::string& spec);
-  // The engine of this configuration, created and built for the scene at its first use. Throws
-  // rtb::Error as createEngine and Engine::build do.
-  Engine& engine(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight = 0.0f);
+  // The engine of this configuration, created and built for the scene at its first use (counting
+  // rays: Engine::setCountRays turns that off per render). Throws rtb::Error as createEngine and
+  // Engine::build do.
+  Engine& engine(const std::string& spec, std::uint32_t threads, float minWeight = 0.0f);
   const SceneFeatures& features() const { return m_features; }
 
  private:
