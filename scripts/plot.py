@@ -15,12 +15,9 @@ With --readme, also writes RESULTS_DIR/README.md: the headline table (engines si
 default settings) and the fastest configuration per error level, generated from the CSV.
 """
 import argparse
-import csv
-import json
 import math
 import os
 import sys
-
 
 
 def _plotting_modules_or_exit():
@@ -51,84 +48,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-ENGINE_ORDER = ["naive", "naive-double", "embree", "vulkan", "vulkan:query", "vulkan:pipeline"]
+from plot_readme import write_readme  # noqa: E402
+from rtbench_csv import engine_sort, fnum, load, main_config, predicted_s, select, time_s  # noqa: E402
+
 MARKERS = {"naive": "o", "naive-double": "D", "embree": "s", "vulkan": "^", "vulkan:query": "^", "vulkan:pipeline": "v"}
-
-
-def fnum(row, key):
-    v = row.get(key, "")
-    if v in ("", None):
-        return None
-    try:
-        return float(v)
-    except ValueError:
-        return None
-
-
-def engine_sort(engines):
-    return sorted(engines, key=lambda e: (ENGINE_ORDER.index(e) if e in ENGINE_ORDER else 99, e))
 
 
 def colors(engines):
     cmap = plt.get_cmap("tab10")
     return {e: cmap(i % 10) for i, e in enumerate(engine_sort(engines))}
-
-
-def reference_seed_note(rows):
-    """Whether the references drew their own samples (rows from before ref_seed shared the images' seed)."""
-    with_ref = [r for r in rows if r.get("ref_hash")]
-    if with_ref and all(r.get("ref_seed") for r in with_ref):
-        return ("References are rendered from their own sample stream (`ref_seed`), so the error against them "
-                "estimates the error against the truth.")
-    return ("These rows predate `ref_seed`: their references used the images' own seed, so an image's samples are "
-            "among its reference's and every `ref_*` figure is too flattering (on pen-glass 160x117 an spp-2 image "
-            "showed RMSE 0.0751 against a same-seed spp-8 reference, 0.0915 against an independent one, 0.0843 "
-            "against spp 256; see the top-level README).")
-
-
-def load(results):
-    with open(os.path.join(results, "rtbench.csv"), newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        for k in ("width", "height", "spp", "max_depth", "threads", "triangles"):
-            r[k] = int(r[k]) if r.get(k) else None
-    return rows
-
-
-def main_config(rows):
-    """The (scene, size, offset, threads-insensitive) group with the most points: the depth x spp grid."""
-    counts = {}
-    for r in rows:
-        if ":tess=" in r["scene"]:
-            continue
-        k = (r["scene"], r["width"], r["height"], r["offset"])
-        counts[k] = counts.get(k, 0) + 1
-    if not counts:
-        return None
-    return max(counts, key=counts.get)
-
-
-def select(rows, cfg):
-    if cfg is None:
-        return []
-    scene, w, h, off = cfg
-    out = [r for r in rows if r["scene"] == scene and r["width"] == w and r["height"] == h and r["offset"] == off]
-    # One thread setting per engine: the largest requested (0 = all cores counts as largest).
-    best = {}
-    for r in out:
-        t = r["threads"] if r["threads"] != 0 else 10**6
-        best[r["engine"]] = max(best.get(r["engine"], -1), t)
-    return [r for r in out if (r["threads"] if r["threads"] != 0 else 10**6) == best[r["engine"]]]
-
-
-def time_s(r):
-    """Measured seconds per render, or None."""
-    t = fnum(r, "time_ms_mean")
-    return t / 1e3 if (r["status"] == "ok" and t is not None) else None
-
-
-def predicted_s(r):
-    return fnum(r, "predicted_s") if r["status"] == "skipped" else None
 
 
 def save(fig, results, name):
@@ -334,177 +262,6 @@ def grid_plot(rows, results, engine, name):
     fig.suptitle(f"{engine}: renders and difference to the reference (heatmap)", fontsize=10)
     fig.tight_layout()
     return save(fig, results, name)
-
-
-# ---- README -------------------------------------------------------------------------------------
-
-
-def fmt(v, digits=3):
-    if v is None:
-        return "n/a"
-    if isinstance(v, float) and math.isinf(v):
-        return "inf"
-    return f"{v:.{digits}g}"
-
-
-def headline(rows, depth, spp):
-    naive = next((r for r in rows if r["engine"] == "naive" and r["max_depth"] == depth and r["spp"] == spp), None)
-    naive_t = time_s(naive) if naive else None
-    lines = ["| engine | status | time per render (s) | Mrays/s | speedup over naive | PSNR vs ref (dB) | FLIP vs ref | RMSE vs naive |",
-             "|---|---|---|---|---|---|---|---|"]
-    for e in engine_sort({r["engine"] for r in rows}):
-        r = next((r for r in rows if r["engine"] == e and r["max_depth"] == depth and r["spp"] == spp), None)
-        if r is None:
-            continue
-        t = time_s(r)
-        if t is None:
-            lines.append(f"| {e} | {r['status']} (predicted {fmt(fnum(r, 'predicted_s'))} s) | n/a | n/a | n/a | n/a | n/a | n/a |")
-            continue
-        speed = naive_t / t if naive_t else None
-        lines.append(f"| {e} | ok | {fmt(t)} | {fmt(fnum(r, 'mrays_per_s'))} | {fmt(speed)} | "
-                     f"{fmt(fnum(r, 'ref_psnr'))} | {fmt(fnum(r, 'ref_flip'))} | "
-                     f"{'(itself)' if e == 'naive' else fmt(fnum(r, 'naive_rmse'))} |")
-    return lines
-
-
-def best_per_error(rows, metric="ref_flip", levels=(0.3, 0.2, 0.15, 0.1, 0.05, 0.02)):
-    engines = engine_sort({r["engine"] for r in rows})
-    lines = ["| FLIP vs ref <= | " + " | ".join(engines) + " |", "|---|" + "---|" * len(engines)]
-    for lv in levels:
-        cells = []
-        for e in engines:
-            ok = [r for r in rows if r["engine"] == e and time_s(r) and fnum(r, metric) is not None and fnum(r, metric) <= lv]
-            if ok:
-                b = min(ok, key=time_s)
-                cells.append(f"depth {b['max_depth']}, spp {b['spp']}: {fmt(time_s(b))} s (FLIP {fmt(fnum(b, metric))})")
-            else:
-                cells.append("none measured")
-        lines.append(f"| {lv} | " + " | ".join(cells) + " |")
-    return lines
-
-
-def other_results(results):
-    """Sections for what the other scripts left in the folder (each generated by its own script)."""
-    out = []
-    cold = os.path.join(results, "cold_start.md")
-    if os.path.exists(cold):
-        out += ["## Cold start: where one render process spends its time", "",
-                "One process per render (`scripts/cold_start.py`; run 1 of each setting, the first process; "
-                "`scripts/plot_cold_start.py` draws the bars):", "", open(cold).read().strip(), ""]
-        if os.path.exists(os.path.join(results, "plots", "cold_start.png")):
-            out += ["![cold_start.png](plots/cold_start.png)", ""]
-    probe = os.path.join(results, "glsl_shading_probe.txt")
-    if os.path.exists(probe):
-        out += ["## GLSL shading tables on this device", "",
-                "`glsl_shading_probe.txt`: `rtb_shading_probe_test` (the shaders' Fresnel, refraction, offsets and "
-                "PCG evaluated on the device against the C++ float and double tables).", ""]
-        with open(probe) as fh:
-            lines = fh.read().splitlines()
-        table = [l for l in lines if l.startswith(("GLSL vs", "ior ", "transmittedCos2")) or l[:1].isdigit()]
-        if table:
-            out += ["```", *table, "```", ""]
-    if os.path.exists(os.path.join(results, "node_runs.md")):
-        out += ["## How this folder was measured", "",
-                "[node_runs.md](node_runs.md): the node calls, their commands, and what to know when reading "
-                "the tables.", ""]
-    if os.path.exists(os.path.join(results, "micro_benchmarks.md")):
-        out += ["## Micro-benchmarks", "", "[micro_benchmarks.md](micro_benchmarks.md): `vulkan_bench` and "
-                "`rtb_engines_bench` figures measured on this machine before the harness ran here.", ""]
-    if os.path.exists(os.path.join(results, "stability", "README.md")):
-        out += ["## Stability", "", "[stability/README.md](stability/README.md): `rtbench-stability` on this machine.", ""]
-    if os.path.exists(os.path.join(results, "cost_images.md")):
-        out += ["## Cost images", "", "[cost_images.md](cost_images.md): where the rays and the time go (pen-glass at depth 1, 5 "
-                "and 16) and two engine disagreements traced to their rays (`scripts/cost_images.py`).", ""]
-    return out
-
-
-def regenerate_note(results, manifest, machine):
-    """How to measure this folder again: scripts/reproduce.sh for the canonical sweep of a committed
-    results folder, otherwise the command its last run recorded, then this script."""
-    runs = [r for r in manifest.get("runs", []) if isinstance(r, dict) and r.get("command")]
-    command = runs[-1]["command"] if runs else ""
-    canonical = "sweeps/canonical.json" in command and \
-        os.path.basename(os.path.dirname(os.path.abspath(results))) == "results"
-    if canonical or not command:
-        return "re-run `scripts/reproduce.sh " + machine + "`)."
-    return f"re-run `{command}`, then `scripts/plot.py {results} --readme`)."
-
-
-def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
-    manifest = {}
-    mpath = os.path.join(results, "manifest.json")
-    if os.path.exists(mpath):
-        with open(mpath) as f:
-            manifest = json.load(f)
-    host = manifest.get("host", {})
-    machine = manifest.get("machine", os.path.basename(os.path.abspath(results)))
-    out = [f"# rtbench results: {machine}", "",
-           "Generated by `scripts/plot.py --readme` from `rtbench.csv` and `manifest.json` (do not edit by hand;",
-           regenerate_note(results, manifest, machine), ""]
-    out += ["## Machine and build", "",
-            f"- CPU: {host.get('cpu_model', '?')}, {host.get('logical_cores', '?')} logical cores, "
-            f"{fmt((host.get('memory_bytes') or 0) / 2**30)} GiB memory; {host.get('os', '')}"]
-    gpu = manifest.get("gpu")
-    if gpu:
-        devs = gpu.get("devices") or []
-        desc = "; ".join(f"{d.get('deviceName', '?')} (driver {d.get('driverVersion', '?')} {d.get('driverInfo', '')}, "
-                         f"Vulkan {d.get('apiVersion', '?')})" for d in devs) or gpu.get("engine_device", "?")
-        out.append(f"- GPU: {desc}")
-    b = manifest.get("build", {})
-    commits = sorted({(r.get("commit"), r.get("code_version")) for r in rows if r.get("commit")})
-    if commits:
-        built = "; ".join(f"commit `{c}` (code version `{v}`)" for c, v in commits)
-    else:  # folders from before per-row provenance: one commit for the folder
-        built = f"commit `{manifest.get('git_commit', b.get('commit', '?'))}`"
-    out.append(f"- Build: {b.get('compiler', '?')}, {b.get('build_type', '?')}; {built}")
-    libs = manifest.get("libraries", {})
-    if libs:
-        out.append("- Libraries: " + ", ".join(f"{k} {v}" for k, v in sorted(libs.items())))
-    runs = manifest.get("runs", [])
-    if runs:
-        out.append(f"- Runs: {len(runs)}, first {runs[0].get('started', '?')}, last finished {runs[-1].get('finished', 'not finished')}")
-    notes = [f"{k}: {v['note']}" for k, v in sorted(manifest.get("engines", {}).items()) if v.get("note")]
-    if notes:
-        out += ["- Engines not measured here: " + "; ".join(notes)]
-    out.append("")
-    if cfg:
-        scene, w, h, off = cfg
-        refs = sorted({(r["ref_engine"], r["ref_spp"], r["ref_depth"]) for r in rows if r.get("ref_hash")})
-        ref_mw = {v.get("min_weight") for v in manifest.get("references", {}).values() if v.get("scene") == scene}
-        out += [f"## Headline: {scene}, {w}x{h}, depth {depth}, spp {spp}, offset {off}", ""]
-        out += headline(rows, depth, spp)
-        out += ["", "Time is the mean over the repetitions of one render (build excluded, CPU: wall clock of the "
-                "render call, GPU: timestamp queries). Speedup is naive time / engine time at the same settings. "
-                "Error is against the reference image: " +
-                "; ".join(f"{e} at spp {s}, depth {d}" for e, s, d in refs) +
-                (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".",
-                "", reference_seed_note(rows), ""]
-        out += ["## Fastest configuration per error level", ""]
-        out += best_per_error(rows)
-        n_ok = sum(1 for r in rows if r["status"] == "ok")
-        n_skip = sum(1 for r in rows if r["status"] == "skipped")
-        n_err = sum(1 for r in rows if r["status"] == "error")
-        out += ["", f"{n_ok} points measured, {n_skip} skipped because a pilot render predicted they would exceed the "
-                f"per-point time budget (drawn hollow at the predicted time in the plots), {n_err} failed.", ""]
-    ladder = [r for r in all_rows if ":tess=" in r["scene"]]
-    if ladder:
-        out += ["## Tessellation ladder", "", "| scene | triangles | engine | status | s per render | Mrays/s |",
-                "|---|---|---|---|---|---|"]
-        for r in sorted(ladder, key=lambda r: (r["triangles"] or 0, r["engine"])):
-            out.append(f"| {r['scene']} | {r['triangles']} | {r['engine']} | {r['status']} | {fmt(time_s(r))} | "
-                       f"{fmt(fnum(r, 'mrays_per_s'))} |")
-        out.append("")
-    out += other_results(results)
-    out += ["## Plots", ""]
-    for p in plots:
-        if p:
-            rel = os.path.relpath(p, results)
-            out += [f"![{os.path.basename(p)}]({rel})", ""]
-    path = os.path.join(results, "README.md")
-    with open(path + ".tmp", "w") as f:
-        f.write("\n".join(out) + "\n")
-    os.replace(path + ".tmp", path)
-    print("plot.py: wrote", path)
 
 
 def main():
