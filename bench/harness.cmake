@@ -94,7 +94,7 @@ rtb_add_test(rtb_bench_test
   SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
           rtbench_shard_test.cpp rtbench_merge_test.cpp rt_compare_test.cpp rtbench_gbench_test.cpp
           rtbench_output_test.cpp rtbench_reference_test.cpp rtbench_pilot_test.cpp rtbench_point_test.cpp
-          rtbench_resume_test.cpp rtbench_row_test.cpp
+          rtbench_resume_test.cpp rtbench_row_test.cpp rtbench_scene_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)

@@ -105,7 +105,7 @@ TEST(RtbenchOutput, ImagesAndHeatmapsGoToTheirFoldersInTheBuildsFormats) {
   const fs::path out = freshDir("writer");
   createOutputFolders(out);
   SweepPoint p;
-  p.scene = "cornell", p.engine = "naive", p.width = 4, p.height = 3;
+  p.scene = "mirror-box", p.engine = "naive", p.width = 4, p.height = 3;
   const ImageWriter writer(out, false, 0.25);
   const Image a(4, 3), b(4, 3);
   RenderResult run;

@@ -61,13 +61,13 @@ TEST(RtbenchReference, AStoredReferenceIsFoundByTheNextRunFromItsFolder) {
   json next = json::object();
   ReferenceCache cache(f.out, next);
   std::string engine;
-  const Image* got = cache.find("h1", "cornell", engine);
+  const Image* got = cache.find("h1", "mirror-box", engine);
   ASSERT_NE(got, nullptr);
   EXPECT_EQ(got->rgb, im.rgb);
   EXPECT_EQ(engine, "naive");
   EXPECT_TRUE(next["references"]["h1"].contains("last_used"));
   std::string none;
-  EXPECT_EQ(cache.find("h2", "cornell", none), nullptr);
+  EXPECT_EQ(cache.find("h2", "mirror-box", none), nullptr);
 }
 
 TEST(RtbenchReference, AnImageChangedSinceItsRecordIsRenderedAgain) {
@@ -79,7 +79,7 @@ TEST(RtbenchReference, AnImageChangedSinceItsRecordIsRenderedAgain) {
   writeImage(testImage(0.2f), cache.imagePath("h1").string());
   ReferenceCache fresh(f.out, manifest);
   std::string engine;
-  EXPECT_EQ(fresh.find("h1", "cornell", engine), nullptr);
+  EXPECT_EQ(fresh.find("h1", "mirror-box", engine), nullptr);
 }
 
 TEST(RtbenchReference, ARecordOnlyInTheManifestIsTrustedAndCopiedBeside) {
@@ -89,7 +89,7 @@ TEST(RtbenchReference, ARecordOnlyInTheManifestIsTrustedAndCopiedBeside) {
   ReferenceCache cache(f.out, manifest);
   writeImage(im, cache.imagePath("h1").string());
   std::string engine;
-  ASSERT_NE(cache.find("h1", "cornell", engine), nullptr);
+  ASSERT_NE(cache.find("h1", "mirror-box", engine), nullptr);
   EXPECT_EQ(engine, "naive");
   std::ifstream in(cache.recordPath("h1"));
   ASSERT_TRUE(in);
@@ -103,13 +103,13 @@ TEST(RtbenchReference, AnImageWithoutARecordNamingItsEngineIsNotUsed) {
   ReferenceCache cache(f.out, manifest);
   writeImage(im, cache.imagePath("h1").string());
   std::string engine;
-  EXPECT_EQ(cache.find("h1", "cornell", engine), nullptr);
+  EXPECT_EQ(cache.find("h1", "mirror-box", engine), nullptr);
   EXPECT_FALSE(fs::exists(cache.recordPath("h1")));
 }
 
 TEST(RtbenchReference, TheRecordSaysWhatWasRenderedAndByWhom) {
   SweepPoint p;
-  p.scene = "cornell", p.seed = 7, p.referenceMinWeight = 1e-5f;
+  p.scene = "mirror-box", p.seed = 7, p.referenceMinWeight = 1e-5f;
   RenderSettings rs;
   rs.width = 4, rs.height = 3, rs.spp = 16, rs.maxDepth = 32;
   p.reference = rs;

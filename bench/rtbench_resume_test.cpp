@@ -17,7 +17,7 @@ using nlohmann::json;
 
 SweepPoint point(std::uint32_t depth) {
   SweepPoint p;
-  p.scene = "cornell", p.engine = "naive", p.width = 16, p.height = 12, p.maxDepth = depth, p.machine = "m1";
+  p.scene = "mirror-box", p.engine = "naive", p.width = 16, p.height = 12, p.maxDepth = depth, p.machine = "m1";
   return p;
 }
 
@@ -26,7 +26,7 @@ Row rowOf(const SweepPoint& p, const std::string& status = "ok", const std::stri
   return {{"key", p.key()}, {"status", status}, {"code_version", code}, {"machine", p.machine}, {"scene_hash", sceneHash}};
 }
 
-const std::map<std::string, std::string> kHashes = {{"cornell", "s1"}};
+const std::map<std::string, std::string> kHashes = {{"mirror-box", "s1"}};
 
 TEST(RtbenchResume, RowsOfThisBuildMachineAndSceneAreKept) {
   const std::vector<SweepPoint> points = {point(0), point(1)};
@@ -47,9 +47,9 @@ TEST(RtbenchResume, OtherCodeMachineOrSceneContentMakeARowStaleAndSayHow) {
   EXPECT_EQ(stale.keys, (std::vector<std::string>{points[0].key(), points[1].key()}));
   ASSERT_EQ(stale.what.size(), 2u);
   EXPECT_EQ(stale.what[0], "code version v0 (this build: v1)");
-  EXPECT_EQ(stale.what[1], "scene content of cornell s0 (now: s1)");
+  EXPECT_EQ(stale.what[1], "scene content of mirror-box s0 (now: s1)");
   // A scene that did not load (no hash) is not compared.
-  EXPECT_EQ(findStaleRows(t, points, {{"cornell", ""}}, "v1", "m1").keys.size(), 1u);
+  EXPECT_EQ(findStaleRows(t, points, {{"mirror-box", ""}}, "v1", "m1").keys.size(), 1u);
   EXPECT_EQ(findStaleRows(t, points, kHashes, "v1", "m2").keys.size(), 3u);
 }
 

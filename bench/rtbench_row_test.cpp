@@ -9,7 +9,7 @@ namespace {
 
 SweepPoint point() {
   SweepPoint p;
-  p.scene = "cornell", p.engine = "vulkan", p.width = 8, p.height = 6, p.spp = 2, p.maxDepth = 3, p.machine = "m1";
+  p.scene = "mirror-box", p.engine = "vulkan", p.width = 8, p.height = 6, p.spp = 2, p.maxDepth = 3, p.machine = "m1";
   return p;
 }
 
