@@ -53,6 +53,7 @@ class Harness {
   void prepare(std::size_t index);
   void measure(std::size_t index);
   void useScene(const std::string& spec);
+  // The scene's one engine of this configuration, set to count rays (or not) in its next renders.
   Engine& engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight = 0.0f);
   double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                         float minWeight, std::string& how);
