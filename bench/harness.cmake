@@ -5,10 +5,19 @@
 add_library(rtb_bench_core STATIC
   flip.cpp
   rtbench_sweep.cpp
+  rtbench_checksums.cpp
   rtbench_table.cpp
   rtbench_engines.cpp
   rtbench_manifest.cpp
   rtbench_run.cpp
+  rtbench_measure.cpp
+  rtbench_output.cpp
+  rtbench_reference.cpp
+  rtbench_pilot.cpp
+  rtbench_point.cpp
+  rtbench_row.cpp
+  rtbench_resume.cpp
+  rtbench_scene.cpp
   rtbench_gbench.cpp
   rtbench_shard.cpp
   rtbench_merge.cpp)
@@ -84,6 +93,8 @@ target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
 rtb_add_test(rtb_bench_test
   SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
           rtbench_shard_test.cpp rtbench_merge_test.cpp rt_compare_test.cpp rtbench_gbench_test.cpp
+          rtbench_output_test.cpp rtbench_reference_test.cpp rtbench_pilot_test.cpp rtbench_point_test.cpp
+          rtbench_resume_test.cpp rtbench_row_test.cpp rtbench_scene_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
 if(TARGET rtb_bench_test)
   add_dependencies(rtb_bench_test rtbench)

@@ -56,6 +56,38 @@ bool consoleColour(const GbenchFlags& flags) {
   return ::isatty(1) && term && *term && std::string(term) != "dumb";
 }
 
+bool initializeGbench(const std::vector<std::string>& flags,
+                      const std::vector<std::pair<std::string, std::string>>& context) {
+  // Google Benchmark keeps argv[0] (the JSON's "executable") for the process's life.
+  static std::vector<std::string> args;
+  args = {"rtbench"};
+  for (const std::string& f : flags) args.push_back(f);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  int argc = int(argv.size());
+  argv.push_back(nullptr);
+  benchmark::Initialize(&argc, argv.data());
+  if (benchmark::ReportUnrecognizedArguments(argc, argv.data())) return false;
+  for (const auto& [name, value] : context) benchmark::AddCustomContext(name, value);
+  return true;
+}
+
+void registerPoint(const std::string& name, int repetitions, double minTime,
+                   std::function<void(benchmark::State&)> body) {
+  auto* b = benchmark::RegisterBenchmark(name.c_str(), std::move(body));
+  // Microseconds: compare.py prints whole numbers of the unit, and renders of a few ms are common.
+  b->Unit(benchmark::kMicrosecond)->Repetitions(repetitions)->UseManualTime();
+  b->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
+  b->ComputeStatistics("max", [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); });
+  if (minTime > 0) b->MinTime(minTime);
+  else b->Iterations(1);
+}
+
+std::string gbenchJsonName(std::string started, std::size_t runIndex) {
+  started.erase(std::remove(started.begin(), started.end(), ':'), started.end());
+  return "benchmark-" + started + "-run" + std::to_string(runIndex) + ".json";
+}
+
 double runMilliseconds(const benchmark::BenchmarkReporter::Run& run) {
   return run.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(run.time_unit) * 1e3;
 }
@@ -92,13 +124,28 @@ void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
   m_display->ReportRuns(runs);
   m_runs.insert(m_runs.end(), runs.begin(), runs.end());
   rewriteJson();
-  std::vector<Run> iterations;
-  for (const Run& r : runs)
-    if (r.run_type == Run::RT_Iteration) iterations.push_back(r);
-  if (!iterations.empty()) m_pointDone(iterations);
+  if (runs.empty()) return;
+  if (!m_point.empty() && (runs.front().run_name.str() != m_point.front().run_name.str() ||
+                           runs.front().run_type == Run::RT_Iteration))
+    handOver();  // aggregates that never came
+  const std::size_t ok = std::count_if(runs.begin(), runs.end(), [](const Run& r) {
+    return r.run_type == Run::RT_Iteration && !r.error_occurred;
+  });
+  const bool errors = std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.error_occurred; });
+  m_point.insert(m_point.end(), runs.begin(), runs.end());
+  // Aggregates follow successful repetitions only from two on.
+  if (errors || ok < 2 || runs.front().run_type == Run::RT_Aggregate) handOver();
+}
+
+void RtbenchReporter::handOver() {
+  std::vector<Run> point;
+  point.swap(m_point);
+  if (std::any_of(point.begin(), point.end(), [](const Run& r) { return r.run_type == Run::RT_Iteration; }))
+    m_pointDone(point);
 }
 
 void RtbenchReporter::Finalize() {
+  if (!m_point.empty()) handOver();
   m_display->Finalize();
   rewriteJson();
 }

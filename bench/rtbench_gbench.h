@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -28,12 +29,29 @@ GbenchFlags parseGbenchFlags(const std::vector<std::string>& flags);
 // whose TERM is set and not "dumb", and never when NO_COLOR is set (https://no-color.org).
 bool consoleColour(const GbenchFlags& flags);
 
+// Hands Google Benchmark the flags (as if after argv[0] "rtbench") and the run's context (name,
+// value). False when it refuses an argument (it says which on stderr).
+bool initializeGbench(const std::vector<std::string>& flags,
+                      const std::vector<std::pair<std::string, std::string>>& context);
+
+// Registers one sweep point: `repetitions` of manual time, in microseconds, for at least minTime
+// seconds each (0: one iteration), with min and max beside Google Benchmark's own statistics.
+void registerPoint(const std::string& name, int repetitions, double minTime,
+                   std::function<void(benchmark::State&)> body);
+
+// The name of one run's Google Benchmark JSON, from its start (utcNow()) and its index in the
+// manifest, so that no run overwrites another's: benchmark-20240131T123456Z-run3.json.
+std::string gbenchJsonName(std::string started, std::size_t runIndex);
+
 // Milliseconds of one run (Google Benchmark reports in the benchmark's own unit).
 double runMilliseconds(const benchmark::BenchmarkReporter::Run& run);
 
+// Shows the runs as the flags ask, keeps the JSON on disk, and hands each point's runs to the
+// harness once they are complete: its repetitions, then the aggregates Google Benchmark computed
+// from them (mean, median, stddev, cv, min, max), which come only from two successful ones on.
 class RtbenchReporter : public benchmark::BenchmarkReporter {
  public:
-  using PointDone = std::function<void(const std::vector<Run>& iterations)>;
+  using PointDone = std::function<void(const std::vector<Run>& runs)>;
   RtbenchReporter(const GbenchFlags& flags, std::string jsonPath, PointDone pointDone);
   bool ReportContext(const Context& context) override;
   void ReportRuns(const std::vector<Run>& runs) override;
@@ -41,11 +59,13 @@ class RtbenchReporter : public benchmark::BenchmarkReporter {
 
  private:
   void rewriteJson();
+  void handOver();
   std::unique_ptr<benchmark::BenchmarkReporter> m_display;
   std::string m_jsonPath;
   PointDone m_pointDone;
   std::optional<Context> m_context;
   std::vector<Run> m_runs;
+  std::vector<Run> m_point;  // the point whose aggregates are still to come
 };
 
 }  // namespace rtb::bench

@@ -1,0 +1,166 @@
+// Pilots and the budget: directly, then through rtbench (points skipped with their prediction).
+#include "rtbench_pilot.h"
+
+#include <algorithm>
+
+#include <gtest/gtest.h>
+
+#include "rtbench_test_util.h"
+#include "rtbench_unit_test_util.h"
+
+namespace rtb::bench {
+namespace {
+
+RenderSettings settings(std::uint32_t depth) {
+  RenderSettings s;
+  s.width = 80, s.height = 60, s.spp = 4, s.maxDepth = depth;
+  return s;
+}
+
+TEST(RtbenchPilot, CpuPilotsAreAQuarterSizeAndScaleByPixelsAndSamples) {
+  Pilots pilots;
+  FakeEngine engine;
+  int asked = 0;
+  auto get = [&]() -> Engine& { return ++asked, engine; };
+  std::string how;
+  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how), 0.01 * 64);
+  ASSERT_EQ(engine.renders.size(), 1u);
+  EXPECT_EQ(engine.renders[0].width, 20u);
+  EXPECT_EQ(engine.renders[0].height, 15u);
+  EXPECT_EQ(engine.renders[0].spp, 1u);
+  EXPECT_EQ(how, "");
+  // The same configuration again: the pilot is reused, no engine is asked for.
+  asked = 0;
+  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how), 0.01 * 64);
+  EXPECT_EQ(asked, 0);
+  EXPECT_EQ(engine.renders.size(), 1u);
+  // Another thread count is another configuration.
+  pilots.predict("naive", 2, false, settings(0), 0.0f, 30, get, how);
+  EXPECT_EQ(engine.renders.size(), 2u);
+  pilots.forget();
+  pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how);
+  EXPECT_EQ(engine.renders.size(), 3u);
+}
+
+TEST(RtbenchPilot, GpuPilotsKeepTheFullSizeAndWarmUpFirst) {
+  Pilots pilots;
+  FakeEngine engine;
+  std::string how;
+  EXPECT_DOUBLE_EQ(pilots.predict("vulkan", 0, true, settings(0), 0.0f, 30, [&]() -> Engine& { return engine; }, how),
+                   0.01 * 4);
+  ASSERT_EQ(engine.renders.size(), 2u);
+  EXPECT_EQ(engine.renders[1].width, 80u);
+  EXPECT_EQ(engine.renders[1].height, 60u);
+}
+
+TEST(RtbenchPilot, DeepPointsClimbThroughShallowerPilots) {
+  Pilots pilots;
+  FakeEngine engine;
+  std::string how;
+  pilots.predict("naive", 1, false, settings(3), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
+  std::vector<std::uint32_t> depths;
+  for (const RenderSettings& s : engine.renders) depths.push_back(s.maxDepth);
+  EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2, 3}));
+}
+
+TEST(RtbenchPilot, TheBudgetCountsRepetitionsWarmUpAndTheGpuCountingRender) {
+  // Short renders get a full warm-up: 3 repetitions + 1.
+  BudgetVerdict v = checkBudget(0.5, "", 3, false, 30);
+  EXPECT_TRUE(v.fullWarmUp);
+  EXPECT_DOUBLE_EQ(v.seconds, 2.0);
+  EXPECT_EQ(v.skipped, "");
+  // Long ones are warm after their pilot; a GPU point adds the render that counts rays.
+  v = checkBudget(2.0, "", 3, false, 7);
+  EXPECT_FALSE(v.fullWarmUp);
+  EXPECT_DOUBLE_EQ(v.seconds, 6.0);
+  EXPECT_EQ(v.skipped, "");
+  v = checkBudget(2.0, "extrapolated from pilots at depths 3 and 5", 3, true, 7);
+  EXPECT_DOUBLE_EQ(v.seconds, 8.0);
+  EXPECT_EQ(v.skipped,
+            "skipped: predicted 2 s per render (extrapolated from pilots at depths 3 and 5), 8 s for the point > budget "
+            "7 s");
+}
+
+TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
+  const fs::path out = tempDir("budget");
+  auto args = tinySweep(out, "0,2");
+  args.push_back("--no-reference");
+  auto tight = args;
+  *(std::find(tight.begin(), tight.end(), "--max-seconds-per-point") + 1) = "0.000000001";
+  ASSERT_EQ(runRtbench(tight, out / "log1.txt"), 0) << readFile(out / "log1.txt");
+  ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("status"), "skipped");
+    EXPECT_GT(std::stod(r.at("predicted_s")), 0.0);
+    EXPECT_NE(r.at("note").find("predicted"), std::string::npos);
+    EXPECT_TRUE(r.at("time_ms_mean").empty());  // nothing invented
+    EXPECT_TRUE(r.at("image").empty());
+  }
+  EXPECT_TRUE(fs::is_empty(out / "images"));
+
+  // With the budget lifted the same points run, replacing their skipped rows.
+  ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) EXPECT_EQ(r.at("status"), "ok");
+  fs::remove_all(out);
+}
+
+// A point deep enough that its own pilot would take long is predicted from shallower pilots even
+// when no shallower point is in the sweep (a resumed sweep has only its unfinished points): naive
+// pen-glass at 160x117 depth 16 (a 40x29 pilot of ~0.4 M rays, several seconds) is extrapolated.
+TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
+  const fs::path out = tempDir("deep");
+  const std::vector<std::string> args = {"--engines", "naive", "--sizes", "160x117", "--depths", "16", "--spp", "1",
+                                         "--repetitions", "1", "--min-time", "0", "--max-seconds-per-point", "1",
+                                         "--no-reference", "--no-images", "--out", out.string(), "--machine", "m"};
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 1u);
+  const Row& r = t.rows().front();
+  EXPECT_EQ(r.at("status"), "skipped");
+  EXPECT_NE(r.at("note").find("extrapolated from pilots at depths"), std::string::npos) << r.at("note");
+  fs::remove_all(out);
+}
+
+// The pilot's time is scaled by pixels x spp. That holds on a CPU at a quarter of the size, not on a
+// GPU, whose small renders leave it idle: GPU pilots keep the point's size (and its depth and seed).
+TEST(Rtbench, GpuPilotsKeepTheFullSizeCpuPilotsAQuarter) {
+  rtb::RenderSettings point;
+  point.width = 1024, point.height = 747, point.spp = 64, point.maxDepth = 10, point.seed = 9;
+  const rtb::RenderSettings cpu = rtb::pilotSettings(point, false);
+  EXPECT_EQ(cpu.width, 256u);
+  EXPECT_EQ(cpu.height, 186u);
+  EXPECT_EQ(cpu.spp, 1u);
+  const rtb::RenderSettings gpu = rtb::pilotSettings(point, true);
+  EXPECT_EQ(gpu.width, 1024u);
+  EXPECT_EQ(gpu.height, 747u);
+  EXPECT_EQ(gpu.spp, 1u);
+  for (const rtb::RenderSettings& p : {cpu, gpu}) {
+    EXPECT_EQ(p.maxDepth, 10u);
+    EXPECT_EQ(p.seed, 9u);
+  }
+  // predictCost pilots at that size and scales by pixels x spp: a full-size pilot by spp alone.
+  for (bool full : {false, true}) {
+    rtb::PilotSeries series;
+    rtb::PilotPolicy policy;
+    policy.climb = false;
+    policy.fullSize = full;
+    std::uint32_t pilotWidth = 0;
+    const rtb::CostEstimate e = rtb::predictCost(series, point, policy, [&](const rtb::RenderSettings& ps) {
+      pilotWidth = ps.width;
+      return rtb::PilotRun{0.5, 1000};
+    });
+    EXPECT_EQ(pilotWidth, full ? 1024u : 256u);
+    const double scale = full ? 64.0 : 64.0 * (1024.0 * 747.0) / (256.0 * 186.0);
+    EXPECT_DOUBLE_EQ(e.seconds, 0.5 * scale);
+    EXPECT_DOUBLE_EQ(e.rays, 1000 * scale);
+  }
+  point.width = 8, point.height = 6;  // never below 4x3
+  EXPECT_EQ(rtb::pilotSettings(point, false).width, 4u);
+  EXPECT_EQ(rtb::pilotSettings(point, false).height, 3u);
+}
+
+}  // namespace
+}  // namespace rtb::bench
