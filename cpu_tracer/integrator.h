@@ -197,13 +197,7 @@ class WhittedIntegrator {
       }
   }
 
-  // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
-  // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
-  // turned towards dir.
-  vec3r spawn(const vec3r& p, const vec3r& n, Real side, const vec3r& ng, const vec3r& dir) const {
-    if (m_settings.offset == OffsetMode::Robust) return S::offsetRobust(p, dot(ng, dir) < Real(0) ? -ng : ng);
-    return S::offsetBias(p, n, side, Real(m_settings.bias));
-  }
+  bool robust() const { return m_settings.offset == OffsetMode::Robust; }
 
  public:
   // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
@@ -240,8 +234,7 @@ class WhittedIntegrator {
   }
 
   // What shading needs of a hit: point, geometric and shading normals, material.
-  struct Surface {
-    vec3r p, ng, n;
+  struct Surface : S::SurfacePoint {
     std::uint32_t t3, material;
     const Material* m;
   };
@@ -251,11 +244,9 @@ class WhittedIntegrator {
     s.t3 = hit.tri * 3;
     const std::uint32_t t3 = s.t3;
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    // Only robust offsets read the geometric normal (spawn): bias mode skips its normalize.
-    s.ng = m_settings.offset == OffsetMode::Robust ? normalize(cross(p1 - p0, p2 - p0)) : vec3r(0);
-    s.p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2) : o + d * hit.t;
-    s.n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]), vec3r(m_scene.n[t3 + 2]),
-                                    hit.b1, hit.b2));
+    static_cast<typename S::SurfacePoint&>(s) =
+        S::surfacePoint(robust(), o, d, hit.t, p0, p1, p2, vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]),
+                        vec3r(m_scene.n[t3 + 2]), hit.b1, hit.b2);
     s.material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
     s.m = &m_scene.materials[s.material];
     return s;
@@ -276,26 +267,14 @@ class WhittedIntegrator {
     }
     for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
       const Light& light = m_scene.lights[l];
-      vec3r travel, e = vec3r(light.color) * Real(light.intensity);
-      Real tMax = std::numeric_limits<Real>::infinity();
-      if (light.type == LightType::Distant) {
-        travel = vec3r(light.direction);
-      } else {
-        vec3r toP = s.p - vec3r(light.position);
-        Real dist2 = dot(toP, toP);
-        tMax = std::sqrt(dist2);
-        travel = toP / tMax;
-        e *= S::pointFalloff(dist2);
-      }
-      const Real lam = S::lambert(s.n, travel);
-      if (!(lam > Real(0))) continue;
-      ShadowQuery q;
-      q.o = spawn(s.p, s.n, Real(1), s.ng, -travel);
-      q.d = -travel;
-      q.tMax = light.type == LightType::Point ? glm::length(vec3r(light.position) - q.o) : tMax;
-      q.contrib = albedo * e * lam;
-      q.light = l;
-      visit(q);
+      const bool point = light.type == LightType::Point;
+      const vec3r position(light.position);
+      const auto li = S::lightIncidence(point, position, vec3r(light.direction),
+                                        vec3r(light.color) * Real(light.intensity),
+                                        std::numeric_limits<Real>::infinity(), s);
+      if (!(li.lam > Real(0))) continue;
+      const auto r = S::shadowRay(s, li, point, position, albedo, robust(), Real(m_settings.bias));
+      visit(ShadowQuery{r.o, r.d, r.tMax, r.contrib, l});
     }
   }
 
@@ -330,41 +309,30 @@ class WhittedIntegrator {
 
   Specular specular(const vec3r& d, const Surface& s, Real weight) const {
     const Material& m = *s.m;
-    const vec3r &p = s.p, &n = s.n, &ng = s.ng;
+    const Real minWeight(m_minWeight), bias(m_settings.bias);
     Specular sp;
+    auto add = [&](const typename S::Branch& b, RayKind kind) {
+      if (b.traced) sp.child[sp.n++] = {b.o, b.d, kind, b.weight};
+      return b.traced;
+    };
     switch (m.type) {
       case MaterialType::Diffuse: break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
         sp.type = Specular::Mirror;
         sp.tint = vec3r(m.albedo);
-        const Real w = weight * std::max(sp.tint.x, std::max(sp.tint.y, sp.tint.z));
-        if (w < Real(m_minWeight)) break;
-        const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
-        const vec3r r = S::reflectDir(d, n);
-        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, RayKind::Reflection, w};
+        add(S::mirrorBranch(d, s, sp.tint, weight, minWeight, robust(), bias), RayKind::Reflection);
         break;
       }
       case MaterialType::Dielectric: {
         if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
         sp.type = Specular::Dielectric;
-        const auto f = S::dielectricInterface(d, n, Real(m.ior));
+        const auto f = S::dielectricInterface(d, s.n, Real(m.ior));
         sp.kr = f.kr;
-        const bool outside = dot(d, n) < Real(0);
-        if (f.kr < Real(1)) {
-          const Real w = weight * (Real(1) - f.kr);
-          if (!(w < Real(m_minWeight))) {
-            sp.refr = sp.n;
-            sp.child[sp.n++] = {spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                                RayKind::Refraction, w};
-          }
-        }
-        const Real w = weight * f.kr;
-        if (!(w < Real(m_minWeight))) {
-          const vec3r r = normalize(S::reflectDir(d, n));
-          sp.refl = sp.n;
-          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, RayKind::Reflection, w};
-        }
+        if (add(S::refractionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Refraction)) sp.refr = 0;
+        const int n = sp.n;
+        if (add(S::dielectricReflectionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Reflection))
+          sp.refl = n;
         break;
       }
     }

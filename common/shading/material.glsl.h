@@ -13,6 +13,6 @@ RTB_FN real stripes(vec2r uv, real cosA, real sinA, real scale) {
 RTB_FN real lambert(vec3r n, vec3r lightDir) { return max(real(0), -dot(n, lightDir)); }
 
 // Irradiance of a point light of power colour*intensity at squared distance dist2: 1/(4 pi r^2).
-RTB_FN real pointFalloff(real dist2) { return real(1) / (real(4) * real(3.14159265358979323846) * dist2); }
+RTB_FN real pointFalloff(real dist2) { return real(1) / (real(4) * real(kPi) * dist2); }
 
 #endif

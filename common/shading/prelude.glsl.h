@@ -17,4 +17,11 @@
 #define bitsToReal intBitsToFloat
 #endif
 
+// Pi for both languages, written once; real(kPi) rounds it once to the working precision.
+#ifdef __cplusplus
+inline constexpr double kPi = 3.14159265358979323846;
+#else
+#define kPi 3.14159265358979323846
+#endif
+
 #endif

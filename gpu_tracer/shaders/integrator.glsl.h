@@ -19,10 +19,7 @@
 #include "host_device.h"
 #include "../../common/shading/prelude.glsl.h"
 #include "../../common/shading/pcg.glsl.h"
-#include "../../common/shading/camera.glsl.h"
-#include "../../common/shading/material.glsl.h"
-#include "../../common/shading/optics.glsl.h"
-#include "../../common/shading/surface.glsl.h"
+#include "../../common/shading/shading.glsl.h"
 
 layout(constant_id = kSpecMirror) const bool kHasMirror = true;
 layout(constant_id = kSpecDielectric) const bool kHasDielectric = true;
@@ -97,12 +94,6 @@ struct PendingRay {
 };
 PendingRay g_stack[kStackSize];
 
-// Origin for a new ray leaving the surface at p towards dir (integrator.h: spawn).
-vec3 spawn(vec3 p, vec3 n, float side, vec3 ng, vec3 dir) {
-  if (frame.offsetMode == kOffsetRobust) return offsetRobust(p, dot(ng, dir) < 0.0 ? -ng : ng);
-  return offsetBias(p, n, side, frame.bias);
-}
-
 // Radiance along one camera ray: trace(o, d, 0) of the recursive integrator.
 vec3 traceSample(vec3 o, vec3 d) {
   vec3 color = vec3(0.0);
@@ -133,21 +124,18 @@ vec3 traceSample(vec3 o, vec3 d) {
         traceRays[rec].b1 = b1;
         traceRays[rec].b2 = b2;
       }
-      const vec3 p0 = positions[t3], p1 = positions[t3 + 1u], p2 = positions[t3 + 2u];
-      const vec3 ng = normalize(cross(p1 - p0, p2 - p0));
-      const vec3 p = frame.offsetMode == kOffsetRobust ? interpolate3(p0, p1, p2, b1, b2) : o + d * hit.t;
-      const vec3 n = normalize(interpolate3(normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2));
+      const bool robust = frame.offsetMode == kOffsetRobust;
+      const SurfacePoint s = surfacePoint(robust, o, d, hit.t, positions[t3], positions[t3 + 1u], positions[t3 + 2u],
+                                          normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2);
       const GpuMaterial m = materials[meshes[hit.mesh].material];
 
       if (m.type == kMaterialMirror && kHasMirror) {
-        const float w = weight * max(m.albedo.x, max(m.albedo.y, m.albedo.z));
-        if (!(w < frame.minWeight)) {
-          const float side = dot(d, n) < 0.0 ? 1.0 : -1.0;
-          const vec3 r = reflectDir(d, n);
-          o = spawn(p, n, side, ng, r);
-          d = r;
+        const Branch b = mirrorBranch(d, s, m.albedo, weight, frame.minWeight, robust, frame.bias);
+        if (b.traced) {
+          o = b.o;
+          d = b.d;
           throughput *= m.albedo;
-          weight = w;
+          weight = b.weight;
           kind = kRayReflection;
           depth += 1u;
           if (depth <= frame.maxDepth) {
@@ -158,26 +146,13 @@ vec3 traceSample(vec3 o, vec3 d) {
           }
         }
       } else if (m.type == kMaterialDielectric && kHasDielectric) {
-        const Interface f = dielectricInterface(d, n, m.ior);
-        const bool outside = dot(d, n) < 0.0;
+        const Interface f = dielectricInterface(d, s.n, m.ior);
         const uint childDepth = depth + 1u;
-        bool haveRefr = false, haveRefl = false;
-        PendingRay refr, refl;
-        if (f.kr < 1.0) {
-          const float w = weight * (1.0 - f.kr);
-          if (!(w < frame.minWeight)) {
-            refr = PendingRay(spawn(p, n, outside ? -1.0 : 1.0, ng, f.refracted), f.refracted,
-                              throughput * (1.0 - f.kr), w, childDepth, kRayRefraction);
-            haveRefr = true;
-          }
-        }
-        const float w = weight * f.kr;
-        if (!(w < frame.minWeight)) {
-          const vec3 r = normalize(reflectDir(d, n));
-          refl = PendingRay(spawn(p, n, outside ? 1.0 : -1.0, ng, r), r, throughput * f.kr, w,
-                            childDepth, kRayReflection);
-          haveRefl = true;
-        }
+        const Branch br = refractionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
+        const Branch bl = dielectricReflectionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
+        const bool haveRefr = br.traced, haveRefl = bl.traced;
+        const PendingRay refr = PendingRay(br.o, br.d, throughput * (1.0 - f.kr), br.weight, childDepth, kRayRefraction);
+        const PendingRay refl = PendingRay(bl.o, bl.d, throughput * f.kr, bl.weight, childDepth, kRayReflection);
         if (childDepth > frame.maxDepth) {
           // trace() at depth > max_depth returns the background, uncounted.
           if (haveRefr) color += refr.throughput * frame.background;
@@ -203,28 +178,17 @@ vec3 traceSample(vec3 o, vec3 d) {
         if (kHasLights) {
           for (uint l = 0u; l < frame.lightCount; ++l) {
             const GpuLight light = lights[l];
-            vec3 travel = light.direction;
-            vec3 e = light.emission;
-            float tMax = kFar;
             const bool point = kHasPointLight && light.type == kLightPoint;
-            if (point) {
-              const vec3 toP = p - light.position;
-              const float dist2 = dot(toP, toP);
-              tMax = sqrt(dist2);
-              travel = toP / tMax;
-              e *= pointFalloff(dist2);
-            }
-            const float lam = lambert(n, travel);
-            if (!(lam > 0.0)) continue;
+            const LightIncidence li = lightIncidence(point, light.position, light.direction, light.emission, kFar, s);
+            if (!(li.lam > 0.0)) continue;
             countRay(kRayShadow);
-            const vec3 so = spawn(p, n, 1.0, ng, -travel);
-            if (point) tMax = length(light.position - so);
-            const bool occluded = traceOccluded(so, -travel, tMax);
+            const ShadowRay q = shadowRay(s, li, point, light.position, albedo, robust, frame.bias);
+            const bool occluded = traceOccluded(q.o, q.d, q.tMax);
             if (record)
-              recordRay(kRayShadow, depth, so, -travel, throughput, point ? tMax : -1.0, occluded ? 1u : 0u,
-                        occluded ? vec3(0.0) : throughput * (albedo * e * lam));
+              recordRay(kRayShadow, depth, q.o, q.d, throughput, point ? q.tMax : -1.0, occluded ? 1u : 0u,
+                        occluded ? vec3(0.0) : throughput * q.contrib);
             if (occluded) continue;
-            sum += albedo * e * lam;
+            sum += q.contrib;
           }
         }
         color += throughput * sum;
