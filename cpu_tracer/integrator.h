@@ -81,10 +81,13 @@ class WhittedIntegrator {
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
                     float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
+      : m_scene(scene),
+        m_isect(isect),
+        m_settings(settings),
+        m_minWeight(minWeight),
+        m_camera(cameraConstants<Real>(scene.fovDeg, settings.width, settings.height)),
+        m_rec(recorder) {
     RTB_CHECK(Record == (recorder != nullptr));
-    m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
-    m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
     for (const Material& m : scene.materials) m_stripeCosSin.push_back(stripeCosSin(m));  // not per hit
   }
@@ -101,7 +104,8 @@ class WhittedIntegrator {
   // Sample k of pixel (i, j): the primary ray of DESIGN §2.
   void primaryRay(std::uint32_t i, std::uint32_t j, std::uint32_t k, vec3r& o, vec3r& d) const {
     const vec2 off = sampleOffset(j * m_settings.width + i, k, m_settings.seed, m_settings.spp);
-    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_camera.tanHalfFov,
+                                           m_camera.aspect);
     d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
     o = vec3r(m_scene.camPos);
   }
@@ -363,7 +367,7 @@ class WhittedIntegrator {
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
-  Real m_tanHalfFov, m_aspect;
+  CameraConstants<Real> m_camera;
   vec3r m_background;
   std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
   RayTreeRecorder* m_rec;  // Record only

@@ -11,6 +11,7 @@
 #include "accel.h"
 #include "debug_buffers.h"
 #include "rtb/error.h"
+#include "rtb/shading.h"
 #include "shaders/host_device.h"
 #include "spirv/closest_hit_rchit.h"
 #include "spirv/miss_rmiss.h"
@@ -405,8 +406,8 @@ class VulkanEngine final : public Engine {
     const FlatScene& scene = *m_scene;
     gpu::FrameParams f{};
     f.camPos = scene.camPos, f.camRight = scene.camRight, f.camUp = scene.camUp, f.camBack = scene.camBack;
-    f.tanHalfFov = float(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
-    f.aspect = float(s.width) / float(s.height);
+    const CameraConstants<float> cam = cameraConstants<float>(scene.fovDeg, s.width, s.height);
+    f.tanHalfFov = cam.tanHalfFov, f.aspect = cam.aspect;
     f.bias = s.bias;
     f.minWeight = m_options.minWeight;
     f.background = scene.background;

@@ -3,8 +3,9 @@
 // rtb::f64 the double ones; pick one with rtb::Shading<Real>.
 #pragma once
 
-#include <cstdint>
 #include <bit>
+#include <cmath>
+#include <cstdint>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -64,5 +65,16 @@ template <> struct Shading<double> { RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE) 
 #undef RTB_SHADING_NS
 #undef RTB_SHADING_FORWARD
 #undef RTB_SHADING_TYPE
+
+// The camera constants of DESIGN §2, once per render on the host: s = tan(fov/2), evaluated in
+// double and rounded once to Real, and a = width/height divided in Real.
+template <class Real>
+struct CameraConstants {
+  Real tanHalfFov, aspect;
+};
+template <class Real>
+CameraConstants<Real> cameraConstants(float fovDeg, uint width, uint height) {
+  return {Real(std::tan(double(fovDeg) * kPi / 360.0)), Real(width) / Real(height)};
+}
 
 }  // namespace rtb
