@@ -8,8 +8,6 @@
 namespace rtb {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 struct Vec3 {
   double x, y, z;
 };

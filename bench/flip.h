@@ -11,12 +11,13 @@
 #include <vector>
 
 #include "rtb/image.h"
+#include "rtb/shading.h"
 
 namespace rtb {
 
 struct FlipOptions {
   // Observer: 0.7 m from a 0.7 m wide 3840-pixel monitor, the paper's default (~67 pixels/degree).
-  double pixelsPerDegree = 0.7 * 3840.0 / 0.7 * 3.14159265358979323846 / 180.0;
+  double pixelsPerDegree = 0.7 * 3840.0 / 0.7 * kPi / 180.0;
 };
 
 struct FlipResult {

@@ -91,7 +91,7 @@ TYPED_TEST(IntegratorTest, PointLightFalloff) {
   st.width = st.height = 1;
   RayCounts rays;
   const Image img = render<TypeParam>(s, st, rays);
-  EXPECT_NEAR(img.at(0, 0).x, 100 / (4 * 3.14159265358979 * 9), 1e-4);
+  EXPECT_NEAR(img.at(0, 0).x, 100 / (4 * kPi * 9), 1e-4);
 }
 
 // A closed glass slab between the camera and a lit diffuse wall, viewed at normal incidence:

@@ -8,11 +8,12 @@
 
 #include "rtb/error.h"
 #include "rtb/scene_loaders.h"
+#include "rtb/shading.h"
 
 namespace rtb {
 namespace {
 
-constexpr float kPi = 3.14159265358979323846f;
+constexpr float kPiF = float(kPi);  // the geometry below is float arithmetic
 
 // A point of a 2D profile (r or z, y) with the profile's outward normal there.
 struct ProfilePoint {
@@ -69,7 +70,7 @@ Mesh revolve(const std::string& name, const std::vector<std::vector<ProfilePoint
   for (const auto& seg : profile) {
     for (std::size_t s = 0; s + 1 < seg.size(); ++s) {
       for (int k = 0; k < segments; ++k) {
-        float a0 = 2 * kPi * float(k) / float(segments), a1 = 2 * kPi * float(k + 1) / float(segments);
+        float a0 = 2 * kPiF * float(k) / float(segments), a1 = 2 * kPiF * float(k + 1) / float(segments);
         const ProfilePoint &q0 = seg[s], &q1 = seg[s + 1];
         glm::vec3 p[4] = {at(q0, a0), at(q1, a0), at(q1, a1), at(q0, a1)};
         glm::vec3 n[4] = {normal(q0, a0), normal(q1, a0), normal(q1, a1), normal(q0, a1)};
@@ -111,7 +112,7 @@ Mesh makeBackdrop(float halfW, float zFront, float zBend, float R, float top, in
   const int nf = 12 * tess, na = 12 * tess, nw = 8 * tess, nx = 32 * tess;
   for (int k = 0; k < nf; ++k) prof.push_back({0, zFront + (zBend - zFront) * float(k) / float(nf), 1, 0});
   for (int k = 0; k < na; ++k) {
-    float phi = 0.5f * kPi * float(k) / float(na);
+    float phi = 0.5f * kPiF * float(k) / float(na);
     prof.push_back({R - R * std::cos(phi), zBend - R * std::sin(phi), std::cos(phi), std::sin(phi)});
   }
   for (int k = 0; k <= nw; ++k) prof.push_back({R + (top - R) * float(k) / float(nw), zBend - R, 0, 1});
@@ -256,7 +257,7 @@ Scene glasses(const BuiltinParams& prm) {
   Mesh pen = makePen(0.2f, 0.5f, 6.0f, tess);
   pen.material = addMaterial(s, diffuse("pen", glm::vec3(0.1f, 0.3f, 0.8f)));
   pen.objectToWorld = glm::translate(glm::mat4(1.0f), glm::vec3(3.0f, 0.2f, -2.5f)) *
-                      glm::rotate(glm::mat4(1.0f), kPi / 2, glm::vec3(0, 0, 1));
+                      glm::rotate(glm::mat4(1.0f), kPiF / 2, glm::vec3(0, 0, 1));
   s.meshes.push_back(std::move(pen));
   s.lights.push_back(distant({0.4f, -1.0f, -0.6f}, 1.0f));
   s.camera = lookAt({0, 7, 16}, {0, 2.0f, 0}, 36.87f);
@@ -311,7 +312,7 @@ Scene stillLife(const BuiltinParams& prm) {
   Mesh pen = makePen(0.25f, 0.6f, 5.0f, tess);
   pen.material = addMaterial(s, diffuse("pen", glm::vec3(0.8f, 0.3f, 0.08f)));
   pen.objectToWorld = glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f, 0.25f, 3.0f)) *
-                      glm::rotate(glm::mat4(1.0f), kPi / 2 - 0.3f, glm::vec3(0.2f, 0, 1.0f));
+                      glm::rotate(glm::mat4(1.0f), kPiF / 2 - 0.3f, glm::vec3(0.2f, 0, 1.0f));
   s.meshes.push_back(std::move(pen));
   s.lights.push_back(distant({0.5f, -1.0f, -0.7f}, 0.8f));
   Light point;

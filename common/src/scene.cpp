@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "rtb/error.h"
+#include "rtb/shading.h"
 
 namespace rtb {
 namespace {
@@ -27,7 +28,7 @@ const char* const kLimit = "1e12";
 }  // namespace
 
 glm::vec2 stripeCosSin(const Material& m) {
-  const double a = double(m.stripeAngleDeg) * 3.14159265358979323846 / 180.0;
+  const double a = double(m.stripeAngleDeg) * kPi / 180.0;
   return {float(std::cos(a)), float(std::sin(a))};
 }
 

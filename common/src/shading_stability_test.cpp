@@ -49,7 +49,7 @@ using Reals = ::testing::Types<float, double>;
 TYPED_TEST_SUITE(StabilityTest, Reals);
 
 TYPED_TEST(StabilityTest, EdgeAnglesNeverBreakTheIdentities) {
-  const double half = 3.14159265358979323846 / 2;
+  const double half = kPi / 2;
   for (double ior : kIors) {
     for (bool entering : {true, false}) {
       // Exact grazing (cos = 0), normal incidence (cos = 1), and a dense sweep.

@@ -85,7 +85,7 @@ TYPED_TEST(ShadingTest, RefractionObeysSnellsLaw) {
   const v3 n(0, 1, 0);
   for (R ior : {R(1.33), R(1.5), R(2.42)}) {
     for (int k = 1; k < 89; ++k) {
-      const R a = R(k) * R(3.14159265358979323846 / 180);
+      const R a = R(k) * R(kPi / 180);
       const v3 d(std::sin(a), -std::cos(a), 0);  // entering from outside (dot(d, n) < 0)
       const v3 t = glm::normalize(S::refractDir(d, n, ior));
       const R sinT = std::sqrt(std::max(R(0), 1 - t.y * t.y));
@@ -118,7 +118,7 @@ TYPED_TEST(ShadingTest, FresnelBoundsTotalInternalReflectionAndGrazing) {
   const R ior = R(1.5);
   const R critical = std::asin(R(1) / ior);
   for (int k = 0; k <= 9000; ++k) {
-    const R a = R(k) * R(3.14159265358979323846 / 2 / 9000);
+    const R a = R(k) * R(kPi / 2 / 9000);
     const v3 in(std::sin(a), -std::cos(a), 0), out(std::sin(a), std::cos(a), 0);
     const R krIn = S::fresnel(in, n, ior), krOut = S::fresnel(out, n, ior);
     ASSERT_TRUE(krIn >= 0 && krIn <= 1) << a;
