@@ -21,25 +21,27 @@
 
 namespace rtb {
 
-// CPU template specialization, the counterpart of the Vulkan engine's specialization constants:
-// an integrator instantiated without a feature keeps no code for it (the branches are compile-time
-// constants, so the optimizer drops them). A scene's variant is the smallest compiled one that
-// covers every feature it uses (featureVariant), so the image and the ray counts never change;
-// EngineOptions::specialize = false takes the full variant. Measured in
-// results/cpu-2core/stability (instructions by callgrind, timings too noisy on 2 shared cores): it
-// buys little on CPUs (render instructions full/specialized: Embree still-life 1.17x, every other
-// CPU case within 1.2%), unlike the Vulkan constants on lavapipe (1.15-1.25x in time).
+// CPU template specialization, the counterpart of the Vulkan engine's specialization constants,
+// from the same feature list (RTB_CPU_VARIANT_FEATURES): an integrator instantiated without a
+// feature keeps no code for it. A scene's variant is the smallest compiled one that covers every
+// feature it uses (featureVariant), so the image and the ray counts never change;
+// EngineOptions::specialize = false takes the full variant.
 namespace features {
-inline constexpr unsigned kMirror = 1, kDielectric = 2, kLights = 4, kStripes = 8;
-inline constexpr unsigned kAll = kMirror | kDielectric | kLights | kStripes;
-inline constexpr unsigned kDiffuseOnly = kLights | kStripes;          // e.g. still-life
-inline constexpr unsigned kNoDielectric = kMirror | kLights | kStripes;  // e.g. mirror-box
+#define RTB_FEATURE_BIT(name, id, test) inline constexpr unsigned k##name = 1u << (id);
+RTB_CPU_VARIANT_FEATURES(RTB_FEATURE_BIT)
+#undef RTB_FEATURE_BIT
+#define RTB_OR_FEATURE_BIT(name, id, test) | k##name
+inline constexpr unsigned kAll = 0u RTB_CPU_VARIANT_FEATURES(RTB_OR_FEATURE_BIT);
+#undef RTB_OR_FEATURE_BIT
+inline constexpr unsigned kDiffuseOnly = 0;         // e.g. still-life
+inline constexpr unsigned kNoDielectric = kMirror;  // e.g. mirror-box
 }  // namespace features
 
 inline unsigned sceneFeatureBits(const SceneFeatures& f) {
   using namespace features;
-  return (f.mirror ? kMirror : 0u) | (f.dielectric ? kDielectric : 0u) | (f.lights() ? kLights : 0u) |
-         (f.stripes ? kStripes : 0u);
+#define RTB_SCENE_FEATURE_BIT(name, id, test) | ((test) ? k##name : 0u)
+  return 0u RTB_CPU_VARIANT_FEATURES(RTB_SCENE_FEATURE_BIT);
+#undef RTB_SCENE_FEATURE_BIT
 }
 
 // The compiled variant for a scene: the first of kDiffuseOnly, kNoDielectric, kAll holding all its bits.
@@ -259,10 +261,9 @@ class WhittedIntegrator {
   // Calls visit(query) for each light facing the diffuse surface s, in light order.
   template <class Visit>
   void diffuseQueries(const Surface& s, const Hit<Real>& hit, Visit&& visit) const {
-    if constexpr ((Features & features::kLights) == 0) return;
     const Material& m = *s.m;
     vec3r albedo(m.albedo);
-    if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
+    if (m.pattern == Pattern::Stripes) {
       const std::uint32_t t3 = s.t3;
       const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
                                        hit.b1, hit.b2);

@@ -287,11 +287,7 @@ class VulkanEngine final : public Engine {
   std::array<std::uint32_t, gpu::kSpecCount> specValues(const RenderSettings& s) const {
     const bool all = !m_options.specialize;
     std::array<std::uint32_t, gpu::kSpecCount> v{};
-    v[gpu::kSpecMirror] = all || m_features.mirror;
-    v[gpu::kSpecDielectric] = all || m_features.dielectric;
-    v[gpu::kSpecLights] = all || m_features.lights();
-    v[gpu::kSpecPointLight] = all || m_features.pointLight;
-    v[gpu::kSpecStripes] = all || m_features.stripes;
+    for (unsigned id = 0; id < kSceneFeatureCount; ++id) v[id] = all || m_features.uses(id);  // id == kSpec<Name>
     v[gpu::kSpecCountRays] = m_options.countRays;
     // DFS keeps at most one pending reflection per depth level; only dielectrics leave one.
     v[gpu::kSpecStackSize] = (all || m_features.dielectric) ? std::max<std::uint32_t>(1, s.maxDepth) : 1;

@@ -196,6 +196,17 @@ SceneFeatures analyzeScene(const FlatScene& s) {
       s.materials, s.lights);
 }
 
+bool SceneFeatures::uses(unsigned featureId) const {
+  const SceneFeatures& f = *this;
+  switch (featureId) {
+#define RTB_FEATURE_CASE(name, id, test) \
+  case id: return test;
+    RTB_SCENE_FEATURES(RTB_FEATURE_CASE)
+#undef RTB_FEATURE_CASE
+  }
+  return false;
+}
+
 std::string SceneFeatures::describe() const {
   std::ostringstream o;
   std::string sep;

@@ -5,6 +5,8 @@
 #ifndef RTB_GPU_HOST_DEVICE_H
 #define RTB_GPU_HOST_DEVICE_H
 
+#include "../../common/shading/scene_features.glsl.h"
+
 #ifdef __cplusplus
 #include <cstddef>
 #include <cstdint>
@@ -34,12 +36,11 @@ RTB_CONST(kBindingTrace, 10);     // TraceBuffer: the traced pixel's rays (--tra
 RTB_CONST(kBindingCost, 11);      // uint[pixels]: rays traced per pixel (--cost-image); a stub otherwise
 RTB_CONST(kBindingCount, 12);
 
-// Specialization constants (DESIGN §4 "model only what a scene requires").
-RTB_CONST(kSpecMirror, 0);      // bool: any mirror material
-RTB_CONST(kSpecDielectric, 1);  // bool: any dielectric (Fresnel, refraction, the stack)
-RTB_CONST(kSpecLights, 2);      // bool: any light (shadow rays)
-RTB_CONST(kSpecPointLight, 3);  // bool: any point light
-RTB_CONST(kSpecStripes, 4);     // bool: any striped diffuse
+// Specialization constants (DESIGN §4 "model only what a scene requires"): first one bool per
+// scene feature, kSpecMirror ... kSpecStripes, from the one list; then the render's own.
+#define RTB_SPEC_FEATURE(name, id, test) RTB_CONST(kSpec##name, id);
+RTB_SCENE_FEATURES(RTB_SPEC_FEATURE)
+#undef RTB_SPEC_FEATURE
 RTB_CONST(kSpecCountRays, 5);   // bool: ray counters
 RTB_CONST(kSpecStackSize, 6);   // uint: pending-branch stack entries (>= 1; max_depth with dielectrics)
 RTB_CONST(kSpecTracePixel, 7);  // bool: record the rays of pixel (traceX, traceY) (--trace-pixel)
@@ -148,6 +149,7 @@ struct GpuRayRecord {
 RTB_CONST(kTraceHeaderBytes, 4);
 
 #ifdef __cplusplus
+static_assert(kSpecCountRays == 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE), "feature ids come first");
 static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
 static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);

@@ -21,11 +21,10 @@
 #include "../../common/shading/pcg.glsl.h"
 #include "../../common/shading/shading.glsl.h"
 
-layout(constant_id = kSpecMirror) const bool kHasMirror = true;
-layout(constant_id = kSpecDielectric) const bool kHasDielectric = true;
-layout(constant_id = kSpecLights) const bool kHasLights = true;
-layout(constant_id = kSpecPointLight) const bool kHasPointLight = true;
-layout(constant_id = kSpecStripes) const bool kHasStripes = true;
+// kHasMirror ... kHasStripes: the scene's features.
+#define RTB_SPEC_HAS(name, id, test) layout(constant_id = kSpec##name) const bool kHas##name = true;
+RTB_SCENE_FEATURES(RTB_SPEC_HAS)
+#undef RTB_SPEC_HAS
 layout(constant_id = kSpecCountRays) const bool kCountRays = true;
 layout(constant_id = kSpecStackSize) const uint kStackSize = 1u;
 // Debug paths, off in every normal render: the constants fold the branches away when the pipeline

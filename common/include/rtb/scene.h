@@ -8,6 +8,8 @@
 
 #include <glm/glm.hpp>
 
+#include "../../shading/scene_features.glsl.h"
+
 namespace rtb {
 
 enum class MaterialType : std::uint32_t { Diffuse = 0, Mirror = 1, Dielectric = 2 };
@@ -130,8 +132,12 @@ struct SceneFeatures {
   static constexpr std::uint32_t kUnboundedDepth = 0xffffffffu;
   bool specular() const { return mirror || dielectric; }
   bool lights() const { return distantLight || pointLight; }
+  bool uses(unsigned featureId) const;  // the test of the feature of that id in RTB_SCENE_FEATURES
   std::string describe() const;  // one line, e.g. "diffuse+stripes, dielectric; distant light; ..."
 };
+
+// The features engines compile out (common/shading/scene_features.glsl.h), ids 0 to count - 1.
+inline constexpr unsigned kSceneFeatureCount = 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE);
 
 SceneFeatures analyzeScene(const Scene& scene);
 SceneFeatures analyzeScene(const FlatScene& scene);  // the same answer for flatten(scene)

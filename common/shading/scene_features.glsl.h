@@ -1,0 +1,16 @@
+// The scene features an engine compiles out when a scene lacks them (DESIGN §4, "model only what
+// a scene requires"), listed once for C++ and GLSL as X(Name, id, test): id is the feature's
+// Vulkan specialization-constant id (and its CPU variant bit, 1 << id), test its value read from
+// an rtb::SceneFeatures f. The CPU integrator has template variants only for the first group:
+// it runs the lights and stripes code as plain runtime branches, since no CPU scene drops it.
+#ifndef RTB_SHADING_SCENE_FEATURES
+#define RTB_SHADING_SCENE_FEATURES
+
+#define RTB_CPU_VARIANT_FEATURES(X) X(Mirror, 0, f.mirror) X(Dielectric, 1, f.dielectric)
+#define RTB_GPU_ONLY_FEATURES(X) X(Lights, 2, f.lights()) X(PointLight, 3, f.pointLight) X(Stripes, 4, f.stripes)
+#define RTB_SCENE_FEATURES(X) RTB_CPU_VARIANT_FEATURES(X) RTB_GPU_ONLY_FEATURES(X)
+
+// 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE) counts the features.
+#define RTB_FEATURE_PLUS_ONE(name, id, test) +1u
+
+#endif
