@@ -1,6 +1,8 @@
-// The Whitted integrator of DESIGN §2, written once for every CPU engine: templated on the real
-// type (float, or double for the reference) and on an intersector, so the naive and the Embree
-// engines differ only in how they find hits and in how they schedule pixels.
+// The Whitted integrator of DESIGN §2 for every CPU engine; its per-hit math is common/shading/'s,
+// shared with the GPU loop. Templated on the real type (float, or double for the reference) and on
+// an intersector, so the naive and the Embree engines differ only in how they find hits and
+// schedule pixels; and on the scene's features, so a scene keeps only the materials it has (what
+// that buys on a CPU: results/cpu-2core/stability).
 //
 // An Intersector provides, for rays in world space with t in (0, tMax):
 //   bool intersect(const vec3r& o, const vec3r& d, Hit<Real>& hit) const;   // closest hit, any mesh
@@ -206,10 +208,8 @@ class WhittedIntegrator {
   bool robust() const { return m_settings.offset == OffsetMode::Robust; }
 
  public:
-  // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
-  // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
-  // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
-  // ray on still-life (callgrind), the "specialized is slower" of results/cpu-2core/stability.
+  // Out of line in every variant: inlined into the diffuse-only variant's pixel loop, it leaves
+  // the naive intersector's loop short of registers (results/cpu-2core/stability).
   [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, RayKind kind, Real weight,
                                 RayCounts& rays) const {
     if (depth > m_settings.maxDepth) {

@@ -1,9 +1,10 @@
 // The Whitted integrator of DESIGN §2 for the GPU, shared by the ray-query compute shader and the
-// ray-tracing-pipeline raygen shader. cpu_tracer/integrator.h is the reference: same rays, same
-// counting, same origin offsets, same branch order. GLSL has no recursion, so trace() becomes a loop
-// over one path and a stack of pending branches (a dielectric's reflection waits while its
-// refraction subtree is traced, as the recursive version does); each path carries its throughput
-// (the product of the tints and Fresnel weights above it) and adds throughput * local radiance.
+// ray-tracing-pipeline raygen shader. The per-hit math is common/shading/'s, as in
+// cpu_tracer/integrator.h, with the same counting and branch order. GLSL has no recursion, so
+// trace() becomes a loop over one path and a stack of pending branches (a dielectric's reflection
+// waits while its refraction subtree is traced, as the recursive version does); each path carries
+// its throughput (the product of the tints and Fresnel weights above it) and adds throughput *
+// local radiance.
 //
 // The including shader defines, after this file:
 //   bool traceClosest(vec3 o, vec3 d, out HitRecord hit);     // closest hit, t in (0, inf), all instances
