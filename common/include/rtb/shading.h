@@ -43,7 +43,8 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
 #undef RTB_SHADING_TYPES
 
 // Shading<float> / Shading<double>: a tag to reach the right namespace from templates. Its
-// members forward to the namespace, generated from one list of the shared types and functions.
+// members name the namespace's shared types and functions (references, so calls keep the
+// functions' own signatures), generated from one list.
 #define RTB_SHADING_SHARED_TYPES(X) X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) \
   X(ShadowRay) X(Branch)
 #define RTB_SHADING_SHARED_FUNCTIONS(X)                                                                  \
@@ -52,19 +53,18 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
   X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)          \
   X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch)
 #define RTB_SHADING_TYPE(name) using name = RTB_SHADING_NS::name;
-#define RTB_SHADING_FORWARD(name) \
-  template <class... A>           \
-  static auto name(const A&... a) { return RTB_SHADING_NS::name(a...); }
+#define RTB_SHADING_FUNCTION(name) static constexpr auto& name = RTB_SHADING_NS::name;
+#define RTB_SHADING_MEMBERS                          \
+  RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE)         \
+  RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FUNCTION)
 
 template <class Real> struct Shading;
 #define RTB_SHADING_NS f32
-template <> struct Shading<float> { RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE) RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FORWARD) };
+template <> struct Shading<float> { RTB_SHADING_MEMBERS };
 #undef RTB_SHADING_NS
 #define RTB_SHADING_NS f64
-template <> struct Shading<double> { RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE) RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FORWARD) };
+template <> struct Shading<double> { RTB_SHADING_MEMBERS };
 #undef RTB_SHADING_NS
-#undef RTB_SHADING_FORWARD
-#undef RTB_SHADING_TYPE
 
 // The camera constants of DESIGN §2, once per render on the host: s = tan(fov/2), evaluated in
 // double and rounded once to Real, and a = width/height divided in Real.
