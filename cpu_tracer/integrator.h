@@ -108,8 +108,8 @@ class WhittedIntegrator {
   // Sample k of pixel (i, j): the primary ray of DESIGN §2.
   void primaryRay(std::uint32_t i, std::uint32_t j, std::uint32_t k, vec3r& o, vec3r& d) const {
     const vec2 off = sampleOffset(j * m_settings.width + i, k, m_settings.seed, m_settings.spp);
-    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_camera.tanHalfFov,
-                                           m_camera.aspect);
+    const vec3r c =
+        S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_camera.tanHalfFov, m_camera.aspect);
     d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
     o = vec3r(m_scene.camPos);
   }
@@ -246,16 +246,11 @@ class WhittedIntegrator {
   };
 
   Surface surface(const vec3r& o, const vec3r& d, const Hit<Real>& hit) const {
-    Surface s;
-    s.t3 = hit.tri * 3;
-    const std::uint32_t t3 = s.t3;
+    const std::uint32_t t3 = hit.tri * 3, material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    static_cast<typename S::SurfacePoint&>(s) =
-        S::surfacePoint(robust(), o, d, hit.t, p0, p1, p2, vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]),
-                        vec3r(m_scene.n[t3 + 2]), hit.b1, hit.b2);
-    s.material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
-    s.m = &m_scene.materials[s.material];
-    return s;
+    const vec3r n0(m_scene.n[t3]), n1(m_scene.n[t3 + 1]), n2(m_scene.n[t3 + 2]);
+    return {S::surfacePoint(robust(), o, d, hit.t, p0, p1, p2, n0, n1, n2, hit.b1, hit.b2), t3, material,
+            &m_scene.materials[material]};
   }
 
   // Calls visit(query) for each light facing the diffuse surface s, in light order.
@@ -316,9 +311,10 @@ class WhittedIntegrator {
     const Material& m = *s.m;
     const Real minWeight(m_minWeight), bias(m_settings.bias);
     Specular sp;
-    auto add = [&](const typename S::Branch& b, RayKind kind) {
-      if (b.traced) sp.child[sp.n++] = {b.o, b.d, kind, b.weight};
-      return b.traced;
+    auto add = [&](const typename S::Branch& b, RayKind kind) {  // the child's index, -1: none
+      if (!b.traced) return -1;
+      sp.child[sp.n] = {b.o, b.d, kind, b.weight};
+      return sp.n++;
     };
     switch (m.type) {
       case MaterialType::Diffuse: break;
@@ -334,10 +330,8 @@ class WhittedIntegrator {
         sp.type = Specular::Dielectric;
         const auto f = S::dielectricInterface(d, s.n, Real(m.ior));
         sp.kr = f.kr;
-        if (add(S::refractionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Refraction)) sp.refr = 0;
-        const int n = sp.n;
-        if (add(S::dielectricReflectionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Reflection))
-          sp.refl = n;
+        sp.refr = add(S::refractionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Refraction);
+        sp.refl = add(S::dielectricReflectionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Reflection);
         break;
       }
     }

@@ -14,7 +14,7 @@ struct LightIncidence {
 
 // emission = colour * intensity; a point light falls off with 1/(4 pi r^2), a distant one is at
 // distance farT (the caller's "unbounded").
-RTB_FN LightIncidence lightIncidence(bool point, vec3r position, vec3r direction, vec3r emission, real farT,
+RTB_FN_HIT LightIncidence lightIncidence(bool point, vec3r position, vec3r direction, vec3r emission, real farT,
                                      SurfacePoint s) {
   LightIncidence li;
   li.travel = direction;
@@ -39,7 +39,7 @@ struct ShadowRay {
   real tMax;
   vec3r contrib;
 };
-RTB_FN ShadowRay shadowRay(SurfacePoint s, LightIncidence li, bool point, vec3r position, vec3r albedo, bool robust,
+RTB_FN_HIT ShadowRay shadowRay(SurfacePoint s, LightIncidence li, bool point, vec3r position, vec3r albedo, bool robust,
                            real bias) {
   ShadowRay q;
   q.o = spawnOrigin(s, real(1), -li.travel, robust, bias);

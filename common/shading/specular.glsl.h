@@ -11,7 +11,7 @@ struct Branch {
   bool traced;  // false: no such ray (total internal reflection) or its weight is below minWeight
 };
 
-RTB_FN Branch branchTowards(bool exists, SurfacePoint s, vec3r dir, real side, real weight, real minWeight,
+RTB_FN_HIT Branch branchTowards(bool exists, SurfacePoint s, vec3r dir, real side, real weight, real minWeight,
                             bool robust, real bias) {
   Branch b;
   b.d = dir;
@@ -22,7 +22,7 @@ RTB_FN Branch branchTowards(bool exists, SurfacePoint s, vec3r dir, real side, r
 }
 
 // A mirror of this tint, hit along d: the reflection leaves on the side d came from.
-RTB_FN Branch mirrorBranch(vec3r d, SurfacePoint s, vec3r tint, real weight, real minWeight, bool robust,
+RTB_FN_HIT Branch mirrorBranch(vec3r d, SurfacePoint s, vec3r tint, real weight, real minWeight, bool robust,
                            real bias) {
   return branchTowards(true, s, reflectDir(d, s.n), dot(d, s.n) < real(0) ? real(1) : real(-1),
                        weight * max(tint.x, max(tint.y, tint.z)), minWeight, robust, bias);
@@ -30,12 +30,12 @@ RTB_FN Branch mirrorBranch(vec3r d, SurfacePoint s, vec3r tint, real weight, rea
 
 // A dielectric's refraction (weight 1 - kr, through the surface; none when kr = 1) and its
 // reflection (weight kr), from the interface f of the hit.
-RTB_FN Branch refractionBranch(vec3r d, SurfacePoint s, Interface f, real weight, real minWeight, bool robust,
+RTB_FN_HIT Branch refractionBranch(vec3r d, SurfacePoint s, Interface f, real weight, real minWeight, bool robust,
                                real bias) {
   return branchTowards(f.kr < real(1), s, f.refracted, dot(d, s.n) < real(0) ? real(-1) : real(1),
                        weight * (real(1) - f.kr), minWeight, robust, bias);
 }
-RTB_FN Branch dielectricReflectionBranch(vec3r d, SurfacePoint s, Interface f, real weight, real minWeight,
+RTB_FN_HIT Branch dielectricReflectionBranch(vec3r d, SurfacePoint s, Interface f, real weight, real minWeight,
                                          bool robust, real bias) {
   return branchTowards(true, s, normalize(reflectDir(d, s.n)), dot(d, s.n) < real(0) ? real(1) : real(-1),
                        weight * f.kr, minWeight, robust, bias);

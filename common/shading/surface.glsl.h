@@ -37,7 +37,7 @@ struct SurfacePoint {
 // The hit at t of the ray (o, d) on the triangle of vertices p0..p2 and vertex normals n0..n2.
 // Only robust offsets read ng (spawnOrigin), so bias mode skips its normalize, and takes the point
 // along the ray rather than from the barycentrics.
-RTB_FN SurfacePoint surfacePoint(bool robust, vec3r o, vec3r d, real t, vec3r p0, vec3r p1, vec3r p2, vec3r n0,
+RTB_FN_HIT SurfacePoint surfacePoint(bool robust, vec3r o, vec3r d, real t, vec3r p0, vec3r p1, vec3r p2, vec3r n0,
                                  vec3r n1, vec3r n2, real b1, real b2) {
   SurfacePoint s;
   s.ng = robust ? normalize(cross(p1 - p0, p2 - p0)) : vec3r(real(0));
@@ -48,7 +48,7 @@ RTB_FN SurfacePoint surfacePoint(bool robust, vec3r o, vec3r d, real t, vec3r p0
 
 // Origin for a new ray leaving the surface towards dir. bias: p + n*bias*side, the side chosen
 // by the caller per DESIGN §2; robust: ULP offset along ng turned towards dir.
-RTB_FN vec3r spawnOrigin(SurfacePoint s, real side, vec3r dir, bool robust, real bias) {
+RTB_FN_HIT vec3r spawnOrigin(SurfacePoint s, real side, vec3r dir, bool robust, real bias) {
   if (robust) return offsetRobust(s.p, dot(s.ng, dir) < real(0) ? -s.ng : s.ng);
   return offsetBias(s.p, s.n, side, bias);
 }

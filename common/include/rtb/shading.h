@@ -17,6 +17,8 @@ using glm::vec2;
 using glm::vec3;
 
 #define RTB_FN inline
+// The per-hit pieces take their structs by value, as GLSL does: inlined, the copies vanish.
+#define RTB_FN_HIT inline __attribute__((always_inline))
 #include "../../shading/prelude.glsl.h"
 #include "../../shading/pcg.glsl.h"
 
