@@ -151,7 +151,8 @@ vec3 traceSample(vec3 o, vec3 d) {
         const Branch br = refractionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
         const Branch bl = dielectricReflectionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
         const bool haveRefr = br.traced, haveRefl = bl.traced;
-        const PendingRay refr = PendingRay(br.o, br.d, throughput * (1.0 - f.kr), br.weight, childDepth, kRayRefraction);
+        const PendingRay refr =
+            PendingRay(br.o, br.d, throughput * (1.0 - f.kr), br.weight, childDepth, kRayRefraction);
         const PendingRay refl = PendingRay(bl.o, bl.d, throughput * f.kr, bl.weight, childDepth, kRayReflection);
         if (childDepth > frame.maxDepth) {
           // trace() at depth > max_depth returns the background, uncounted.
