@@ -1,6 +1,8 @@
-// The Whitted integrator of DESIGN §2, written once for every CPU engine: templated on the real
-// type (float, or double for the reference) and on an intersector, so the naive and the Embree
-// engines differ only in how they find hits and in how they schedule pixels.
+// The Whitted integrator of DESIGN §2 for every CPU engine; its per-hit math is common/shading/'s,
+// shared with the GPU loop. Templated on the real type (float, or double for the reference) and on
+// an intersector, so the naive and the Embree engines differ only in how they find hits and
+// schedule pixels; and on the scene's features, so a scene keeps only the materials it has (what
+// that buys on a CPU: results/cpu-2core/stability).
 //
 // An Intersector provides, for rays in world space with t in (0, tMax):
 //   bool intersect(const vec3r& o, const vec3r& d, Hit<Real>& hit) const;   // closest hit, any mesh
@@ -21,25 +23,27 @@
 
 namespace rtb {
 
-// CPU template specialization, the counterpart of the Vulkan engine's specialization constants:
-// an integrator instantiated without a feature keeps no code for it (the branches are compile-time
-// constants, so the optimizer drops them). A scene's variant is the smallest compiled one that
-// covers every feature it uses (featureVariant), so the image and the ray counts never change;
-// EngineOptions::specialize = false takes the full variant. Measured in
-// results/cpu-2core/stability (instructions by callgrind, timings too noisy on 2 shared cores): it
-// buys little on CPUs (render instructions full/specialized: Embree still-life 1.17x, every other
-// CPU case within 1.2%), unlike the Vulkan constants on lavapipe (1.15-1.25x in time).
+// CPU template specialization, the counterpart of the Vulkan engine's specialization constants,
+// from the same feature list (RTB_CPU_VARIANT_FEATURES): an integrator instantiated without a
+// feature keeps no code for it. A scene's variant is the smallest compiled one that covers every
+// feature it uses (featureVariant), so the image and the ray counts never change;
+// EngineOptions::specialize = false takes the full variant.
 namespace features {
-inline constexpr unsigned kMirror = 1, kDielectric = 2, kLights = 4, kStripes = 8;
-inline constexpr unsigned kAll = kMirror | kDielectric | kLights | kStripes;
-inline constexpr unsigned kDiffuseOnly = kLights | kStripes;          // e.g. still-life
-inline constexpr unsigned kNoDielectric = kMirror | kLights | kStripes;  // e.g. mirror-box
+#define RTB_FEATURE_BIT(name, id, test) inline constexpr unsigned k##name = 1u << (id);
+RTB_CPU_VARIANT_FEATURES(RTB_FEATURE_BIT)
+#undef RTB_FEATURE_BIT
+#define RTB_OR_FEATURE_BIT(name, id, test) | k##name
+inline constexpr unsigned kAll = 0u RTB_CPU_VARIANT_FEATURES(RTB_OR_FEATURE_BIT);
+#undef RTB_OR_FEATURE_BIT
+inline constexpr unsigned kDiffuseOnly = 0;         // e.g. still-life
+inline constexpr unsigned kNoDielectric = kMirror;  // e.g. mirror-box
 }  // namespace features
 
 inline unsigned sceneFeatureBits(const SceneFeatures& f) {
   using namespace features;
-  return (f.mirror ? kMirror : 0u) | (f.dielectric ? kDielectric : 0u) | (f.lights() ? kLights : 0u) |
-         (f.stripes ? kStripes : 0u);
+#define RTB_SCENE_FEATURE_BIT(name, id, test) | ((test) ? k##name : 0u)
+  return 0u RTB_CPU_VARIANT_FEATURES(RTB_SCENE_FEATURE_BIT);
+#undef RTB_SCENE_FEATURE_BIT
 }
 
 // The compiled variant for a scene: the first of kDiffuseOnly, kNoDielectric, kAll holding all its bits.
@@ -81,10 +85,13 @@ class WhittedIntegrator {
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
                     float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
-      : m_scene(scene), m_isect(isect), m_settings(settings), m_minWeight(minWeight), m_rec(recorder) {
+      : m_scene(scene),
+        m_isect(isect),
+        m_settings(settings),
+        m_minWeight(minWeight),
+        m_camera(cameraConstants<Real>(scene.fovDeg, settings.width, settings.height)),
+        m_rec(recorder) {
     RTB_CHECK(Record == (recorder != nullptr));
-    m_tanHalfFov = Real(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
-    m_aspect = Real(settings.width) / Real(settings.height);
     m_background = vec3r(scene.background);
     for (const Material& m : scene.materials) m_stripeCosSin.push_back(stripeCosSin(m));  // not per hit
   }
@@ -101,7 +108,8 @@ class WhittedIntegrator {
   // Sample k of pixel (i, j): the primary ray of DESIGN §2.
   void primaryRay(std::uint32_t i, std::uint32_t j, std::uint32_t k, vec3r& o, vec3r& d) const {
     const vec2 off = sampleOffset(j * m_settings.width + i, k, m_settings.seed, m_settings.spp);
-    const vec3r c = S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_tanHalfFov, m_aspect);
+    const vec3r c =
+        S::cameraSpaceDir(i, j, off, m_settings.width, m_settings.height, m_camera.tanHalfFov, m_camera.aspect);
     d = S::primaryDir(c, vec3r(m_scene.camRight), vec3r(m_scene.camUp), vec3r(m_scene.camBack));
     o = vec3r(m_scene.camPos);
   }
@@ -197,19 +205,11 @@ class WhittedIntegrator {
       }
   }
 
-  // Origin for a new ray leaving the surface at p towards `dir`. bias mode: p + n*bias*side, with
-  // the side chosen by the caller per DESIGN §2; robust mode: ULP offset along the geometric normal
-  // turned towards dir.
-  vec3r spawn(const vec3r& p, const vec3r& n, Real side, const vec3r& ng, const vec3r& dir) const {
-    if (m_settings.offset == OffsetMode::Robust) return S::offsetRobust(p, dot(ng, dir) < Real(0) ? -ng : ng);
-    return S::offsetBias(p, n, side, Real(m_settings.bias));
-  }
+  bool robust() const { return m_settings.offset == OffsetMode::Robust; }
 
  public:
-  // Out of line in every variant: the recursive ones cannot inline it anyway, and in the
-  // diffuse-only one (nothing recurses) inlining it whole into the pixel loop made the compiler
-  // build the naive intersector's loop around the pixel loop's registers: 14% more instructions per
-  // ray on still-life (callgrind), the "specialized is slower" of results/cpu-2core/stability.
+  // Out of line in every variant: inlined into the diffuse-only variant's pixel loop, it leaves
+  // the naive intersector's loop short of registers (results/cpu-2core/stability).
   [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, RayKind kind, Real weight,
                                 RayCounts& rays) const {
     if (depth > m_settings.maxDepth) {
@@ -240,34 +240,25 @@ class WhittedIntegrator {
   }
 
   // What shading needs of a hit: point, geometric and shading normals, material.
-  struct Surface {
-    vec3r p, ng, n;
+  struct Surface : S::SurfacePoint {
     std::uint32_t t3, material;
     const Material* m;
   };
 
   Surface surface(const vec3r& o, const vec3r& d, const Hit<Real>& hit) const {
-    Surface s;
-    s.t3 = hit.tri * 3;
-    const std::uint32_t t3 = s.t3;
+    const std::uint32_t t3 = hit.tri * 3, material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
     const vec3r p0(m_scene.p[t3]), p1(m_scene.p[t3 + 1]), p2(m_scene.p[t3 + 2]);
-    // Only robust offsets read the geometric normal (spawn): bias mode skips its normalize.
-    s.ng = m_settings.offset == OffsetMode::Robust ? normalize(cross(p1 - p0, p2 - p0)) : vec3r(0);
-    s.p = m_settings.offset == OffsetMode::Robust ? S::interpolate3(p0, p1, p2, hit.b1, hit.b2) : o + d * hit.t;
-    s.n = normalize(S::interpolate3(vec3r(m_scene.n[t3]), vec3r(m_scene.n[t3 + 1]), vec3r(m_scene.n[t3 + 2]),
-                                    hit.b1, hit.b2));
-    s.material = m_scene.meshMaterial[m_scene.triMesh[hit.tri]];
-    s.m = &m_scene.materials[s.material];
-    return s;
+    const vec3r n0(m_scene.n[t3]), n1(m_scene.n[t3 + 1]), n2(m_scene.n[t3 + 2]);
+    return {S::surfacePoint(robust(), o, d, hit.t, p0, p1, p2, n0, n1, n2, hit.b1, hit.b2), t3, material,
+            &m_scene.materials[material]};
   }
 
   // Calls visit(query) for each light facing the diffuse surface s, in light order.
   template <class Visit>
   void diffuseQueries(const Surface& s, const Hit<Real>& hit, Visit&& visit) const {
-    if constexpr ((Features & features::kLights) == 0) return;
     const Material& m = *s.m;
     vec3r albedo(m.albedo);
-    if ((Features & features::kStripes) != 0 && m.pattern == Pattern::Stripes) {
+    if (m.pattern == Pattern::Stripes) {
       const std::uint32_t t3 = s.t3;
       const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
                                        hit.b1, hit.b2);
@@ -276,26 +267,14 @@ class WhittedIntegrator {
     }
     for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
       const Light& light = m_scene.lights[l];
-      vec3r travel, e = vec3r(light.color) * Real(light.intensity);
-      Real tMax = std::numeric_limits<Real>::infinity();
-      if (light.type == LightType::Distant) {
-        travel = vec3r(light.direction);
-      } else {
-        vec3r toP = s.p - vec3r(light.position);
-        Real dist2 = dot(toP, toP);
-        tMax = std::sqrt(dist2);
-        travel = toP / tMax;
-        e *= S::pointFalloff(dist2);
-      }
-      const Real lam = S::lambert(s.n, travel);
-      if (!(lam > Real(0))) continue;
-      ShadowQuery q;
-      q.o = spawn(s.p, s.n, Real(1), s.ng, -travel);
-      q.d = -travel;
-      q.tMax = light.type == LightType::Point ? glm::length(vec3r(light.position) - q.o) : tMax;
-      q.contrib = albedo * e * lam;
-      q.light = l;
-      visit(q);
+      const bool point = light.type == LightType::Point;
+      const vec3r position(light.position);
+      const auto li = S::lightIncidence(point, position, vec3r(light.direction),
+                                        vec3r(light.color) * Real(light.intensity),
+                                        std::numeric_limits<Real>::infinity(), s);
+      if (!(li.lam > Real(0))) continue;
+      const auto r = S::shadowRay(s, li, point, position, albedo, robust(), Real(m_settings.bias));
+      visit(ShadowQuery{r.o, r.d, r.tMax, r.contrib, l});
     }
   }
 
@@ -330,41 +309,29 @@ class WhittedIntegrator {
 
   Specular specular(const vec3r& d, const Surface& s, Real weight) const {
     const Material& m = *s.m;
-    const vec3r &p = s.p, &n = s.n, &ng = s.ng;
+    const Real minWeight(m_minWeight), bias(m_settings.bias);
     Specular sp;
+    auto add = [&](const typename S::Branch& b, RayKind kind) {  // the child's index, -1: none
+      if (!b.traced) return -1;
+      sp.child[sp.n] = {b.o, b.d, kind, b.weight};
+      return sp.n++;
+    };
     switch (m.type) {
       case MaterialType::Diffuse: break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
         sp.type = Specular::Mirror;
         sp.tint = vec3r(m.albedo);
-        const Real w = weight * std::max(sp.tint.x, std::max(sp.tint.y, sp.tint.z));
-        if (w < Real(m_minWeight)) break;
-        const Real side = dot(d, n) < Real(0) ? Real(1) : Real(-1);
-        const vec3r r = S::reflectDir(d, n);
-        sp.child[sp.n++] = {spawn(p, n, side, ng, r), r, RayKind::Reflection, w};
+        add(S::mirrorBranch(d, s, sp.tint, weight, minWeight, robust(), bias), RayKind::Reflection);
         break;
       }
       case MaterialType::Dielectric: {
         if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
         sp.type = Specular::Dielectric;
-        const auto f = S::dielectricInterface(d, n, Real(m.ior));
+        const auto f = S::dielectricInterface(d, s.n, Real(m.ior));
         sp.kr = f.kr;
-        const bool outside = dot(d, n) < Real(0);
-        if (f.kr < Real(1)) {
-          const Real w = weight * (Real(1) - f.kr);
-          if (!(w < Real(m_minWeight))) {
-            sp.refr = sp.n;
-            sp.child[sp.n++] = {spawn(p, n, outside ? Real(-1) : Real(1), ng, f.refracted), f.refracted,
-                                RayKind::Refraction, w};
-          }
-        }
-        const Real w = weight * f.kr;
-        if (!(w < Real(m_minWeight))) {
-          const vec3r r = normalize(S::reflectDir(d, n));
-          sp.refl = sp.n;
-          sp.child[sp.n++] = {spawn(p, n, outside ? Real(1) : Real(-1), ng, r), r, RayKind::Reflection, w};
-        }
+        sp.refr = add(S::refractionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Refraction);
+        sp.refl = add(S::dielectricReflectionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Reflection);
         break;
       }
     }
@@ -395,7 +362,7 @@ class WhittedIntegrator {
   const Intersector& m_isect;
   RenderSettings m_settings;
   float m_minWeight;
-  Real m_tanHalfFov, m_aspect;
+  CameraConstants<Real> m_camera;
   vec3r m_background;
   std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
   RayTreeRecorder* m_rec;  // Record only

@@ -11,6 +11,7 @@
 #include "accel.h"
 #include "debug_buffers.h"
 #include "rtb/error.h"
+#include "rtb/shading.h"
 #include "shaders/host_device.h"
 #include "vk_context.h"
 #include "vk_descriptors.h"
@@ -257,11 +258,7 @@ class VulkanEngine final : public Engine {
   std::array<std::uint32_t, gpu::kSpecCount> specValues(const RenderSettings& s) const {
     const bool all = !m_options.specialize;
     std::array<std::uint32_t, gpu::kSpecCount> v{};
-    v[gpu::kSpecMirror] = all || m_features.mirror;
-    v[gpu::kSpecDielectric] = all || m_features.dielectric;
-    v[gpu::kSpecLights] = all || m_features.lights();
-    v[gpu::kSpecPointLight] = all || m_features.pointLight;
-    v[gpu::kSpecStripes] = all || m_features.stripes;
+    for (unsigned id = 0; id < kSceneFeatureCount; ++id) v[id] = all || m_features.uses(id);  // id == kSpec<Name>
     v[gpu::kSpecCountRays] = m_options.countRays;
     // DFS keeps at most one pending reflection per depth level; only dielectrics leave one.
     v[gpu::kSpecStackSize] = (all || m_features.dielectric) ? std::max<std::uint32_t>(1, s.maxDepth) : 1;
@@ -289,8 +286,8 @@ class VulkanEngine final : public Engine {
     const FlatScene& scene = *m_scene;
     gpu::FrameParams f{};
     f.camPos = scene.camPos, f.camRight = scene.camRight, f.camUp = scene.camUp, f.camBack = scene.camBack;
-    f.tanHalfFov = float(std::tan(double(scene.fovDeg) * 3.14159265358979323846 / 360.0));
-    f.aspect = float(s.width) / float(s.height);
+    const CameraConstants<float> cam = cameraConstants<float>(scene.fovDeg, s.width, s.height);
+    f.tanHalfFov = cam.tanHalfFov, f.aspect = cam.aspect;
     f.bias = s.bias;
     f.minWeight = m_options.minWeight;
     f.background = scene.background;

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "rtb/error.h"
+#include "rtb/shading.h"
 
 namespace rtb {
 namespace {
@@ -27,7 +28,7 @@ const char* const kLimit = "1e12";
 }  // namespace
 
 glm::vec2 stripeCosSin(const Material& m) {
-  const double a = double(m.stripeAngleDeg) * 3.14159265358979323846 / 180.0;
+  const double a = double(m.stripeAngleDeg) * kPi / 180.0;
   return {float(std::cos(a)), float(std::sin(a))};
 }
 
@@ -193,6 +194,17 @@ SceneFeatures analyzeScene(const FlatScene& s) {
         return std::pair<std::uint32_t, std::size_t>(s.meshMaterial[m], s.meshFirstTri[m + 1] - s.meshFirstTri[m]);
       },
       s.materials, s.lights);
+}
+
+bool SceneFeatures::uses(unsigned featureId) const {
+  const SceneFeatures& f = *this;
+  switch (featureId) {
+#define RTB_FEATURE_CASE(name, id, test) \
+  case id: return test;
+    RTB_SCENE_FEATURES(RTB_FEATURE_CASE)
+#undef RTB_FEATURE_CASE
+  }
+  return false;
 }
 
 std::string SceneFeatures::describe() const {
