@@ -9,7 +9,6 @@
 
 #include <chrono>
 #include <fstream>
-#include <mutex>
 #include <optional>
 #include <sstream>
 #include <vector>
@@ -17,8 +16,8 @@
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
 #include "embree/embree_packet_tracer.h"
-#include "sample_passes.h"
 #include "rtb/error.h"
+#include "tile_scheduler.h"
 #include "trace_pixel.h"
 
 namespace rtb {
@@ -117,47 +116,32 @@ class EmbreeEngine final : public Engine {
     r.cost = makeCostImage(settings, m_options.costImage);
     CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
 
-    const std::uint32_t tile = m_config.tileSize;
-    const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
-    const std::uint32_t tiles = tilesX * tilesY;
-    std::vector<glm::vec3> sums(std::size_t(settings.width) * settings.height, glm::vec3(0));
-    std::mutex progressMutex;  // part() is called one thread at a time
-
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
+    const TileGrid grid(settings, m_config.tileSize, m_config.tileSize);
+    auto tbbLoop = [](std::uint32_t n, const auto& body) {
+      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+        for (std::uint32_t t = range.begin(); t != range.end(); ++t) body(t);
+      });
+    };
     withFeatureVariant(m_variant, [&](auto variant) {
       using Integrator = WhittedIntegrator<float, EmbreeIntersector, variant.value>;
       const Integrator integrator(*m_scene, *m_isect, settings, m_options.minWeight);
       tbb::enumerable_thread_specific<PacketScratch<Integrator>> scratch;
       const bool wavefront = m_options.trace == "wavefront";
-      arena.execute([&] {
-        r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
-          tbb::enumerable_thread_specific<RayCounts> counts;
-          tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-            RayCounts& rays = counts.local();
-            for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
-              const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-              const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
-              // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
-              switch (cost ? 1 : m_packetWidth) {
-                case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                default: integrator.accumulateRect(x0, x1, y0, y1, k0, k1, sums.data(), rays, cost);
-              }
-              std::lock_guard<std::mutex> lock(progressMutex);
-              part(double(x1 - x0) * (y1 - y0) * (k1 - k0));
-            }
-          });
-          RayCounts pass;
-          for (const RayCounts& c : counts) pass += c;
-          return pass;
-        });
-      });
+      const auto single = integratorTiles(integrator, cost);
+      auto renderTile = [&](const Tile& t, std::uint32_t k0, std::uint32_t k1, glm::vec3* sums, RayCounts& rays) {
+        // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
+        switch (cost ? 1 : m_packetWidth) {
+          case 4: return renderTilePackets<4>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          case 8: return renderTilePackets<8>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          case 16: return renderTilePackets<16>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          default: return single(t, k0, k1, sums, rays);
+        }
+      };
+      arena.execute([&] { r.samplesDone = renderTiles<float>(settings, grid, m_threads, progress, r, renderTile, tbbLoop); });
     });
-    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
     m_device->throwIfError("rendering");
-    r.renderSeconds = secondsSince(t0);
 
     const EmbreeBuildStats& s = m_isect->stats();
     r.extra = {{"bvh_bytes", double(s.bvhBytes)},

@@ -7,7 +7,8 @@ target_link_libraries(rtb_naive PUBLIC rtb_integrator Threads::Threads)
 file(GLOB _rtb_ref_sources CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/common/shading/*.h ${PROJECT_SOURCE_DIR}/common/include/rtb/*.h
   ${PROJECT_SOURCE_DIR}/common/src/builtin_scenes.cpp ${PROJECT_SOURCE_DIR}/common/src/scene.cpp
-  ${PROJECT_SOURCE_DIR}/cpu_tracer/integrator.h ${CMAKE_CURRENT_SOURCE_DIR}/naive_intersector.h)
+  ${PROJECT_SOURCE_DIR}/cpu_tracer/integrator.h ${PROJECT_SOURCE_DIR}/cpu_tracer/sample_passes.h
+  ${PROJECT_SOURCE_DIR}/cpu_tracer/tile_scheduler.h ${CMAKE_CURRENT_SOURCE_DIR}/naive_intersector.h)
 rtb_source_hash(_rtb_ref_hash ${_rtb_ref_sources})
 set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS RTB_REFERENCE_CODE_HASH="${_rtb_ref_hash}")
 

@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "naive/naive_intersector.h"
-#include "sample_passes.h"
 #include "rtb/error.h"
+#include "tile_scheduler.h"
 #include "trace_pixel.h"
 
 namespace rtb {
@@ -45,23 +45,14 @@ class NaiveEngine final : public Engine {
     r.engine = name();
     r.threads = 1;
     r.buildSeconds = m_buildSeconds;
-    std::vector<glm::vec<3, Real>> sums(std::size_t(settings.width) * settings.height, glm::vec<3, Real>(0));
     r.cost = makeCostImage(settings, m_options.costImage);
     CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
     withFeatureVariant(m_variant, [&](auto variant) {
       const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
           *m_scene, *m_isect, settings, m_options.minWeight);
-      r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
-        RayCounts rays;
-        for (std::uint32_t j = 0; j < settings.height; ++j) {
-          integrator.accumulateRect(0, settings.width, j, j + 1, k0, k1, sums.data(), rays, cost);
-          part(double(settings.width) * (k1 - k0));
-        }
-        return rays;
-      });
+      r.samplesDone = renderTiles<Real>(settings, TileGrid::rows(settings), 1, progress, r,
+                                        integratorTiles(integrator, cost));
     });
-    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
-    r.renderSeconds = secondsSince(t0);
     r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
     return r;
   }

@@ -10,6 +10,7 @@
 
 #include "naive/naive_intersector.h"
 #include "rtb/error.h"
+#include "tile_scheduler.h"
 
 #ifndef RTB_REFERENCE_CODE_HASH
 #define RTB_REFERENCE_CODE_HASH "unknown"
@@ -32,16 +33,8 @@ RenderResult render(const FlatScene& scene, const RenderSettings& s, float minWe
   const WhittedIntegrator<float, NaiveIntersector<float>> integrator(scene, isect, s, minWeight);
   RenderResult r;
   r.engine = "naive";
-  r.image = Image(s.width, s.height);
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<RayCounts> counts(threads);
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (std::uint32_t j = t; j < s.height; j += threads) integrator.renderRect(0, s.width, j, j + 1, r.image, counts[t]);
-    });
-  for (auto& th : pool) th.join();
-  for (const auto& c : counts) r.rays += c;
+  const std::uint32_t threads = std::max(1u, std::thread::hardware_concurrency());
+  r.samplesDone = renderTiles<float>(s, TileGrid::rows(s), threads, {}, r, integratorTiles(integrator, nullptr));
   return r;
 }
 
