@@ -1,6 +1,7 @@
 add_library(rtb_common
   src/error.cpp
   src/files.cpp
+  src/host.cpp
   src/scene.cpp
   src/builtin_scenes.cpp
   src/geo_loader.cpp

@@ -25,7 +25,6 @@ namespace {
 
 using namespace vk;
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 static_assert(std::uint32_t(MaterialType::Diffuse) == gpu::kMaterialDiffuse);
 static_assert(std::uint32_t(MaterialType::Mirror) == gpu::kMaterialMirror);
@@ -72,6 +71,7 @@ class VulkanEngine final : public Engine {
   }
 
   std::string name() const override { return m_query ? "vulkan:query" : "vulkan:pipeline"; }
+  std::string deviceName() const override { return m_ctx.info.name; }
 
   void build(const FlatScene& scene) override {
     const auto t0 = Clock::now();
@@ -118,8 +118,7 @@ class VulkanEngine final : public Engine {
     m_buildSeconds = secondsSince(t0);
   }
 
-  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
-    const auto t0 = Clock::now();
+  std::uint32_t renderSamples(const RenderSettings& settings, const ProgressFn& progress, RenderResult& r) override {
     if (!m_built) throw Error("vulkan: no scene is built (render() needs a successful build() first)");
     if (settings.width == 0 || settings.height == 0 || settings.spp == 0)
       throw Error("vulkan: width, height and spp must be at least 1");
@@ -131,11 +130,6 @@ class VulkanEngine final : public Engine {
     const VkPipeline pipeline = pipelineFor(settings);
     const double pipelineSeconds = secondsSince(tPipeline);
     prepareFrame(settings, pixels);
-
-    RenderResult r;
-    r.engine = name();
-    r.device = m_ctx.info.name;
-    r.buildSeconds = m_buildSeconds;
 
     // Bounded submits: a band of rows of one sample, or whole frames of several samples. A frame
     // is complete (a sample pass, in the CPU engines' words) whenever `row` is back at 0: only
@@ -169,7 +163,6 @@ class VulkanEngine final : public Engine {
                                                r.renderSeconds}))
         stop = true;
     }
-    r.samplesDone = k;
 
     // Read back the sums and the counters; the mean is formed here as the CPU engines form it.
     const auto tReadback = Clock::now();
@@ -184,7 +177,7 @@ class VulkanEngine final : public Engine {
     });
     const float* sums = static_cast<const float*>(readback.mapped);
     r.image = Image(settings.width, settings.height);
-    const float spp = float(r.samplesDone);
+    const float spp = float(k);
     for (std::size_t i = 0; i < pixels * 3; ++i) r.image.rgb[i] = sums[i] / spp;
     std::uint32_t c[8];
     std::memcpy(c, static_cast<const char*>(readback.mapped) + accumBytes, sizeof c);
@@ -196,7 +189,6 @@ class VulkanEngine final : public Engine {
     if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
     (void)scene;
     const double readbackSeconds = secondsSince(tReadback);
-    r.wallSeconds = secondsSince(t0);
     // Where a cold start goes (scripts/cold_start.py): device creation happens once per engine, the
     // pipeline compiles on the first render of each specialization, the rest on every render.
     r.extra = {{"phase_device_seconds", m_deviceSeconds},
@@ -206,7 +198,7 @@ class VulkanEngine final : public Engine {
                {"phase_tlas_seconds", m_accel->stats().tlasSeconds},
                {"phase_pipeline_seconds", pipelineSeconds},
                {"phase_readback_seconds", readbackSeconds}};
-    return r;
+    return k;
   }
 
   // One submit of row y for the samples asked, by the pipeline specialized to record pixel (x, y);
@@ -542,7 +534,6 @@ class VulkanEngine final : public Engine {
   DebugBuffers m_debug;
   std::uint32_t m_traceX = 0, m_traceY = 0, m_traceCapacity = 0;  // capacity 0: not tracing
   VulkanBuildStats m_buildStats;
-  double m_buildSeconds = 0;
   bool m_built = false;
 };
 

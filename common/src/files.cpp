@@ -96,17 +96,6 @@ std::string readTextFile(const std::string& path, std::uint64_t maxBytes, const 
   return readRegularFile(path, maxBytes, true, &budget);
 }
 
-std::uint64_t availableMemoryBytes() {
-  std::ifstream f("/proc/meminfo");
-  std::string key;
-  std::uint64_t kb = 0;
-  while (f >> key >> kb) {
-    if (key == "MemAvailable:") return kb * 1024;
-    f.ignore(256, '\n');
-  }
-  return std::uint64_t(1) << 62;
-}
-
 namespace {
 // MiB, or bytes below one MiB (a limit of 0.1 MiB is not "0 MiB").
 std::string sizeText(std::uint64_t b, bool roundUp) {

@@ -8,7 +8,6 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
-#include <fstream>
 #include <optional>
 #include <sstream>
 #include <vector>
@@ -22,35 +21,6 @@
 
 namespace rtb {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// MemAvailable from /proc/meminfo in bytes; 0 when unknown.
-std::uint64_t memAvailableBytes() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  std::uint64_t kib = 0;
-  std::string unit;
-  while (in >> key >> kib) {
-    std::getline(in, unit);
-    if (key == "MemAvailable:") return kib * 1024;
-  }
-  return 0;
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  return "CPU";
-}
 
 std::string mib(std::uint64_t bytes) {
   std::ostringstream s;
@@ -74,7 +44,7 @@ class EmbreeEngine final : public Engine {
   std::string name() const override { return "embree"; }
 
   void build(const FlatScene& scene) override {
-    const auto t0 = Clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     m_isect.reset();
     m_scene = nullptr;
     if (!m_device) m_device.emplace();
@@ -82,7 +52,7 @@ class EmbreeEngine final : public Engine {
                     : m_config.packetWidth     ? m_config.packetWidth
                                                : nativePacketWidth(m_device->handle());
 
-    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memAvailableBytes();
+    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memInfoBytes("MemAvailable").value_or(0);
     EmbreeBuildOptions build;
     build.robust = m_options.robustBuild;
     build.shadows = m_config.shadowMode == 1   ? EmbreeShadowMode::Masks
@@ -105,20 +75,27 @@ class EmbreeEngine final : public Engine {
     m_buildSeconds = secondsSince(t0);
   }
 
-  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
+  // On the calling thread: one pixel is no work to spread over tiles.
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
     RTB_CHECK(m_scene != nullptr);
-    const auto t0 = Clock::now();
-    RenderResult r;
-    r.engine = name();
-    r.device = cpuModel();
-    r.threads = m_threads;
-    r.buildSeconds = m_buildSeconds;
+    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
+    m_device->throwIfError("tracing a pixel");
+    return rays;
+  }
+
+ protected:
+  std::uint32_t threadCount() const override { return m_threads; }
+
+  std::uint32_t renderSamples(const RenderSettings& settings, const ProgressFn& progress, RenderResult& r) override {
+    RTB_CHECK(m_scene != nullptr);
     r.cost = makeCostImage(settings, m_options.costImage);
     CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
 
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
     const TileGrid grid(settings, m_config.tileSize, m_config.tileSize);
+    std::uint32_t samples = 0;
     auto tbbLoop = [](std::uint32_t n, const auto& body) {
       tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
         for (std::uint32_t t = range.begin(); t != range.end(); ++t) body(t);
@@ -139,7 +116,7 @@ class EmbreeEngine final : public Engine {
           default: return single(t, k0, k1, sums, rays);
         }
       };
-      arena.execute([&] { r.samplesDone = renderTiles<float>(settings, grid, m_threads, progress, r, renderTile, tbbLoop); });
+      arena.execute([&] { samples = renderTiles<float>(settings, grid, m_threads, progress, r, renderTile, tbbLoop); });
     });
     m_device->throwIfError("rendering");
 
@@ -150,17 +127,7 @@ class EmbreeEngine final : public Engine {
                {"embree_peak_bytes", double(s.peakBytes)},
                {"shadow_masks", s.masks ? 1.0 : 0.0},
                {"packet_width", cost ? 1.0 : double(m_packetWidth)}};
-    r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
-    return r;
-  }
-
-  // On the calling thread: one pixel is no work to spread over tiles.
-  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
-                                    std::optional<std::uint32_t> sample) override {
-    RTB_CHECK(m_scene != nullptr);
-    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
-    m_device->throwIfError("tracing a pixel");
-    return rays;
+    return samples;
   }
 
  private:
@@ -171,7 +138,6 @@ class EmbreeEngine final : public Engine {
   std::optional<EmbreeDevice> m_device;
   std::optional<EmbreeIntersector> m_isect;  // destroyed before m_device (declared after it)
   const FlatScene* m_scene = nullptr;
-  double m_buildSeconds = 0;
   unsigned m_variant = features::kAll;
 };
 

@@ -12,11 +12,6 @@
 namespace rtb {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 template <class Real, bool Watertight>
 class NaiveEngine final : public Engine {
  public:
@@ -31,30 +26,11 @@ class NaiveEngine final : public Engine {
   }
 
   void build(const FlatScene& scene) override {
-    const auto t0 = Clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     m_scene = &scene;
     m_isect.emplace(scene);
     m_variant = featureVariant(analyzeScene(scene), m_options.specialize);
     m_buildSeconds = secondsSince(t0);
-  }
-
-  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
-    RTB_CHECK(m_scene != nullptr);
-    const auto t0 = Clock::now();
-    RenderResult r;
-    r.engine = name();
-    r.threads = 1;
-    r.buildSeconds = m_buildSeconds;
-    r.cost = makeCostImage(settings, m_options.costImage);
-    CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
-    withFeatureVariant(m_variant, [&](auto variant) {
-      const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
-          *m_scene, *m_isect, settings, m_options.minWeight);
-      r.samplesDone = renderTiles<Real>(settings, TileGrid::rows(settings), 1, progress, r,
-                                        integratorTiles(integrator, cost));
-    });
-    r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
-    return r;
   }
 
   std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
@@ -63,11 +39,22 @@ class NaiveEngine final : public Engine {
     return traceCpuPixel<Real>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
   }
 
+ protected:
+  std::uint32_t renderSamples(const RenderSettings& settings, const ProgressFn& progress, RenderResult& r) override {
+    RTB_CHECK(m_scene != nullptr);
+    r.cost = makeCostImage(settings, m_options.costImage);
+    CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
+    return withFeatureVariant(m_variant, [&](auto variant) {
+      const WhittedIntegrator<Real, NaiveIntersector<Real, Watertight>, variant.value> integrator(
+          *m_scene, *m_isect, settings, m_options.minWeight);
+      return renderTiles<Real>(settings, TileGrid::rows(settings), 1, progress, r, integratorTiles(integrator, cost));
+    });
+  }
+
  private:
   EngineOptions m_options;
   const FlatScene* m_scene = nullptr;
   std::optional<NaiveIntersector<Real, Watertight>> m_isect;
-  double m_buildSeconds = 0;
   unsigned m_variant = features::kAll;
 };
 

@@ -7,10 +7,9 @@
 #include <string>
 #include <vector>
 
-namespace rtb {
+#include "rtb/host.h"  // availableMemoryBytes
 
-// Host memory available now (MemAvailable from /proc/meminfo; very large when unknown).
-std::uint64_t availableMemoryBytes();
+namespace rtb {
 
 // How much host memory a piece of work may take: a --max-memory limit, or (bytes == 0) what is
 // available when checked. Loaders check their estimate (from the file size and the counts in the

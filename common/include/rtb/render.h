@@ -2,6 +2,7 @@
 // Engines are created by name (rtb/engines.h) so the CLIs and the harness drive them alike.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -10,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "rtb/error.h"
+#include "rtb/host.h"
 #include "rtb/image.h"
 #include "rtb/ray_record.h"
 #include "rtb/scene.h"
@@ -81,8 +84,9 @@ class Engine {
   // Builds acceleration structures for the scene; throws rtb::Error (e.g. out of memory). The
   // scene must outlive every render() after it: CPU engines read it while tracing.
   virtual void build(const FlatScene& scene) = 0;
-  // Renders the built scene; throws rtb::Error on device failure. Fills buildSeconds from build().
-  virtual RenderResult render(const RenderSettings& settings, const ProgressFn& progress) = 0;
+  // Renders the built scene; throws rtb::Error on device failure. The same in every engine: its
+  // renderSamples() step, timed (wallSeconds), and what every result carries around it.
+  RenderResult render(const RenderSettings& settings, const ProgressFn& progress);
   // The ray tree of pixel (x, y) in canonical order (rtb/ray_record.h): every sample, or only
   // `sample`; settings as for render(), within whose image and spp the caller has checked the pixel
   // and the sample to lie. Throws rtb::Error where the engine cannot trace one pixel.
@@ -95,6 +99,33 @@ class Engine {
     (void)triangles, (void)settings;
     return 0;
   }
+
+ protected:
+  // The engine's own step: traces settings.spp samples of every pixel, or the complete passes
+  // before `progress` asked to stop, and fills r.image (their mean), r.rays, r.renderSeconds and
+  // its own r.extra and r.cost. Returns the samples every pixel holds (RenderResult::samplesDone).
+  virtual std::uint32_t renderSamples(const RenderSettings& settings, const ProgressFn& progress, RenderResult& r) = 0;
+  // RenderResult::device: the host CPU's model unless the engine renders elsewhere.
+  virtual std::string deviceName() const {
+    const std::string model = cpuModelName();
+    return model.empty() ? "CPU" : model;
+  }
+  virtual std::uint32_t threadCount() const { return 1; }
+
+  double m_buildSeconds = 0;  // the whole last build() call, set by build() (RenderResult::buildSeconds)
 };
+
+inline RenderResult Engine::render(const RenderSettings& settings, const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RenderResult r;
+  r.samplesDone = renderSamples(settings, progress, r);
+  RTB_CHECK(r.samplesDone <= settings.spp);
+  r.engine = name();
+  r.device = deviceName();
+  r.threads = threadCount();
+  r.buildSeconds = m_buildSeconds;
+  r.wallSeconds = secondsSince(t0);  // the whole call as the caller waits for it; never the build
+  return r;
+}
 
 }  // namespace rtb
