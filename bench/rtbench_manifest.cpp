@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rtb/host.h"
 #include "rtbench_engines.h"
 #include "rtbench_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
 
@@ -40,15 +41,8 @@ HostInfo hostInfo() {
   HostInfo h;
   char name[256] = {};
   if (gethostname(name, sizeof name - 1) == 0) h.hostname = name;
-  std::ifstream cpu("/proc/cpuinfo");
-  for (std::string line; std::getline(cpu, line);)
-    if (line.rfind("model name", 0) == 0) {
-      h.cpuModel = trim(line.substr(line.find(':') + 1));
-      break;
-    }
-  std::ifstream mem("/proc/meminfo");
-  for (std::string line; std::getline(mem, line);)
-    if (line.rfind("MemTotal:", 0) == 0) h.memoryBytes = std::strtoull(line.c_str() + 9, nullptr, 10) * 1024ull;
+  h.cpuModel = cpuModelName();
+  h.memoryBytes = memInfoBytes("MemTotal").value_or(0);
   h.logicalCores = std::thread::hardware_concurrency();
   utsname u{};
   if (uname(&u) == 0) h.os = std::string(u.sysname) + " " + u.release + " " + u.machine;

@@ -11,6 +11,7 @@
 #include <functional>
 #include <vector>
 
+#include "rtb/host.h"
 #include "rtb/image.h"
 #include "rtb/render.h"
 
@@ -30,22 +31,21 @@ using PassPartFn = std::function<void(double pixelSamples)>;
 template <class TracePass>
 std::uint32_t runSamplePasses(const RenderSettings& s, const ProgressFn& progress, RayCounts& rays,
                               TracePass&& tracePass) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   const double pixels = double(s.width) * s.height, total = pixels * s.spp;
   std::uint32_t k = 0, batch = 1;
   bool stop = false;
   auto report = [&](double pixelSamplesDone) {
-    const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double seconds = secondsSince(t0);
     if (progress && !progress(RenderProgress{std::min(1.0, pixelSamplesDone / total), k, rays.total(), seconds}))
       stop = true;  // honoured once the pass in flight is complete
   };
   while (k < s.spp && !stop) {
     const std::uint32_t k0 = k, k1 = k + std::min(batch, s.spp - k);
-    const auto tPass = Clock::now();
+    const auto tPass = std::chrono::steady_clock::now();
     double partDone = 0;
     rays += tracePass(k0, k1, PassPartFn([&](double part) { report(k0 * pixels + (partDone += part)); }));
-    const double seconds = std::chrono::duration<double>(Clock::now() - tPass).count();
+    const double seconds = secondsSince(tPass);
     k = k1;
     report(k * pixels);
     const double perSample = std::max(seconds, 1e-6) / double(k1 - k0);

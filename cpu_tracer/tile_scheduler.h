@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "rtb/host.h"
 #include "rtb/render.h"
 #include "sample_passes.h"
 
@@ -96,7 +97,7 @@ std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::ui
         return pass;
       });
   r.image = meanImage(sums, s.width, s.height, samples);
-  r.renderSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.renderSeconds = secondsSince(t0);
   return samples;
 }
 

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "rtb/error.h"
+#include "rtb/host.h"
 
 namespace rtb {
 namespace {
@@ -126,7 +127,7 @@ void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
   m_shadowMask = masks ? kCasterMask : 0xffffffffu;
   m_stats.bvhBytes = std::uint64_t(device.bytesInUse() - bytesBefore) - m_stats.bufferBytes;
   m_stats.peakBytes = std::uint64_t(device.peakBytes() - bytesBefore);
-  m_stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m_stats.seconds = secondsSince(t0);
 }
 
 EmbreeIntersector::~EmbreeIntersector() { release(); }
