@@ -9,7 +9,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +18,7 @@
 
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
+#include "engine_test_helpers.h"
 #include "naive/naive_engine.h"
 #include "naive/naive_reference.h"
 #include "rtb/error.h"
@@ -38,11 +38,6 @@ RenderSettings settingsFor(const Scene& scene, std::uint32_t w, std::uint32_t h,
   RenderSettings s = scene.settings;
   s.width = w, s.height = h, s.spp = spp, s.maxDepth = depth, s.offset = offset;
   return s;
-}
-
-RenderResult renderWith(Engine& engine, const FlatScene& flat, const RenderSettings& s) {
-  engine.build(flat);
-  return engine.render(s, {});
 }
 
 Rendered renderBoth(const std::string& spec, const RenderSettings& s, const EngineOptions& eo = {}) {
@@ -78,28 +73,16 @@ void expectCountsNear(const RayCounts& a, const RayCounts& b, std::int64_t slack
   EXPECT_LE(std::abs(diffCount(a.shadow, b.shadow)), slack);
 }
 
+// The same in every engine (engine_test_helpers.h).
+TEST(EmbreeEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
+  expectWallSecondsCoverTheRenderCallAndNotTheBuild(*makeEmbreeEngine({}), flatten(loadScene("pen-glass:tess=2")));
+}
+
 // Measured: PSNR 65.0 dB; ray counts equal except one shadow ray (335297 vs 335296): a refracted
 // ray leaving the glass crosses a shared edge of the backdrop's bend 1.5e-6 (in barycentrics) from
 // the edge; Moeller-Trumbore is not watertight and the naive engine's ray slips through between the
 // two triangles, Embree's hits, and its hit point then sends a shadow ray. That one pixel is also
 // the only one over 1/255 (max abs 0.10).
-// wallSeconds is the whole render() call, never the BVH build as well (rtb/render.h).
-TEST(EmbreeEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
-  auto e = makeEmbreeEngine({});
-  const FlatScene flat = flatten(loadScene("pen-glass:tess=2"));
-  e->build(flat);
-  RenderSettings st;
-  st.width = 2, st.height = 1, st.maxDepth = 0;
-  for (int k = 0; k < 3; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const RenderResult r = e->render(st, {});
-    const double call = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_GT(r.buildSeconds, 0.0);
-    EXPECT_LE(r.wallSeconds, call);
-    EXPECT_GE(r.wallSeconds, r.renderSeconds);
-  }
-}
-
 TEST(EmbreeEngine, PenGlassMatchesNaive) {
   const Scene scene = makeBuiltinScene("pen-glass");
   const Rendered r = renderBoth("pen-glass", settingsFor(scene, 160, 117, 4, 10));
@@ -278,16 +261,7 @@ TEST(RtEmbree, FarCameraIsAnErrorNotAnAbort) {
 // At the coordinate limit Embree and the float naive engine draw the same pixels (kMaxCoordinate
 // holds in float for every engine).
 TEST(EmbreeEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
-  Scene s;
-  Mesh m;
-  const float L = kMaxCoordinate;
-  m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
-  m.indices = {0, 1, 2, 0, 2, 3};
-  s.meshes.push_back(m);
-  s.materials.push_back(Material{});
-  s.background = glm::vec3(1);  // no lights: black where hit, white where not
-  s.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
-  s.camera.fovDeg = 60;
+  const Scene s = squareAtScale(kMaxCoordinate);
   validateScene(s, "limit");
   const FlatScene flat = flatten(s);
   RenderSettings st;
@@ -295,8 +269,7 @@ TEST(EmbreeEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
   auto embree = makeEmbreeEngine({});
   auto naive = makeNaiveEngine({});
   const RenderResult a = renderWith(*embree, flat, st), b = renderWith(*naive, flat, st);
-  std::size_t litA = 0, litB = 0;
-  for (std::size_t k = 0; k < a.image.pixelCount(); ++k) litA += a.image.rgb[3 * k] == 0, litB += b.image.rgb[3 * k] == 0;
+  const std::size_t litA = squarePixels(a.image), litB = squarePixels(b.image);
   EXPECT_GT(litB, 0u);
   EXPECT_EQ(litA, litB);
   EXPECT_EQ(a.rays, b.rays);

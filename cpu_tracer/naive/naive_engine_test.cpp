@@ -1,14 +1,14 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sys/wait.h>
 
-#include "naive/naive_engine.h"
+#include "engine_test_helpers.h"
 #include "integrator.h"
+#include "naive/naive_engine.h"
 #include "naive/naive_reference.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
@@ -19,10 +19,7 @@ namespace {
 RenderResult renderNaive(const std::string& scene, RenderSettings st, bool dbl = false) {
   EngineOptions o;
   o.doublePrecision = dbl;
-  auto e = makeNaiveEngine(o);
-  const FlatScene flat = flatten(loadScene(scene));
-  e->build(flat);
-  return e->render(st, {});
+  return renderWith(*makeNaiveEngine(o), flatten(loadScene(scene)), st);
 }
 
 RenderSettings small(std::uint32_t depth, std::uint32_t spp = 1) {
@@ -31,22 +28,9 @@ RenderSettings small(std::uint32_t depth, std::uint32_t spp = 1) {
   return st;
 }
 
-// wallSeconds is the whole render() call as its caller times it, never the one-off build as well
-// (rtb/render.h; the same in every engine).
+// The same in every engine (engine_test_helpers.h).
 TEST(NaiveEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
-  auto e = makeNaiveEngine({});
-  const FlatScene flat = flatten(loadScene("pen-glass:tess=2"));
-  e->build(flat);
-  RenderSettings st;
-  st.width = 2, st.height = 1, st.maxDepth = 0;
-  for (int k = 0; k < 3; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const RenderResult r = e->render(st, {});
-    const double call = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_GT(r.buildSeconds, 0.0);
-    EXPECT_LE(r.wallSeconds, call);
-    EXPECT_GE(r.wallSeconds, r.renderSeconds);
-  }
+  expectWallSecondsCoverTheRenderCallAndNotTheBuild(*makeNaiveEngine({}), flatten(loadScene("pen-glass:tess=2")));
 }
 
 TEST(NaiveEngine, DepthZeroTracesPrimaryAndShadowRaysOnly) {
@@ -127,12 +111,10 @@ TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
     for (int spec = 0; spec < 2; ++spec) {
       EngineOptions o;
       o.specialize = spec == 1;
-      auto e = makeNaiveEngine(o);
-      e->build(flat);
       // Depth 4 reaches every material branch; deeper only multiplies the glass trees.
       RenderSettings st = small(4, 2);
       st.width = 32, st.height = 24;
-      r[spec] = e->render(st, {});
+      r[spec] = renderWith(*makeNaiveEngine(o), flat, st);
     }
     EXPECT_EQ(r[0].image.rgb, r[1].image.rgb);
     EXPECT_EQ(r[0].rays.total(), r[1].rays.total());

@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine_test_helpers.h"
 #include "naive/naive_engine.h"
 #include "rtb/error.h"
 #include "rtb/scene_loaders.h"
@@ -296,20 +297,7 @@ TEST_F(Hostile, LenientInputsAreRefusedNamingTheProblem) {
 TEST(CoordinateLimit, FloatNaiveDrawsWhatDoubleDrawsAtTheLimit) {
   for (const float scale : {1e6f, 1e12f, 1.1e12f}) {
     SCOPED_TRACE(scale);
-    Scene s;
-    Mesh m;
-    const float L = scale;  // a square with its corners at the limit
-    m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
-    m.indices = {0, 1, 2, 0, 2, 3};
-    s.meshes.push_back(m);
-    s.materials.push_back(Material{});
-    // No lights: the square is black and the background white, so a pixel says only "hit or not"
-    // (a light would add shadow acne: the fixed bias is below float's spacing at these scales).
-    s.background = glm::vec3(1);
-    // The camera at the far side of the limit, looking at the square: every difference is ~scale.
-    s.camera.cameraToWorld = glm::mat4(1.0f);
-    s.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
-    s.camera.fovDeg = 60;
+    const Scene s = squareAtScale(scale);  // the camera at the far side: every difference is ~scale
     if (scale > kMaxCoordinate) {
       // Beyond it the scene is refused (float misses this square from L = 4e12: 8 L^3 > 3.4e38).
       EXPECT_THROW(validateScene(s, "limit"), Error);
@@ -323,10 +311,7 @@ TEST(CoordinateLimit, FloatNaiveDrawsWhatDoubleDrawsAtTheLimit) {
     for (int dbl = 0; dbl < 2; ++dbl) {
       EngineOptions o;
       o.doublePrecision = dbl == 1;
-      auto e = makeNaiveEngine(o);
-      e->build(flat);
-      const RenderResult r = e->render(st, {});
-      for (std::size_t k = 0; k < r.image.pixelCount(); ++k) lit[dbl] += r.image.rgb[3 * k] == 0;
+      lit[dbl] = squarePixels(renderWith(*makeNaiveEngine(o), flat, st).image);
     }
     EXPECT_GT(lit[1], 0u);
     EXPECT_EQ(lit[0], lit[1]) << "float drew " << lit[0] << " pixels, double " << lit[1];
