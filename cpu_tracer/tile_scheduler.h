@@ -101,6 +101,13 @@ std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::ui
   return samples;
 }
 
+// The same over std::threads (ThreadLoop).
+template <class Real, class RenderTile>
+std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::uint32_t threads,
+                          const ProgressFn& progress, RenderResult& r, const RenderTile& renderTile) {
+  return renderTiles<Real>(s, grid, threads, progress, r, renderTile, ThreadLoop{threads});
+}
+
 // The single-ray tile renderer: the integrator's own accumulateRect, timing pixels when given a
 // cost image (--cost-image).
 template <class Integrator>
@@ -109,12 +116,6 @@ auto integratorTiles(const Integrator& integrator, CostImage* cost) {
                              RayCounts& rays) {
     integrator.accumulateRect(t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, cost);
   };
-}
-
-template <class Real, class RenderTile>
-std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::uint32_t threads,
-                          const ProgressFn& progress, RenderResult& r, const RenderTile& renderTile) {
-  return renderTiles<Real>(s, grid, threads, progress, r, renderTile, ThreadLoop{threads});
 }
 
 }  // namespace rtb
