@@ -15,7 +15,6 @@
 #include <optional>
 #include <thread>
 
-#include "engine_test_helpers.h"
 #include "naive/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
@@ -250,13 +249,27 @@ TEST(VulkanEngine, BackgroundOnlyIsExact) {
 // At the coordinate limit both paths hit exactly the pixels the float naive engine hits: the limit
 // (kMaxCoordinate, README "The coordinate limit") holds in float for every engine.
 TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
-  const Scene sc = squareAtScale(kMaxCoordinate);  // engine_test_helpers.h
+  Scene sc;
+  Mesh m;
+  const float L = kMaxCoordinate;
+  m.positions = {{-L, -L, -L}, {L, -L, -L}, {L, L, -L}, {-L, L, -L}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  sc.meshes.push_back(m);
+  sc.materials.push_back(Material{});
+  sc.background = glm::vec3(1);  // no lights: black where hit, white where not
+  sc.camera.cameraToWorld[3] = glm::vec4(0, 0, L, 1);
+  sc.camera.fovDeg = 60;
   validateScene(sc, "limit");
   const FlatScene flat = flatten(sc);
   RenderSettings st;
   st.width = 16, st.height = 12, st.maxDepth = 0;
   const RenderResult ref = naiveReference(flat, st);
-  ASSERT_GT(squarePixels(ref.image), 0u);
+  auto hits = [](const Image& img) {
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < img.pixelCount(); ++k) n += img.rgb[3 * k] == 0;
+    return n;
+  };
+  ASSERT_GT(hits(ref.image), 0u);
   for (const std::string mode : {"query", "pipeline"}) {
     std::string reason;
     Engine* engine = vulkanEngine(mode, reason);
@@ -266,7 +279,7 @@ TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
     }
     engine->build(flat);
     const RenderResult r = engine->render(st, {});
-    EXPECT_EQ(squarePixels(r.image), squarePixels(ref.image)) << mode;
+    EXPECT_EQ(hits(r.image), hits(ref.image)) << mode;
     EXPECT_EQ(r.rays.primary, ref.rays.primary) << mode;
   }
 }
