@@ -12,13 +12,9 @@
 #include "debug_buffers.h"
 #include "rtb/error.h"
 #include "shaders/host_device.h"
-#include "spirv/closest_hit_rchit.h"
-#include "spirv/miss_rmiss.h"
-#include "spirv/shadow_rmiss.h"
-#include "spirv/trace_pipeline_rgen.h"
-#include "spirv/trace_pipeline_subgroup_rgen.h"
-#include "spirv/trace_query_comp.h"
 #include "vk_context.h"
+#include "vk_descriptors.h"
+#include "vk_pipeline.h"
 
 namespace rtb {
 namespace {
@@ -39,7 +35,15 @@ static_assert(std::uint32_t(OffsetMode::Robust) == gpu::kOffsetRobust);
 constexpr double kSubmitTargetSeconds = 0.2;
 constexpr std::uint64_t kFirstSubmitSamples = 16384;  // pixel-samples
 
-VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
+// The ray-counter buffer (kBindingCounters): a 64-bit counter per ray kind as (low, high) words.
+constexpr VkDeviceSize kCounterBytes = 2 * gpu::kRayKinds * sizeof(std::uint32_t);
+std::array<std::uint64_t, gpu::kRayKinds> rayCounters(const void* buffer) {
+  std::uint32_t c[2 * gpu::kRayKinds];
+  std::memcpy(c, buffer, sizeof c);
+  std::array<std::uint64_t, gpu::kRayKinds> n;
+  for (std::uint32_t kind = 0; kind < gpu::kRayKinds; ++kind) n[kind] = std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+  return n;
+}
 
 class VulkanEngine final : public Engine {
  public:
@@ -167,25 +171,23 @@ class VulkanEngine final : public Engine {
     // Read back the sums and the counters; the mean is formed here as the CPU engines form it.
     const auto tReadback = Clock::now();
     const VkDeviceSize accumBytes = pixels * 3 * sizeof(float);
-    Buffer readback = m_ctx.createBuffer(accumBytes + 8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+    Buffer readback = m_ctx.createBuffer(accumBytes + kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                          MemoryKind::HostVisible, "image readback");
     m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
       VkBufferCopy a{0, 0, accumBytes};
       vkCmdCopyBuffer(cmd, m_accum.handle, readback.handle, 1, &a);
-      VkBufferCopy c{0, accumBytes, 8 * sizeof(std::uint32_t)};
+      VkBufferCopy c{0, accumBytes, kCounterBytes};
       vkCmdCopyBuffer(cmd, m_counters.handle, readback.handle, 1, &c);
     });
     const float* sums = static_cast<const float*>(readback.mapped);
     r.image = Image(settings.width, settings.height);
     const float spp = float(k);
     for (std::size_t i = 0; i < pixels * 3; ++i) r.image.rgb[i] = sums[i] / spp;
-    std::uint32_t c[8];
-    std::memcpy(c, static_cast<const char*>(readback.mapped) + accumBytes, sizeof c);
-    auto counter = [&](std::uint32_t kind) { return std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind]; };
-    r.rays.primary = counter(gpu::kRayPrimary);
-    r.rays.reflection = counter(gpu::kRayReflection);
-    r.rays.refraction = counter(gpu::kRayRefraction);
-    r.rays.shadow = counter(gpu::kRayShadow);
+    const auto counter = rayCounters(static_cast<const char*>(readback.mapped) + accumBytes);
+    r.rays.primary = counter[gpu::kRayPrimary];
+    r.rays.reflection = counter[gpu::kRayReflection];
+    r.rays.refraction = counter[gpu::kRayRefraction];
+    r.rays.shadow = counter[gpu::kRayShadow];
     if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
     (void)scene;
     const double readbackSeconds = secondsSince(tReadback);
@@ -223,48 +225,17 @@ class VulkanEngine final : public Engine {
     }
   }
 
+  // Both counter variants are pipelines of their own (kSpecCountRays), compiled on first use and
+  // kept, so switching costs no device, no BVH and no recompile.
+  void setCountRays(bool on) override { m_options.countRays = on; }
+
   const VulkanBuildStats* buildStats() const { return m_built ? &m_buildStats : nullptr; }
 
  private:
-  struct RtPipeline {
-    Pipeline pipeline;
-    Buffer sbt;
-    VkStridedDeviceAddressRegionKHR raygen{}, miss{}, hit{}, callable{};
-  };
-
   void createLayouts() {
     const VkDevice dev = m_ctx.device;
-    std::array<VkDescriptorSetLayoutBinding, gpu::kBindingCount> b{};
-    for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i) {
-      b[i].binding = i;
-      b[i].descriptorCount = 1;
-      b[i].stageFlags = m_stages;
-      b[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    }
-    b[gpu::kBindingTlas].descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
-    b[gpu::kBindingFrame].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    li.bindingCount = std::uint32_t(b.size());
-    li.pBindings = b.data();
-    VkDescriptorSetLayout setLayout;
-    RTB_VK(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout));
-    m_setLayout = DescriptorSetLayout(dev, setLayout);
-    m_layout = pipelineLayout(dev, setLayout, VkPushConstantRange{m_stages, 0, sizeof(gpu::BatchPush)});
-    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 1},
-                                          {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, gpu::kBindingCount - 2}};
-    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    dpi.maxSets = 1;
-    dpi.poolSizeCount = 3;
-    dpi.pPoolSizes = sizes;
-    VkDescriptorPool pool;
-    RTB_VK(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool));
-    m_descriptorPool = DescriptorPool(dev, pool);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout;
-    RTB_VK(vkAllocateDescriptorSets(dev, &ai, &m_set));
+    m_descriptors = DescriptorSet(dev, m_stages);
+    m_layout = pipelineLayout(dev, m_descriptors.layout(), VkPushConstantRange{m_stages, 0, sizeof(gpu::BatchPush)});
     VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
     qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
     qi.queryCount = 2;
@@ -298,98 +269,11 @@ class VulkanEngine final : public Engine {
       m_current = &it->second;
       return it->second.pipeline;
     }
-    std::array<VkSpecializationMapEntry, gpu::kSpecCount> entries;
-    for (std::uint32_t i = 0; i < gpu::kSpecCount; ++i) entries[i] = {i, i * 4u, 4};
-    VkSpecializationInfo spec{gpu::kSpecCount, entries.data(), values.size() * 4, values.data()};
-    const VkDevice dev = m_ctx.device;
-    RtPipeline p;
-    if (m_query) {
-      ShaderModule module = shaderModule(dev, trace_query_comp);
-      VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-      ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
-      ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-      ci.stage.module = module;
-      ci.stage.pName = "main";
-      ci.stage.pSpecializationInfo = &spec;
-      ci.layout = m_layout;
-      VkPipeline pl;
-      RTB_VK(vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
-      p.pipeline = Pipeline(dev, pl);
-    } else {
-      createRtPipeline(p, spec);
-    }
+    TracePipeline p =
+        m_query ? createQueryPipeline(m_ctx, m_layout, key) : createRayTracingPipeline(m_ctx, m_layout, key);
     auto [it, _] = m_pipelines.emplace(std::move(key), std::move(p));
     m_current = &it->second;
     return it->second.pipeline;
-  }
-
-  void createRtPipeline(RtPipeline& p, const VkSpecializationInfo& spec) {
-    const VkDevice dev = m_ctx.device;
-    ShaderModule rgen = m_ctx.subgroupArithmeticRaygen ? shaderModule(dev, trace_pipeline_subgroup_rgen)
-                                                       : shaderModule(dev, trace_pipeline_rgen);
-    ShaderModule miss = shaderModule(dev, miss_rmiss), shadow = shaderModule(dev, shadow_rmiss);
-    ShaderModule chit = shaderModule(dev, closest_hit_rchit);
-    std::array<VkPipelineShaderStageCreateInfo, 4> stages{};
-    const std::pair<VkShaderStageFlagBits, VkShaderModule> mods[] = {{VK_SHADER_STAGE_RAYGEN_BIT_KHR, rgen},
-                                                                     {VK_SHADER_STAGE_MISS_BIT_KHR, miss},
-                                                                     {VK_SHADER_STAGE_MISS_BIT_KHR, shadow},
-                                                                     {VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR, chit}};
-    for (std::size_t i = 0; i < 4; ++i) {
-      stages[i] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
-      stages[i].stage = mods[i].first;
-      stages[i].module = mods[i].second;
-      stages[i].pName = "main";
-    }
-    stages[0].pSpecializationInfo = &spec;
-    std::array<VkRayTracingShaderGroupCreateInfoKHR, 4> groups{};
-    for (std::uint32_t i = 0; i < 4; ++i) {
-      groups[i] = {VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR};
-      groups[i].type = VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR;
-      groups[i].generalShader = i;
-      groups[i].closestHitShader = groups[i].anyHitShader = groups[i].intersectionShader = VK_SHADER_UNUSED_KHR;
-    }
-    groups[3].type = VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR;
-    groups[3].generalShader = VK_SHADER_UNUSED_KHR;
-    groups[3].closestHitShader = 3;
-    VkRayTracingPipelineCreateInfoKHR ci{VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR};
-    ci.stageCount = 4;
-    ci.pStages = stages.data();
-    ci.groupCount = 4;
-    ci.pGroups = groups.data();
-    ci.maxPipelineRayRecursionDepth = 1;  // raygen traces; hit and miss shaders never do
-    ci.layout = m_layout;
-    VkPipeline pl;
-    RTB_VK(vkCreateRayTracingPipelinesKHR(dev, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
-    p.pipeline = Pipeline(dev, pl);
-
-    // Shader binding table: raygen | miss, shadow miss | hit group, each region base-aligned.
-    const auto& rp = m_ctx.rtProps;
-    const VkDeviceSize handle = rp.shaderGroupHandleSize;
-    const VkDeviceSize stride = alignUp(handle, rp.shaderGroupHandleAlignment);
-    const VkDeviceSize base = rp.shaderGroupBaseAlignment;
-    const VkDeviceSize rgenSize = alignUp(stride, base), missSize = alignUp(2 * stride, base), hitSize = alignUp(stride, base);
-    std::vector<std::uint8_t> handles(4 * handle);
-    RTB_VK(vkGetRayTracingShaderGroupHandlesKHR(dev, p.pipeline, 0, 4, handles.size(), handles.data()));
-    std::vector<std::uint8_t> table(rgenSize + missSize + hitSize + base, 0);
-    p.sbt = m_ctx.createBuffer(table.size(),
-                               VK_BUFFER_USAGE_SHADER_BINDING_TABLE_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT |
-                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                               MemoryKind::DeviceLocal, "shader binding table");
-    const VkDeviceAddress start = alignUp(p.sbt.address, base);
-    const VkDeviceSize shift = start - p.sbt.address;
-    std::memcpy(&table[shift], &handles[0], handle);
-    std::memcpy(&table[shift + rgenSize], &handles[handle], handle);
-    std::memcpy(&table[shift + rgenSize + stride], &handles[2 * handle], handle);
-    std::memcpy(&table[shift + rgenSize + missSize], &handles[3 * handle], handle);
-    Buffer staging = m_ctx.createBuffer(table.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostVisible, "SBT staging");
-    std::memcpy(staging.mapped, table.data(), table.size());
-    m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
-      VkBufferCopy c{0, 0, table.size()};
-      vkCmdCopyBuffer(cmd, staging.handle, p.sbt.handle, 1, &c);
-    });
-    p.raygen = {start, rgenSize, rgenSize};
-    p.miss = {start + rgenSize, stride, missSize};
-    p.hit = {start + rgenSize + missSize, stride, hitSize};
   }
 
   // Frame constants, accumulation and counter buffers, descriptor set.
@@ -417,47 +301,33 @@ class VulkanEngine final : public Engine {
                                        VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    MemoryKind::DeviceLocal, "image accumulation buffer");
     if (!m_counters.handle)
-      m_counters = m_ctx.createBuffer(8 * sizeof(std::uint32_t),
+      m_counters = m_ctx.createBuffer(kCounterBytes,
                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                           VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                       MemoryKind::DeviceLocal, "ray counters");
     if (!m_countersHost.handle)
-      m_countersHost = m_ctx.createBuffer(8 * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+      m_countersHost = m_ctx.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                           MemoryKind::HostVisible, "ray counters for progress");
 
-    const VkAccelerationStructureKHR tlas = m_accel->tlas();
-    VkWriteDescriptorSetAccelerationStructureKHR asw{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
-    asw.accelerationStructureCount = 1;
-    asw.pAccelerationStructures = &tlas;
-    const Buffer* buffers[gpu::kBindingCount] = {nullptr,    &m_frame,     &m_positions, &m_normals,
-                                                 &m_uvs,     &m_meshes,    &m_materials, &m_lights,
-                                                 &m_accum,   &m_counters,  &m_debug.trace(), &m_debug.cost()};
-    std::array<VkDescriptorBufferInfo, gpu::kBindingCount> infos{};
-    std::array<VkWriteDescriptorSet, gpu::kBindingCount> writes{};
-    for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i) {
-      writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-      writes[i].dstSet = m_set;
-      writes[i].dstBinding = i;
-      writes[i].descriptorCount = 1;
-      if (i == gpu::kBindingTlas) {
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
-        writes[i].pNext = &asw;
-      } else {
-        writes[i].descriptorType =
-            i == gpu::kBindingFrame ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        infos[i] = {buffers[i]->handle, 0, VK_WHOLE_SIZE};
-        writes[i].pBufferInfo = &infos[i];
-      }
-    }
-    vkUpdateDescriptorSets(m_ctx.device, gpu::kBindingCount, writes.data(), 0, nullptr);
+    BindingBuffers buffers{};
+    buffers[gpu::kBindingFrame] = &m_frame;
+    buffers[gpu::kBindingPositions] = &m_positions;
+    buffers[gpu::kBindingNormals] = &m_normals;
+    buffers[gpu::kBindingUvs] = &m_uvs;
+    buffers[gpu::kBindingMeshes] = &m_meshes;
+    buffers[gpu::kBindingMaterials] = &m_materials;
+    buffers[gpu::kBindingLights] = &m_lights;
+    buffers[gpu::kBindingAccum] = &m_accum;
+    buffers[gpu::kBindingCounters] = &m_counters;
+    buffers[gpu::kBindingTrace] = &m_debug.trace();
+    buffers[gpu::kBindingCost] = &m_debug.cost();
+    m_descriptors.write(m_accel->tlas(), buffers);
   }
 
   // The ray counters as the last submit with copyCounters left them.
   std::uint64_t countersTotal() const {
-    std::uint32_t c[8];
-    std::memcpy(c, m_countersHost.mapped, sizeof c);
     std::uint64_t sum = 0;
-    for (std::uint32_t kind = 0; kind < 4; ++kind) sum += std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+    for (const std::uint64_t n : rayCounters(m_countersHost.mapped)) sum += n;
     return sum;
   }
 
@@ -466,6 +336,8 @@ class VulkanEngine final : public Engine {
   double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, const RenderSettings& s, bool clear,
                      bool copyCounters) {
     const VkPipelineBindPoint bind = m_query ? VK_PIPELINE_BIND_POINT_COMPUTE : VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR;
+    const VkPipelineStageFlags trace =
+        m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
     m_ctx.submitAndWait([&](VkCommandBuffer cmd) {
       vkCmdResetQueryPool(cmd, m_timestamps, 0, 2);
       if (clear) {
@@ -474,12 +346,11 @@ class VulkanEngine final : public Engine {
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
         mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                             0, 1, &mb, 0, nullptr, 0, nullptr);
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, trace, 0, 1, &mb, 0, nullptr, 0, nullptr);
       }
       vkCmdBindPipeline(cmd, bind, pipeline);
-      vkCmdBindDescriptorSets(cmd, bind, m_layout, 0, 1, &m_set, 0, nullptr);
+      const VkDescriptorSet set = m_descriptors.get();
+      vkCmdBindDescriptorSets(cmd, bind, m_layout, 0, 1, &set, 0, nullptr);
       vkCmdPushConstants(cmd, m_layout, m_stages, 0, sizeof b, &b);
       const std::uint32_t rows = b.rowEnd - b.rowBegin;
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, m_timestamps, 0);
@@ -487,17 +358,16 @@ class VulkanEngine final : public Engine {
         vkCmdDispatch(cmd, (s.width + gpu::kWorkgroupX - 1) / gpu::kWorkgroupX,
                       (rows + gpu::kWorkgroupY - 1) / gpu::kWorkgroupY, 1);
       } else {
-        vkCmdTraceRaysKHR(cmd, &m_current->raygen, &m_current->miss, &m_current->hit, &m_current->callable, s.width,
-                          rows, 1);
+        const ShaderBindingTable& t = m_current->sbt;
+        vkCmdTraceRaysKHR(cmd, &t.raygen, &t.miss, &t.hit, &t.callable, s.width, rows, 1);
       }
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, m_timestamps, 1);
       if (copyCounters) {
         VkMemoryBarrier toCopy{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         toCopy.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
         toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        vkCmdPipelineBarrier(cmd, m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
-        VkBufferCopy c{0, 0, 8 * sizeof(std::uint32_t)};
+        vkCmdPipelineBarrier(cmd, trace, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0, nullptr);
+        VkBufferCopy c{0, 0, kCounterBytes};
         vkCmdCopyBuffer(cmd, m_counters.handle, m_countersHost.handle, 1, &c);
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         toHost.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -512,19 +382,17 @@ class VulkanEngine final : public Engine {
     return m_ctx.ticksToSeconds(ts[0], ts[1]);
   }
 
-  EngineOptions m_options;
+  EngineOptions m_options;  // countRays: as setCountRays last set it
   Clock::time_point m_created;
   double m_deviceSeconds = 0;
   Context m_ctx;
   bool m_query = true;
   VkShaderStageFlags m_stages = 0;
-  DescriptorSetLayout m_setLayout;
+  DescriptorSet m_descriptors;
   PipelineLayout m_layout;
-  DescriptorPool m_descriptorPool;
-  VkDescriptorSet m_set = VK_NULL_HANDLE;
   QueryPool m_timestamps;
-  std::map<std::vector<std::uint32_t>, RtPipeline> m_pipelines;
-  RtPipeline* m_current = nullptr;
+  std::map<std::vector<std::uint32_t>, TracePipeline> m_pipelines;
+  TracePipeline* m_current = nullptr;
 
   const FlatScene* m_scene = nullptr;
   SceneFeatures m_features;
