@@ -8,8 +8,6 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
-#include <fstream>
-#include <mutex>
 #include <optional>
 #include <sstream>
 #include <vector>
@@ -17,41 +15,12 @@
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
 #include "embree/embree_packet_tracer.h"
-#include "sample_passes.h"
 #include "rtb/error.h"
+#include "tile_scheduler.h"
 #include "trace_pixel.h"
 
 namespace rtb {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// MemAvailable from /proc/meminfo in bytes; 0 when unknown.
-std::uint64_t memAvailableBytes() {
-  std::ifstream in("/proc/meminfo");
-  std::string key;
-  std::uint64_t kib = 0;
-  std::string unit;
-  while (in >> key >> kib) {
-    std::getline(in, unit);
-    if (key == "MemAvailable:") return kib * 1024;
-  }
-  return 0;
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  return "CPU";
-}
 
 std::string mib(std::uint64_t bytes) {
   std::ostringstream s;
@@ -75,7 +44,7 @@ class EmbreeEngine final : public Engine {
   std::string name() const override { return "embree"; }
 
   void build(const FlatScene& scene) override {
-    const auto t0 = Clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     m_isect.reset();
     m_scene = nullptr;
     if (!m_device) m_device.emplace();
@@ -83,7 +52,7 @@ class EmbreeEngine final : public Engine {
                     : m_config.packetWidth     ? m_config.packetWidth
                                                : nativePacketWidth(m_device->handle());
 
-    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memAvailableBytes();
+    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memInfoBytes("MemAvailable").value_or(0);
     EmbreeBuildOptions build;
     build.robust = m_options.robustBuild;
     build.shadows = m_config.shadowMode == 1   ? EmbreeShadowMode::Masks
@@ -106,58 +75,50 @@ class EmbreeEngine final : public Engine {
     m_buildSeconds = secondsSince(t0);
   }
 
-  RenderResult render(const RenderSettings& settings, const ProgressFn& progress) override {
+  // On the calling thread: one pixel is no work to spread over tiles.
+  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
+                                    std::optional<std::uint32_t> sample) override {
     RTB_CHECK(m_scene != nullptr);
-    const auto t0 = Clock::now();
-    RenderResult r;
-    r.engine = name();
-    r.device = cpuModel();
-    r.threads = m_threads;
-    r.buildSeconds = m_buildSeconds;
+    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
+    m_device->throwIfError("tracing a pixel");
+    return rays;
+  }
+
+ protected:
+  std::uint32_t threadCount() const override { return m_threads; }
+
+  std::uint32_t renderSamples(const RenderSettings& settings, const ProgressFn& progress, RenderResult& r) override {
+    RTB_CHECK(m_scene != nullptr);
     r.cost = makeCostImage(settings, m_options.costImage);
     CostImage* cost = r.cost.empty() ? nullptr : &r.cost;
 
-    const std::uint32_t tile = m_config.tileSize;
-    const std::uint32_t tilesX = (settings.width + tile - 1) / tile, tilesY = (settings.height + tile - 1) / tile;
-    const std::uint32_t tiles = tilesX * tilesY;
-    std::vector<glm::vec3> sums(std::size_t(settings.width) * settings.height, glm::vec3(0));
-    std::mutex progressMutex;  // part() is called one thread at a time
-
     tbb::global_control threads(tbb::global_control::max_allowed_parallelism, m_threads);
     tbb::task_arena arena{int(m_threads)};
+    const TileGrid grid(settings, m_config.tileSize, m_config.tileSize);
+    std::uint32_t samples = 0;
+    auto tbbLoop = [](std::uint32_t n, const auto& body) {
+      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
+        for (std::uint32_t t = range.begin(); t != range.end(); ++t) body(t);
+      });
+    };
     withFeatureVariant(m_variant, [&](auto variant) {
       using Integrator = WhittedIntegrator<float, EmbreeIntersector, variant.value>;
       const Integrator integrator(*m_scene, *m_isect, settings, m_options.minWeight);
       tbb::enumerable_thread_specific<PacketScratch<Integrator>> scratch;
       const bool wavefront = m_options.trace == "wavefront";
-      arena.execute([&] {
-        r.samplesDone = runSamplePasses(settings, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
-          tbb::enumerable_thread_specific<RayCounts> counts;
-          tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, tiles, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-            RayCounts& rays = counts.local();
-            for (std::uint32_t t = range.begin(); t != range.end(); ++t) {
-              const std::uint32_t x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-              const std::uint32_t x1 = std::min(x0 + tile, settings.width), y1 = std::min(y0 + tile, settings.height);
-              // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
-              switch (cost ? 1 : m_packetWidth) {
-                case 4: renderTilePackets<4>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                case 8: renderTilePackets<8>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                case 16: renderTilePackets<16>(integrator, *m_isect, x0, x1, y0, y1, k0, k1, sums.data(), rays, scratch.local(), wavefront); break;
-                default: integrator.accumulateRect(x0, x1, y0, y1, k0, k1, sums.data(), rays, cost);
-              }
-              std::lock_guard<std::mutex> lock(progressMutex);
-              part(double(x1 - x0) * (y1 - y0) * (k1 - k0));
-            }
-          });
-          RayCounts pass;
-          for (const RayCounts& c : counts) pass += c;
-          return pass;
-        });
-      });
+      const auto single = integratorTiles(integrator, cost);
+      auto renderTile = [&](const Tile& t, std::uint32_t k0, std::uint32_t k1, glm::vec3* sums, RayCounts& rays) {
+        // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
+        switch (cost ? 1 : m_packetWidth) {
+          case 4: return renderTilePackets<4>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          case 8: return renderTilePackets<8>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          case 16: return renderTilePackets<16>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
+          default: return single(t, k0, k1, sums, rays);
+        }
+      };
+      arena.execute([&] { samples = renderTiles<float>(settings, grid, m_threads, progress, r, renderTile, tbbLoop); });
     });
-    r.image = meanImage(sums, settings.width, settings.height, r.samplesDone);
     m_device->throwIfError("rendering");
-    r.renderSeconds = secondsSince(t0);
 
     const EmbreeBuildStats& s = m_isect->stats();
     r.extra = {{"bvh_bytes", double(s.bvhBytes)},
@@ -166,17 +127,7 @@ class EmbreeEngine final : public Engine {
                {"embree_peak_bytes", double(s.peakBytes)},
                {"shadow_masks", s.masks ? 1.0 : 0.0},
                {"packet_width", cost ? 1.0 : double(m_packetWidth)}};
-    r.wallSeconds = secondsSince(t0);  // the whole call (rtb/render.h); the build is buildSeconds
-    return r;
-  }
-
-  // On the calling thread: one pixel is no work to spread over tiles.
-  std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
-                                    std::optional<std::uint32_t> sample) override {
-    RTB_CHECK(m_scene != nullptr);
-    std::vector<RayRecord> rays = traceCpuPixel<float>(*m_scene, *m_isect, settings, m_options.minWeight, x, y, sample);
-    m_device->throwIfError("tracing a pixel");
-    return rays;
+    return samples;
   }
 
  private:
@@ -187,7 +138,6 @@ class EmbreeEngine final : public Engine {
   std::optional<EmbreeDevice> m_device;
   std::optional<EmbreeIntersector> m_isect;  // destroyed before m_device (declared after it)
   const FlatScene* m_scene = nullptr;
-  double m_buildSeconds = 0;
   unsigned m_variant = features::kAll;
 };
 
