@@ -128,3 +128,9 @@ if(RTB_WITH_TESTS)
                      --naive-size 8x6 --configs 0:1,2:2 --runs 1)
   endif()
 endif()
+
+# C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format.
+if(RTB_WITH_TESTS)
+  add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
+  set_tests_properties(Style.ClangFormat PROPERTIES SKIP_RETURN_CODE 77)
+endif()

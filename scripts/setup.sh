@@ -15,7 +15,7 @@ pkgs=(
   libvulkan-dev glslang-tools glslang-dev spirv-tools vulkan-validationlayers vulkan-tools
   python3 python3-matplotlib python3-numpy
   clang-14 libclang-rt-14-dev
-  valgrind
+  valgrind clang-format
   munge slurmctld slurmd slurm-client
 )
 
