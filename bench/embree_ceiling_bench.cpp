@@ -9,9 +9,9 @@
 // Extra arguments (after Google Benchmark's own): --width W --height H (default 512x374, 1 spp),
 // --scenes a,b (default pen-glass,pen-glass:tess=8), --threads 1,2 (default 1 and all cores),
 // --depths 0,10 (engine). One thread is timed in CPU seconds (the ceiling's in its own thread, the
-// engine's over the process), several in wall seconds. Run with --benchmark_repetitions=R --benchmark_enable_random_interleaving
-// so the repetitions of every figure interleave; the summary after the table gives medians over the
-// repetitions and the ratios of the medians. scripts/ceiling.sh makes results/cpu-2core/ceiling.
+// engine's over the process), several in wall seconds. Run with --benchmark_repetitions=R
+// --benchmark_enable_random_interleaving so the repetitions of every figure interleave; the summary after the table
+// gives medians over the repetitions and the ratios of the medians. scripts/ceiling.sh makes results/cpu-2core/ceiling.
 #include <benchmark/benchmark.h>
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
@@ -98,14 +98,16 @@ std::uint64_t traceAll(const Prepared& p, bench::RayKind kind, Method m, std::ui
   const RayList& l = p.rays.of(kind);
   const bool shadow = isShadow(kind);
   // Streams and packets: coherent where the rays share an origin or a direction.
-  const bool coherent = m != Method::Single && (kind == bench::RayKind::Primary || kind == bench::RayKind::ShadowOfPrimary);
+  const bool coherent =
+      m != Method::Single && (kind == bench::RayKind::Primary || kind == bench::RayKind::ShadowOfPrimary);
   if (threads == 1) return traceRays(*p.isect, l, 0, l.size(), shadow, m, coherent);
   tbb::task_arena arena{int(threads)};
   return arena.execute([&] {
     return tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, (l.size() + 1023) / 1024), std::uint64_t(0),
         [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t acc) {
-          return acc + traceRays(*p.isect, l, r.begin() * 1024, std::min(l.size(), r.end() * 1024), shadow, m, coherent);
+          return acc +
+                 traceRays(*p.isect, l, r.begin() * 1024, std::min(l.size(), r.end() * 1024), shadow, m, coherent);
         },
         [](std::uint64_t a, std::uint64_t b) { return a + b; });
   });
@@ -172,16 +174,17 @@ void registerAll() {
         for (std::size_t m = 0; m < std::size_t(Method::Count); ++m) {
           const std::string name = ceilingName(spec, bench::RayKind(k), Method(m), t);
           auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
-            ceiling(st, spec, bench::RayKind(k), Method(m), t);
-          })->Unit(benchmark::kMillisecond);
+                      ceiling(st, spec, bench::RayKind(k), Method(m), t);
+                    })->Unit(benchmark::kMillisecond);
           if (t > 1) b->UseRealTime();
         }
       for (std::uint32_t depth : g_args.depths)
         for (const char* trace : {"single", "packet", "wavefront"}) {
           const std::string name = engineName(spec, depth, trace, t);
-          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
-            engine(st, spec, depth, trace, t, name);
-          })->Unit(benchmark::kMillisecond)->UseManualTime();
+          benchmark::RegisterBenchmark(name.c_str(),
+                                       [=](benchmark::State& st) { engine(st, spec, depth, trace, t, name); })
+              ->Unit(benchmark::kMillisecond)
+              ->UseManualTime();
         }
     }
 }
@@ -239,7 +242,9 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       auto mix = [&](std::uint32_t depth, bool bestMethod) {
         double rays = 0, seconds = 0;
         for (std::size_t k = 0; k < std::size_t(bench::RayKind::Count); ++k) {
-          if (depth == 0 && bench::RayKind(k) != bench::RayKind::Primary && bench::RayKind(k) != bench::RayKind::ShadowOfPrimary) continue;
+          if (depth == 0 && bench::RayKind(k) != bench::RayKind::Primary &&
+              bench::RayKind(k) != bench::RayKind::ShadowOfPrimary)
+            continue;
           const double n = double(p.rays.kind[k].size());
           const double r = bestMethod ? best[k] : med(ceilingName(spec, bench::RayKind(k), Method::Single, t));
           if (n == 0) continue;
@@ -250,9 +255,12 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
       };
       const double c1 = med(ceilingName(spec, bench::RayKind::Primary, Method::Single, t));
       std::printf("\n### %s, threads %u: engine against the ceiling\n\n", spec.c_str(), t);
-      std::printf("C1 = primary rays through rtcIntersect1 (%.2f); Cmix = the same render's rays, each kind "
-                  "through rtcIntersect1/rtcOccluded1; Cbest = each kind by its fastest method.\n\n", c1);
-      std::printf("| depth | trace | reps | engine | engine/C1 | Cmix | engine/Cmix | Cbest | engine/Cbest | BVH B/tri |\n");
+      std::printf(
+          "C1 = primary rays through rtcIntersect1 (%.2f); Cmix = the same render's rays, each kind "
+          "through rtcIntersect1/rtcOccluded1; Cbest = each kind by its fastest method.\n\n",
+          c1);
+      std::printf(
+          "| depth | trace | reps | engine | engine/C1 | Cmix | engine/Cmix | Cbest | engine/Cbest | BVH B/tri |\n");
       std::printf("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
       for (std::uint32_t depth : g_args.depths)
         for (const char* trace : {"single", "packet", "wavefront"}) {
@@ -260,18 +268,19 @@ void summarize(const std::map<std::string, std::vector<double>>& rates) {
           const double e = med(name);
           const bool known = depth == 0 || depth == p.settings.maxDepth;
           const double cm = known ? mix(depth, false) : 0.0, cb = known ? mix(depth, true) : 0.0;
-          std::printf("| %u | %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f |\n", depth, trace, reps(name), e,
-                      c1 > 0 ? e / c1 : 0.0, cm, cm > 0 ? e / cm : 0.0, cb, cb > 0 ? e / cb : 0.0,
+          std::printf("| %u | %s | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f |\n", depth, trace, reps(name),
+                      e, c1 > 0 ? e / c1 : 0.0, cm, cm > 0 ? e / cm : 0.0, cb, cb > 0 ? e / cb : 0.0,
                       g_bvhPerTri.count(name) ? g_bvhPerTri.at(name) : 0.0);
         }
     }
     if (g_args.threads.size() > 1) {
       const std::uint32_t t0 = g_args.threads.front(), tn = g_args.threads.back();
-      std::printf("\n### %s: thread scaling, engine %u threads / %u: wall-clock rate ratio (parallel speedup) and "
-                  "rays-per-CPU-second ratio (parallel efficiency, 1 = none lost)\n\n"
-                  "| depth | single wall | packet wall | wavefront wall | single cpu | packet cpu | wavefront cpu |\n"
-                  "|---:|---:|---:|---:|---:|---:|---:|\n",
-                  spec.c_str(), tn, t0);
+      std::printf(
+          "\n### %s: thread scaling, engine %u threads / %u: wall-clock rate ratio (parallel speedup) and "
+          "rays-per-CPU-second ratio (parallel efficiency, 1 = none lost)\n\n"
+          "| depth | single wall | packet wall | wavefront wall | single cpu | packet cpu | wavefront cpu |\n"
+          "|---:|---:|---:|---:|---:|---:|---:|\n",
+          spec.c_str(), tn, t0);
       for (std::uint32_t depth : g_args.depths) {
         auto sc = [&](const char* trace, const char* clock) {
           const double a = med(engineName(spec, depth, trace, t0) + clock);
@@ -310,10 +319,14 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   for (int i = 1; i < argc; ++i) {
     const bool hasValue = i + 1 < argc;
-    if (!std::strcmp(argv[i], "--width") && hasValue) g_args.width = std::uint32_t(std::stoul(argv[++i]));
-    else if (!std::strcmp(argv[i], "--height") && hasValue) g_args.height = std::uint32_t(std::stoul(argv[++i]));
-    else if (!std::strcmp(argv[i], "--threads") && hasValue) g_args.threads = parseList(argv[++i]);
-    else if (!std::strcmp(argv[i], "--depths") && hasValue) g_args.depths = parseList(argv[++i]);
+    if (!std::strcmp(argv[i], "--width") && hasValue)
+      g_args.width = std::uint32_t(std::stoul(argv[++i]));
+    else if (!std::strcmp(argv[i], "--height") && hasValue)
+      g_args.height = std::uint32_t(std::stoul(argv[++i]));
+    else if (!std::strcmp(argv[i], "--threads") && hasValue)
+      g_args.threads = parseList(argv[++i]);
+    else if (!std::strcmp(argv[i], "--depths") && hasValue)
+      g_args.depths = parseList(argv[++i]);
     else if (!std::strcmp(argv[i], "--scenes") && hasValue) {
       g_args.scenes.clear();
       std::stringstream in(argv[++i]);

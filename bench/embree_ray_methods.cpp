@@ -10,13 +10,20 @@ namespace rtb::bench {
 
 const char* methodName(Method m) {
   switch (m) {
-    case Method::Single: return "single";
-    case Method::Packet4: return "packet4";
-    case Method::Packet8: return "packet8";
-    case Method::Packet16: return "packet16";
-    case Method::Stream1M: return "stream1M";
-    case Method::StreamNp: return "streamNp";
-    case Method::Count: break;
+    case Method::Single:
+      return "single";
+    case Method::Packet4:
+      return "packet4";
+    case Method::Packet8:
+      return "packet8";
+    case Method::Packet16:
+      return "packet16";
+    case Method::Stream1M:
+      return "stream1M";
+    case Method::StreamNp:
+      return "streamNp";
+    case Method::Count:
+      break;
   }
   return "?";
 }
@@ -100,9 +107,12 @@ std::uint64_t traceRays(const EmbreeIntersector& isect, const RayList& rays, std
   if (!scene) return 0;
   std::uint64_t sum = 0;
   switch (method) {
-    case Method::Packet4: return tracePackets<4>(isect, rays, begin, end, shadow, coherent);
-    case Method::Packet8: return tracePackets<8>(isect, rays, begin, end, shadow, coherent);
-    case Method::Packet16: return tracePackets<16>(isect, rays, begin, end, shadow, coherent);
+    case Method::Packet4:
+      return tracePackets<4>(isect, rays, begin, end, shadow, coherent);
+    case Method::Packet8:
+      return tracePackets<8>(isect, rays, begin, end, shadow, coherent);
+    case Method::Packet16:
+      return tracePackets<16>(isect, rays, begin, end, shadow, coherent);
     case Method::Single: {
       RTCIntersectContext c = context(coherent);
       for (std::size_t k = begin; k < end; ++k) {
@@ -115,7 +125,8 @@ std::uint64_t traceRays(const EmbreeIntersector& isect, const RayList& rays, std
           rh.hit.geomID = rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
           rtcIntersect1(scene, &c, &rh);
           const bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-          sum += digest(k, hit, hit ? isect.triangle(rh.hit.geomID, rh.hit.primID) : 0, rh.ray.tfar, rh.hit.u, rh.hit.v);
+          sum +=
+              digest(k, hit, hit ? isect.triangle(rh.hit.geomID, rh.hit.primID) : 0, rh.ray.tfar, rh.hit.u, rh.hit.v);
         }
       }
       return sum;
@@ -170,7 +181,8 @@ std::uint64_t traceRays(const EmbreeIntersector& isect, const RayList& rays, std
       }
       return sum;
     }
-    case Method::Count: break;
+    case Method::Count:
+      break;
   }
   return sum;
 }

@@ -9,12 +9,18 @@ namespace rtb::bench {
 
 const char* rayKindName(RayKind k) {
   switch (k) {
-    case RayKind::Primary: return "primary";
-    case RayKind::ShadowOfPrimary: return "shadow-primary";
-    case RayKind::Reflection: return "reflection";
-    case RayKind::Refraction: return "refraction";
-    case RayKind::ShadowOfSecondary: return "shadow-secondary";
-    case RayKind::Count: break;
+    case RayKind::Primary:
+      return "primary";
+    case RayKind::ShadowOfPrimary:
+      return "shadow-primary";
+    case RayKind::Reflection:
+      return "reflection";
+    case RayKind::Refraction:
+      return "refraction";
+    case RayKind::ShadowOfSecondary:
+      return "shadow-secondary";
+    case RayKind::Count:
+      break;
   }
   return "?";
 }

@@ -37,9 +37,7 @@ struct Args {
 } g_args;
 
 // Peak resident set size since the last resetPeakRss() (VmHWM), in bytes.
-void resetPeakRss() {
-  std::ofstream("/proc/self/clear_refs") << "5";
-}
+void resetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
 double peakRssBytes() {
   std::ifstream in("/proc/self/status");
   std::string key;
@@ -74,10 +72,10 @@ struct Prepared {
 std::unique_ptr<Prepared> g_prepared;
 
 // width, height 0: the scene's own resolution.
-Prepared& prepare(const std::string& sceneSpec, const std::string& engine, std::uint32_t threads,
-                  std::uint32_t width, std::uint32_t height, std::uint32_t tile) {
-  const std::string key = sceneSpec + "/" + engine + "/" + std::to_string(threads) + "/" + std::to_string(tile) +
-                          "/" + std::to_string(width) + "x" + std::to_string(height);
+Prepared& prepare(const std::string& sceneSpec, const std::string& engine, std::uint32_t threads, std::uint32_t width,
+                  std::uint32_t height, std::uint32_t tile) {
+  const std::string key = sceneSpec + "/" + engine + "/" + std::to_string(threads) + "/" + std::to_string(tile) + "/" +
+                          std::to_string(width) + "x" + std::to_string(height);
   if (g_prepared && g_prepared->key == key) return *g_prepared;
   g_prepared.reset();
   resetPeakRss();
@@ -156,8 +154,8 @@ void registerAll() {
   std::vector<std::uint32_t> threadCounts = {1};
   if (allThreads() > 1) threadCounts.push_back(allThreads());
 
-  auto add = [](const std::string& name, std::string scene, std::string engine, std::uint32_t threads,
-                std::uint32_t w, std::uint32_t h, bool slow, std::uint32_t tile = 16) {
+  auto add = [](const std::string& name, std::string scene, std::string engine, std::uint32_t threads, std::uint32_t w,
+                std::uint32_t h, bool slow, std::uint32_t tile = 16) {
     auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& state) {
       try {
         runRenders(state, prepare(scene, engine, threads, w, h, tile), name);
@@ -171,8 +169,8 @@ void registerAll() {
 
   add("engines/pen-glass/naive/threads:1", "pen-glass", "naive", 1, g_args.width, g_args.height, true);
   for (std::uint32_t t : threadCounts)
-    add("engines/pen-glass/embree/threads:" + std::to_string(t), "pen-glass", "embree", t, g_args.width,
-        g_args.height, false);
+    add("engines/pen-glass/embree/threads:" + std::to_string(t), "pen-glass", "embree", t, g_args.width, g_args.height,
+        false);
 
   // Thread scaling at the scene's own resolution (1024x747: 22M rays, ~3000 tiles), where the
   // image has enough tiles to balance the glass's expensive pixels over many threads.
@@ -207,14 +205,17 @@ void printSummary() {
   const Measured* naive = get("engines/pen-glass/naive/threads:1");
   const Measured* e1 = get("engines/pen-glass/embree/threads:1");
   const Measured* en = get("engines/pen-glass/embree/threads:" + all);
-  if (naive) std::printf("  naive   1 thread : %10.4f Mrays/s  %10.4f Mrays/cpu-s\n", naive->mrays, naive->mraysPerCpuSecond);
+  if (naive)
+    std::printf("  naive   1 thread : %10.4f Mrays/s  %10.4f Mrays/cpu-s\n", naive->mrays, naive->mraysPerCpuSecond);
   if (e1) std::printf("  embree  1 thread : %10.4f Mrays/s  %10.4f Mrays/cpu-s\n", e1->mrays, e1->mraysPerCpuSecond);
   if (en && allThreads() > 1)
-    std::printf("  embree %2s threads: %10.4f Mrays/s  %10.4f Mrays/cpu-s\n", all.c_str(), en->mrays, en->mraysPerCpuSecond);
+    std::printf("  embree %2s threads: %10.4f Mrays/s  %10.4f Mrays/cpu-s\n", all.c_str(), en->mrays,
+                en->mraysPerCpuSecond);
   if (naive && e1)
     std::printf("  speedup embree(1 thread) / naive : %8.1fx wall, %.1fx per CPU-second (target >= 100x)\n",
                 e1->mrays / naive->mrays, e1->mraysPerCpuSecond / naive->mraysPerCpuSecond);
-  if (naive && en) std::printf("  speedup embree(%s threads) / naive : %7.1fx\n", all.c_str(), en->mrays / naive->mrays);
+  if (naive && en)
+    std::printf("  speedup embree(%s threads) / naive : %7.1fx\n", all.c_str(), en->mrays / naive->mrays);
   if (e1 && en && allThreads() > 1)
     std::printf("  thread scaling embree %s threads / 1 thread : %.2fx\n", all.c_str(), en->mrays / e1->mrays);
 
@@ -233,7 +234,8 @@ void printSummary() {
                   m->mrays / s1->mrays);
   }
 
-  std::printf("\nTessellation scaling (pen-glass:tess=T, %ux%u, 1 spp, depth 10)\n", g_args.tessWidth, g_args.tessHeight);
+  std::printf("\nTessellation scaling (pen-glass:tess=T, %ux%u, 1 spp, depth 10)\n", g_args.tessWidth,
+              g_args.tessHeight);
   std::printf("  %5s %10s %12s %12s %12s %9s %9s %11s %10s %10s\n", "tess", "triangles", "naive Mr/s", "embree1 Mr/s",
               ("embree" + all + " Mr/s").c_str(), "scaling", "BVH B/tri", "build B/tri", "build s", "peak MiB");
   for (int tess : kTessLevels) {

@@ -60,8 +60,7 @@ int reflectIndex(int i, int n) {
 
 // out = in convolved with kx along rows and with ky along columns; kernels have odd length 2r+1.
 using Plane = std::vector<double>;
-Plane convolveSeparable(const Plane& in, int w, int h, const std::vector<double>& kx,
-                        const std::vector<double>& ky) {
+Plane convolveSeparable(const Plane& in, int w, int h, const std::vector<double>& kx, const std::vector<double>& ky) {
   const int rx = int(kx.size()) / 2, ry = int(ky.size()) / 2;
   Plane tmp(in.size()), out(in.size());
   for (int y = 0; y < h; ++y)
@@ -84,8 +83,7 @@ Plane convolveSeparable(const Plane& in, int w, int h, const std::vector<double>
 struct Csf {
   double a1, b1, a2, b2;
 };
-constexpr Csf kCsfA{1.0, 0.0047, 0.0, 1e-5}, kCsfRg{1.0, 0.0053, 0.0, 1e-5},
-    kCsfBy{34.1, 0.04, 13.5, 0.025};
+constexpr Csf kCsfA{1.0, 0.0047, 0.0, 1e-5}, kCsfRg{1.0, 0.0053, 0.0, 1e-5}, kCsfBy{34.1, 0.04, 13.5, 0.025};
 
 // Filters a channel with its CSF, normalized to unit sum over the (2r+1)^2 support. Each Gaussian
 // term is separable, so the 2D filter is a weighted sum of separable passes.

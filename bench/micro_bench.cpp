@@ -39,7 +39,7 @@ void BM_RayTriangle(benchmark::State& state) {
   Real t = 0, u = 0, v = 0;
   for (auto _ : state) {
     hits += rtb::NaiveIntersector<Real>::hitTriangle(c.v0[k], c.e1[k], c.e2[k], c.o[k], c.d[k],
-                                                       std::numeric_limits<Real>::infinity(), t, u, v);
+                                                     std::numeric_limits<Real>::infinity(), t, u, v);
     benchmark::DoNotOptimize(t);
     k = (k + 1) % kCount;
   }

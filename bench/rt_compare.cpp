@@ -97,9 +97,11 @@ int compareRays(const std::string& a, const std::string& b, double tolerance) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("rt-compare: error measures between two images (.pfm, .ppm; .exr/.png with OpenImageIO), and a "
-               "verdict with idiff's thresholds and exit codes: 0 pass, 1 warning, 2 failure, 3 sizes differ, "
-               "4 file or other error", "rt-compare");
+  CLI::App app(
+      "rt-compare: error measures between two images (.pfm, .ppm; .exr/.png with OpenImageIO), and a "
+      "verdict with idiff's thresholds and exit codes: 0 pass, 1 warning, 2 failure, 3 sizes differ, "
+      "4 file or other error",
+      "rt-compare");
   app.set_version_flag("--version", "rt-compare (rtbench 0.1.0, commit " + rtb::builtFromCommit() + ")");
   std::string a, b, heatmap, json, scaleText = "0.05", peak = "1";
   double threshold = 1.0 / 255.0;
@@ -107,20 +109,30 @@ int main(int argc, char** argv) {
   bool quiet = false, noFlip = false;
   app.add_option("A", a, "First image (the test)")->required();
   app.add_option("B", b, "Second image (the reference)")->required();
-  app.add_option("--fail", fail.threshold, "FAILURE when more than --failpercent % of pixels differ by more than this (idiff -fail)")->capture_default_str();
+  app.add_option("--fail", fail.threshold,
+                 "FAILURE when more than --failpercent % of pixels differ by more than this (idiff -fail)")
+      ->capture_default_str();
   app.add_option("--failpercent", fail.percent, "Percentage of pixels allowed over --fail")->capture_default_str();
   app.add_option("--hardfail", fail.hard, "FAILURE when any pixel differs by more than this")->capture_default_str();
-  app.add_option("--warn", warn.threshold, "WARNING when more than --warnpercent % of pixels differ by more than this (idiff -warn)")->capture_default_str();
+  app.add_option("--warn", warn.threshold,
+                 "WARNING when more than --warnpercent % of pixels differ by more than this (idiff -warn)")
+      ->capture_default_str();
   app.add_option("--warnpercent", warn.percent, "Percentage of pixels allowed over --warn")->capture_default_str();
   app.add_option("--hardwarn", warn.hard, "WARNING when any pixel differs by more than this")->capture_default_str();
-  app.add_option("--threshold", threshold, "Report how many pixels differ by more than this (no effect on the verdict)")->capture_default_str();
-  app.add_option("--psnr-peak", peak, "PSNR peak: 1 (rtbench's convention, for images in [0, 1]) or max (idiff's: the "
-                                      "largest value in either image, at least 1)")
-      ->check(CLI::IsMember({"1", "max"}))->capture_default_str();
+  app.add_option("--threshold", threshold, "Report how many pixels differ by more than this (no effect on the verdict)")
+      ->capture_default_str();
+  app.add_option("--psnr-peak", peak,
+                 "PSNR peak: 1 (rtbench's convention, for images in [0, 1]) or max (idiff's: the "
+                 "largest value in either image, at least 1)")
+      ->check(CLI::IsMember({"1", "max"}))
+      ->capture_default_str();
   app.add_flag("--no-flip", noFlip, "Skip FLIP (the slowest measure on large images)");
-  app.add_option("--heatmap", heatmap, "Write a false-colour heatmap of the largest channel difference, with a colour bar");
-  app.add_option("--scale", scaleText, "Difference at the top (red) of the heatmap's colour bar, or 'auto' for the pair's "
-                                       "own largest difference")->capture_default_str();
+  app.add_option("--heatmap", heatmap,
+                 "Write a false-colour heatmap of the largest channel difference, with a colour bar");
+  app.add_option("--scale", scaleText,
+                 "Difference at the top (red) of the heatmap's colour bar, or 'auto' for the pair's "
+                 "own largest difference")
+      ->capture_default_str();
   app.add_option("--json", json, "Write the measures and the verdict as JSON");
   app.add_flag("--quiet,-q", quiet, "Print only the verdict");
   std::vector<std::string> statsFiles;
@@ -129,14 +141,19 @@ int main(int argc, char** argv) {
   app.add_option("--stats", statsFiles, "The two renders' --stats files: print the commands that trace the worst pixel")
       ->expected(2);
   app.add_flag("--rays", rays, "A and B are --trace-pixel JSON lines: name the first ray that differs (exit 2)");
-  app.add_option("--tolerance", tolerance, "--rays: relative float tolerance, |a-b| <= T*max(1,|a|,|b|) (default 0: exact)")
+  app.add_option("--tolerance", tolerance,
+                 "--rays: relative float tolerance, |a-b| <= T*max(1,|a|,|b|) (default 0: exact)")
       ->check(CLI::NonNegativeNumber);
   std::vector<std::string> args = idiffSpellings(argc, argv);
   std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
   try {
     app.parse(args);
-    for (const auto& [name, v] : {std::pair{"--fail", fail.threshold}, {"--warn", warn.threshold}, {"--failpercent", fail.percent},
-                                  {"--warnpercent", warn.percent}, {"--hardfail", fail.hard}, {"--hardwarn", warn.hard}})
+    for (const auto& [name, v] : {std::pair{"--fail", fail.threshold},
+                                  {"--warn", warn.threshold},
+                                  {"--failpercent", fail.percent},
+                                  {"--warnpercent", warn.percent},
+                                  {"--hardfail", fail.hard},
+                                  {"--hardwarn", warn.hard}})
       if (!(v >= 0)) throw CLI::ValidationError(name, "must be a number >= 0");
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
@@ -148,15 +165,15 @@ int main(int argc, char** argv) {
     char* end = nullptr;
     scale = std::strtod(scaleText.c_str(), &end);
     if (end != scaleText.c_str() + scaleText.size() || !(scale > 0) || !std::isfinite(scale)) {
-      std::fprintf(stderr, "rt-compare: error: --scale %s: expected a number > 0 or 'auto' (see --help)\n", scaleText.c_str());
+      std::fprintf(stderr, "rt-compare: error: --scale %s: expected a number > 0 or 'auto' (see --help)\n",
+                   scaleText.c_str());
       return kFileError;
     }
   }
   try {
     if (rays) {
       for (const char* o : {"--heatmap", "--json", "--stats", "--threshold", "--scale", "--fail", "--warn"})
-        if (app.count(o))
-          throw rtb::Error(std::string("--rays compares ray trees: ") + o + " is for images");
+        if (app.count(o)) throw rtb::Error(std::string("--rays compares ray trees: ") + o + " is for images");
       return compareRays(a, b, tolerance);
     }
     if (app.count("--tolerance")) throw rtb::Error("--tolerance is for --rays; images use --fail and --warn");
@@ -171,7 +188,8 @@ int main(int argc, char** argv) {
       return kSizeMismatch;
     }
     const rtb::ImageDiff d = rtb::compareImages(ia, ib, threshold);
-    const double peakValue = peak == "max" ? std::max({1.0, rtb::largestChannelValue(ia), rtb::largestChannelValue(ib)}) : 1.0;
+    const double peakValue =
+        peak == "max" ? std::max({1.0, rtb::largestChannelValue(ia), rtb::largestChannelValue(ib)}) : 1.0;
     const double psnr = rtb::psnrWithPeak(d, peakValue);
     const double flip = noFlip ? std::nan("") : rtb::flipMean(ib, ia);
     std::uint64_t failOver = 0, warnOver = 0;
@@ -181,7 +199,8 @@ int main(int argc, char** argv) {
     if (!quiet) {
       std::printf("%s vs %s: %ux%u, RMSE %.6g, PSNR %.2f dB (peak %.6g%s), max abs %.6g at (%u, %u), mean abs %.6g",
                   a.c_str(), b.c_str(), ia.width, ia.height, d.rmse, psnr, peakValue,
-                  peak == "max" ? ", idiff's convention" : "; --psnr-peak max for idiff's", d.maxAbs, d.maxI, d.maxJ, d.meanAbs);
+                  peak == "max" ? ", idiff's convention" : "; --psnr-peak max for idiff's", d.maxAbs, d.maxI, d.maxJ,
+                  d.meanAbs);
       if (!noFlip) std::printf(", FLIP %.6g", flip);
       std::printf(", %llu pixels over %.4g (%.4f%%)\n", (unsigned long long)d.pixelsOver, threshold,
                   100.0 * double(d.pixelsOver) / double(ia.pixelCount()));
@@ -196,8 +215,9 @@ int main(int argc, char** argv) {
         std::printf("  %s\n  %s\n", traceCommandFromStats(statsFiles[0], d.maxI, d.maxJ, "a.jsonl").c_str(),
                     traceCommandFromStats(statsFiles[1], d.maxI, d.maxJ, "b.jsonl").c_str());
       } else {
-        std::printf("  (each render command with --trace-pixel %u,%u > a.jsonl / b.jsonl; --stats A.json B.json prints them)\n",
-                    d.maxI, d.maxJ);
+        std::printf(
+            "  (each render command with --trace-pixel %u,%u > a.jsonl / b.jsonl; --stats A.json B.json prints them)\n",
+            d.maxI, d.maxJ);
       }
       std::printf("  rt-compare --rays a.jsonl b.jsonl\n");
     }
@@ -208,18 +228,30 @@ int main(int argc, char** argv) {
       wo.attributes = {{"rtb:heatmap_scale", shown}, {"rtb:heatmap_of", a + " vs " + b}};
       outputs.emplace_back(heatmap, rtb::encodeImage(rtb::withColourBar(rtb::diffHeatmap(ia, ib, shown)), heatmap, wo));
       if (!quiet)
-        std::printf("  heatmap %s: colour bar at the bottom from 0 (black, left) to %.4g (red, right)%s, ticks every %.4g\n",
-                    heatmap.c_str(), shown, scale > 0 ? "" : " (auto: this pair's largest difference)", shown / 4);
+        std::printf(
+            "  heatmap %s: colour bar at the bottom from 0 (black, left) to %.4g (red, right)%s, ticks every %.4g\n",
+            heatmap.c_str(), shown, scale > 0 ? "" : " (auto: this pair's largest difference)", shown / 4);
     }
     if (!json.empty()) {
       auto finite = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
-      nlohmann::ordered_json j = {{"a", a}, {"b", b}, {"width", ia.width}, {"height", ia.height}, {"rmse", finite(d.rmse)},
-                                  {"psnr", finite(psnr)}, {"psnr_peak", peakValue}, {"max_abs", finite(d.maxAbs)},
-                                  {"max_pixel", {d.maxI, d.maxJ}}, {"mean_abs", finite(d.meanAbs)}, {"flip", finite(flip)},
-                                  {"threshold", threshold}, {"pixels_over", d.pixelsOver},
-                                  {"fail", {{"threshold", fail.threshold}, {"percent", fail.percent}, {"pixels_over", failOver}}},
-                                  {"warn", {{"threshold", warn.threshold}, {"percent", warn.percent}, {"pixels_over", warnOver}}},
-                                  {"verdict", verdict}, {"exit_code", code}};
+      nlohmann::ordered_json j = {
+          {"a", a},
+          {"b", b},
+          {"width", ia.width},
+          {"height", ia.height},
+          {"rmse", finite(d.rmse)},
+          {"psnr", finite(psnr)},
+          {"psnr_peak", peakValue},
+          {"max_abs", finite(d.maxAbs)},
+          {"max_pixel", {d.maxI, d.maxJ}},
+          {"mean_abs", finite(d.meanAbs)},
+          {"flip", finite(flip)},
+          {"threshold", threshold},
+          {"pixels_over", d.pixelsOver},
+          {"fail", {{"threshold", fail.threshold}, {"percent", fail.percent}, {"pixels_over", failOver}}},
+          {"warn", {{"threshold", warn.threshold}, {"percent", warn.percent}, {"pixels_over", warnOver}}},
+          {"verdict", verdict},
+          {"exit_code", code}};
       if (!heatmap.empty()) j["heatmap_scale"] = shown;
       outputs.emplace_back(json, j.dump(2) + "\n");
     }

@@ -37,7 +37,9 @@ class RtCompareRays : public testing::Test {
     std::ifstream f(p(name), std::ios::binary);
     return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
   }
-  void write(const std::string& name, const std::string& text) const { std::ofstream(p(name), std::ios::binary) << text; }
+  void write(const std::string& name, const std::string& text) const {
+    std::ofstream(p(name), std::ios::binary) << text;
+  }
   Outcome run(const std::string& cmd) const {
     const int status = std::system(("bash -c '" + cmd + " >" + p(".out") + " 2>" + p(".err") + "'").c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(".out"), read(".err")};
@@ -56,7 +58,8 @@ TEST_F(RtCompareRays, SameTreesExitZeroAndTheFirstDifferenceIsAFailure) {
   ASSERT_GT(lines(read("a.jsonl")), 2);
   Outcome r = run(std::string(RT_COMPARE_EXE) + " --rays " + p("a.jsonl") + " " + p("b.jsonl"));
   EXPECT_EQ(r.code, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("same ray tree: " + std::to_string(lines(read("a.jsonl"))) + " rays"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("same ray tree: " + std::to_string(lines(read("a.jsonl"))) + " rays"), std::string::npos)
+      << r.out;
 
   // The second ray's t moved by 1%: named, with its size; forgiven by a tolerance of 2%.
   std::string b = read("b.jsonl");
@@ -82,15 +85,16 @@ TEST_F(RtCompareRays, BadInputIsOneErrorLine) {
     EXPECT_EQ(r.code, 4) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
   }
-  EXPECT_NE(run(std::string(RT_COMPARE_EXE) + " --rays " + p("a.jsonl") + " " + p("bad.jsonl")).err.find("bad.jsonl:2: "),
-            std::string::npos);
+  EXPECT_NE(
+      run(std::string(RT_COMPARE_EXE) + " --rays " + p("a.jsonl") + " " + p("bad.jsonl")).err.find("bad.jsonl:2: "),
+      std::string::npos);
 }
 
 TEST_F(RtCompareRays, BadTracePixelAndCostImageFlagsAreOneErrorLine) {
-  for (const std::string& flags : {std::string(" --trace-pixel 32,0"), std::string(" --trace-pixel 0,24"),
-                                   std::string(" --trace-pixel 1,1,1"), std::string(" --trace-pixel 1"),
-                                   " --trace-pixel 1,1 --out " + p("x.pfm"), " --cost-image " + p("c.png"),
-                                   " --cost-image " + p("no/such/c.pfm")}) {
+  for (const std::string& flags :
+       {std::string(" --trace-pixel 32,0"), std::string(" --trace-pixel 0,24"), std::string(" --trace-pixel 1,1,1"),
+        std::string(" --trace-pixel 1"), " --trace-pixel 1,1 --out " + p("x.pfm"), " --cost-image " + p("c.png"),
+        " --cost-image " + p("no/such/c.pfm")}) {
     const Outcome r = run(std::string(RTB_NAIVE_BIN) + kRender + flags);
     EXPECT_EQ(r.code, 1) << flags << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << flags << ": " << r.err;
@@ -107,15 +111,16 @@ TEST_F(RtCompareRays, ImagesGiveTheWorstPixelAndTheCommandsThatTraceIt) {
                 p("b.pfm") + " --stats " + p("b.json"))
                 .code,
             0);
-  const Outcome r = run(std::string(RT_COMPARE_EXE) + " " + p("a.pfm") + " " + p("b.pfm") + " --stats " + p("a.json") + " " +
-                    p("b.json"));
+  const Outcome r = run(std::string(RT_COMPARE_EXE) + " " + p("a.pfm") + " " + p("b.pfm") + " --stats " + p("a.json") +
+                        " " + p("b.json"));
   ASSERT_EQ(r.code, 2) << r.err;  // the images differ: idiff's FAILURE
   const std::size_t at = r.out.find("worst pixel (");
   ASSERT_NE(at, std::string::npos) << r.out;
   const std::string xy = r.out.substr(at + 13, r.out.find(')', at) - at - 13);  // "X, Y"
   const std::string pixel = xy.substr(0, xy.find(',')) + "," + xy.substr(xy.find(' ') + 1);
   EXPECT_NE(r.out.find("rt-naive --scene pen-glass --width 32 --height 24 --spp 1 --depth 4 --bias 0.001 --seed 0 "
-                       "--offset bias --trace-pixel " + pixel + " > a.jsonl"),
+                       "--offset bias --trace-pixel " +
+                       pixel + " > a.jsonl"),
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("--depth 1 --bias 0.001 --seed 0 --offset bias --trace-pixel " + pixel + " > b.jsonl"),

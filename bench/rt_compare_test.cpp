@@ -35,7 +35,8 @@ class RtCompareCli : public ::testing::Test {
   void TearDown() override { fs::remove_all(m_dir); }
   std::string p(const std::string& name) const { return (m_dir / name).string(); }
   int compare(const std::string& args) {
-    const int status = std::system((std::string(RT_COMPARE_EXE) + " " + args + " >" + p("out") + " 2>" + p("err")).c_str());
+    const int status =
+        std::system((std::string(RT_COMPARE_EXE) + " " + args + " >" + p("out") + " 2>" + p("err")).c_str());
     std::ifstream o(p("out")), e(p("err"));
     m_out.assign(std::istreambuf_iterator<char>(o), std::istreambuf_iterator<char>());
     m_err.assign(std::istreambuf_iterator<char>(e), std::istreambuf_iterator<char>());
@@ -80,7 +81,8 @@ TEST_F(RtCompareCli, PrintsThePsnrConventionAndOffersIdiffs) {
   EXPECT_NE(m_out.find("(peak 1; --psnr-peak max for idiff's)"), std::string::npos) << m_out;
   compare(p("hi_a.pfm") + " " + p("hi_b.pfm") + " --psnr-peak max --json " + p("max.json"));
   EXPECT_NE(m_out.find("(peak 3, idiff's convention)"), std::string::npos) << m_out;
-  const auto one = nlohmann::json::parse(std::ifstream(p("one.json"))), max = nlohmann::json::parse(std::ifstream(p("max.json")));
+  const auto one = nlohmann::json::parse(std::ifstream(p("one.json"))),
+             max = nlohmann::json::parse(std::ifstream(p("max.json")));
   EXPECT_NEAR(max["psnr"].get<double>() - one["psnr"].get<double>(), 20 * std::log10(3.0), 1e-6);
   EXPECT_EQ(max["psnr_peak"].get<double>(), 3.0);
   EXPECT_GT(one["flip"].get<double>(), 0.0);

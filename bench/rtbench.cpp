@@ -26,8 +26,10 @@ int main(int argc, char** argv) {
   std::string commandLine;
   for (int i = 0; i < argc; ++i) {
     commandLine += (i ? " " : "") + std::string(argv[i]);
-    if (i > 0 && std::string(argv[i]).rfind("--benchmark_", 0) == 0) benchmarkFlags.push_back(argv[i]);
-    else args.push_back(argv[i]);
+    if (i > 0 && std::string(argv[i]).rfind("--benchmark_", 0) == 0)
+      benchmarkFlags.push_back(argv[i]);
+    else
+      args.push_back(argv[i]);
   }
 
   CLI::App app{"rtbench: time, rays and image error of each engine across depth and spp sweeps"};
@@ -39,7 +41,9 @@ int main(int argc, char** argv) {
   std::optional<ShardSpec> shard;
   bool noImages = false, noReference = false, listEngines = false;
   app.add_option("--sweep", sweepFile, "JSON sweep file (see bench/sweeps/)")->check(CLI::ExistingFile);
-  app.add_option("--engines", engines, "Comma-separated engines: all (= naive, embree and vulkan, those this build has), naive, naive-double, embree, embree:single, embree:wavefront, vulkan, vulkan:query, vulkan:pipeline");
+  app.add_option("--engines", engines,
+                 "Comma-separated engines: all (= naive, embree and vulkan, those this build has), naive, "
+                 "naive-double, embree, embree:single, embree:wavefront, vulkan, vulkan:query, vulkan:pipeline");
   app.add_option("--scenes", scenes, "Comma-separated scene specs (e.g. pen-glass,pen-glass:tess=4)");
   app.add_option("--sizes", sizes, "Comma-separated image sizes WxH");
   app.add_option("--depths", depths, "Comma-separated max depths");
@@ -47,27 +51,41 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "Comma-separated thread counts for multi-threaded engines (0 = all cores)");
   app.add_option("--offsets", offsets, "Comma-separated offset modes: bias, robust");
   app.add_option("--repetitions", repetitions, "Timed repetitions per point (default 3)")->check(CLI::PositiveNumber);
-  app.add_option("--min-time", minTime, "Minimum seconds per repetition (Google Benchmark; default 0.1)")->check(CLI::NonNegativeNumber);
-  app.add_option("--max-seconds-per-point", maxSeconds, "Skip points predicted (by a pilot render) to take longer (default 30; 0 = no limit, no pilots)")->check(CLI::NonNegativeNumber);
+  app.add_option("--min-time", minTime, "Minimum seconds per repetition (Google Benchmark; default 0.1)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-seconds-per-point", maxSeconds,
+                 "Skip points predicted (by a pilot render) to take longer (default 30; 0 = no limit, no pilots)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--reference-engine", referenceEngine, "Engine for the reference images (default auto: the fastest)");
-  app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")->check(CLI::PositiveNumber);
-  app.add_option("--reference-depth", referenceDepth, "Reference depth (default max(32, largest depth))")->check(CLI::NonNegativeNumber);
-  app.add_option("--reference-min-weight", referenceMinWeight, "Reference prunes branches of smaller path weight (default 1e-5; 0 = exact)")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--reference-depth", referenceDepth, "Reference depth (default max(32, largest depth))")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--reference-min-weight", referenceMinWeight,
+                 "Reference prunes branches of smaller path weight (default 1e-5; 0 = exact)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--no-reference", noReference, "Do not compare with a reference (e.g. for a tessellation ladder)");
-  app.add_option("--out", opt.outDir, "Output folder (CSV, JSON, images, manifest); re-running resumes it")->capture_default_str();
+  app.add_option("--out", opt.outDir, "Output folder (CSV, JSON, images, manifest); re-running resumes it")
+      ->capture_default_str();
   app.add_option("--machine", opt.machine, "Machine id recorded in every row (default: host name)");
-  app.add_option("--heatmap-max", opt.heatmapMax, "Difference shown at the top of the heatmap colour ramp")->capture_default_str();
+  app.add_option("--heatmap-max", opt.heatmapMax, "Difference shown at the top of the heatmap colour ramp")
+      ->capture_default_str();
   app.add_flag("--no-images", noImages, "Do not write images and heatmaps");
   app.add_flag("--list", opt.list, "Print the sweep points and whether each is recorded already; run nothing");
   app.add_flag("--remeasure", opt.remeasure,
                "Measure again the rows of the folder that another code version, machine, scene content or reference "
                "settings made (without it such a folder is refused)");
-  app.add_option("--code-version-for-testing", opt.codeVersion, "Testing: stand in for the build's code version")->group("");
+  app.add_option("--code-version-for-testing", opt.codeVersion, "Testing: stand in for the build's code version")
+      ->group("");
   app.add_flag("--list-engines", listEngines, "Print the engines of this build");
-  app.add_option("--shard", shardText, "Run only shard K of N of the sweep's points (K/N, 1 <= K <= N; see `rtbench plan`)");
-  app.add_option("--plan", planSource, "With --shard: balance shards by the predicted costs of a plan JSON or an earlier results folder");
-  app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")->group("");
-  app.add_option("--wait-before-lock", opt.waitBeforeLock, "Testing: wait for this file before locking the folder")->group("");
+  app.add_option("--shard", shardText,
+                 "Run only shard K of N of the sweep's points (K/N, 1 <= K <= N; see `rtbench plan`)");
+  app.add_option("--plan", planSource,
+                 "With --shard: balance shards by the predicted costs of a plan JSON or an earlier results folder");
+  app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")
+      ->group("");
+  app.add_option("--wait-before-lock", opt.waitBeforeLock, "Testing: wait for this file before locking the folder")
+      ->group("");
   app.footer("Google Benchmark flags (--benchmark_filter=..., --benchmark_format=...) are passed through.");
   try {
     int n = int(args.size());
@@ -76,8 +94,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   if (listEngines) {
-    for (const EngineInfo& e : knownEngines())
-      std::cout << e.spec << (e.built ? "" : "  (" + e.note + ")") << "\n";
+    for (const EngineInfo& e : knownEngines()) std::cout << e.spec << (e.built ? "" : "  (" + e.note + ")") << "\n";
     return 0;
   }
 

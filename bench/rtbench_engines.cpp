@@ -106,8 +106,7 @@ std::unique_ptr<Engine> createEngine(const std::string& spec, EngineOptions o) {
   return nullptr;
 }
 
-std::unique_ptr<Engine> createEngine(const std::string& spec, std::uint32_t threads, bool countRays,
-                                     float minWeight) {
+std::unique_ptr<Engine> createEngine(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {
   EngineOptions o;
   o.threads = threads;
   o.countRays = countRays;

@@ -79,8 +79,10 @@ void registerPoint(const std::string& name, int repetitions, double minTime,
   b->Unit(benchmark::kMicrosecond)->Repetitions(repetitions)->UseManualTime();
   b->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
   b->ComputeStatistics("max", [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); });
-  if (minTime > 0) b->MinTime(minTime);
-  else b->Iterations(1);
+  if (minTime > 0)
+    b->MinTime(minTime);
+  else
+    b->Iterations(1);
 }
 
 std::string gbenchJsonName(std::string started, std::size_t runIndex) {
@@ -125,12 +127,11 @@ void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
   m_runs.insert(m_runs.end(), runs.begin(), runs.end());
   rewriteJson();
   if (runs.empty()) return;
-  if (!m_point.empty() && (runs.front().run_name.str() != m_point.front().run_name.str() ||
-                           runs.front().run_type == Run::RT_Iteration))
+  if (!m_point.empty() &&
+      (runs.front().run_name.str() != m_point.front().run_name.str() || runs.front().run_type == Run::RT_Iteration))
     handOver();  // aggregates that never came
-  const std::size_t ok = std::count_if(runs.begin(), runs.end(), [](const Run& r) {
-    return r.run_type == Run::RT_Iteration && !r.error_occurred;
-  });
+  const std::size_t ok = std::count_if(
+      runs.begin(), runs.end(), [](const Run& r) { return r.run_type == Run::RT_Iteration && !r.error_occurred; });
   const bool errors = std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.error_occurred; });
   m_point.insert(m_point.end(), runs.begin(), runs.end());
   // Aggregates follow successful repetitions only from two on.

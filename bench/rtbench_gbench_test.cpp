@@ -38,7 +38,8 @@ TEST(RtbenchGbench, TheReporterHandsOverEachPointWithItsAggregates) {
   std::vector<std::vector<GbRun>> points;
   GbenchFlags flags;
   flags.format = "json";
-  RtbenchReporter reporter(flags, (dir / "out.json").string(), [&](const std::vector<GbRun>& runs) { points.push_back(runs); });
+  RtbenchReporter reporter(flags, (dir / "out.json").string(),
+                           [&](const std::vector<GbRun>& runs) { points.push_back(runs); });
   std::ostringstream out, err;
   reporter.SetOutputStream(&out);
   reporter.SetErrorStream(&err);
@@ -94,7 +95,13 @@ std::vector<std::string> sweep(const fs::path& out) {
 
 TEST(RtbenchGbench, FormatJsonIsTheOnlyThingOnStdout) {
   const fs::path d = tempDir("gbjson");
-  const Output o = rtbench([&] { auto a = sweep(d / "out"); a.push_back("--benchmark_format=json"); return a; }(), d);
+  const Output o = rtbench(
+      [&] {
+        auto a = sweep(d / "out");
+        a.push_back("--benchmark_format=json");
+        return a;
+      }(),
+      d);
   ASSERT_EQ(o.code, 0) << o.err;
   const json j = json::parse(o.out);  // throws (fails the test) unless stdout is one JSON document
   ASSERT_EQ(j["benchmarks"].size(), 2u) << o.out;
@@ -110,12 +117,25 @@ TEST(RtbenchGbench, FormatJsonIsTheOnlyThingOnStdout) {
 
 TEST(RtbenchGbench, FormatCsvAndBadFormats) {
   const fs::path d = tempDir("gbcsv");
-  const Output csv = rtbench([&] { auto a = sweep(d / "out"); a.push_back("--benchmark_format=csv"); return a; }(), d);
+  const Output csv = rtbench(
+      [&] {
+        auto a = sweep(d / "out");
+        a.push_back("--benchmark_format=csv");
+        return a;
+      }(),
+      d);
   ASSERT_EQ(csv.code, 0) << csv.err;
   EXPECT_EQ(csv.out.rfind("name,iterations,real_time,cpu_time,time_unit", 0), 0u) << csv.out;
-  const Output bad = rtbench([&] { auto a = sweep(d / "out2"); a.push_back("--benchmark_format=xml"); return a; }(), d);
+  const Output bad = rtbench(
+      [&] {
+        auto a = sweep(d / "out2");
+        a.push_back("--benchmark_format=xml");
+        return a;
+      }(),
+      d);
   EXPECT_EQ(bad.code, 1);
-  EXPECT_NE(bad.err.find("--benchmark_format=xml: expected --benchmark_format=console, json or csv"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("--benchmark_format=xml: expected --benchmark_format=console, json or csv"), std::string::npos)
+      << bad.err;
   fs::remove_all(d);
 }
 
@@ -125,10 +145,17 @@ TEST(RtbenchGbench, ColourOnlyWhereAskedOrOnATerminal) {
   Output o = rtbench(sweep(d / "a"), d, "TERM=xterm");  // stdout is a file: no colour
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_EQ(o.out.find(esc), std::string::npos) << o.out;
-  o = rtbench([&] { auto a = sweep(d / "b"); a.push_back("--benchmark_color=true"); return a; }(), d);
+  o = rtbench(
+      [&] {
+        auto a = sweep(d / "b");
+        a.push_back("--benchmark_color=true");
+        return a;
+      }(),
+      d);
   EXPECT_NE(o.out.find(esc), std::string::npos) << o.out;
   // On a terminal: colour by default, none with NO_COLOR, TERM=dumb or --benchmark_color=false.
-  const std::string args = "--engines naive --sizes 16x12 --depths 0 --spp 1 --repetitions 1 --min-time 0 --no-reference --out ";
+  const std::string args =
+      "--engines naive --sizes 16x12 --depths 0 --spp 1 --repetitions 1 --min-time 0 --no-reference --out ";
   o = rtbenchOnATerminal({args + (d / "c").string()}, d, "TERM=xterm");
   ASSERT_EQ(o.code, 0) << o.out << o.err;
   EXPECT_NE(o.out.find(esc), std::string::npos) << o.out;
@@ -225,15 +252,19 @@ TEST(RtbenchPlan, AnUnknownSceneIsRefusedBeforeAnyPoint) {
 TEST(RtbenchPlan, SweepFileScenesResolveBesideTheSweepFile) {
   const fs::path d = tempDir("plansweep");
   fs::create_directories(d / "study" / "scenes");
-  std::ofstream(d / "study" / "scenes" / "quad.geo") << "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
+  std::ofstream(d / "study" / "scenes" / "quad.geo")
+      << "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
   std::ofstream(d / "study" / "scenes" / "quad.json")
       << R"({"camera": {"eye": [0.5, 0.5, 2], "target": [0.5, 0.5, 0]}, "materials": {"m": {}}, )"
          R"("meshes": [{"file": "quad.geo", "material": "m"}]})";
-  std::ofstream(d / "study" / "sweep.json") << R"({"scenes": ["scenes/quad.json"], "engines": ["naive"], "sizes": ["8x6"],
+  std::ofstream(d / "study" / "sweep.json")
+      << R"({"scenes": ["scenes/quad.json"], "engines": ["naive"], "sizes": ["8x6"],
     "depths": [0], "spp": [1], "reference": false})";
-  const Output o = rtbench({"--sweep", (d / "study" / "sweep.json").string(), "--list", "--out", (d / "out").string()}, d);
+  const Output o =
+      rtbench({"--sweep", (d / "study" / "sweep.json").string(), "--list", "--out", (d / "out").string()}, d);
   ASSERT_EQ(o.code, 0) << o.err;
-  EXPECT_NE(o.out.find("todo    " + (d / "study" / "scenes" / "quad.json").string() + "/naive/8x6"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("todo    " + (d / "study" / "scenes" / "quad.json").string() + "/naive/8x6"), std::string::npos)
+      << o.out;
   fs::remove_all(d);
 }
 

@@ -55,8 +55,8 @@ class Harness {
   void useScene(const std::string& spec);
   // The scene's one engine of this configuration, set to count rays (or not) in its next renders.
   Engine& engineFor(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight = 0.0f);
-  double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
-                        float minWeight, std::string& how);
+  double predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s, float minWeight,
+                        std::string& how);
   const Image* referenceFor(std::size_t index);
   const Image* renderReference(const SweepPoint& p, PointState& st);
   const Image* naiveImageFor(const SweepPoint& p, PointState& st);
@@ -74,7 +74,7 @@ class Harness {
   std::vector<std::size_t> m_todo;
   std::map<std::string, std::size_t> m_byName;
   std::vector<std::pair<std::string, std::string>> m_notes;  // (engine spec, note)
-  std::map<std::string, std::string> m_sceneHashes;  // scene spec -> sceneContentHash; empty: did not load
+  std::map<std::string, std::string> m_sceneHashes;          // scene spec -> sceneContentHash; empty: did not load
   int m_ran = 0, m_skipped = 0, m_errors = 0;
   bool m_vulkanRecorded = false;
   std::optional<ImageWriter> m_images;

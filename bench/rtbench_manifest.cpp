@@ -52,14 +52,19 @@ nlohmann::json readManifest(const std::string& path) {
   }
   const std::string away = "; move it away to start a new manifest";
   if (!m.is_object()) throw Error(path + ": expected a JSON object, found " + m.type_name() + away);
-  for (const auto& [field, array] : std::initializer_list<std::pair<const char*, bool>>{
-           {"runs", true}, {"engines", false}, {"references", false}, {"scenes", false}, {"host", false},
-           {"build", false}, {"libraries", false}, {"gpu", false}}) {
+  for (const auto& [field, array] : std::initializer_list<std::pair<const char*, bool>>{{"runs", true},
+                                                                                        {"engines", false},
+                                                                                        {"references", false},
+                                                                                        {"scenes", false},
+                                                                                        {"host", false},
+                                                                                        {"build", false},
+                                                                                        {"libraries", false},
+                                                                                        {"gpu", false}}) {
     if (!m.contains(field)) continue;
     const json& v = m[field];
     if (array ? !v.is_array() : !v.is_object())
-      throw Error(path + ": \"" + field + "\" should be " + (array ? "a list" : "an object") + ", is " +
-                  v.type_name() + away);
+      throw Error(path + ": \"" + field + "\" should be " + (array ? "a list" : "an object") + ", is " + v.type_name() +
+                  away);
     for (const auto& [k, e] : v.items())
       if (std::string(field) != "host" && std::string(field) != "build" && std::string(field) != "libraries" &&
           std::string(field) != "gpu" && !e.is_object())
@@ -117,8 +122,11 @@ std::string hostAndBuildJson() {
   using nlohmann::json;
   const HostInfo h = hostInfo();
   json j;
-  j["host"] = {{"hostname", h.hostname}, {"cpu_model", h.cpuModel}, {"logical_cores", h.logicalCores},
-               {"memory_bytes", h.memoryBytes}, {"os", h.os}};
+  j["host"] = {{"hostname", h.hostname},
+               {"cpu_model", h.cpuModel},
+               {"logical_cores", h.logicalCores},
+               {"memory_bytes", h.memoryBytes},
+               {"os", h.os}};
   json libs = json::object();
   for (const auto& [name, version] : libraryVersions()) libs[name] = version;
   j["libraries"] = libs;
@@ -129,7 +137,8 @@ std::string hostAndBuildJson() {
 #elif defined(__GNUC__)
                        "gcc "
 #endif
-                       ) + __VERSION__},
+                       ) +
+                       __VERSION__},
 #ifdef RTBENCH_BUILD_TYPE
       {"build_type", RTBENCH_BUILD_TYPE},
 #endif
@@ -168,8 +177,8 @@ std::string vulkaninfoSummaryJson() {
       devices.push_back(current);
       current = json::object();
     }
-    if (k == "apiVersion" || k == "driverVersion" || k == "deviceType" || k == "deviceName" ||
-        k == "driverName" || k == "driverInfo" || k == "conformanceVersion")
+    if (k == "apiVersion" || k == "driverVersion" || k == "deviceType" || k == "deviceName" || k == "driverName" ||
+        k == "driverInfo" || k == "conformanceVersion")
       current[k] = v;
   }
   if (!current.empty()) devices.push_back(current);

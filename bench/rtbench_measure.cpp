@@ -33,8 +33,9 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
 
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
-  return m_pilots.predict(engine, threads, isGpu(engine), s, minWeight, m_opt.maxSecondsPerPoint,
-                          [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
+  return m_pilots.predict(
+      engine, threads, isGpu(engine), s, minWeight, m_opt.maxSecondsPerPoint,
+      [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
 }
 
 // The reference of a point: from memory, from the cache folder, or rendered now.
@@ -70,9 +71,9 @@ const Image* Harness::renderReference(const SweepPoint& p, PointState& st) {
     }
     if (engine.empty()) throw Error("no engine could render the reference for " + p.scene);
   }
-  std::cerr << "rtbench: rendering the reference for " << p.scene << " (" << rs.width << "x" << rs.height
-            << ", spp " << rs.spp << ", depth " << rs.maxDepth << ", min weight " << p.referenceMinWeight
-            << ") with " << engine << "\n";
+  std::cerr << "rtbench: rendering the reference for " << p.scene << " (" << rs.width << "x" << rs.height << ", spp "
+            << rs.spp << ", depth " << rs.maxDepth << ", min weight " << p.referenceMinWeight << ") with " << engine
+            << "\n";
   const RenderResult r = engineFor(engine, 0, !isGpu(engine), p.referenceMinWeight).render(rs, {});
   json record = referenceRecord(p, r, m_sceneHashes[p.scene], m_codeVersion, m_commit);
   if (!candidates.empty()) record["pilot_predicted_seconds"] = candidates;
@@ -132,7 +133,8 @@ void Harness::prepare(std::size_t index) {
   if (m_opt.maxSecondsPerPoint > 0) {
     std::string how;
     st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
-    const BudgetVerdict budget = checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint);
+    const BudgetVerdict budget =
+        checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint);
     fullWarmUp = budget.fullWarmUp;
     if (!budget.skipped.empty()) {
       st.skipped = true;

@@ -40,9 +40,9 @@ struct Source {
 // Columns that say what was measured (beyond the key) and with which code: two rows of one key
 // that differ here are two different measurements. Empty means unknown (e.g. a failed point).
 std::vector<std::string> identityColumns() {
-  std::vector<std::string> cols = {"scene", "triangles", "engine", "width", "height", "spp", "max_depth",
-                                   "offset", "bias", "seed", "threads", "ref_hash", "ref_engine", "ref_spp",
-                                   "ref_depth"};
+  std::vector<std::string> cols = {"scene",   "triangles", "engine",     "width",   "height",
+                                   "spp",     "max_depth", "offset",     "bias",    "seed",
+                                   "threads", "ref_hash",  "ref_engine", "ref_spp", "ref_depth"};
   // Provenance columns, where this rtbench version's table has them.
   const auto& all = tableColumns();
   for (const char* c : {"commit", "code_version"})
@@ -224,8 +224,8 @@ MergeReport mergeResults(const MergeOptions& opt) {
   if (!conflicts.empty() || !refConflicts.empty()) {
     std::string msg = "merge refused: ";
     if (!conflicts.empty())
-      msg += std::to_string(conflicts.size()) + " point(s) measured with different settings or code: " +
-             joinSome(conflicts);
+      msg += std::to_string(conflicts.size()) +
+             " point(s) measured with different settings or code: " + joinSome(conflicts);
     if (!refConflicts.empty())
       msg += std::string(conflicts.empty() ? "" : "; ") + std::to_string(refConflicts.size()) +
              " reference image(s) with one hash and different pixels: " + joinSome(refConflicts);
@@ -365,8 +365,8 @@ int runMergeCommand(int argc, char** argv) {
     if (!r.missingShards.empty())
       std::cout << "rtbench merge: missing shards: " << joinSome(r.missingShards, 100) << "\n";
     if (!r.missingPoints.empty())
-      std::cout << "rtbench merge: " << r.missingPoints.size() << " point(s) of the present shards have no row: "
-                << joinSome(r.missingPoints) << "\n";
+      std::cout << "rtbench merge: " << r.missingPoints.size()
+                << " point(s) of the present shards have no row: " << joinSome(r.missingPoints) << "\n";
     return 0;
   } catch (const Error& e) {
     std::cerr << "rtbench merge: " << e.what() << "\n";

@@ -18,9 +18,9 @@ struct MergeOptions {
 };
 
 struct MergeReport {
-  std::size_t rows = 0;               // rows in the merged table
-  std::size_t duplicates = 0;         // rows dropped as repeats of an identical point
-  std::size_t conflictsResolved = 0;  // with keepNewest
+  std::size_t rows = 0;                    // rows in the merged table
+  std::size_t duplicates = 0;              // rows dropped as repeats of an identical point
+  std::size_t conflictsResolved = 0;       // with keepNewest
   std::vector<std::string> missingShards;  // "K/N" of partitions some of whose shards are absent
   std::vector<std::string> missingPoints;  // keys of present shards with no row
 };

@@ -31,9 +31,20 @@ fs::path tempDir(const std::string& name) {
 }
 
 Row point(const std::string& key, const std::string& stamp, const std::string& time = "1.5") {
-  return {{"key", key}, {"status", "ok"}, {"machine", "m"}, {"timestamp", stamp}, {"scene", "pen-glass"},
-          {"engine", "naive"}, {"width", "16"}, {"height", "12"}, {"spp", "1"}, {"max_depth", key}, {"seed", "0"},
-          {"ref_hash", "abc"}, {"time_ms_median", time}, {"image", "images/p" + key + ".pfm"}};
+  return {{"key", key},
+          {"status", "ok"},
+          {"machine", "m"},
+          {"timestamp", stamp},
+          {"scene", "pen-glass"},
+          {"engine", "naive"},
+          {"width", "16"},
+          {"height", "12"},
+          {"spp", "1"},
+          {"max_depth", key},
+          {"seed", "0"},
+          {"ref_hash", "abc"},
+          {"time_ms_median", time},
+          {"image", "images/p" + key + ".pfm"}};
 }
 
 // A results folder with `rows`, an image file per row, a reference and a manifest.
@@ -48,10 +59,13 @@ void writeFolder(const fs::path& dir, const std::vector<Row>& rows, const std::s
   }
   t.save((dir / "rtbench.csv").string());
   std::ofstream(dir / "reference" / "abc.pfm") << refBytes;
-  const json m = {{"generator", "rtbench"}, {"machine", host}, {"git_commit", "c0ffee"},
-                  {"host", {{"hostname", host}}},
-                  {"runs", json::array({{{"started", "2026-01-01T00:00:00Z"}, {"finished", "2026-01-01T01:00:00Z"},
-                                          {"complete", true}}})}};
+  const json m = {
+      {"generator", "rtbench"},
+      {"machine", host},
+      {"git_commit", "c0ffee"},
+      {"host", {{"hostname", host}}},
+      {"runs",
+       json::array({{{"started", "2026-01-01T00:00:00Z"}, {"finished", "2026-01-01T01:00:00Z"}, {"complete", true}}})}};
   std::ofstream(dir / "manifest.json") << m.dump(2);
   if (shard.is_object()) std::ofstream(dir / "shard.json") << shard.dump(2);
 }
@@ -67,8 +81,8 @@ TEST(Merge, DeduplicatesIdenticalPointsAndKeepsEachSourcesManifest) {
   writeFolder(d / "a", {point("0", "2026-01-01T00:00:01Z"), point("1", "2026-01-01T00:00:02Z")}, "REF", "node-a",
               {{"shard", "1/3"}, {"index", 1}, {"count", 3}, {"keys", {"0", "1"}}});
   // The same point 1 again (a requeued task's rerun, say: other timing), and point 2.
-  writeFolder(d / "b", {point("1", "2026-01-01T00:00:09Z", "1.7"), point("2", "2026-01-01T00:00:03Z")}, "REF",
-              "node-b", {{"shard", "2/3"}, {"index", 2}, {"count", 3}, {"keys", {"1", "2", "9"}}});
+  writeFolder(d / "b", {point("1", "2026-01-01T00:00:09Z", "1.7"), point("2", "2026-01-01T00:00:03Z")}, "REF", "node-b",
+              {{"shard", "2/3"}, {"index", 2}, {"count", 3}, {"keys", {"1", "2", "9"}}});
   const MergeReport r = mergeResults({(d / "out").string(), {(d / "a").string(), (d / "b").string()}, false});
   EXPECT_EQ(r.rows, 3u);
   EXPECT_EQ(r.duplicates, 1u);

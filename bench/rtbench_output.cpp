@@ -38,10 +38,12 @@ void createOutputFolders(const fs::path& out) {
   for (const char* d : kOutputFolders) {
     std::error_code ec;
     fs::create_directories(out / d, ec);
-    if (ec) throw Error("--out " + out.string() + ": cannot create folder '" + (out / d).string() + "': " + ec.message());
+    if (ec)
+      throw Error("--out " + out.string() + ": cannot create folder '" + (out / d).string() + "': " + ec.message());
     // create_directories succeeds on an existing folder it cannot write in: say so before any work.
     if (::access((out / d).c_str(), W_OK | X_OK) != 0)
-      throw Error("--out " + out.string() + ": cannot write in folder '" + (out / d).string() + "': " + std::strerror(errno));
+      throw Error("--out " + out.string() + ": cannot write in folder '" + (out / d).string() +
+                  "': " + std::strerror(errno));
   }
 }
 
@@ -99,9 +101,8 @@ std::string ImageWriter::writeRender(const Image& image, const SweepPoint& point
   const std::string stem = point.fileStem();
   WriteOptions linear;
   linear.attributes = renderProvenance("rtbench", point.scene, point.settings(), run);
-  std::erase_if(linear.attributes, [](const ImageAttribute& a) {
-    return a.name.ends_with("_seconds") || a.name == "rtb:rays_total";
-  });
+  std::erase_if(linear.attributes,
+                [](const ImageAttribute& a) { return a.name.ends_with("_seconds") || a.name == "rtb:rays_total"; });
   linear.attributes.push_back({"rtb:point", point.key()});
   const std::string rel = std::string("images/") + stem + (m_haveOiio ? ".exr" : ".pfm");
   writeImage(image, (m_out / rel).string(), linear);

@@ -314,8 +314,8 @@ TEST(Rtbench, UnusableOutputFoldersAreOneLineErrors) {
   // An empty folder the user cannot write in (root writes anywhere: run as nobody where we can).
   if (::geteuid() == 0 && ::access("/usr/bin/setpriv", X_OK) == 0) {
     fs::create_directories(d / "ro");
-    fs::permissions(d, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
-                           fs::perms::others_read | fs::perms::others_exec);
+    fs::permissions(d, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);
     fs::permissions(d / "ro", fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                                   fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
     std::string cmd = "/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups " + std::string(RTBENCH_EXE);

@@ -12,8 +12,8 @@ double Pilots::predict(const std::string& spec, std::uint32_t threads, bool gpu,
                        std::string& how) {
   const RenderSettings pilot = pilotSettings(s, gpu);
   std::ostringstream key;
-  key << spec << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|"
-      << s.bias << "|" << s.seed << "|" << minWeight;
+  key << spec << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|" << s.bias
+      << "|" << s.seed << "|" << minWeight;
   PilotPolicy policy{std::max(2.0, maxSecondsPerPoint / 4.0), true};
   policy.fullSize = gpu;
   const CostEstimate e = predictCost(m_series[key.str()], s, policy, [&](const RenderSettings& ps) {

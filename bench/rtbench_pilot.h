@@ -31,8 +31,8 @@ class Pilots {
 // short renders (a long one is warm after its pilot) and, on a GPU, the render that counts rays.
 struct BudgetVerdict {
   bool fullWarmUp = true;
-  double seconds = 0;    // predicted for the whole point
-  std::string skipped;   // why it is skipped; empty: it fits
+  double seconds = 0;   // predicted for the whole point
+  std::string skipped;  // why it is skipped; empty: it fits
 };
 BudgetVerdict checkBudget(double predictedSeconds, const std::string& how, int repetitions, bool gpu,
                           double maxSecondsPerPoint);

@@ -46,7 +46,8 @@ TEST(RtbenchPilot, GpuPilotsKeepTheFullSizeAndWarmUpFirst) {
   Pilots pilots;
   FakeEngine engine;
   std::string how;
-  EXPECT_DOUBLE_EQ(pilots.predict("vulkan", 0, true, settings(0), 0.0f, 30, [&]() -> Engine& { return engine; }, how),
+  EXPECT_DOUBLE_EQ(pilots.predict(
+                       "vulkan", 0, true, settings(0), 0.0f, 30, [&]() -> Engine& { return engine; }, how),
                    0.01 * 4);
   ASSERT_EQ(engine.renders.size(), 2u);
   EXPECT_EQ(engine.renders[1].width, 80u);
@@ -57,7 +58,8 @@ TEST(RtbenchPilot, DeepPointsClimbThroughShallowerPilots) {
   Pilots pilots;
   FakeEngine engine;
   std::string how;
-  pilots.predict("naive", 1, false, settings(3), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
+  pilots.predict(
+      "naive", 1, false, settings(3), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
   std::vector<std::uint32_t> depths;
   for (const RenderSettings& s : engine.renders) depths.push_back(s.maxDepth);
   EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2, 3}));
@@ -76,9 +78,10 @@ TEST(RtbenchPilot, TheBudgetCountsRepetitionsWarmUpAndTheGpuCountingRender) {
   EXPECT_EQ(v.skipped, "");
   v = checkBudget(2.0, "extrapolated from pilots at depths 3 and 5", 3, true, 7);
   EXPECT_DOUBLE_EQ(v.seconds, 8.0);
-  EXPECT_EQ(v.skipped,
-            "skipped: predicted 2 s per render (extrapolated from pilots at depths 3 and 5), 8 s for the point > budget "
-            "7 s");
+  EXPECT_EQ(
+      v.skipped,
+      "skipped: predicted 2 s per render (extrapolated from pilots at depths 3 and 5), 8 s for the point > budget "
+      "7 s");
 }
 
 TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
@@ -112,9 +115,26 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
 // pen-glass at 160x117 depth 16 (a 40x29 pilot of ~0.4 M rays, several seconds) is extrapolated.
 TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
   const fs::path out = tempDir("deep");
-  const std::vector<std::string> args = {"--engines", "naive", "--sizes", "160x117", "--depths", "16", "--spp", "1",
-                                         "--repetitions", "1", "--min-time", "0", "--max-seconds-per-point", "1",
-                                         "--no-reference", "--no-images", "--out", out.string(), "--machine", "m"};
+  const std::vector<std::string> args = {"--engines",
+                                         "naive",
+                                         "--sizes",
+                                         "160x117",
+                                         "--depths",
+                                         "16",
+                                         "--spp",
+                                         "1",
+                                         "--repetitions",
+                                         "1",
+                                         "--min-time",
+                                         "0",
+                                         "--max-seconds-per-point",
+                                         "1",
+                                         "--no-reference",
+                                         "--no-images",
+                                         "--out",
+                                         out.string(),
+                                         "--machine",
+                                         "m"};
   ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
   ResultTable t = readTable(out);
   ASSERT_EQ(t.rows().size(), 1u);

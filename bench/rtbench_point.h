@@ -25,24 +25,24 @@ ErrorSet measureError(const Image& reference, const Image& test);
 
 struct PointState {
   bool prepared = false;
-  bool skipped = false;     // by the time budget
-  std::string failure;      // skip or error message
+  bool skipped = false;  // by the time budget
+  std::string failure;   // skip or error message
   double predictedSeconds = -1;
   RenderSettings settings;
   std::size_t triangles = 0;
   double buildSeconds = 0;
   RayCounts rays;
   bool raysKnown = false;
-  bool raysStable = true;   // every render traced the same rays
+  bool raysStable = true;  // every render traced the same rays
   std::string engineName, device;
   std::uint32_t threadsUsed = 0;
-  Image image;              // the latest render
-  bool measured = false;    // errors computed and images written
+  Image image;            // the latest render
+  bool measured = false;  // errors computed and images written
   ErrorSet vsReference, vsNaive;
   std::string referenceHash, referenceEngine;
   RenderSettings referenceSettings;
   std::string naiveRaysMatch;
-  std::string naiveNote;    // why the naive image was rendered again, if it was
+  std::string naiveNote;  // why the naive image was rendered again, if it was
   std::size_t nonFinite = 0;
   std::string imagePath, imageChecksum, heatmapRefPath, heatmapNaivePath;
 };

@@ -14,7 +14,9 @@ using nlohmann::json;
 
 namespace {
 
-bool namesEngine(const json& r) { return r.is_object() && r.value("engine", "") != "" && r.value("checksum", "") != ""; }
+bool namesEngine(const json& r) {
+  return r.is_object() && r.value("engine", "") != "" && r.value("checksum", "") != "";
+}
 
 }  // namespace
 
@@ -57,15 +59,27 @@ const Image* ReferenceCache::find(const std::string& hash, const std::string& sc
 json referenceRecord(const SweepPoint& p, const RenderResult& r, const std::string& sceneHash,
                      const std::string& codeVersion, const std::string& commit) {
   const RenderSettings& rs = *p.reference;
-  return {{"scene", p.scene}, {"scene_hash", sceneHash}, {"code_version", codeVersion},
-          {"commit", commit}, {"engine", r.engine}, {"device", r.device}, {"width", rs.width},
-          {"height", rs.height}, {"spp", rs.spp}, {"max_depth", rs.maxDepth}, {"offset", offsetName(rs.offset)},
-          {"bias", rs.bias}, {"seed", rs.seed},
+  return {{"scene", p.scene},
+          {"scene_hash", sceneHash},
+          {"code_version", codeVersion},
+          {"commit", commit},
+          {"engine", r.engine},
+          {"device", r.device},
+          {"width", rs.width},
+          {"height", rs.height},
+          {"spp", rs.spp},
+          {"max_depth", rs.maxDepth},
+          {"offset", offsetName(rs.offset)},
+          {"bias", rs.bias},
+          {"seed", rs.seed},
           {"seed_from", "referenceSeed(" + std::to_string(p.seed) + "): an independent sample stream"},
-          {"min_weight", p.referenceMinWeight}, {"checksum", imageChecksum(r.image)},
+          {"min_weight", p.referenceMinWeight},
+          {"checksum", imageChecksum(r.image)},
           {"render_seconds", r.renderSeconds},
-          {"rays_total", r.rays.total()}, {"nonfinite_pixels", r.image.nonFiniteCount()},
-          {"rendered", utcNow()}, {"last_used", utcNow()}};
+          {"rays_total", r.rays.total()},
+          {"nonfinite_pixels", r.image.nonFiniteCount()},
+          {"rendered", utcNow()},
+          {"last_used", utcNow()}};
 }
 
 const Image& ReferenceCache::store(const std::string& hash, const Image& image, json record, bool png) {

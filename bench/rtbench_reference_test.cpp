@@ -233,7 +233,8 @@ TEST(RtbenchProvenance, AnEditedMeshOfASceneFileIsNotReusedFromTheCache) {
     "meshes": [{"file": "quad.geo", "material": "floor"}],
     "lights": [{"type": "distant", "direction": [0, -1, -1], "intensity": 2}]})";
   auto args = tinySweep(out, "0");
-  args.insert(args.end(), {"--scenes", (scene / "scene.json").string(), "--reference-spp", "2", "--reference-engine", "naive"});
+  args.insert(args.end(),
+              {"--scenes", (scene / "scene.json").string(), "--reference-spp", "2", "--reference-engine", "naive"});
   ASSERT_EQ(runRtbench(args, out / "log1.txt"), 0) << readFile(out / "log1.txt");
   const Row first = readTable(out).rows().at(0);
   EXPECT_EQ(first.at("scene_hash").size(), 16u);

@@ -23,7 +23,8 @@ SweepPoint point(std::uint32_t depth) {
 
 Row rowOf(const SweepPoint& p, const std::string& status = "ok", const std::string& code = "v1",
           const std::string& sceneHash = "s1") {
-  return {{"key", p.key()}, {"status", status}, {"code_version", code}, {"machine", p.machine}, {"scene_hash", sceneHash}};
+  return {
+      {"key", p.key()}, {"status", status}, {"code_version", code}, {"machine", p.machine}, {"scene_hash", sceneHash}};
 }
 
 const std::map<std::string, std::string> kHashes = {{"mirror-box", "s1"}};
@@ -162,9 +163,12 @@ TEST(RtbenchProvenance, ResumeWithAnotherCodeVersionIsRefusedOrRemeasuredNeverMi
 TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorAndEngineSources) {
   const std::string files = RTBENCH_CODE_VERSION_FILES;
   const fs::path root = RTB_SOURCE_DIR;
-  std::vector<fs::path> must = {root / "cpu_tracer/integrator.h", root / "cpu_tracer/naive/naive_engine.cpp",
-                                root / "cpu_tracer/embree/embree_engine.cpp", root / "gpu_tracer/vulkan_engine.cpp",
-                                root / "gpu_tracer/shaders/integrator.glsl.h", root / "common/src/scene.cpp"};
+  std::vector<fs::path> must = {root / "cpu_tracer/integrator.h",
+                                root / "cpu_tracer/naive/naive_engine.cpp",
+                                root / "cpu_tracer/embree/embree_engine.cpp",
+                                root / "gpu_tracer/vulkan_engine.cpp",
+                                root / "gpu_tracer/shaders/integrator.glsl.h",
+                                root / "common/src/scene.cpp"};
   for (const auto& e : fs::directory_iterator(root / "common/shading")) must.push_back(e.path());
   for (const fs::path& f : must) {
     if (!fs::exists(f)) continue;  // an engine left out of this build

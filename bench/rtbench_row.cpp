@@ -54,7 +54,7 @@ void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowC
 
 // The aggregate of this name, or the single repetition when there are none.
 const benchmark::BenchmarkReporter::Run& aggregate(const std::vector<benchmark::BenchmarkReporter::Run>& runs,
-                                                 const std::string& name) {
+                                                   const std::string& name) {
   for (const auto& r : runs)
     if (r.run_type == benchmark::BenchmarkReporter::Run::RT_Aggregate && r.aggregate_name == name) return r;
   RTB_CHECK(runs.size() == 1 && runs.front().run_type == benchmark::BenchmarkReporter::Run::RT_Iteration);
@@ -95,12 +95,11 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   double iterations = 0;
   std::size_t repetitions = 0;
   for (const auto& r : runs)
-    if (r.run_type == benchmark::BenchmarkReporter::Run::RT_Iteration) iterations += double(r.iterations), ++repetitions;
+    if (r.run_type == benchmark::BenchmarkReporter::Run::RT_Iteration)
+      iterations += double(r.iterations), ++repetitions;
   const TimeStats t = timeStatistics(runs);
   const benchmark::UserCounters& counters = aggregate(runs, "mean").counters;
-  auto counterMean = [&](const std::string& name) {
-    return counters.count(name) ? double(counters.at(name)) : 0.0;
-  };
+  auto counterMean = [&](const std::string& name) { return counters.count(name) ? double(counters.at(name)) : 0.0; };
   row["status"] = "ok";
   std::string note;
   if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");

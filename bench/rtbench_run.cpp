@@ -89,7 +89,7 @@ void Harness::listPoints() const {
   for (const SweepPoint& p : m_points) {
     const std::string status = listedStatus(m_table.find(p.key()), m_codeVersion);
     done += status == "ok";
-    const std::string label = status == "ok"                                            ? "done"
+    const std::string label = status == "ok"                                                  ? "done"
                               : status == "skipped" || status == "error" || status == "stale" ? status
                                                                                               : "todo";
     std::cout << label << std::string(8 - label.size(), ' ') << p.benchmarkName() << "\n";
@@ -100,10 +100,17 @@ void Harness::listPoints() const {
 void Harness::loadManifest() {
   m_manifest = readManifest((m_out / kManifestFile).string());
   stampManifest(m_manifest, m_commit, m_codeVersion, m_machine, m_notes);
-  json run = {{"started", utcNow()}, {"commit", m_commit}, {"code_version", m_codeVersion}, {"machine", m_machine},
-              {"command", m_opt.commandLine}, {"points", m_points.size()},
-              {"to_run", m_todo.size()}, {"repetitions", m_opt.repetitions}, {"min_time_s", m_opt.minTime},
-              {"max_seconds_per_point", m_opt.maxSecondsPerPoint}, {"complete", false}};
+  json run = {{"started", utcNow()},
+              {"commit", m_commit},
+              {"code_version", m_codeVersion},
+              {"machine", m_machine},
+              {"command", m_opt.commandLine},
+              {"points", m_points.size()},
+              {"to_run", m_todo.size()},
+              {"repetitions", m_opt.repetitions},
+              {"min_time_s", m_opt.minTime},
+              {"max_seconds_per_point", m_opt.maxSecondsPerPoint},
+              {"complete", false}};
   if (const char* checkout = std::getenv("RTB_GIT_COMMIT"); checkout && *checkout && checkout != m_commit)
     run["checkout_commit"] = checkout;  // scripts/reproduce.sh's view of the tree, when it is not the build's
   if (m_opt.remeasure) run["remeasure"] = true;
@@ -123,7 +130,8 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   const SweepPoint& p = m_points[index];
   const PointState& st = m_state[index];
 
-  const RowContext context{m_machine, m_commit, m_codeVersion, m_sceneHashes[p.scene], m_cpuModel, isGpu(p.engine), utcNow()};
+  const RowContext context{m_machine,  m_commit,        m_codeVersion, m_sceneHashes[p.scene],
+                           m_cpuModel, isGpu(p.engine), utcNow()};
   const Row row = pointRow(p, st, context, runs);
   if (row.at("status") == "skipped") {
     ++m_skipped;
@@ -186,22 +194,25 @@ int Harness::run() {
   if (!m_todo.empty()) {
     const std::string rel = "gbench/" + gbenchJsonName(utcNow(), m_runIndex);
     const GbenchFlags flags = parseGbenchFlags(m_opt.benchmarkFlags);
-    if (!initializeGbench(m_opt.benchmarkFlags, {{"machine", m_machine}, {"git_commit", m_commit},
-                                                 {"code_version", m_codeVersion}}))
+    if (!initializeGbench(m_opt.benchmarkFlags,
+                          {{"machine", m_machine}, {"git_commit", m_commit}, {"code_version", m_codeVersion}}))
       return 1;
     for (std::size_t index : m_todo)
       registerPoint(m_points[index].benchmarkName(), m_opt.repetitions, m_opt.minTime,
                     [this, index](benchmark::State& s) { benchmarkPoint(s, index); });
     m_manifest["runs"][m_runIndex]["benchmark_json"] = rel;
-    if (!flags.out.empty()) m_manifest["runs"][m_runIndex]["benchmark_out"] = fs::absolute(flags.out).lexically_normal().string();
+    if (!flags.out.empty())
+      m_manifest["runs"][m_runIndex]["benchmark_out"] = fs::absolute(flags.out).lexically_normal().string();
     saveManifest();
-    RtbenchReporter reporter(flags, (m_out / rel).string(), [this](const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
-      finishPoint(runs.front().run_name.function_name, runs);
-    });
+    RtbenchReporter reporter(flags, (m_out / rel).string(),
+                             [this](const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
+                               finishPoint(runs.front().run_name.function_name, runs);
+                             });
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
     std::error_code ec;
-    if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec)) m_manifest["runs"][m_runIndex].erase("benchmark_out");
+    if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec))
+      m_manifest["runs"][m_runIndex].erase("benchmark_out");
   }
   m_manifest["runs"][m_runIndex]["finished"] = utcNow();
   m_manifest["runs"][m_runIndex]["ran"] = m_ran;

@@ -23,10 +23,10 @@ struct RunOptions {
   // Rows of the folder that another code version, machine, scene content or reference settings
   // made refuse the run; with remeasure they are dropped and their points measured again.
   bool remeasure = false;
-  std::string codeVersion;         // testing: stands in for the build's code version; empty: the build's
+  std::string codeVersion;  // testing: stands in for the build's code version; empty: the build's
   bool writeImages = true;
-  double heatmapMax = 0.25;        // difference that maps to the top of the heatmap colour ramp
-  int pauseAfterPointMs = 0;       // testing: sleep after each recorded point (to be killed there)
+  double heatmapMax = 0.25;   // difference that maps to the top of the heatmap colour ramp
+  int pauseAfterPointMs = 0;  // testing: sleep after each recorded point (to be killed there)
   // Testing: before taking the folder lock, create this path + ".waiting" and wait until the path
   // exists (so a test can let another run go first at exactly that moment).
   std::string waitBeforeLock;

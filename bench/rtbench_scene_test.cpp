@@ -50,10 +50,11 @@ fs::path manifestFile(const std::string& text) {
 
 TEST(RtbenchManifest, AbsentIsEmptyAndWrongShapesAreOneLineNamingTheField) {
   EXPECT_EQ(readManifest("/nonexistent/manifest.json"), json::object());
-  const std::pair<const char*, const char*> bad[] = {
-      {"[1]", "expected a JSON object"},   {"{\"runs\": {}}", "\"runs\" should be a list"},
-      {"{\"engines\": []}", "\"engines\" should be an object"}, {"{\"references\": {\"h\": 3}}", "entry h should be an object"},
-      {"{", "not valid JSON"}};
+  const std::pair<const char*, const char*> bad[] = {{"[1]", "expected a JSON object"},
+                                                     {"{\"runs\": {}}", "\"runs\" should be a list"},
+                                                     {"{\"engines\": []}", "\"engines\" should be an object"},
+                                                     {"{\"references\": {\"h\": 3}}", "entry h should be an object"},
+                                                     {"{", "not valid JSON"}};
   for (const auto& [text, says] : bad) {
     const fs::path p = manifestFile(text);
     try {

@@ -58,8 +58,7 @@ ShardSpec parseShard(const std::string& text) {
   };
   const long k = slash == std::string::npos ? -1 : positive(text.substr(0, slash));
   const long n = slash == std::string::npos ? -1 : positive(text.substr(slash + 1));
-  if (k < 1 || n < 1 || k > n)
-    throw Error("--shard " + text + ": expected K/N with 1 <= K <= N (e.g. 2/4)");
+  if (k < 1 || n < 1 || k > n) throw Error("--shard " + text + ": expected K/N with 1 <= K <= N (e.g. 2/4)");
   return {std::uint32_t(k), std::uint32_t(n)};
 }
 
@@ -260,8 +259,9 @@ void recordShard(const std::string& outDir, const ShardSpec& shard, const Plan& 
     return;
   }
   fs::create_directories(outDir);
-  const json j = {{"shard", shard.label()}, {"index", shard.index}, {"count", shard.count},
-                  {"partition", plan.balanced ? "balanced" : "stable"}, {"plan", planSource}, {"keys", keys}};
+  const json j = {{"shard", shard.label()}, {"index", shard.index},
+                  {"count", shard.count},   {"partition", plan.balanced ? "balanced" : "stable"},
+                  {"plan", planSource},     {"keys", keys}};
   writeFileAtomic(file.string(), j.dump(2) + "\n");
 }
 

@@ -36,13 +36,13 @@ Predictions loadPredictions(const std::string& path);
 std::vector<SweepPoint> planPoints(const std::vector<Sweep>& sweeps);
 
 struct Plan {
-  std::vector<SweepPoint> points;         // expansion order
-  std::vector<double> predicted;          // seconds; < 0: unknown
-  std::vector<std::uint32_t> shard;       // 1-based, per point
-  std::vector<double> totals;             // predicted seconds per shard (unknown points at the fallback)
-  std::vector<std::size_t> counts;        // points per shard
-  bool balanced = false;                  // by predictions (else the stable order)
-  double fallbackSeconds = 0;             // cost assumed for points without a prediction
+  std::vector<SweepPoint> points;    // expansion order
+  std::vector<double> predicted;     // seconds; < 0: unknown
+  std::vector<std::uint32_t> shard;  // 1-based, per point
+  std::vector<double> totals;        // predicted seconds per shard (unknown points at the fallback)
+  std::vector<std::size_t> counts;   // points per shard
+  bool balanced = false;             // by predictions (else the stable order)
+  double fallbackSeconds = 0;        // cost assumed for points without a prediction
 };
 
 // Partitions the points into `shards` parts. A point travels with its naive baseline (the point

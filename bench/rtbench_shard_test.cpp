@@ -150,9 +150,7 @@ TEST(Shard, PredictionsFromAResultsFolderAndFromAPlan) {
   s.spp = {1};
   const auto points = planPoints({s});
   const Plan plan = partition(points, 2, {{points[0].settingsKey(), 1.5}});
-  {
-    std::ofstream(dir / "plan.json") << planJson(plan, "test");
-  }
+  { std::ofstream(dir / "plan.json") << planJson(plan, "test"); }
   const Predictions back = loadPredictions((dir / "plan.json").string());
   ASSERT_EQ(back.size(), 1u);
   EXPECT_DOUBLE_EQ(back.at(points[0].settingsKey()), 1.5);

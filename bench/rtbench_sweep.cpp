@@ -98,7 +98,8 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
       if (!e.is_string()) throw Error(at + ": expected \"bias\" or \"robust\"");
       ref.offset = parseOffset(e.get<std::string>(), at);
     } else if (k == "min_weight") {
-      if (!e.is_number() || e.get<double>() < 0 || e.get<double>() > 1) throw Error(at + ": expected a number in [0, 1]");
+      if (!e.is_number() || e.get<double>() < 0 || e.get<double>() > 1)
+        throw Error(at + ": expected a number in [0, 1]");
       ref.minWeight = e.get<float>();
     } else if (k == "seed") {
       ref.seed = uints(e, at).at(0);
@@ -111,34 +112,46 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
 void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool allowRunOptions) {
   for (const auto& [k, v] : obj.items()) {
     const std::string at = where + ": " + k;
-    if (k == "scenes") s.scenes = strings(v, at);
-    else if (k == "engines") s.engines = strings(v, at);
+    if (k == "scenes")
+      s.scenes = strings(v, at);
+    else if (k == "engines")
+      s.engines = strings(v, at);
     else if (k == "sizes") {
       s.sizes.clear();
       for (const std::string& t : strings(v, at)) s.sizes.push_back(parseSize(t, at));
-    } else if (k == "depths") s.depths = uints(v, at);
-    else if (k == "spp") s.spp = uints(v, at);
-    else if (k == "threads") s.threads = uints(v, at);
+    } else if (k == "depths")
+      s.depths = uints(v, at);
+    else if (k == "spp")
+      s.spp = uints(v, at);
+    else if (k == "threads")
+      s.threads = uints(v, at);
     else if (k == "offsets") {
       s.offsets.clear();
       for (const std::string& t : strings(v, at)) s.offsets.push_back(parseOffset(t, at));
     } else if (k == "bias") {
       if (!v.is_number() || !(v.get<double>() >= 0)) throw Error(at + ": expected a number >= 0");
       s.bias = v.get<float>();
-    } else if (k == "seed") s.seed = uints(v, at).at(0);
-    else if (k == "reference") applyReference(v, s.reference, at);
-    else if (k == "comment") continue;
-    else if (allowRunOptions && (k == "sweeps" || k == "repetitions" || k == "max_seconds_per_point" ||
-                                 k == "min_time"))
+    } else if (k == "seed")
+      s.seed = uints(v, at).at(0);
+    else if (k == "reference")
+      applyReference(v, s.reference, at);
+    else if (k == "comment")
+      continue;
+    else if (allowRunOptions &&
+             (k == "sweeps" || k == "repetitions" || k == "max_seconds_per_point" || k == "min_time"))
       continue;
     else
-      throw Error(at + ": unknown key (expected scenes, engines, sizes, depths, spp, threads, offsets, "
-                       "bias, seed, reference" +
+      throw Error(at +
+                  ": unknown key (expected scenes, engines, sizes, depths, spp, threads, offsets, "
+                  "bias, seed, reference" +
                   std::string(allowRunOptions ? ", sweeps, repetitions, max_seconds_per_point, min_time" : "") + ")");
   }
-  for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()}, {"sizes", s.sizes.empty()},
-                                    {"depths", s.depths.empty()}, {"spp", s.spp.empty()},
-                                    {"threads", s.threads.empty()}, {"offsets", s.offsets.empty()}})
+  for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()},
+                                    {"sizes", s.sizes.empty()},
+                                    {"depths", s.depths.empty()},
+                                    {"spp", s.spp.empty()},
+                                    {"threads", s.threads.empty()},
+                                    {"offsets", s.offsets.empty()}})
     if (empty) throw Error(where + ": " + name + " must not be empty");
   for (std::uint32_t v : s.spp)
     if (v == 0) throw Error(where + ": spp must be >= 1");
@@ -184,8 +197,8 @@ std::string referencePartOf(const std::string& key) {
 
 std::string SweepPoint::benchmarkName() const {
   std::ostringstream o;
-  o << scene << "/" << engine << "/" << width << "x" << height << "/spp:" << spp << "/depth:" << maxDepth
-    << "/" << offsetName(offset);
+  o << scene << "/" << engine << "/" << width << "x" << height << "/spp:" << spp << "/depth:" << maxDepth << "/"
+    << offsetName(offset);
   if (threadsMatter && threads != 0) o << "/threads:" << threads;
   if (bias != 0.001f) o << "/bias:" << formatFloat(bias);
   if (seed != 0) o << "/seed:" << seed;
@@ -194,8 +207,8 @@ std::string SweepPoint::benchmarkName() const {
 
 std::string SweepPoint::fileStem() const {
   std::ostringstream o;
-  o << sanitize(scene) << "_" << sanitize(engine) << "_" << width << "x" << height << "_s" << spp << "_d"
-    << maxDepth << "_" << offsetName(offset) << "_t" << threads << "_" << fnv1aHex(key()).substr(0, 8);
+  o << sanitize(scene) << "_" << sanitize(engine) << "_" << width << "x" << height << "_s" << spp << "_d" << maxDepth
+    << "_" << offsetName(offset) << "_t" << threads << "_" << fnv1aHex(key()).substr(0, 8);
   return o.str();
 }
 
@@ -229,8 +242,7 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
   }
   for (const char* k : {"max_seconds_per_point", "min_time"})
     if (doc.contains(k)) {
-      if (!doc[k].is_number() || doc[k].get<double>() < 0)
-        throw Error(where + ": " + k + ": expected a number >= 0");
+      if (!doc[k].is_number() || doc[k].get<double>() < 0) throw Error(where + ": " + k + ": expected a number >= 0");
       (std::string(k) == "min_time" ? file.minTime : file.maxSecondsPerPoint) = doc[k].get<double>();
     }
   if (doc.contains("sweeps")) {
@@ -383,9 +395,8 @@ std::string referenceHash(const std::string& scene, const std::string& sceneHash
                           const RenderSettings& s, float minWeight) {
   std::ostringstream o;
   o << "rtbench-reference-v2;scene=" << scene << ";content=" << sceneHash << ";code=" << codeVersion
-    << ";size=" << s.width << "x" << s.height << ";spp=" << s.spp
-    << ";depth=" << s.maxDepth << ";offset=" << offsetName(s.offset) << ";bias=" << formatFloat(s.bias)
-    << ";seed=" << s.seed;
+    << ";size=" << s.width << "x" << s.height << ";spp=" << s.spp << ";depth=" << s.maxDepth
+    << ";offset=" << offsetName(s.offset) << ";bias=" << formatFloat(s.bias) << ";seed=" << s.seed;
   if (minWeight > 0) o << ";min_weight=" << formatFloat(minWeight);
   return fnv1aHex(o.str());
 }

@@ -27,7 +27,7 @@ struct SweepPoint {
   std::optional<RenderSettings> reference;
   std::string referenceEngine = "auto";
   float referenceMinWeight = 0.0f;
-  std::string machine;  // the machine id the row is recorded under
+  std::string machine;        // the machine id the row is recorded under
   bool threadsMatter = true;  // false for engines the thread count does not change (naive, GPU)
 
   RenderSettings settings() const;

@@ -81,7 +81,8 @@ TEST(Sweep, UnknownScenesAreRefusedWithTheClosestName) {
     checkSceneSpecs({s});
     FAIL() << "pen-glas accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("scene 'pen-glas': no built-in scene of that name ("), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("scene 'pen-glas': no built-in scene of that name ("), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("did you mean 'pen-glass'?"), std::string::npos) << e.what();
   }
   s.scenes = {"pen-glass:tess=2"};
@@ -93,7 +94,9 @@ TEST(Sweep, KeyNamesEverySetting) {
   p.scene = "pen-glass:tess=2", p.engine = "embree", p.width = 32, p.height = 24, p.spp = 4, p.maxDepth = 5;
   p.threads = 2;
   p.machine = "box";
-  EXPECT_EQ(p.settingsKey(), "scene=pen-glass:tess=2;engine=embree;size=32x24;spp=4;depth=5;offset=bias;threads=2;bias=0.00100000005;seed=0");
+  EXPECT_EQ(
+      p.settingsKey(),
+      "scene=pen-glass:tess=2;engine=embree;size=32x24;spp=4;depth=5;offset=bias;threads=2;bias=0.00100000005;seed=0");
   EXPECT_EQ(p.key(), p.settingsKey() + ";reference=none;machine=box");
   EXPECT_EQ(settingsKeyOf(p.key()), p.settingsKey());
   EXPECT_EQ(referencePartOf(p.key()), "none");
@@ -102,8 +105,8 @@ TEST(Sweep, KeyNamesEverySetting) {
   Sweep sw;
   r.reference = referenceSettings(sw, 32, 24);
   EXPECT_NE(r.key(), p.key());
-  EXPECT_EQ(referencePartOf(r.key()), "engine:auto,spp:256,depth:32,offset:bias,min_weight:0,seed:" +
-                                          std::to_string(referenceSeed(0)));
+  EXPECT_EQ(referencePartOf(r.key()),
+            "engine:auto,spp:256,depth:32,offset:bias,min_weight:0,seed:" + std::to_string(referenceSeed(0)));
   SweepPoint m = r;
   m.machine = "other";
   EXPECT_NE(m.key(), r.key());
@@ -202,7 +205,8 @@ TEST(Sweep, ParsesAFileWithSubSweepsAndRunOptions) {
     "engines": ["naive"], "sizes": ["32x24"], "spp": [1], "repetitions": 2, "max_seconds_per_point": 5,
     "sweeps": [ {"depths": [0, 1]},
                 {"scenes": ["pen-glass:tess=1", "pen-glass:tess=2"], "depths": 3, "reference": false} ]
-  })", "test.json");
+  })",
+                                     "test.json");
   ASSERT_EQ(f.sweeps.size(), 2u);
   EXPECT_EQ(*f.repetitions, 2);
   EXPECT_EQ(*f.maxSecondsPerPoint, 5.0);
@@ -229,7 +233,8 @@ TEST(Sweep, RejectsMistakesWithTheirLocation) {
   EXPECT_NE(message(R"({"spp": [0]})").find("spp must be >= 1"), std::string::npos);
   EXPECT_NE(message(R"({"depths": [-1]})").find("non-negative integer"), std::string::npos);
   EXPECT_NE(message(R"({"offsets": ["fuzzy"]})").find("'bias' or 'robust'"), std::string::npos);
-  EXPECT_NE(message(R"({"sweeps": [{"repetitions": 2}]})").find("sweeps[0]: repetitions: unknown key"), std::string::npos);
+  EXPECT_NE(message(R"({"sweeps": [{"repetitions": 2}]})").find("sweeps[0]: repetitions: unknown key"),
+            std::string::npos);
   EXPECT_NE(message("{not json").find("not valid JSON"), std::string::npos);
   // Numbers the JSON library cannot hold are its out_of_range, not a parse_error (a fuzzer find).
   EXPECT_NE(message(R"({"spp": [9E999999]})").find("s.json: not valid JSON"), std::string::npos);

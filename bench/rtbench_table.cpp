@@ -31,13 +31,13 @@ const std::vector<std::string>& tableColumns() {
       "scene", "scene_hash", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
       "offset", "bias", "seed", "threads", "threads_used",
       // timing statistics over the repetitions (per render, milliseconds)
-      "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev",
-      "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms",
+      "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev", "time_ms_min",
+      "time_ms_max", "build_ms", "render_ms", "wall_ms",
       // rays
       "rays_primary", "rays_reflection", "rays_refraction", "rays_shadow", "rays_total", "mrays_per_s",
       // error against the reference
-      "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_seed", "ref_offset", "ref_min_weight", "ref_rmse", "ref_psnr", "ref_max_abs",
-      "ref_mean_abs", "ref_flip",
+      "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_seed", "ref_offset", "ref_min_weight", "ref_rmse",
+      "ref_psnr", "ref_max_abs", "ref_mean_abs", "ref_flip",
       // agreement with the naive engine at the same settings
       "naive_rmse", "naive_psnr", "naive_max_abs", "naive_mean_abs", "naive_flip", "naive_rays_match",
       // files
@@ -64,9 +64,12 @@ std::vector<std::vector<std::string>> ResultTable::parseCsv(const std::string& t
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"')
+        field += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        field += c;
     } else if (c == '"') {
       quoted = true, fieldStarted = true;
     } else if (c == ',') {
@@ -95,7 +98,8 @@ void ResultTable::load(const std::string& path) {
   const std::string text = readRegularFile(path, std::uint64_t(4) << 30);
   // Every save ends with a newline: a file that does not was cut short, maybe inside a field that
   // would still parse.
-  if (!text.empty() && text.back() != '\n') throw Error(path + ": ends inside a row (truncated); restore it or move it away");
+  if (!text.empty() && text.back() != '\n')
+    throw Error(path + ": ends inside a row (truncated); restore it or move it away");
   const auto records = parseCsv(text, path);
   if (records.empty()) return;
   const std::vector<std::string>& header = records[0];

@@ -66,8 +66,8 @@ TEST(Rtbench, ASkippedEngineNoteIsFiledUnderItsFullName) {
   args[1] = "naive,vulkan:query";
   args.push_back("--no-reference");
   // No Vulkan driver: vulkan:query is skipped with a note.
-  ASSERT_EQ(runRtbench(args, out / "log.txt", {"VK_ICD_FILENAMES=/nonexistent/icd.json",
-                                                "VK_DRIVER_FILES=/nonexistent/icd.json"}),
+  ASSERT_EQ(runRtbench(args, out / "log.txt",
+                       {"VK_ICD_FILENAMES=/nonexistent/icd.json", "VK_DRIVER_FILES=/nonexistent/icd.json"}),
             0)
       << readFile(out / "log.txt");
   const json engines = json::parse(readFile(out / "manifest.json"))["engines"];
@@ -86,7 +86,6 @@ TEST(Rtbench, AnErrorInsideASweepFileExitsOneAndABadFlagTwo) {
   EXPECT_EQ(runRtbench({"--no-such-flag", "--out", out.string()}, out / "log3.txt"), 2);
   fs::remove_all(out);
 }
-
 
 // A sweep file that is a FIFO is refused at once instead of blocking in open() forever.
 TEST(Rtbench, FifoSweepFileIsRefusedWithoutWaiting) {
@@ -142,8 +141,10 @@ TEST(Rtbench, AFarCameraFailsItsPointNotTheSweep) {
   const ResultTable t = readTable(out / "run");
   std::size_t ok = 0, failed = 0;
   for (const Row& r : t.rows()) {
-    if (r.at("scene") == "still-life") ok += r.at("status") == "ok";
-    else failed += r.at("status") == "error" && r.at("note").find("camera position is beyond +-1e12") != std::string::npos;
+    if (r.at("scene") == "still-life")
+      ok += r.at("status") == "ok";
+    else
+      failed += r.at("status") == "error" && r.at("note").find("camera position is beyond +-1e12") != std::string::npos;
   }
   EXPECT_EQ(failed, t.rows().size() - ok) << log;
   EXPECT_GE(ok, 1u) << log;

@@ -33,7 +33,8 @@ inline fs::path tempDir(const std::string& name) {
 
 // Starts rtbench with `args`, its output going to `log`, with `extraEnv` ("NAME=value") added to
 // this process's environment. Returns the child's pid.
-inline pid_t start(const std::vector<std::string>& args, const fs::path& log, const std::vector<std::string>& extraEnv = {}) {
+inline pid_t start(const std::vector<std::string>& args, const fs::path& log,
+                   const std::vector<std::string>& extraEnv = {}) {
   std::vector<std::string> all = {RTBENCH_EXE};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -61,7 +62,8 @@ inline int finish(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
-inline int runRtbench(const std::vector<std::string>& args, const fs::path& log, const std::vector<std::string>& env = {}) {
+inline int runRtbench(const std::vector<std::string>& args, const fs::path& log,
+                      const std::vector<std::string>& env = {}) {
   return finish(start(args, log, env));
 }
 
@@ -89,8 +91,24 @@ inline std::string lastLine(const fs::path& log) {
 
 // The points of a tiny sweep: naive, 16x12, 1 spp, the given depths.
 inline std::vector<std::string> tinySweep(const fs::path& out, const std::string& depths) {
-  return {"--engines", "naive", "--sizes", "16x12", "--depths", depths, "--spp", "1", "--repetitions", "1",
-          "--min-time", "0", "--max-seconds-per-point", "60", "--out", out.string(), "--machine", "test-machine"};
+  return {"--engines",
+          "naive",
+          "--sizes",
+          "16x12",
+          "--depths",
+          depths,
+          "--spp",
+          "1",
+          "--repetitions",
+          "1",
+          "--min-time",
+          "0",
+          "--max-seconds-per-point",
+          "60",
+          "--out",
+          out.string(),
+          "--machine",
+          "test-machine"};
 }
 
 }  // namespace

@@ -16,8 +16,8 @@ namespace rtb::bench {
 struct FakeEngine : Engine {
   std::function<double(int render)> seconds = [](int) { return 0.01; };  // renderSeconds
   std::function<RayCounts(int render)> rays = [](int) { return RayCounts{100, 10, 5, 20}; };
-  int failAt = -1;                                 // the render (0-based) that throws rtb::Error
-  std::vector<RenderSettings> renders;             // every render's settings, in order
+  int failAt = -1;                      // the render (0-based) that throws rtb::Error
+  std::vector<RenderSettings> renders;  // every render's settings, in order
 
   std::string name() const override { return "fake"; }
   void build(const FlatScene&) override {}

@@ -108,7 +108,8 @@ std::string fmt(double v) {
 }
 
 void offsetsStudy(const std::vector<std::string>& engines, const std::string& dir, bool quick) {
-  Csv csv(dir + "/offsets.csv", "scene,scale,shift,engine,offset,bad_pixels,bad_fraction,rmse,rays,reference_rays,render_seconds");
+  Csv csv(dir + "/offsets.csv",
+          "scene,scale,shift,engine,offset,bad_pixels,bad_fraction,rmse,rays,reference_rays,render_seconds");
   RenderSettings st;
   st.width = quick ? 64 : 120, st.height = quick ? 47 : 88, st.spp = 1, st.maxDepth = 10;
   struct Place {
@@ -132,8 +133,8 @@ void offsetsStudy(const std::vector<std::string>& engines, const std::string& di
         }
         const std::uint64_t bad = badPixels(r.r.image, ref.r.image);
         const ImageDiff d = compareImages(r.r.image, ref.r.image);
-        csv.row(scene, fmt(p.scale), fmt(p.shift), e, m, bad, fmt(double(bad) / double(r.r.image.pixelCount())), fmt(d.rmse),
-                r.r.rays.total(), ref.r.rays.total(), fmt(r.r.renderSeconds));
+        csv.row(scene, fmt(p.scale), fmt(p.shift), e, m, bad, fmt(double(bad) / double(r.r.image.pixelCount())),
+                fmt(d.rmse), r.r.rays.total(), ref.r.rays.total(), fmt(r.r.renderSeconds));
         std::printf("%-28s %-16s %-7s %10llu\n", scene.c_str(), e.c_str(), m, (unsigned long long)bad);
       }
     }
@@ -232,7 +233,8 @@ void specializeStudy(const std::vector<std::string>& engines, const std::string&
         if (!r.ok) break;
         if (spec) specialized = r.r.image;
         const bool same = compareImages(r.r.image, specialized).maxAbs == 0;
-        csv.row(e, scene, st.width, st.height, st.spp, spec ? 1 : 0, fmt(r.r.renderSeconds), r.r.rays.total(), same ? 1 : 0);
+        csv.row(e, scene, st.width, st.height, st.spp, spec ? 1 : 0, fmt(r.r.renderSeconds), r.r.rays.total(),
+                same ? 1 : 0);
         std::printf("%-12s %-16s specialize %d: %.4f s%s\n", scene, e.c_str(), spec, r.r.renderSeconds,
                     same ? "" : "  (image differs!)");
       }
@@ -252,8 +254,9 @@ void watertightStudy(const std::string& dir, bool quick) {
     const std::uint64_t analytic = std::uint64_t(st.width) * st.height * st.maxDepth;
     csv.row("mirror-box", wt ? "watertight" : "moeller-trumbore", r.r.rays.total(), r.r.rays.reflection, analytic,
             fmt(r.r.renderSeconds));
-    std::printf("mirror-box naive %-17s reflection rays %llu of %llu analytic, %.3f s\n", wt ? "watertight" : "moeller-trumbore",
-                (unsigned long long)r.r.rays.reflection, (unsigned long long)analytic, r.r.renderSeconds);
+    std::printf("mirror-box naive %-17s reflection rays %llu of %llu analytic, %.3f s\n",
+                wt ? "watertight" : "moeller-trumbore", (unsigned long long)r.r.rays.reflection,
+                (unsigned long long)analytic, r.r.renderSeconds);
   }
   for (bool wt : {false, true}) {
     EngineOptions o;
@@ -261,7 +264,8 @@ void watertightStudy(const std::string& dir, bool quick) {
     RenderSettings s = st;
     s.width = quick ? 48 : 100, s.height = quick ? 35 : 73;
     const Rendered r = renderWith("naive", o, "pen-glass", s);
-    csv.row("pen-glass", wt ? "watertight" : "moeller-trumbore", r.r.rays.total(), r.r.rays.reflection, "", fmt(r.r.renderSeconds));
+    csv.row("pen-glass", wt ? "watertight" : "moeller-trumbore", r.r.rays.total(), r.r.rays.reflection, "",
+            fmt(r.r.renderSeconds));
   }
   csv.save();
 }
@@ -274,8 +278,8 @@ void geometryStudy(const std::vector<std::string>& engines, const std::string& d
   struct Shape {
     double wall, lift;
   };
-  std::vector<Shape> shapes = {{0.2, 0.01}, {0.02, 0.01}, {2e-3, 0.01}, {2e-4, 0.01}, {2e-5, 0.01}, {2e-6, 0.01},
-                               {0.2, 1e-3}, {0.2, 1e-4}, {0.2, 0}};
+  std::vector<Shape> shapes = {{0.2, 0.01},  {0.02, 0.01}, {2e-3, 0.01}, {2e-4, 0.01}, {2e-5, 0.01},
+                               {2e-6, 0.01}, {0.2, 1e-3},  {0.2, 1e-4},  {0.2, 0}};
   if (quick) shapes = {{0.2, 0.01}, {2e-4, 0.01}, {0.2, 0}};
   for (const Shape& g : shapes) {
     const std::string scene = "pen-glass:wall=" + fmt(g.wall) + ",lift=" + fmt(g.lift);
@@ -312,7 +316,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   app.add_option("--out", out, "Output folder for the CSVs")->required();
   app.add_option("--engines", engineList, "Comma-separated engines, or all");
-  app.add_option("--only", only, "Run only these studies: offsets depth convergence min_weight specialize watertight geometry");
+  app.add_option("--only", only,
+                 "Run only these studies: offsets depth convergence min_weight specialize watertight geometry");
   app.add_flag("--quick", quick, "Small sizes (for tests)");
   try {
     app.parse(argc, argv);

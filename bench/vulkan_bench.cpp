@@ -53,12 +53,18 @@ Config parse(int argc, char** argv) {
       const std::size_t n = std::strlen(key);
       return a.compare(0, n, key) == 0 ? a.c_str() + n : nullptr;
     };
-    if (const char* v = value("--scenes=")) c.scenes = split(v);
-    else if (const char* v = value("--modes=")) c.modes = split(v);
-    else if (const char* v = value("--spp=")) c.spp = splitUints(v);
-    else if (const char* v = value("--tess=")) c.tess = splitUints(v);
-    else if (const char* v = value("--depth=")) c.depth = std::uint32_t(std::stoul(v));
-    else if (const char* v = value("--device=")) c.device = std::stoi(v);
+    if (const char* v = value("--scenes="))
+      c.scenes = split(v);
+    else if (const char* v = value("--modes="))
+      c.modes = split(v);
+    else if (const char* v = value("--spp="))
+      c.spp = splitUints(v);
+    else if (const char* v = value("--tess="))
+      c.tess = splitUints(v);
+    else if (const char* v = value("--depth="))
+      c.depth = std::uint32_t(std::stoul(v));
+    else if (const char* v = value("--device="))
+      c.device = std::stoi(v);
     else if (const char* v = value("--size=")) {
       if (std::sscanf(v, "%ux%u", &c.width, &c.height) != 2) throw rtb::Error("--size: expected WxH, got " + a);
     } else {
@@ -83,8 +89,8 @@ rtb::Engine& engine(const Config& c, const std::string& mode, bool countRays) {
   return *e;
 }
 
-void renderBenchmark(benchmark::State& state, const Config& c, const std::string& sceneName,
-                     const std::string& mode, std::uint32_t spp) {
+void renderBenchmark(benchmark::State& state, const Config& c, const std::string& sceneName, const std::string& mode,
+                     std::uint32_t spp) {
   const rtb::Scene scene = rtb::makeBuiltinScene(sceneName);
   const rtb::FlatScene flat = rtb::flatten(scene);
   rtb::RenderSettings s = scene.settings;
@@ -120,7 +126,8 @@ void buildBenchmark(benchmark::State& state, const Config& c, const std::string&
     const rtb::VulkanBuildStats& b = *rtb::vulkanBuildStats(e);
     state.SetIterationTime((b.blasMs + b.compactMs + b.tlasMs) * 1e-3);
     sum.blasMs += b.blasMs, sum.compactMs += b.compactMs, sum.tlasMs += b.tlasMs;
-    sum = {sum.blasMs, sum.compactMs, sum.tlasMs, 0, b.blasBytes, b.compactedBytes, b.tlasBytes, b.blasCount, b.triangles};
+    sum = {sum.blasMs,       sum.compactMs, sum.tlasMs,  0,          b.blasBytes,
+           b.compactedBytes, b.tlasBytes,   b.blasCount, b.triangles};
   }
   const double n = double(state.iterations());
   state.counters["triangles"] = double(sum.triangles);
@@ -145,7 +152,8 @@ int main(int argc, char** argv) {
           const std::string name = "Render/" + scene + "/" + mode + "/" + std::to_string(c.width) + "x" +
                                    std::to_string(c.height) + "/spp:" + std::to_string(spp) +
                                    "/depth:" + std::to_string(c.depth);
-          benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) { renderBenchmark(st, c, scene, mode, spp); })
+          benchmark::RegisterBenchmark(name.c_str(),
+                                       [=](benchmark::State& st) { renderBenchmark(st, c, scene, mode, spp); })
               ->UseManualTime()
               ->Unit(benchmark::kMillisecond);
         }

@@ -61,9 +61,12 @@ template <class Fn>
 decltype(auto) withFeatureVariant(unsigned variant, Fn&& fn) {
   using namespace features;
   switch (variant) {
-    case kDiffuseOnly: return fn(std::integral_constant<unsigned, kDiffuseOnly>{});
-    case kNoDielectric: return fn(std::integral_constant<unsigned, kNoDielectric>{});
-    default: return fn(std::integral_constant<unsigned, kAll>{});
+    case kDiffuseOnly:
+      return fn(std::integral_constant<unsigned, kDiffuseOnly>{});
+    case kNoDielectric:
+      return fn(std::integral_constant<unsigned, kNoDielectric>{});
+    default:
+      return fn(std::integral_constant<unsigned, kAll>{});
   }
 }
 
@@ -155,8 +158,8 @@ class WhittedIntegrator {
 
   // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image; with a cost image
   // (sized for the whole image), also each pixel's rays and time (--cost-image).
-  void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
-                  std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage* cost = nullptr) const {
+  void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
+                  Image& image, RayCounts& rays, CostImage* cost = nullptr) const {
     if (cost) return renderRectCosted(colBegin, colEnd, rowBegin, rowEnd, image, rays, *cost);
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
@@ -166,10 +169,17 @@ class WhittedIntegrator {
   // wavefront that traces a tile's rays depth by depth and combines them as trace() does).
   static void count(RayKind kind, RayCounts& rays) {
     switch (kind) {
-      case RayKind::Primary: ++rays.primary; break;
-      case RayKind::Reflection: ++rays.reflection; break;
-      case RayKind::Refraction: ++rays.refraction; break;
-      default: break;  // shadow rays are counted where they are cast
+      case RayKind::Primary:
+        ++rays.primary;
+        break;
+      case RayKind::Reflection:
+        ++rays.reflection;
+        break;
+      case RayKind::Refraction:
+        ++rays.refraction;
+        break;
+      default:
+        break;  // shadow rays are counted where they are cast
     }
   }
 
@@ -260,8 +270,8 @@ class WhittedIntegrator {
     vec3r albedo(m.albedo);
     if (m.pattern == Pattern::Stripes) {
       const std::uint32_t t3 = s.t3;
-      const vec2r uv = S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]),
-                                       hit.b1, hit.b2);
+      const vec2r uv =
+          S::interpolate2(vec2r(m_scene.uv[t3]), vec2r(m_scene.uv[t3 + 1]), vec2r(m_scene.uv[t3 + 2]), hit.b1, hit.b2);
       const glm::vec2 cs = m_stripeCosSin[s.material];
       albedo *= S::stripes(uv, Real(cs.x), Real(cs.y), Real(m.stripeScale));
     }
@@ -269,9 +279,9 @@ class WhittedIntegrator {
       const Light& light = m_scene.lights[l];
       const bool point = light.type == LightType::Point;
       const vec3r position(light.position);
-      const auto li = S::lightIncidence(point, position, vec3r(light.direction),
-                                        vec3r(light.color) * Real(light.intensity),
-                                        std::numeric_limits<Real>::infinity(), s);
+      const auto li =
+          S::lightIncidence(point, position, vec3r(light.direction), vec3r(light.color) * Real(light.intensity),
+                            std::numeric_limits<Real>::infinity(), s);
       if (!(li.lam > Real(0))) continue;
       const auto r = S::shadowRay(s, li, point, position, albedo, robust(), Real(m_settings.bias));
       visit(ShadowQuery{r.o, r.d, r.tMax, r.contrib, l});
@@ -317,7 +327,8 @@ class WhittedIntegrator {
       return sp.n++;
     };
     switch (m.type) {
-      case MaterialType::Diffuse: break;
+      case MaterialType::Diffuse:
+        break;
       case MaterialType::Mirror: {
         if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
         sp.type = Specular::Mirror;
@@ -347,12 +358,14 @@ class WhittedIntegrator {
   // The hit's radiance from its children's (r[c] for child c).
   vec3r combine(const Specular& sp, const vec3r* r) const {
     switch (sp.type) {
-      case Specular::Mirror: return sp.n ? sp.tint * r[0] : vec3r(0);
+      case Specular::Mirror:
+        return sp.n ? sp.tint * r[0] : vec3r(0);
       case Specular::Dielectric: {
         const vec3r refr = sp.refr >= 0 ? r[sp.refr] : vec3r(0), refl = sp.refl >= 0 ? r[sp.refl] : vec3r(0);
         return refl * sp.kr + refr * (Real(1) - sp.kr);
       }
-      case Specular::Background: break;
+      case Specular::Background:
+        break;
     }
     return m_background;
   }
@@ -365,7 +378,7 @@ class WhittedIntegrator {
   CameraConstants<Real> m_camera;
   vec3r m_background;
   std::vector<glm::vec2> m_stripeCosSin;  // stripeCosSin(material), by material index
-  RayTreeRecorder* m_rec;  // Record only
+  RayTreeRecorder* m_rec;                 // Record only
 };
 
 }  // namespace rtb

@@ -28,7 +28,10 @@ struct Tile {
 // The image in tiles of width x height pixels, row-major; the last column and row clipped.
 struct TileGrid {
   TileGrid(const RenderSettings& s, std::uint32_t tileWidth, std::uint32_t tileHeight)
-      : width(s.width), height(s.height), tileWidth(tileWidth), tileHeight(tileHeight),
+      : width(s.width),
+        height(s.height),
+        tileWidth(tileWidth),
+        tileHeight(tileHeight),
         tilesX((s.width + tileWidth - 1) / tileWidth),
         count(tilesX * ((s.height + tileHeight - 1) / tileHeight)) {}
   // One tile per row, as the naive engine and the reference schedule.

@@ -36,13 +36,15 @@ void asBarrier(VkCommandBuffer cmd) {
 
 constexpr VkBufferUsageFlags kAsUsage =
     VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_STORAGE_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
-constexpr VkBufferUsageFlags kScratchUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+constexpr VkBufferUsageFlags kScratchUsage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
 
 }  // namespace
 
 SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& scene) {
   const VkDevice dev = ctx.device;
-  const VkDeviceSize scratchAlign = std::max<VkDeviceSize>(ctx.asProps.minAccelerationStructureScratchOffsetAlignment, 1);
+  const VkDeviceSize scratchAlign =
+      std::max<VkDeviceSize>(ctx.asProps.minAccelerationStructureScratchOffsetAlignment, 1);
   constexpr VkDeviceSize kAsAlign = 256;  // required alignment of acceleration-structure offsets
 
   // One BLAS per non-empty mesh.
@@ -73,7 +75,8 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
     b.range.primitiveCount = count;
     VkAccelerationStructureBuildGeometryInfoKHR gi{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_GEOMETRY_INFO_KHR};
     gi.type = VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR;
-    gi.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR | VK_BUILD_ACCELERATION_STRUCTURE_ALLOW_COMPACTION_BIT_KHR;
+    gi.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR |
+               VK_BUILD_ACCELERATION_STRUCTURE_ALLOW_COMPACTION_BIT_KHR;
     gi.mode = VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
     gi.geometryCount = 1;
     gi.pGeometries = &b.geometry;
@@ -93,8 +96,10 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
   m_stats.blasBytes = blasTotal;
 
   // Build every BLAS in one command, then read the compacted sizes.
-  Buffer uncompacted = ctx.createBuffer(blasTotal, kAsUsage, MemoryKind::DeviceLocal, "bottom-level acceleration structures");
-  Buffer scratch = ctx.createBuffer(scratchTotal + scratchAlign, kScratchUsage, MemoryKind::DeviceLocal, "BLAS build scratch");
+  Buffer uncompacted =
+      ctx.createBuffer(blasTotal, kAsUsage, MemoryKind::DeviceLocal, "bottom-level acceleration structures");
+  Buffer scratch =
+      ctx.createBuffer(scratchTotal + scratchAlign, kScratchUsage, MemoryKind::DeviceLocal, "BLAS build scratch");
   std::vector<AccelerationStructure> built;
   std::vector<VkAccelerationStructureKHR> builtHandles;
   for (const Blas& b : blas) {
@@ -108,7 +113,8 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
     auto& gi = infos[i];
     gi = {VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_GEOMETRY_INFO_KHR};
     gi.type = VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR;
-    gi.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR | VK_BUILD_ACCELERATION_STRUCTURE_ALLOW_COMPACTION_BIT_KHR;
+    gi.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR |
+               VK_BUILD_ACCELERATION_STRUCTURE_ALLOW_COMPACTION_BIT_KHR;
     gi.mode = VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
     gi.dstAccelerationStructure = builtHandles[i];
     gi.geometryCount = 1;
@@ -136,9 +142,8 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
     vkCmdBuildAccelerationStructuresKHR(cmd, n, infos.data(), ranges.data());
     vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps, 1);
     asBarrier(cmd);
-    vkCmdWriteAccelerationStructuresPropertiesKHR(cmd, n, builtHandles.data(),
-                                                  VK_QUERY_TYPE_ACCELERATION_STRUCTURE_COMPACTED_SIZE_KHR,
-                                                  compactedSizes, 0);
+    vkCmdWriteAccelerationStructuresPropertiesKHR(
+        cmd, n, builtHandles.data(), VK_QUERY_TYPE_ACCELERATION_STRUCTURE_COMPACTED_SIZE_KHR, compactedSizes, 0);
   });
   std::vector<VkDeviceSize> compact(n);
   RTB_VK(vkGetQueryPoolResults(dev, compactedSizes, 0, n, n * sizeof(VkDeviceSize), compact.data(),
@@ -156,7 +161,8 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
   m_blasBuffer = ctx.createBuffer(compactTotal, kAsUsage, MemoryKind::DeviceLocal, "compacted BLASes");
   std::vector<VkAccelerationStructureInstanceKHR> instances(n);
   for (std::uint32_t i = 0; i < n; ++i) {
-    m_blas.push_back(createAs(dev, m_blasBuffer, compactOffset[i], compact[i], VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR));
+    m_blas.push_back(
+        createAs(dev, m_blasBuffer, compactOffset[i], compact[i], VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR));
     VkAccelerationStructureInstanceKHR& inst = instances[i];
     std::memset(&inst, 0, sizeof inst);
     inst.transform.matrix[0][0] = inst.transform.matrix[1][1] = inst.transform.matrix[2][2] = 1.0f;
@@ -167,10 +173,10 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
     inst.flags = VK_GEOMETRY_INSTANCE_TRIANGLE_FACING_CULL_DISABLE_BIT_KHR | VK_GEOMETRY_INSTANCE_FORCE_OPAQUE_BIT_KHR;
     inst.accelerationStructureReference = asAddress(dev, m_blas.back());
   }
-  m_instances = ctx.upload(instances.data(), instances.size() * sizeof(instances[0]),
-                           VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR |
-                               VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT,
-                           "TLAS instances");
+  m_instances = ctx.upload(
+      instances.data(), instances.size() * sizeof(instances[0]),
+      VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT,
+      "TLAS instances");
 
   VkAccelerationStructureGeometryKHR tg{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_KHR};
   tg.geometryType = VK_GEOMETRY_TYPE_INSTANCES_KHR;
@@ -187,8 +193,10 @@ SceneAccel::SceneAccel(Context& ctx, const Buffer& positions, const FlatScene& s
   vkGetAccelerationStructureBuildSizesKHR(dev, VK_ACCELERATION_STRUCTURE_BUILD_TYPE_DEVICE_KHR, &tgi, &n, &tsizes);
   m_tlasBuffer = ctx.createBuffer(tsizes.accelerationStructureSize, kAsUsage, MemoryKind::DeviceLocal, "TLAS");
   m_stats.tlasBytes = tsizes.accelerationStructureSize;
-  m_tlas = createAs(dev, m_tlasBuffer, 0, tsizes.accelerationStructureSize, VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR);
-  Buffer tscratch = ctx.createBuffer(tsizes.buildScratchSize + scratchAlign, kScratchUsage, MemoryKind::DeviceLocal, "TLAS build scratch");
+  m_tlas =
+      createAs(dev, m_tlasBuffer, 0, tsizes.accelerationStructureSize, VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR);
+  Buffer tscratch = ctx.createBuffer(tsizes.buildScratchSize + scratchAlign, kScratchUsage, MemoryKind::DeviceLocal,
+                                     "TLAS build scratch");
   tgi.dstAccelerationStructure = m_tlas;
   tgi.scratchData.deviceAddress = alignUp(tscratch.address, scratchAlign);
   VkAccelerationStructureBuildRangeInfoKHR trange{};

@@ -11,8 +11,10 @@ void DebugBuffers::prepare(vk::Context& ctx, std::uint64_t costPixels, std::uint
   constexpr VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   const VkDeviceSize costBytes = std::max<VkDeviceSize>(4, costPixels * sizeof(std::uint32_t));
   if (m_cost.size != costBytes) m_cost = ctx.createBuffer(costBytes, usage, vk::MemoryKind::HostVisible, "cost image");
-  const VkDeviceSize traceBytes = gpu::kTraceHeaderBytes + std::max<VkDeviceSize>(1, traceCapacity) * sizeof(gpu::GpuRayRecord);
-  if (m_trace.size != traceBytes) m_trace = ctx.createBuffer(traceBytes, usage, vk::MemoryKind::HostVisible, "trace buffer");
+  const VkDeviceSize traceBytes =
+      gpu::kTraceHeaderBytes + std::max<VkDeviceSize>(1, traceCapacity) * sizeof(gpu::GpuRayRecord);
+  if (m_trace.size != traceBytes)
+    m_trace = ctx.createBuffer(traceBytes, usage, vk::MemoryKind::HostVisible, "trace buffer");
   m_capacity = traceCapacity;
   clear();
 }

@@ -14,7 +14,8 @@ struct FakeInstance {
   std::uintptr_t loaderMagic = 0x01CDC0DE;
 };
 
-VKAPI_ATTR VkResult VKAPI_CALL createInstance(const VkInstanceCreateInfo*, const VkAllocationCallbacks*, VkInstance* out) {
+VKAPI_ATTR VkResult VKAPI_CALL createInstance(const VkInstanceCreateInfo*, const VkAllocationCallbacks*,
+                                              VkInstance* out) {
   *out = reinterpret_cast<VkInstance>(new (std::nothrow) FakeInstance);
   return *out ? VK_SUCCESS : VK_ERROR_OUT_OF_HOST_MEMORY;
 }

@@ -52,7 +52,8 @@ fs::path outFile(const std::string& name) {
 // The contract of every row: exit code 1, one line on stderr containing `needle`, no output file.
 ::testing::AssertionResult failsInOneLine(const ProcessResult& r, const std::string& needle, const fs::path& out) {
   if (r.code != 1) return ::testing::AssertionFailure() << "exit code " << r.code << ", expected 1:\n" << r.output;
-  if (lines(r.output) != 1) return ::testing::AssertionFailure() << lines(r.output) << " lines, expected 1:\n" << r.output;
+  if (lines(r.output) != 1)
+    return ::testing::AssertionFailure() << lines(r.output) << " lines, expected 1:\n" << r.output;
   if (r.output.find(needle) == std::string::npos)
     return ::testing::AssertionFailure() << "no '" << needle << "' in:\n" << r.output;
   if (fs::exists(out)) return ::testing::AssertionFailure() << out << " was written";
@@ -67,14 +68,16 @@ bool deviceAvailable(std::string& why) {
 
 TEST(RtVulkan, NoLoaderIsOneLine) {
   const fs::path out = outFile("noloader.pfm");
-  const ProcessResult r = rtVulkan("RTB_VULKAN_LOADER=/nonexistent/libvulkan.so.1", "--width 8 --height 6 -q --out " + out.string());
+  const ProcessResult r =
+      rtVulkan("RTB_VULKAN_LOADER=/nonexistent/libvulkan.so.1", "--width 8 --height 6 -q --out " + out.string());
   EXPECT_TRUE(failsInOneLine(r, "no Vulkan loader", out));
 }
 
 TEST(RtVulkan, NoDriverIsOneLine) {
   const fs::path out = outFile("nodriver.pfm");
-  const ProcessResult r = rtVulkan("VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json RTB_VALIDATION=0",
-                         "--width 8 --height 6 -q --out " + out.string());
+  const ProcessResult r =
+      rtVulkan("VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json RTB_VALIDATION=0",
+               "--width 8 --height 6 -q --out " + out.string());
   EXPECT_TRUE(failsInOneLine(r, "no Vulkan driver", out));
 }
 
@@ -95,7 +98,7 @@ TEST(RtVulkan, DeviceLostMidRenderIsOneLineAndNoFile) {
     SCOPED_TRACE("device lost at submit " + std::to_string(submit));
     const fs::path out = outFile("lost" + std::to_string(submit) + ".pfm");
     const ProcessResult r = rtVulkan("RTB_VK_FAULT=device-lost:" + std::to_string(submit),
-                           "--width 160 --height 117 --spp 16 --depth 3 -q --out " + out.string());
+                                     "--width 160 --height 117 --spp 16 --depth 3 -q --out " + out.string());
     EXPECT_TRUE(failsInOneLine(r, "device lost in vkWaitForFences (VK_ERROR_DEVICE_LOST)", out));
   }
   // And without the fault the same command renders.
@@ -153,8 +156,10 @@ TEST(RtVulkan, OnlyDriversThatCannotStartIsOneLineNamingThem) {
   for (const std::string& args : {std::string("--list-devices"), "--width 8 --height 6 -q --out " + out.string()}) {
     SCOPED_TRACE(args);
     const ProcessResult r = rtVulkan(env, args);
-    EXPECT_TRUE(failsInOneLine(r, "no Vulkan driver could start: " + bad.string() +
-                                      ": Vulkan: vkEnumeratePhysicalDevices failed: VK_ERROR_INITIALIZATION_FAILED", out));
+    EXPECT_TRUE(failsInOneLine(r,
+                               "no Vulkan driver could start: " + bad.string() +
+                                   ": Vulkan: vkEnumeratePhysicalDevices failed: VK_ERROR_INITIALIZATION_FAILED",
+                               out));
   }
   fs::remove(bad);
 }
@@ -167,13 +172,15 @@ TEST(RtVulkan, ListDevicesSaysWhichModesTheEngineWillRun) {
   const std::string fault = "RTB_VALIDATION=0 RTB_VK_FAULT=no-subgroup-arithmetic";
   const ProcessResult list = rtVulkan(fault, "--list-devices");
   ASSERT_EQ(list.code, 0) << list.output;
-  EXPECT_NE(list.output.find("runs --mode pipeline only (auto: pipeline); not query: no subgroup arithmetic in compute shaders"),
+  EXPECT_NE(list.output.find(
+                "runs --mode pipeline only (auto: pipeline); not query: no subgroup arithmetic in compute shaders"),
             std::string::npos)
       << list.output;
   const fs::path out = outFile("query.pfm");
   const ProcessResult query = rtVulkan(fault, "--mode query --width 8 --height 6 -q --out " + out.string());
   EXPECT_TRUE(failsInOneLine(query, "--mode query: Vulkan device", out));
-  EXPECT_NE(query.output.find("cannot run the ray-query path: no subgroup arithmetic in compute shaders"), std::string::npos)
+  EXPECT_NE(query.output.find("cannot run the ray-query path: no subgroup arithmetic in compute shaders"),
+            std::string::npos)
       << query.output;
   EXPECT_EQ(query.output.find("VK_KHR_ray_query"), std::string::npos) << query.output;
   // auto takes what the listing promised.
@@ -184,7 +191,8 @@ TEST(RtVulkan, ListDevicesSaysWhichModesTheEngineWillRun) {
   fs::remove(stats);
   // Without the fault, lavapipe runs both.
   const ProcessResult plain = rtVulkan("RTB_VALIDATION=0", "--list-devices");
-  EXPECT_NE(plain.output.find("runs --mode query and --mode pipeline (auto: query)"), std::string::npos) << plain.output;
+  EXPECT_NE(plain.output.find("runs --mode query and --mode pipeline (auto: query)"), std::string::npos)
+      << plain.output;
 }
 
 // Progress by submit: rt-vulkan stopped by SIGINT after its first frames keeps them (partial stats).

@@ -54,8 +54,10 @@ std::optional<std::vector<ProbeOut>> runProbe(const std::vector<ProbeIn>& in, st
   }
   const VkDevice dev = ctx->device;
   const VkDeviceSize inBytes = in.size() * sizeof(ProbeIn), outBytes = in.size() * sizeof(ProbeOut);
-  Buffer inputs = ctx->createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryKind::HostVisible, "probe inputs");
-  Buffer outputs = ctx->createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryKind::HostVisible, "probe outputs");
+  Buffer inputs =
+      ctx->createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryKind::HostVisible, "probe inputs");
+  Buffer outputs =
+      ctx->createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryKind::HostVisible, "probe outputs");
   std::memcpy(inputs.mapped, in.data(), inBytes);
 
   VkDescriptorSetLayoutBinding bindings[2] = {};
@@ -160,7 +162,8 @@ std::vector<ProbeIn> inputsFor(const std::vector<Case>& cs) {
     // Points for the robust offset on both sides of the 1/32 switch, across magnitudes.
     const float mag = std::ldexp(1.0f, int(i % 40) - 20);
     r.pCos = glm::vec4(mag * (i % 2 ? -1.0f : 1.0f), -mag * 0.37f, mag * 3.1f, float(std::cos(c.angle)));
-    r.hash = glm::uvec4(std::uint32_t(i * 2654435761u), std::uint32_t(i % 4096), std::uint32_t(i / 7), (i % 3) ? 4u : 1u);
+    r.hash =
+        glm::uvec4(std::uint32_t(i * 2654435761u), std::uint32_t(i % 4096), std::uint32_t(i / 7), (i % 3) ? 4u : 1u);
     in.push_back(r);
   }
   return in;
@@ -249,9 +252,10 @@ TEST(GlslShading, IdentitiesHoldAtTheEdgesAndErrorsStayWithinTheCppBounds) {
     }
   }
 
-  std::printf("GLSL vs C++ double and float (near crit: within 1e-3 rad of the critical angle)\n"
-              "%-8s %-9s %12s %12s %12s %12s %12s %12s\n", "ior", "side", "|dkr| dbl", "near crit", "|ddir| dbl",
-              "near crit", "|dkr| C++", "|ddir| C++");
+  std::printf(
+      "GLSL vs C++ double and float (near crit: within 1e-3 rad of the critical angle)\n"
+      "%-8s %-9s %12s %12s %12s %12s %12s %12s\n",
+      "ior", "side", "|dkr| dbl", "near crit", "|ddir| dbl", "near crit", "|dkr| C++", "|ddir| C++");
   for (std::size_t k = 0; k < std::size(kIors); ++k) {
     for (int side = 0; side < 2; ++side) {
       const double ior = kIors[k];
@@ -278,8 +282,9 @@ TEST(GlslShading, IdentitiesHoldAtTheEdgesAndErrorsStayWithinTheCppBounds) {
       }
     }
   }
-  std::printf("transmittedCos2: max %.3g eps from C++; robust offset: %lld ULP (|p| >= 1/32), %lld ULP (near the origin)\n",
-              cos2Err, (long long)robustUlpFar, (long long)robustUlpNear);
+  std::printf(
+      "transmittedCos2: max %.3g eps from C++; robust offset: %lld ULP (|p| >= 1/32), %lld ULP (near the origin)\n",
+      cos2Err, (long long)robustUlpFar, (long long)robustUlpNear);
   // The ULP path is integer arithmetic on the bits: exact. Near the origin p + n/65536 is one
   // rounding (or a fused multiply-add): at most 1 ULP apart.
   EXPECT_EQ(robustUlpFar, 0);

@@ -55,7 +55,8 @@ Context::Context(int deviceIndex) {
   std::vector<VkPhysicalDevice> pds;
   std::vector<std::string> skipped;
   Instance inst = openInstance(validationRequested(), pds, skipped);
-  for (const std::string& s : skipped) std::fprintf(stderr, "vulkan: skipped a driver that cannot start: %s\n", s.c_str());
+  for (const std::string& s : skipped)
+    std::fprintf(stderr, "vulkan: skipped a driver that cannot start: %s\n", s.c_str());
   instance = inst.instance;
   m_messenger = inst.messenger;
   try {
@@ -63,8 +64,9 @@ Context::Context(int deviceIndex) {
     // Under Slurm, the GPU the scheduler gave this task (rtb/slurm_gpu.h) unless one was named.
     if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
       if (assigned >= int(pds.size()))
-        throw Error("the GPU Slurm assigned maps to Vulkan device " + std::to_string(assigned) + " but there are only " +
-                    std::to_string(pds.size()) + " (set RTB_VULKAN_DEVICE to the right index)");
+        throw Error("the GPU Slurm assigned maps to Vulkan device " + std::to_string(assigned) +
+                    " but there are only " + std::to_string(pds.size()) +
+                    " (set RTB_VULKAN_DEVICE to the right index)");
       deviceIndex = assigned;
     }
     if (deviceIndex >= int(pds.size()))
@@ -82,8 +84,10 @@ Context::Context(int deviceIndex) {
         seen += (i ? ", " : "") + info.name;
       }
       if (!found)
-        throw Error("no Vulkan device with ray tracing (VK_KHR_acceleration_structure with ray query or "
-                    "ray-tracing pipeline) among: " + seen);
+        throw Error(
+            "no Vulkan device with ray tracing (VK_KHR_acceleration_structure with ray query or "
+            "ray-tracing pipeline) among: " +
+            seen);
     }
     physical = pds[info.index];
 
@@ -141,7 +145,8 @@ Context::Context(int deviceIndex) {
     vkGetPhysicalDeviceProperties2(physical, &props);
     timestampPeriod = props.properties.limits.timestampPeriod;
     const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
-    subgroupArithmeticRaygen = (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
+    subgroupArithmeticRaygen =
+        (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
 
     VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -241,8 +246,8 @@ void Context::submitAndWait(const std::function<void(VkCommandBuffer)>& record) 
   VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   mb.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT;
-  vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1, &mb,
-                       0, nullptr, 0, nullptr);
+  vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1, &mb, 0,
+                       nullptr, 0, nullptr);
   record(m_cmd);
   RTB_VK(vkEndCommandBuffer(m_cmd));
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};

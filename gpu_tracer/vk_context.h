@@ -38,7 +38,8 @@ struct FeatureChain {
   FeatureChain& operator=(const FeatureChain&) = delete;
   VkPhysicalDeviceFeatures2 head{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   VkPhysicalDeviceVulkan12Features v12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-  VkPhysicalDeviceAccelerationStructureFeaturesKHR as{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+  VkPhysicalDeviceAccelerationStructureFeaturesKHR as{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
   VkPhysicalDeviceRayQueryFeaturesKHR rq{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
   VkPhysicalDeviceRayTracingPipelineFeaturesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
 };
@@ -109,7 +110,7 @@ class Context {
   VkPhysicalDeviceRayTracingPipelinePropertiesKHR rtProps{};
   VkPhysicalDeviceAccelerationStructurePropertiesKHR asProps{};
   bool subgroupArithmeticRaygen = false;  // subgroup arithmetic in raygen (counter aggregation)
-  float timestampPeriod = 1.0f;          // ns per tick
+  float timestampPeriod = 1.0f;           // ns per tick
   std::uint32_t timestampValidBits = 64;
 
  private:

@@ -14,8 +14,10 @@ std::vector<VkDescriptorPoolSize> poolSizes() {
   for (const BindingSlot& slot : kBindings) {
     auto it = sizes.begin();
     while (it != sizes.end() && it->type != slot.type) ++it;
-    if (it == sizes.end()) sizes.push_back({slot.type, 1});
-    else ++it->descriptorCount;
+    if (it == sizes.end())
+      sizes.push_back({slot.type, 1});
+    else
+      ++it->descriptorCount;
   }
   return sizes;
 }

@@ -32,11 +32,13 @@ inline constexpr BindingSlot kBindings[] = {
     {gpu::kBindingCost, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
 };
 static_assert(std::size(kBindings) == gpu::kBindingCount, "a binding of host_device.h is missing from kBindings");
-static_assert([] {
-  for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i)
-    if (kBindings[i].binding != i) return false;
-  return true;
-}(), "kBindings must list the bindings in order");
+static_assert(
+    [] {
+      for (std::uint32_t i = 0; i < gpu::kBindingCount; ++i)
+        if (kBindings[i].binding != i) return false;
+      return true;
+    }(),
+    "kBindings must list the bindings in order");
 
 // The buffer behind each buffer binding, indexed by binding number; the TLAS slot stays null.
 using BindingBuffers = std::array<const Buffer*, gpu::kBindingCount>;

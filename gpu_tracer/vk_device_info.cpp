@@ -28,11 +28,16 @@ std::vector<VkExtensionProperties> deviceExtensions(VkPhysicalDevice pd) {
 
 const char* typeName(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
-    default: return "other";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return "integrated GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return "discrete GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return "virtual GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return "CPU";
+    default:
+      return "other";
   }
 }
 
@@ -56,7 +61,8 @@ FeatureChain::FeatureChain(bool accelerationStructure, bool rayQuery, bool rayTr
 DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   DeviceInfo info;
   info.index = index;
-  VkPhysicalDeviceRayTracingPipelinePropertiesKHR rt{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
+  VkPhysicalDeviceRayTracingPipelinePropertiesKHR rt{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
   VkPhysicalDeviceVulkan12Properties p12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
   VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
   VkPhysicalDeviceProperties base;
@@ -85,10 +91,14 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
   FeatureChain f(info.accelerationStructure, info.rayQuery, info.rayTracingPipeline);
   vkGetPhysicalDeviceFeatures2(pd, &f.head);
   std::string common;
-  if (!info.accelerationStructure) common = "no VK_KHR_acceleration_structure";
-  else if (!f.as.accelerationStructure) common = "no accelerationStructure feature";
-  else if (!f.v12.bufferDeviceAddress) common = "no bufferDeviceAddress feature";
-  else if (!f.v12.scalarBlockLayout) common = "no scalarBlockLayout feature";
+  if (!info.accelerationStructure)
+    common = "no VK_KHR_acceleration_structure";
+  else if (!f.as.accelerationStructure)
+    common = "no accelerationStructure feature";
+  else if (!f.v12.bufferDeviceAddress)
+    common = "no bufferDeviceAddress feature";
+  else if (!f.v12.scalarBlockLayout)
+    common = "no scalarBlockLayout feature";
   const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
   const bool computeArithmetic = (sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                                  (sg.supportedOperations & need) == need && !faultNoSubgroupArithmetic();
@@ -107,15 +117,19 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
 
 std::string DeviceInfo::describe() const {
   std::ostringstream s;
-  s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion)
-    << "." << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion);
+  s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion) << "."
+    << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion);
   if (rayTracingPipeline) s << "; maxRayRecursionDepth " << maxRayRecursionDepth;
   s << ")";
   // What the engine will do here, not merely which extensions exist.
-  if (canQuery() && canPipeline()) s << ": runs --mode query and --mode pipeline (auto: query)";
-  else if (canQuery()) s << ": runs --mode query only (auto: query); not pipeline: " << pipelineWhyNot;
-  else if (canPipeline()) s << ": runs --mode pipeline only (auto: pipeline); not query: " << queryWhyNot;
-  else s << ": cannot trace rays: " << (queryWhyNot == pipelineWhyNot ? queryWhyNot : queryWhyNot + "; " + pipelineWhyNot);
+  if (canQuery() && canPipeline())
+    s << ": runs --mode query and --mode pipeline (auto: query)";
+  else if (canQuery())
+    s << ": runs --mode query only (auto: query); not pipeline: " << pipelineWhyNot;
+  else if (canPipeline())
+    s << ": runs --mode pipeline only (auto: pipeline); not query: " << queryWhyNot;
+  else
+    s << ": cannot trace rays: " << (queryWhyNot == pipelineWhyNot ? queryWhyNot : queryWhyNot + "; " + pipelineWhyNot);
   return s.str();
 }
 

@@ -49,8 +49,9 @@ Instance createInstance(bool validation) {
     bool found = false;
     for (const auto& l : props) found |= std::strcmp(l.layerName, "VK_LAYER_KHRONOS_validation") == 0;
     if (!found)
-      throw Error("RTB_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed "
-                  "(Debian package vulkan-validationlayers)");
+      throw Error(
+          "RTB_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed "
+          "(Debian package vulkan-validationlayers)");
     layers.push_back("VK_LAYER_KHRONOS_validation");
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     // Synchronization validation (hazards between the trace, the clears and the read-backs) is
@@ -120,8 +121,7 @@ class DriverFilesOverride {
     }
   }
   ~DriverFilesOverride() {
-    for (std::size_t i = 0; i < 2; ++i)
-      m_had[i] ? ::setenv(kNames[i], m_old[i].c_str(), 1) : ::unsetenv(kNames[i]);
+    for (std::size_t i = 0; i < 2; ++i) m_had[i] ? ::setenv(kNames[i], m_old[i].c_str(), 1) : ::unsetenv(kNames[i]);
   }
 
  private:
@@ -133,7 +133,8 @@ class DriverFilesOverride {
 }  // namespace
 
 void destroyInstance(Instance& inst) {
-  if (inst.messenger && vkDestroyDebugUtilsMessengerEXT) vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
+  if (inst.messenger && vkDestroyDebugUtilsMessengerEXT)
+    vkDestroyDebugUtilsMessengerEXT(inst.instance, inst.messenger, nullptr);
   if (inst.instance && vkDestroyInstance) vkDestroyInstance(inst.instance, nullptr);
   inst = Instance{};
 }
@@ -163,7 +164,8 @@ std::vector<std::string> driverManifests() {
   for (const std::string& d : split(env("XDG_CONFIG_DIRS", "/etc/xdg"))) dirs.push_back(d + "/vulkan/icd.d");
   dirs.push_back("/etc/vulkan/icd.d");
   dirs.push_back(env("XDG_DATA_HOME", home ? (std::string(home) + "/.local/share").c_str() : "") + "/vulkan/icd.d");
-  for (const std::string& d : split(env("XDG_DATA_DIRS", "/usr/local/share:/usr/share"))) dirs.push_back(d + "/vulkan/icd.d");
+  for (const std::string& d : split(env("XDG_DATA_DIRS", "/usr/local/share:/usr/share")))
+    dirs.push_back(d + "/vulkan/icd.d");
   std::vector<std::string> out;
   for (const std::string& d : dirs) {
     std::error_code ec;
@@ -206,8 +208,10 @@ Instance openInstance(bool validation, std::vector<VkPhysicalDevice>& devices, s
   std::vector<std::string> working;
   for (const std::string& m : driverManifests()) {
     const std::string why = probeDriver(m);
-    if (why.empty()) working.push_back(m);
-    else skipped.push_back(m + ": " + why);
+    if (why.empty())
+      working.push_back(m);
+    else
+      skipped.push_back(m + ": " + why);
   }
   if (working.empty()) {
     std::string all;

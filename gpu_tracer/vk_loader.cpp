@@ -39,8 +39,9 @@ void loadLoader() {
       if (!lib) lib = dlopen("libvulkan.so", RTLD_NOW | RTLD_LOCAL);
     }
     if (!lib) {
-      g_loadError = "no Vulkan loader: libvulkan.so.1 not found (install libvulkan1, or use the GPU "
-                    "bundle's run.sh)";
+      g_loadError =
+          "no Vulkan loader: libvulkan.so.1 not found (install libvulkan1, or use the GPU "
+          "bundle's run.sh)";
       return;
     }
     g_getInstanceProcAddr = reinterpret_cast<PFN_vkGetInstanceProcAddr>(dlsym(lib, "vkGetInstanceProcAddr"));
@@ -70,7 +71,9 @@ void loadInstanceFunctions(VkInstance instance) {
 
 const char* resultName(VkResult r) {
   switch (r) {
-#define RTB_CASE(x) case x: return #x;
+#define RTB_CASE(x) \
+  case x:           \
+    return #x;
     RTB_CASE(VK_SUCCESS)
     RTB_CASE(VK_NOT_READY)
     RTB_CASE(VK_TIMEOUT)
@@ -92,7 +95,8 @@ const char* resultName(VkResult r) {
     RTB_CASE(VK_ERROR_FRAGMENTATION)
     RTB_CASE(VK_ERROR_INVALID_OPAQUE_CAPTURE_ADDRESS)
 #undef RTB_CASE
-    default: return "VkResult(unknown)";
+    default:
+      return "VkResult(unknown)";
   }
 }
 
@@ -101,12 +105,14 @@ void throwVkError(VkResult r, const char* what) {
   if (const auto paren = call.find('('); paren != std::string::npos) call.resize(paren);
   switch (r) {
     case VK_ERROR_OUT_OF_DEVICE_MEMORY:
-      throw Error("Vulkan: out of GPU memory in " + call + " (VK_ERROR_OUT_OF_DEVICE_MEMORY): the "
+      throw Error("Vulkan: out of GPU memory in " + call +
+                  " (VK_ERROR_OUT_OF_DEVICE_MEMORY): the "
                   "scene or image is too large for this device");
     case VK_ERROR_OUT_OF_HOST_MEMORY:
       throw Error("Vulkan: out of host memory in " + call + " (VK_ERROR_OUT_OF_HOST_MEMORY)");
     case VK_ERROR_DEVICE_LOST:
-      throw Error("Vulkan: device lost in " + call + " (VK_ERROR_DEVICE_LOST): the driver reset "
+      throw Error("Vulkan: device lost in " + call +
+                  " (VK_ERROR_DEVICE_LOST): the driver reset "
                   "the GPU, e.g. after a timeout or a fault; the render was abandoned");
     default:
       throw Error("Vulkan: " + call + " failed: " + resultName(r));

@@ -10,68 +10,68 @@
 #include <string>
 
 #define RTB_VK_GLOBAL_FUNCS(X)              \
-  X(vkCreateInstance)                        \
+  X(vkCreateInstance)                       \
   X(vkEnumerateInstanceExtensionProperties) \
   X(vkEnumerateInstanceLayerProperties)     \
   X(vkEnumerateInstanceVersion)
 
-#define RTB_VK_INSTANCE_FUNCS(X)               \
-  X(vkDestroyInstance)                         \
-  X(vkEnumeratePhysicalDevices)                \
-  X(vkGetPhysicalDeviceProperties)             \
-  X(vkGetPhysicalDeviceProperties2)            \
-  X(vkGetPhysicalDeviceFeatures2)              \
-  X(vkGetPhysicalDeviceQueueFamilyProperties)  \
-  X(vkGetPhysicalDeviceMemoryProperties)       \
-  X(vkEnumerateDeviceExtensionProperties)      \
-  X(vkCreateDevice)                            \
-  X(vkDestroyDevice)                           \
-  X(vkGetDeviceQueue)                          \
-  X(vkDeviceWaitIdle)                          \
-  X(vkQueueSubmit)                             \
-  X(vkCreateBuffer)                            \
-  X(vkDestroyBuffer)                           \
-  X(vkGetBufferMemoryRequirements)             \
-  X(vkAllocateMemory)                          \
-  X(vkFreeMemory)                              \
-  X(vkBindBufferMemory)                        \
-  X(vkMapMemory)                               \
-  X(vkUnmapMemory)                             \
-  X(vkGetBufferDeviceAddress)                  \
-  X(vkCreateCommandPool)                       \
-  X(vkDestroyCommandPool)                      \
-  X(vkAllocateCommandBuffers)                  \
-  X(vkFreeCommandBuffers)                      \
-  X(vkBeginCommandBuffer)                      \
-  X(vkEndCommandBuffer)                        \
-  X(vkResetCommandBuffer)                      \
-  X(vkCreateFence)                             \
-  X(vkDestroyFence)                            \
-  X(vkWaitForFences)                           \
-  X(vkResetFences)                             \
-  X(vkCreateQueryPool)                         \
-  X(vkDestroyQueryPool)                        \
-  X(vkGetQueryPoolResults)                     \
-  X(vkCmdResetQueryPool)                       \
-  X(vkCmdWriteTimestamp)                       \
-  X(vkCmdCopyBuffer)                           \
-  X(vkCmdFillBuffer)                           \
-  X(vkCmdPipelineBarrier)                      \
-  X(vkCmdBindPipeline)                         \
-  X(vkCmdBindDescriptorSets)                   \
-  X(vkCmdPushConstants)                        \
-  X(vkCmdDispatch)                             \
-  X(vkCreateShaderModule)                      \
-  X(vkDestroyShaderModule)                     \
-  X(vkCreateDescriptorSetLayout)               \
-  X(vkDestroyDescriptorSetLayout)              \
-  X(vkCreatePipelineLayout)                    \
-  X(vkDestroyPipelineLayout)                   \
-  X(vkCreateComputePipelines)                  \
-  X(vkDestroyPipeline)                         \
-  X(vkCreateDescriptorPool)                    \
-  X(vkDestroyDescriptorPool)                   \
-  X(vkAllocateDescriptorSets)                  \
+#define RTB_VK_INSTANCE_FUNCS(X)              \
+  X(vkDestroyInstance)                        \
+  X(vkEnumeratePhysicalDevices)               \
+  X(vkGetPhysicalDeviceProperties)            \
+  X(vkGetPhysicalDeviceProperties2)           \
+  X(vkGetPhysicalDeviceFeatures2)             \
+  X(vkGetPhysicalDeviceQueueFamilyProperties) \
+  X(vkGetPhysicalDeviceMemoryProperties)      \
+  X(vkEnumerateDeviceExtensionProperties)     \
+  X(vkCreateDevice)                           \
+  X(vkDestroyDevice)                          \
+  X(vkGetDeviceQueue)                         \
+  X(vkDeviceWaitIdle)                         \
+  X(vkQueueSubmit)                            \
+  X(vkCreateBuffer)                           \
+  X(vkDestroyBuffer)                          \
+  X(vkGetBufferMemoryRequirements)            \
+  X(vkAllocateMemory)                         \
+  X(vkFreeMemory)                             \
+  X(vkBindBufferMemory)                       \
+  X(vkMapMemory)                              \
+  X(vkUnmapMemory)                            \
+  X(vkGetBufferDeviceAddress)                 \
+  X(vkCreateCommandPool)                      \
+  X(vkDestroyCommandPool)                     \
+  X(vkAllocateCommandBuffers)                 \
+  X(vkFreeCommandBuffers)                     \
+  X(vkBeginCommandBuffer)                     \
+  X(vkEndCommandBuffer)                       \
+  X(vkResetCommandBuffer)                     \
+  X(vkCreateFence)                            \
+  X(vkDestroyFence)                           \
+  X(vkWaitForFences)                          \
+  X(vkResetFences)                            \
+  X(vkCreateQueryPool)                        \
+  X(vkDestroyQueryPool)                       \
+  X(vkGetQueryPoolResults)                    \
+  X(vkCmdResetQueryPool)                      \
+  X(vkCmdWriteTimestamp)                      \
+  X(vkCmdCopyBuffer)                          \
+  X(vkCmdFillBuffer)                          \
+  X(vkCmdPipelineBarrier)                     \
+  X(vkCmdBindPipeline)                        \
+  X(vkCmdBindDescriptorSets)                  \
+  X(vkCmdPushConstants)                       \
+  X(vkCmdDispatch)                            \
+  X(vkCreateShaderModule)                     \
+  X(vkDestroyShaderModule)                    \
+  X(vkCreateDescriptorSetLayout)              \
+  X(vkDestroyDescriptorSetLayout)             \
+  X(vkCreatePipelineLayout)                   \
+  X(vkDestroyPipelineLayout)                  \
+  X(vkCreateComputePipelines)                 \
+  X(vkDestroyPipeline)                        \
+  X(vkCreateDescriptorPool)                   \
+  X(vkDestroyDescriptorPool)                  \
+  X(vkAllocateDescriptorSets)                 \
   X(vkUpdateDescriptorSets)
 
 // Extension commands: null when the device (or instance) lacks the extension.
@@ -112,8 +112,8 @@ const char* resultName(VkResult r);
 }  // namespace rtb::vk
 
 // Every Vulkan call that returns a VkResult goes through this.
-#define RTB_VK(call)                                                                  \
-  do {                                                                                \
-    const VkResult rtb_vk_result_ = (call);                                           \
-    if (rtb_vk_result_ < 0) ::rtb::vk::throwVkError(rtb_vk_result_, #call);           \
+#define RTB_VK(call)                                                        \
+  do {                                                                      \
+    const VkResult rtb_vk_result_ = (call);                                 \
+    if (rtb_vk_result_ < 0) ::rtb::vk::throwVkError(rtb_vk_result_, #call); \
   } while (0)

@@ -67,15 +67,14 @@ TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout,
   constexpr std::uint32_t kMissGroups = 2, kHitGroups = 1;
   const std::array<VkPipelineShaderStageCreateInfo, 4> stages = {
       stageInfo(VK_SHADER_STAGE_RAYGEN_BIT_KHR, rgen, spec.info()),
-      stageInfo(VK_SHADER_STAGE_MISS_BIT_KHR, miss, nullptr),
-      stageInfo(VK_SHADER_STAGE_MISS_BIT_KHR, shadow, nullptr),
+      stageInfo(VK_SHADER_STAGE_MISS_BIT_KHR, miss, nullptr), stageInfo(VK_SHADER_STAGE_MISS_BIT_KHR, shadow, nullptr),
       stageInfo(VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR, chit, nullptr)};
   std::array<VkRayTracingShaderGroupCreateInfoKHR, stages.size()> groups{};
   for (std::uint32_t i = 0; i < groups.size(); ++i) {
     const bool hit = i >= 1 + kMissGroups;
     groups[i] = {VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR};
-    groups[i].type = hit ? VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR
-                         : VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR;
+    groups[i].type =
+        hit ? VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR : VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR;
     groups[i].generalShader = hit ? VK_SHADER_UNUSED_KHR : i;
     groups[i].closestHitShader = hit ? i : VK_SHADER_UNUSED_KHR;
     groups[i].anyHitShader = groups[i].intersectionShader = VK_SHADER_UNUSED_KHR;

@@ -19,6 +19,7 @@ struct TracePipeline {
 // `specValues`: one 32-bit value per specialization constant, by id (shaders/host_device.h kSpec*),
 // read by the compute shader or the raygen shader. Throw rtb::Error when Vulkan fails.
 TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues);
-TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues);
+TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout,
+                                       std::span<const std::uint32_t> specValues);
 
 }  // namespace rtb::vk

@@ -36,7 +36,8 @@ ShaderBindingTable makeShaderBindingTable(Context& ctx, VkPipeline pipeline, std
     // The raygen region's stride must equal its size.
     *regions[r] = {start + offset, r == 0 ? sizes[0] : stride, sizes[r]};
   }
-  Buffer staging = ctx.createBuffer(table.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostVisible, "SBT staging");
+  Buffer staging =
+      ctx.createBuffer(table.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostVisible, "SBT staging");
   std::memcpy(staging.mapped, table.data(), table.size());
   ctx.submitAndWait([&](VkCommandBuffer cmd) {
     VkBufferCopy c{0, 0, table.size()};

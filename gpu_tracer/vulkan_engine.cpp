@@ -42,7 +42,8 @@ std::array<std::uint64_t, gpu::kRayKinds> rayCounters(const void* buffer) {
   std::uint32_t c[2 * gpu::kRayKinds];
   std::memcpy(c, buffer, sizeof c);
   std::array<std::uint64_t, gpu::kRayKinds> n;
-  for (std::uint32_t kind = 0; kind < gpu::kRayKinds; ++kind) n[kind] = std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
+  for (std::uint32_t kind = 0; kind < gpu::kRayKinds; ++kind)
+    n[kind] = std::uint64_t(c[2 * kind + 1]) << 32 | c[2 * kind];
   return n;
 }
 
@@ -104,7 +105,8 @@ class VulkanEngine final : public Engine {
     std::vector<gpu::GpuMaterial> materials;
     for (const Material& m : scene.materials) {
       const glm::vec2 cs = stripeCosSin(m);
-      materials.push_back({m.albedo, std::uint32_t(m.type), std::uint32_t(m.pattern), cs.x, cs.y, m.stripeScale, m.ior});
+      materials.push_back(
+          {m.albedo, std::uint32_t(m.type), std::uint32_t(m.pattern), cs.x, cs.y, m.stripeScale, m.ior});
     }
     m_materials = m_ctx.upload(materials.data(), materials.size() * sizeof(materials[0]), storage, "materials");
     std::vector<gpu::GpuLight> lights;
@@ -115,8 +117,15 @@ class VulkanEngine final : public Engine {
 
     m_accel.emplace(m_ctx, m_positions, scene);
     const AccelStats& a = m_accel->stats();
-    m_buildStats = {a.blasSeconds * 1e3, a.compactSeconds * 1e3, a.tlasSeconds * 1e3, upload * 1e3,
-                    a.blasBytes,         a.compactedBytes,       a.tlasBytes,         a.blasCount, tris};
+    m_buildStats = {a.blasSeconds * 1e3,
+                    a.compactSeconds * 1e3,
+                    a.tlasSeconds * 1e3,
+                    upload * 1e3,
+                    a.blasBytes,
+                    a.compactedBytes,
+                    a.tlasBytes,
+                    a.blasCount,
+                    tris};
     m_scene = &scene;
     m_built = true;
     // The whole build() as in the CPU engines: uploads, acceleration structures and their waits.
@@ -164,8 +173,8 @@ class VulkanEngine final : public Engine {
       }
       const double rate = double(samples) / std::max(seconds, 1e-6);
       work = std::clamp<std::uint64_t>(std::uint64_t(rate * kSubmitTargetSeconds), settings.width, 4 * work);
-      if (progress && !progress(RenderProgress{double(done) / double(total), k, liveRays ? countersTotal() : 0,
-                                               r.renderSeconds}))
+      if (progress &&
+          !progress(RenderProgress{double(done) / double(total), k, liveRays ? countersTotal() : 0, r.renderSeconds}))
         stop = true;
     }
 
@@ -289,22 +298,23 @@ class VulkanEngine final : public Engine {
     f.traceX = m_traceX, f.traceY = m_traceY, f.traceCapacity = m_traceCapacity;
     m_debug.prepare(m_ctx, m_options.costImage ? pixels : 0, m_traceCapacity);
     if (!m_frame.handle)
-      m_frame = m_ctx.createBuffer(sizeof f, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, MemoryKind::HostVisible, "frame constants");
+      m_frame =
+          m_ctx.createBuffer(sizeof f, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, MemoryKind::HostVisible, "frame constants");
     std::memcpy(m_frame.mapped, &f, sizeof f);
     const VkDeviceSize accumBytes = pixels * 3 * sizeof(float);
     if (m_accum.size != accumBytes)
-      m_accum = m_ctx.createBuffer(accumBytes,
-                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                                       VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                   MemoryKind::DeviceLocal, "image accumulation buffer");
+      m_accum = m_ctx.createBuffer(
+          accumBytes,
+          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+          MemoryKind::DeviceLocal, "image accumulation buffer");
     if (!m_counters.handle)
-      m_counters = m_ctx.createBuffer(kCounterBytes,
-                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
-                                          VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                      MemoryKind::DeviceLocal, "ray counters");
+      m_counters = m_ctx.createBuffer(
+          kCounterBytes,
+          VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+          MemoryKind::DeviceLocal, "ray counters");
     if (!m_countersHost.handle)
-      m_countersHost = m_ctx.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                          MemoryKind::HostVisible, "ray counters for progress");
+      m_countersHost = m_ctx.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryKind::HostVisible,
+                                          "ray counters for progress");
 
     BindingBuffers buffers{};
     buffers[gpu::kBindingFrame] = &m_frame;

@@ -13,7 +13,6 @@
 #include <cstdlib>
 #include <map>
 #include <optional>
-#include <thread>
 
 #include "naive/naive_reference.h"
 #include "rtb/error.h"
@@ -67,9 +66,12 @@ std::vector<std::pair<std::string, Engine*>> vulkanPaths(std::string* skipped = 
   std::vector<std::pair<std::string, Engine*>> paths;
   for (const std::string mode : {"query", "pipeline"}) {
     std::string reason;
-    if (Engine* e = vulkanEngine(mode, reason)) paths.emplace_back(mode, e);
-    else if (skipped) *skipped += mode + ": " + reason + "; ";
-    else std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
+    if (Engine* e = vulkanEngine(mode, reason))
+      paths.emplace_back(mode, e);
+    else if (skipped)
+      *skipped += mode + ": " + reason + "; ";
+    else
+      std::printf("skipping %s: %s\n", mode.c_str(), reason.c_str());
   }
   return paths;
 }
@@ -125,7 +127,8 @@ Bound agreementBound(const std::string& scene) {
 // Ray counts agree except where rounding flips a hit or a lambert > 0 test; a few per million.
 void expectCountNear(const char* kind, std::uint64_t vulkan, std::uint64_t naive) {
   const std::uint64_t diff = vulkan > naive ? vulkan - naive : naive - vulkan;
-  EXPECT_LE(double(diff), std::max(8.0, 5e-5 * double(naive))) << kind << " rays: vulkan " << vulkan << ", naive " << naive;
+  EXPECT_LE(double(diff), std::max(8.0, 5e-5 * double(naive)))
+      << kind << " rays: vulkan " << vulkan << ", naive " << naive;
 }
 
 // CTest runs every test in its own process, so one test per scene renders its naive reference
@@ -146,14 +149,17 @@ TEST_P(VulkanAgreement, BothPathsMatchNaive) {
     ASSERT_EQ(r.image.height, ref.naive.image.height);
     EXPECT_EQ(r.image.nonFiniteCount(), 0u);
     const ImageDiff d = compareImages(r.image, ref.naive.image);
-    std::printf("[agreement] %s %s: PSNR %.2f dB, max abs %.3g at (%u, %u), mean abs %.3g, %llu pixels over 1/255; "
-                "naive rays %s; vulkan rays %s; GPU %.1f ms\n",
-                sceneName.c_str(), r.engine.c_str(), d.psnr, d.maxAbs, d.maxI, d.maxJ, d.meanAbs,
-                static_cast<unsigned long long>(d.pixelsOver), countsText(ref.naive.rays).c_str(),
-                countsText(r.rays).c_str(), r.renderSeconds * 1e3);
-    std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
-                d.maxI, d.maxJ, tracePixelCommand("naive", sceneName, ref.settings, d.maxI, d.maxJ, "naive.jsonl").c_str(),
-                tracePixelCommand(r.engine, sceneName, ref.settings, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
+    std::printf(
+        "[agreement] %s %s: PSNR %.2f dB, max abs %.3g at (%u, %u), mean abs %.3g, %llu pixels over 1/255; "
+        "naive rays %s; vulkan rays %s; GPU %.1f ms\n",
+        sceneName.c_str(), r.engine.c_str(), d.psnr, d.maxAbs, d.maxI, d.maxJ, d.meanAbs,
+        static_cast<unsigned long long>(d.pixelsOver), countsText(ref.naive.rays).c_str(), countsText(r.rays).c_str(),
+        r.renderSeconds * 1e3);
+    std::printf(
+        "  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl "
+        "vulkan.jsonl\n",
+        d.maxI, d.maxJ, tracePixelCommand("naive", sceneName, ref.settings, d.maxI, d.maxJ, "naive.jsonl").c_str(),
+        tracePixelCommand(r.engine, sceneName, ref.settings, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
     const Bound bound = agreementBound(sceneName);
     EXPECT_GE(d.psnr, bound.minPsnr);
     EXPECT_LE(d.maxAbs, bound.maxAbs);
@@ -195,12 +201,15 @@ TEST(VulkanEngine, RobustOffsetsMatchNaive) {
     engine->build(flat);
     const RenderResult r = engine->render(s, {});
     const ImageDiff d = compareImages(r.image, naive->image);
-    std::printf("[robust] pen-glass %s: PSNR %.2f dB, max abs %.3g, %llu pixels over 1/255; naive rays %s; vulkan rays %s\n",
-                r.engine.c_str(), d.psnr, d.maxAbs, static_cast<unsigned long long>(d.pixelsOver),
-                countsText(naive->rays).c_str(), countsText(r.rays).c_str());
-    std::printf("  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl vulkan.jsonl\n",
-                d.maxI, d.maxJ, tracePixelCommand("naive", "pen-glass", s, d.maxI, d.maxJ, "naive.jsonl").c_str(),
-                tracePixelCommand(r.engine, "pen-glass", s, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
+    std::printf(
+        "[robust] pen-glass %s: PSNR %.2f dB, max abs %.3g, %llu pixels over 1/255; naive rays %s; vulkan rays %s\n",
+        r.engine.c_str(), d.psnr, d.maxAbs, static_cast<unsigned long long>(d.pixelsOver),
+        countsText(naive->rays).c_str(), countsText(r.rays).c_str());
+    std::printf(
+        "  worst pixel (%u, %u); trace it in both engines:\n    %s\n    %s\n    rt-compare --rays naive.jsonl "
+        "vulkan.jsonl\n",
+        d.maxI, d.maxJ, tracePixelCommand("naive", "pen-glass", s, d.maxI, d.maxJ, "naive.jsonl").c_str(),
+        tracePixelCommand(r.engine, "pen-glass", s, d.maxI, d.maxJ, "vulkan.jsonl").c_str());
     EXPECT_GE(d.psnr, 120.0);  // with room below lavapipe's figure (the [robust] line prints it)
     EXPECT_LE(d.pixelsOver, 1u);
     EXPECT_EQ(r.rays.primary, naive->rays.primary);

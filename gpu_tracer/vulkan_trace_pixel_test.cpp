@@ -46,9 +46,11 @@ TEST(VulkanTracePixel, CentreOfPenGlassIsTheNaiveTreeInBothModes) {
     const RenderResult before = engine->render(s, {});
     trees.push_back(engine->tracePixel(s, 80, 58, std::nullopt));
     const RayTreeDiff d = compareRayTrees(ref, trees.back(), 1e-4);
-    std::printf("[trace-pixel] pen-glass centre, naive vs %s: %s\n", engine->name().c_str(), describeRayTreeDiff(d, ref).c_str());
-    EXPECT_TRUE(d.same) << describeRayTreeDiff(d, ref) << "\n  " << tracePixelCommand("naive", "pen-glass", s, 80, 58, "a.jsonl")
-                        << "\n  " << tracePixelCommand(engine->name(), "pen-glass", s, 80, 58, "b.jsonl");
+    std::printf("[trace-pixel] pen-glass centre, naive vs %s: %s\n", engine->name().c_str(),
+                describeRayTreeDiff(d, ref).c_str());
+    EXPECT_TRUE(d.same) << describeRayTreeDiff(d, ref) << "\n  "
+                        << tracePixelCommand("naive", "pen-glass", s, 80, 58, "a.jsonl") << "\n  "
+                        << tracePixelCommand(engine->name(), "pen-glass", s, 80, 58, "b.jsonl");
     EXPECT_LT(d.maxMatched, 1e-4);
     EXPECT_EQ(trees.back().size(), ref.size());
     // One sample of it, and a render after it: tracing leaves nothing behind.

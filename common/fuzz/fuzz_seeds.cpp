@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
       ++n;
     }
   }
-  std::ofstream(out / "json" / "full.json") << R"({"name": "seed", "camera": {"eye": [0, 1, 5], "target": [0, 0, 0], "fov": 40},
+  std::ofstream(out / "json" / "full.json")
+      << R"({"name": "seed", "camera": {"eye": [0, 1, 5], "target": [0, 0, 0], "fov": 40},
  "background": [0.2, 0.3, 0.4],
  "materials": {"floor": {"type": "diffuse", "albedo": [0.8, 0.8, 0.8], "pattern": {"type": "stripes", "angle": 45, "scale": 20}},
                "glass": {"type": "dielectric", "ior": 1.5}, "chrome": {"type": "mirror", "tint": [0.9, 0.9, 0.9]}},

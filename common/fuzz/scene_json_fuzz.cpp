@@ -25,7 +25,8 @@ std::string baseDir() {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
-    const rtb::Scene s = rtb::parseSceneJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz.json", baseDir());
+    const rtb::Scene s =
+        rtb::parseSceneJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz.json", baseDir());
     (void)rtb::flatten(s);
     (void)rtb::analyzeScene(s);
   } catch (const rtb::Error&) {

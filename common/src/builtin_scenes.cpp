@@ -61,9 +61,7 @@ void addQuad(Mesh& m, const glm::vec3 p[4], const glm::vec3 n[4], const glm::vec
 Mesh revolve(const std::string& name, const std::vector<std::vector<ProfilePoint>>& profile, int segments) {
   Mesh m;
   m.name = name;
-  auto at = [](const ProfilePoint& q, float a) {
-    return glm::vec3(q.p.x * std::cos(a), q.p.y, -q.p.x * std::sin(a));
-  };
+  auto at = [](const ProfilePoint& q, float a) { return glm::vec3(q.p.x * std::cos(a), q.p.y, -q.p.x * std::sin(a)); };
   auto normal = [](const ProfilePoint& q, float a) {
     return glm::normalize(glm::vec3(q.n.x * std::cos(a), q.n.y, -q.n.x * std::sin(a)));
   };
@@ -87,7 +85,8 @@ Mesh revolve(const std::string& name, const std::vector<std::vector<ProfilePoint
 // normals pointing out of the glass material so rays refract in and out of its wall.
 Mesh makeGlass(float outerR, float wall, float height, float bottom, int tess) {
   const float innerR = outerR - wall;
-  std::vector<glm::vec2> poly = {{0, 0}, {outerR, 0}, {outerR, height}, {innerR, height}, {innerR, bottom}, {0, bottom}};
+  std::vector<glm::vec2> poly = {{0, 0},           {outerR, 0},      {outerR, height},
+                                 {innerR, height}, {innerR, bottom}, {0, bottom}};
   return revolve("glass", sampleSegments(poly, 2 * tess), 48 * tess);
 }
 
@@ -303,8 +302,8 @@ Scene stillLife(const BuiltinParams& prm) {
   addStudio(s, tess);
   s.meshes.push_back(makeBox("block", {-4.5f, 0, -1.5f}, {-2.0f, 2.0f, 1.0f}, false,
                              addMaterial(s, diffuse("block", {0.7f, 0.7f, 0.2f}))));
-  s.meshes.push_back(makeBox("slab", {1.0f, 0, 1.0f}, {4.5f, 0.6f, 3.0f}, false,
-                             addMaterial(s, diffuse("slab", {0.3f, 0.6f, 0.3f}))));
+  s.meshes.push_back(
+      makeBox("slab", {1.0f, 0, 1.0f}, {4.5f, 0.6f, 3.0f}, false, addMaterial(s, diffuse("slab", {0.3f, 0.6f, 0.3f}))));
   Mesh column = revolve("column", sampleSegments({{0, 0}, {1.0f, 0}, {1.0f, 4.5f}, {0, 4.5f}}, 2 * tess), 32 * tess);
   column.material = addMaterial(s, diffuse("column", {0.6f, 0.6f, 0.75f}));
   column.objectToWorld = glm::translate(glm::mat4(1.0f), glm::vec3(0.5f, 0, -1.5f));
@@ -397,8 +396,10 @@ Scene makeBuiltinScene(const std::string& spec) {
         shift = number(-1e11f, 1e11f, "[-1e11, 1e11]");
       } else if (key == "wall" || key == "lift") {
         // The wall must leave an inner radius (outer radius 2); the lift keeps the glass under the camera.
-        if (key == "wall") prm.wall = number(1e-7f, 1.5f, "[1e-7, 1.5]");
-        else prm.lift = number(0.0f, 1.0f, "[0, 1]");
+        if (key == "wall")
+          prm.wall = number(1e-7f, 1.5f, "[1e-7, 1.5]");
+        else
+          prm.lift = number(0.0f, 1.0f, "[0, 1]");
         penGlassOnly = true;
       } else {
         throw Error("scene '" + spec + "': unknown parameter '" + key +

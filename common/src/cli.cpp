@@ -93,7 +93,8 @@ void checkRenderSettings(const RenderSettings& s) {
                 " is over 2^28 pixels; render tiles of it instead");
   if (s.spp < 1 || s.spp > (1u << 20)) throw Error("spp " + std::to_string(s.spp) + " out of range [1, 1048576]");
   if (s.maxDepth > 1024) throw Error("max depth " + std::to_string(s.maxDepth) + " out of range [0, 1024]");
-  if (!(std::isfinite(s.bias) && s.bias >= 0 && s.bias < 1e6f)) throw Error("bias must be a finite non-negative number");
+  if (!(std::isfinite(s.bias) && s.bias >= 0 && s.bias < 1e6f))
+    throw Error("bias must be a finite non-negative number");
 }
 
 std::uint64_t estimateSceneBytes(std::uint64_t triangles, const RenderSettings& s) {
@@ -104,7 +105,9 @@ std::uint64_t estimateSceneBytes(std::uint64_t triangles, const RenderSettings& 
   return mesh + flat + std::uint64_t(s.width) * s.height * 3 * sizeof(float) * 2;
 }
 
-void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what) { MemoryBudget{limit}.check(bytes, what); }
+void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& what) {
+  MemoryBudget{limit}.check(bytes, what);
+}
 
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
                       const RenderResult& r, const std::vector<std::pair<std::string, double>>& phases) {
@@ -113,15 +116,23 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["engine"] = r.engine;
   j["device"] = r.device;
   j["threads"] = r.threads;
-  j["settings"] = {{"width", st.width}, {"height", st.height}, {"spp", st.spp}, {"max_depth", st.maxDepth},
-                   {"bias", shortestDouble(st.bias)}, {"seed", st.seed}, {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+  j["settings"] = {{"width", st.width},
+                   {"height", st.height},
+                   {"spp", st.spp},
+                   {"max_depth", st.maxDepth},
+                   {"bias", shortestDouble(st.bias)},
+                   {"seed", st.seed},
+                   {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
   // A render stopped early (Ctrl-C, SIGTERM) is the mean of the samples it reached.
   j["partial"] = r.samplesDone < st.spp;
   j["spp_reached"] = r.samplesDone;
   j["triangles"] = f.triangles;
   j["features"] = f.describe();
-  j["rays"] = {{"primary", r.rays.primary}, {"reflection", r.rays.reflection}, {"refraction", r.rays.refraction},
-               {"shadow", r.rays.shadow}, {"total", r.rays.total()}};
+  j["rays"] = {{"primary", r.rays.primary},
+               {"reflection", r.rays.reflection},
+               {"refraction", r.rays.refraction},
+               {"shadow", r.rays.shadow},
+               {"total", r.rays.total()}};
   j["build_seconds"] = r.buildSeconds;
   j["render_seconds"] = r.renderSeconds;
   j["wall_seconds"] = r.wallSeconds;
@@ -147,8 +158,9 @@ std::string closestFlag(const std::string& flag, const std::vector<std::string>&
   auto has = [&](const std::string& f) { return std::find(known.begin(), known.end(), f) != known.end(); };
   // Names other renderers use for our flags: no edit distance links --samples to --spp.
   static const std::pair<const char*, const char*> synonyms[] = {
-      {"samples", "spp"},    {"sample", "spp"},   {"samples-per-pixel", "spp"}, {"max-depth", "depth"},
-      {"maxdepth", "depth"}, {"bounces", "depth"}, {"output", "out"},           {"epsilon", "bias"}};
+      {"samples", "spp"},     {"sample", "spp"},     {"samples-per-pixel", "spp"},
+      {"max-depth", "depth"}, {"maxdepth", "depth"}, {"bounces", "depth"},
+      {"output", "out"},      {"epsilon", "bias"}};
   for (const auto& [alias, target] : synonyms)
     if (name == alias && has(std::string("--") + target)) return std::string("--") + target;
   std::string best;
@@ -206,25 +218,32 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   bool listScenes = false, quiet = false, srgb = false, noEstimate = false, estimateOnly = false;
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
-  app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")->capture_default_str();
+  app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")
+      ->capture_default_str();
   // The defaults are the scene's; built-in scenes (and JSON scenes without a "render" key) use these.
   const RenderSettings d;
   std::ostringstream biasText;
   biasText << d.bias;
   const std::string size = std::to_string(d.width) + "x" + std::to_string(d.height);
-  app.add_option("--width", width, "Image width in pixels (default: the scene's, " + size +
-                                       " for built-ins; alone, the height follows the scene's aspect)");
-  app.add_option("--height", height, "Image height in pixels (default: the scene's, " + size +
-                                         " for built-ins; alone, the width follows the scene's aspect)");
-  app.add_option("--spp", spp, "Samples per pixel (jittered; 1 = pixel centre; default: the scene's, " +
-                                   std::to_string(d.spp) + " for built-ins)");
-  app.add_option("--depth", depth, "Maximum recursion depth (0 = primary and shadow rays only; default: the scene's, " +
-                                       std::to_string(d.maxDepth) + " for built-ins)");
-  app.add_option("--bias", bias, "Offset distance for --offset bias (default: the scene's, " + biasText.str() +
-                                     " for built-ins)");
-  app.add_option("--offset", offset, "Ray-origin offset mode: bias or robust")->check(CLI::IsMember({"bias", "robust"}));
+  app.add_option("--width", width,
+                 "Image width in pixels (default: the scene's, " + size +
+                     " for built-ins; alone, the height follows the scene's aspect)");
+  app.add_option("--height", height,
+                 "Image height in pixels (default: the scene's, " + size +
+                     " for built-ins; alone, the width follows the scene's aspect)");
+  app.add_option("--spp", spp,
+                 "Samples per pixel (jittered; 1 = pixel centre; default: the scene's, " + std::to_string(d.spp) +
+                     " for built-ins)");
+  app.add_option("--depth", depth,
+                 "Maximum recursion depth (0 = primary and shadow rays only; default: the scene's, " +
+                     std::to_string(d.maxDepth) + " for built-ins)");
+  app.add_option("--bias", bias,
+                 "Offset distance for --offset bias (default: the scene's, " + biasText.str() + " for built-ins)");
+  app.add_option("--offset", offset, "Ray-origin offset mode: bias or robust")
+      ->check(CLI::IsMember({"bias", "robust"}));
   app.add_option("--seed", seed, "Sampling seed");
-  app.add_option("--min-weight", options.minWeight, "Skip secondary branches whose path weight is below this (0: never)")
+  app.add_option("--min-weight", options.minWeight,
+                 "Skip secondary branches whose path weight is below this (0: never)")
       ->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
   app.add_option("--stats", stats, "Write render statistics as JSON to this file");
@@ -235,12 +254,13 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
                  "Also write the render's cost per pixel as a float image (.pfm, .exr): R rays traced, "
                  "G microseconds (CPU engines; 0 on the GPU)");
   app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
-  app.add_option("--max-memory", maxMemoryMiB, "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
+  app.add_option("--max-memory", maxMemoryMiB,
+                 "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
   app.add_flag("--quiet,-q", quiet, "No progress, estimate or summary (warnings still)");
-  auto* noEstimateFlag =
-      app.add_flag("--no-estimate", noEstimate, "Start rendering at once: no pilot renders, no estimate of rays and time");
+  auto* noEstimateFlag = app.add_flag("--no-estimate", noEstimate,
+                                      "Start rendering at once: no pilot renders, no estimate of rays and time");
   app.add_flag("--estimate-only", estimateOnly, "Print the estimate of rays and time, then exit without rendering")
       ->excludes(noEstimateFlag);
   if (spec.addOptions) spec.addOptions(&app, options);
@@ -272,7 +292,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       const std::string ext = std::filesystem::path(costImage).extension().string();
       if (ext != ".pfm" && ext != ".exr")
         throw Error("--cost-image " + costImage + ": needs a float format, .pfm or .exr (counts exceed 8 bits)");
-      if (!imageFormatSupported(costImage)) throw Error("--cost-image " + costImage + ": unsupported image format in this build");
+      if (!imageFormatSupported(costImage))
+        throw Error("--cost-image " + costImage + ": unsupported image format in this build");
       options.costImage = true;
     }
     // Every output is checked before any work, so a bad path does not cost a render.
@@ -281,16 +302,19 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
       // Float formats store linear radiance; the sRGB curve is only for 8-bit viewing copies.
       if (srgb && imageFormatIsFloat(out))
-        std::fprintf(stderr, "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
-                             "write a .png or .ppm for an sRGB image\n", spec.program.c_str(), out.c_str());
+        std::fprintf(stderr,
+                     "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
+                     "write a .png or .ppm for an sRGB image\n",
+                     spec.program.c_str(), out.c_str());
     }
     if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
     // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
-    const MemoryBudget budget{
-        maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18)) : 0};
+    const MemoryBudget budget{maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18))
+                                           : 0};
     phase("parse");
     Scene scene = loadScene(sceneSpec, budget);
-    for (const std::string& w : scene.warnings) std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
+    for (const std::string& w : scene.warnings)
+      std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
     RenderSettings s = scene.settings;
     std::tie(s.width, s.height) = resolveResolution(s.width, s.height, width, height);
     if (spp) s.spp = *spp;
@@ -304,7 +328,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("scene");
     auto engine = spec.factory(options);
     phase("engine_create");
-    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s), budget.bytes,
+    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
+                budget.bytes,
                 "scene '" + sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
                     std::to_string(s.width) + "x" + std::to_string(s.height));
     const FlatScene flat = flatten(scene);
@@ -325,7 +350,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     // From here a signal stops the render after its pass in flight and keeps what is done.
     InterruptGuard interrupts(spec.program);
     if (!noEstimate) {
-      const RenderEstimate estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
+      const RenderEstimate estimate =
+          estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
       if ((estimate.ran && !quiet) || estimateOnly)
         std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
       if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
@@ -343,7 +369,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       return InterruptGuard::received() == 0;
     });
     report.finish();
-    if (r.wallSeconds == 0) r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (r.wallSeconds == 0)
+      r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     phase("render");
     const std::size_t bad = r.image.nonFiniteCount();
     if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
@@ -363,17 +390,20 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (const int sig = InterruptGuard::received()) {
       std::string wrote;
       for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
-      std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(), sig == SIGINT ? "SIGINT" : "SIGTERM",
-                   r.samplesDone, s.spp, r.samplesDone < s.spp ? " (a partial render)" : "",
+      std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(),
+                   sig == SIGINT ? "SIGINT" : "SIGTERM", r.samplesDone, s.spp,
+                   r.samplesDone < s.spp ? " (a partial render)" : "",
                    wrote.empty() ? ", nothing to write (no --out or --stats)" : ("; wrote " + wrote).c_str());
       return 128 + sig;
     }
     if (!quiet) {
-      std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
-                   spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
-                   r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
-                   r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0,
-                   out.empty() ? "" : " -> ", out.c_str());
+      std::fprintf(
+          stderr,
+          "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
+          spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
+          r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
+          r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0, out.empty() ? "" : " -> ",
+          out.c_str());
     }
     return 0;
   } catch (const Error& e) {

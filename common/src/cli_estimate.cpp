@@ -37,8 +37,8 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   std::string rays = "rays not counted";
   if (e.cost.rays > 0) std::snprintf(buf, sizeof buf, "%.3g rays", e.cost.rays), rays = buf;
   std::snprintf(buf, sizeof buf, "%ux%u at 1 spp", pilot.width, pilot.height);
-  e.line = "estimate: about " + roughDuration(e.cost.seconds) + " of tracing, " + rays + " (pilots of " + buf +
-           " in " + roughDuration(e.pilotSeconds) + (e.cost.how.empty() ? "" : "; " + e.cost.how) + ")";
+  e.line = "estimate: about " + roughDuration(e.cost.seconds) + " of tracing, " + rays + " (pilots of " + buf + " in " +
+           roughDuration(e.pilotSeconds) + (e.cost.how.empty() ? "" : "; " + e.cost.how) + ")";
   if (e.cost.seconds >= kEstimateWarnSeconds) {
     e.warning = "warning: this render is estimated at about " + roughDuration(e.cost.seconds);
     if (e.cost.growth > 1.01) {
@@ -51,8 +51,9 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
       e.warning += minWeight > 0 ? "; a larger --min-weight (now " + std::string(buf) + ") prunes more branches"
                                  : "; --min-weight 1e-5 skips the branches that add less than 1e-5 to a pixel, "
                                    "usually at a small fraction of the cost";
-    e.warning += "; a lower --depth or --spp also helps, and Ctrl-C stops after the pass in flight, keeping the "
-                 "partial image (--no-estimate skips this estimate)";
+    e.warning +=
+        "; a lower --depth or --spp also helps, and Ctrl-C stops after the pass in flight, keeping the "
+        "partial image (--no-estimate skips this estimate)";
   }
   return e;
 }

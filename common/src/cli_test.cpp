@@ -28,7 +28,8 @@ TEST(Cli, RefusesAbsurdSettings) {
 }
 
 TEST(Cli, ClosestFlagNamesSynonymsAndTypos) {
-  const std::vector<std::string> known = {"--help", "--scene", "--width", "--height", "--spp", "--depth", "--bias", "--out"};
+  const std::vector<std::string> known = {"--help", "--scene", "--width", "--height",
+                                          "--spp",  "--depth", "--bias",  "--out"};
   EXPECT_EQ(closestFlag("--samples", known), "--spp");
   EXPECT_EQ(closestFlag("--samples=4", known), "--spp");
   EXPECT_EQ(closestFlag("--max-depth", known), "--depth");

@@ -67,11 +67,16 @@ double maxRaysPerSample(const SceneFeatures& f, std::size_t lights, std::uint32_
 
 std::string roughDuration(double seconds) {
   char buf[32];
-  if (seconds < 1) std::snprintf(buf, sizeof buf, "%.0f ms", seconds * 1e3);
-  else if (seconds < 90) std::snprintf(buf, sizeof buf, "%.0f s", seconds);
-  else if (seconds < 5400) std::snprintf(buf, sizeof buf, "%.0f min", seconds / 60);
-  else if (seconds < 2 * 86400) std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
-  else std::snprintf(buf, sizeof buf, "%.3g days", seconds / 86400);
+  if (seconds < 1)
+    std::snprintf(buf, sizeof buf, "%.0f ms", seconds * 1e3);
+  else if (seconds < 90)
+    std::snprintf(buf, sizeof buf, "%.0f s", seconds);
+  else if (seconds < 5400)
+    std::snprintf(buf, sizeof buf, "%.0f min", seconds / 60);
+  else if (seconds < 2 * 86400)
+    std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g days", seconds / 86400);
   return buf;
 }
 

@@ -127,8 +127,7 @@ void checkOutputPath(const std::string& path, const std::string& what) {
   const std::filesystem::path p(path);
   const std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
-    throw Error(what + ": folder '" + dir.string() + "' does not exist");
+  if (!std::filesystem::is_directory(dir, ec)) throw Error(what + ": folder '" + dir.string() + "' does not exist");
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     throw Error(what + ": cannot write in folder '" + dir.string() + "': " + errnoText(errno));
   const std::string name = p.filename().string();

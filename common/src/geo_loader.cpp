@@ -117,9 +117,8 @@ Mesh parseGeo(const std::string& text, const std::string& where, const MemoryBud
   const std::size_t need = vertices * 3 + faceVerts * 5;
   if (need > in.remaining())
     throw Error(where + ": file too short: " + std::to_string(vertices) + " vertices (max index " +
-                std::to_string(maxIndex) + ") and " + std::to_string(faceVerts) +
-                " face-vertex normals and st need " + std::to_string(need) + " numbers, " +
-                std::to_string(in.remaining()) + " remain");
+                std::to_string(maxIndex) + ") and " + std::to_string(faceVerts) + " face-vertex normals and st need " +
+                std::to_string(need) + " numbers, " + std::to_string(in.remaining()) + " remain");
   if (need < in.remaining())
     throw Error(where + ": " + std::to_string(in.remaining() - need) + " tokens after the mesh's " +
                 std::to_string(need) + " numbers (trailing data is refused)");

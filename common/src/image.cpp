@@ -31,7 +31,6 @@ std::string extensionOf(const std::string& path) {
   return e;
 }
 
-
 float toByteValue(float v, bool srgb) {
   if (!(v > 0)) return 0;  // also maps NaN to 0
   v = std::min(v, 1.0f);
@@ -86,14 +85,16 @@ class HeaderReader {
     errno = 0;
     const long long v = std::strtoll(t.c_str(), &end, 10);
     if (end != t.c_str() + t.size() || errno == ERANGE || v < lo || v > hi)
-      throw Error(m_path + ": " + what + " '" + t + "' out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      throw Error(m_path + ": " + what + " '" + t + "' out of range [" + std::to_string(lo) + ", " +
+                  std::to_string(hi) + "]");
     return v;
   }
   double real(const char* what) {
     const std::string t = token(what);
     char* end = nullptr;
     const double v = std::strtod(t.c_str(), &end);
-    if (end != t.c_str() + t.size() || !std::isfinite(v) || v == 0) throw Error(m_path + ": bad " + what + " '" + t + "'");
+    if (end != t.c_str() + t.size() || !std::isfinite(v) || v == 0)
+      throw Error(m_path + ": bad " + what + " '" + t + "'");
     return v;
   }
   // Offset of the raster: one whitespace byte after the last header token.
@@ -121,8 +122,8 @@ void checkImageSize(long long w, long long h, const std::string& path) {
 void checkDecodeMemory(std::uint64_t bytes, const std::string& path) {
   const std::uint64_t avail = availableMemoryBytes();
   if (bytes > avail)
-    throw Error(path + ": decoding needs about " + std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB, more than the " +
-                std::to_string(avail >> 20) + " MiB available");
+    throw Error(path + ": decoding needs about " + std::to_string((bytes + (1 << 20) - 1) >> 20) +
+                " MiB, more than the " + std::to_string(avail >> 20) + " MiB available");
 }
 
 Image decodePfm(const std::string& bytes, const std::string& path) {
@@ -137,14 +138,16 @@ Image decodePfm(const std::string& bytes, const std::string& path) {
   const std::uint64_t need = std::uint64_t(w) * std::uint64_t(h) * channels * sizeof(float);
   if (at > bytes.size() || bytes.size() - at < need)
     throw Error(path + ": PFM file truncated: " + std::to_string(w) + "x" + std::to_string(h) + " needs " +
-                std::to_string(need) + " raster bytes, " + std::to_string(at > bytes.size() ? 0 : bytes.size() - at) + " present");
+                std::to_string(need) + " raster bytes, " + std::to_string(at > bytes.size() ? 0 : bytes.size() - at) +
+                " present");
   checkDecodeMemory(std::uint64_t(w) * std::uint64_t(h) * 3 * sizeof(float), path);
   Image img(static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h));
   const bool swap = scale > 0;  // positive scale: big endian
   for (std::uint32_t j = 0; j < img.height; ++j) {
     for (std::uint32_t i = 0; i < img.width; ++i) {
       for (int c = 0; c < 3; ++c) {
-        std::size_t src = at + ((std::size_t(img.height - 1 - j) * img.width + i) * channels + (channels == 3 ? c : 0)) * 4;
+        std::size_t src =
+            at + ((std::size_t(img.height - 1 - j) * img.width + i) * channels + (channels == 3 ? c : 0)) * 4;
         unsigned char b[4];
         std::memcpy(b, &bytes[src], 4);
         if (swap) std::swap(b[0], b[3]), std::swap(b[1], b[2]);
@@ -170,7 +173,8 @@ Image decodePpm(const std::string& bytes, const std::string& path) {
   const std::uint64_t need = std::uint64_t(w) * std::uint64_t(h) * channels * bytesPer;
   if (at > bytes.size() || bytes.size() - at < need)
     throw Error(path + ": PPM file truncated: " + std::to_string(w) + "x" + std::to_string(h) + " needs " +
-                std::to_string(need) + " raster bytes, " + std::to_string(at > bytes.size() ? 0 : bytes.size() - at) + " present");
+                std::to_string(need) + " raster bytes, " + std::to_string(at > bytes.size() ? 0 : bytes.size() - at) +
+                " present");
   checkDecodeMemory(std::uint64_t(w) * std::uint64_t(h) * 3 * sizeof(float), path);
   Image img(static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h));
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data() + at);
@@ -207,7 +211,8 @@ const oiio_plugin::Api* loadPlugin(std::string& failure) {
     candidates.push_back(env);
   } else {
     const std::string dir = executableFolder();
-    if (!dir.empty()) candidates.insert(candidates.end(), {dir + "/librtb_oiio.so", dir + "/../lib/rtbench/librtb_oiio.so"});
+    if (!dir.empty())
+      candidates.insert(candidates.end(), {dir + "/librtb_oiio.so", dir + "/../lib/rtbench/librtb_oiio.so"});
 #ifdef RTB_OIIO_PLUGIN_PATH
     candidates.push_back(RTB_OIIO_PLUGIN_PATH);
 #endif
@@ -246,7 +251,8 @@ const oiio_plugin::Api& oiioPlugin(const std::string& path) {
 // The host's limits on what a plugin decode may allocate, checked between header and pixels.
 bool checkDecodeHeader(const oiio_plugin::DecodeHeader& h, const std::string& path, std::string& error) {
   try {
-    checkImageSize((long long)std::min<std::uint64_t>(h.width, 1u << 30), (long long)std::min<std::uint64_t>(h.height, 1u << 30), path);
+    checkImageSize((long long)std::min<std::uint64_t>(h.width, 1u << 30),
+                   (long long)std::min<std::uint64_t>(h.height, 1u << 30), path);
     const std::uint64_t pixels = h.width * h.height;
     if (extensionOf(path) == ".png") {
       // Deflate expands at most about 1032:1: a header claiming more pixels than the file can hold
@@ -323,7 +329,8 @@ std::string encodeImage(const Image& img, const std::string& path, const WriteOp
     request.pixels = img.rgb.data();
   } else {
     bytes.resize(img.rgb.size());
-    for (std::size_t k = 0; k < bytes.size(); ++k) bytes[k] = std::uint8_t(toByteValue(img.rgb[k], options.srgb) * 255.0f + 0.5f);
+    for (std::size_t k = 0; k < bytes.size(); ++k)
+      bytes[k] = std::uint8_t(toByteValue(img.rgb[k], options.srgb) * 255.0f + 0.5f);
     request.pixels = bytes.data();
   }
   std::string encoded, error;

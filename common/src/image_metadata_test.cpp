@@ -33,7 +33,9 @@ const ImageAttribute* find(const std::vector<ImageAttribute>& all, const std::st
 
 WriteOptions sample() {
   WriteOptions o;
-  o.attributes = {{"rtb:engine", std::string("embree")}, {"rtb:spp", std::int64_t(16)}, {"rtb:render_seconds", 0.125},
+  o.attributes = {{"rtb:engine", std::string("embree")},
+                  {"rtb:spp", std::int64_t(16)},
+                  {"rtb:render_seconds", 0.125},
                   {"rtb:rays_total", std::int64_t(5000000000)}};
   return o;
 }

@@ -59,7 +59,8 @@ TEST(Image, FailedWritesLeaveNoFile) {
   EXPECT_THROW(writeImage(Image(), (tempDir() / "empty.pfm").string()), Error);
   EXPECT_THROW(readImage((tempDir() / "nope.pfm").string()), Error);
   // No temporary files left behind in the folder.
-  for (const auto& e : fs::directory_iterator(tempDir())) EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+  for (const auto& e : fs::directory_iterator(tempDir()))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
 }
 
 TEST(Image, TruncatedPfmIsRejected) {

@@ -149,10 +149,12 @@ TEST(SceneJson, SyntaxErrorGivesLineAndColumn) {
   const std::string path = (d / "syntax.json").string();
   std::ofstream(path) << "{\n  \"name\": \"x\",\n  \"camera\": }\n";
   EXPECT_EQ(errorOf([&] { loadScene(path); }),
-            path + ": invalid JSON at line 3, column 13: syntax error while parsing value - unexpected '}'; "
-                   "expected '[', '{', or a literal");
+            path +
+                ": invalid JSON at line 3, column 13: syntax error while parsing value - unexpected '}'; "
+                "expected '[', '{', or a literal");
   std::ofstream(path) << "{";  // the end of the file: the column after the last character
-  EXPECT_EQ(errorOf([&] { loadScene(path); }).substr(0, path.size() + 36), path + ": invalid JSON at line 1, column 2: ");
+  EXPECT_EQ(errorOf([&] { loadScene(path); }).substr(0, path.size() + 36),
+            path + ": invalid JSON at line 1, column 2: ");
 }
 
 // README.md "Hostile input": a file that cannot be opened says why (the errno text).
@@ -177,7 +179,8 @@ TEST(SceneJson, RejectsBadDocumentsNamingTheField) {
       {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m", "transform": [1,2]}]})", "16 numbers"},
       {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "render": {"spp": 0}})", "render.spp"},
       {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "render": {"width": -5}})", "render.width"},
-      {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "lights": [{"direction": [0,0,0]}]})", "zero"},
+      {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "lights": [{"direction": [0,0,0]}]})",
+       "zero"},
       {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "lights": [{"type": "area"}]})", "'area'"},
       {"{" + base + R"(, "meshes": [{"file": "quad.geo", "material": "m"}], "colour": 1})", "unknown key 'colour'"},
       {R"({"materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})", "camera"},
@@ -224,7 +227,8 @@ TEST(GeoLoader, RefusesNulTokensAndTrailingData) {
   EXPECT_NE(errorOf([&] { parseGeo(nul, "n.geo"); }).find("expected st v (a number), got '?'"), std::string::npos)
       << errorOf([&] { parseGeo(nul, "n.geo"); });
   const std::string lead = std::string(1, '\0') + "1\n4\n0 1 2 3\n";  // "\01" used to be a face count of 0
-  EXPECT_NE(errorOf([&] { parseGeo(lead, "n.geo"); }).find("expected face count (an integer), got '?1'"), std::string::npos)
+  EXPECT_NE(errorOf([&] { parseGeo(lead, "n.geo"); }).find("expected face count (an integer), got '?1'"),
+            std::string::npos)
       << errorOf([&] { parseGeo(lead, "n.geo"); });
   const std::string e = errorOf([&] { parseGeo(std::string(kQuadGeo) + "0 0 7\n", "t.geo"); });
   EXPECT_NE(e.find("3 tokens after the mesh"), std::string::npos) << e;
@@ -238,9 +242,11 @@ TEST(SceneJson, RefusesDuplicateKeysAndNulInMeshPaths) {
     std::string text;
     const char* expect;
   } cases[] = {
-      {"{" + cam + R"(, "materials": {"m": {}, "m": {"albedo": [1, 0, 0]}}, "meshes": [{"file": "quad.geo", "material": "m"}]})",
+      {"{" + cam +
+           R"(, "materials": {"m": {}, "m": {"albedo": [1, 0, 0]}}, "meshes": [{"file": "quad.geo", "material": "m"}]})",
        "duplicate key 'm'"},
-      {"{" + cam + R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m", "smooth": true, "smooth": false}]})",
+      {"{" + cam +
+           R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m", "smooth": true, "smooth": false}]})",
        "duplicate key 'smooth'"},
       {"{" + cam + R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo\u0000.geo", "material": "m"}]})",
        "meshes[0].file: contains a NUL character"},
@@ -256,9 +262,11 @@ TEST(LoadScene, RefusesFoldersAndFifosAsMeshes) {
   fs::create_directories(d / "folder.geo");
   fs::remove(d / "fifo.obj");
   ASSERT_EQ(::mkfifo((d / "fifo.obj").c_str(), 0644), 0);
-  EXPECT_NE(errorOf([&] { loadScene((d / "folder.geo").string()); }).find("is a folder, not a regular file"), std::string::npos)
+  EXPECT_NE(errorOf([&] { loadScene((d / "folder.geo").string()); }).find("is a folder, not a regular file"),
+            std::string::npos)
       << errorOf([&] { loadScene((d / "folder.geo").string()); });
-  EXPECT_NE(errorOf([&] { loadScene((d / "fifo.obj").string()); }).find("is a FIFO, not a regular file"), std::string::npos);
+  EXPECT_NE(errorOf([&] { loadScene((d / "fifo.obj").string()); }).find("is a FIFO, not a regular file"),
+            std::string::npos);
 }
 
 TEST(LoadScene, AcceptsBuiltinsAndBareMeshes) {
@@ -277,9 +285,10 @@ TEST(LoadScene, AcceptsBuiltinsAndBareMeshes) {
 namespace rtb {
 namespace {
 
-std::string cameraScene(const std::string& camera, const std::string& mesh = "quad.geo", const std::string& pattern = "") {
-  return R"({"camera": )" + camera + R"(, "materials": {"m": {"type": "diffuse")" + pattern + R"(}}, "meshes": [{"file": ")" +
-         mesh + R"(", "material": "m"}]})";
+std::string cameraScene(const std::string& camera, const std::string& mesh = "quad.geo",
+                        const std::string& pattern = "") {
+  return R"({"camera": )" + camera + R"(, "materials": {"m": {"type": "diffuse")" + pattern +
+         R"(}}, "meshes": [{"file": ")" + mesh + R"(", "material": "m"}]})";
 }
 
 TEST(SceneJson, AnEyeAboveTheTargetNamesTheUpVector) {
@@ -288,10 +297,12 @@ TEST(SceneJson, AnEyeAboveTheTargetNamesTheUpVector) {
   const std::string above = R"({"eye": [0, 5, 0], "target": [0, 0, 0]})";
   const std::string e = errorOf([&] { parseSceneJson(cameraScene(above), "s.json", d.string()); });
   EXPECT_NE(e.find("s.json: camera: the view direction (target - eye = 0, -5, 0) is parallel to up (0, 1, 0)"),
-            std::string::npos) << e;
+            std::string::npos)
+      << e;
   EXPECT_EQ(e.find("not finite"), std::string::npos) << e;
   // With another "up" the same camera loads, and looks down: its forward axis (-z) maps to -y.
-  const Scene s = parseSceneJson(cameraScene(R"({"eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 0, -1]})"), "s.json", d.string());
+  const Scene s =
+      parseSceneJson(cameraScene(R"({"eye": [0, 5, 0], "target": [0, 0, 0], "up": [0, 0, -1]})"), "s.json", d.string());
   const glm::vec4 forward = s.camera.cameraToWorld * glm::vec4(0, 0, -1, 0);
   EXPECT_NEAR(forward.y, -1.0f, 1e-6f);
   const std::string zero = errorOf([&] {
@@ -308,8 +319,11 @@ TEST(SceneJson, StripesOnAMeshWithoutUvsWarn) {
   const std::string cam = R"({"eye": [0, 0, 5], "target": [0, 0, 0]})";
   const Scene flat = parseSceneJson(cameraScene(cam, "tri.obj", stripes), "s.json", d.string());
   ASSERT_EQ(flat.warnings.size(), 1u);
-  EXPECT_NE(flat.warnings[0].find("meshes[0] (" + (d / "tri.obj").string() + "): material 'm' has stripes, but the mesh "
-                                  "has no texture coordinates"), std::string::npos) << flat.warnings[0];
+  EXPECT_NE(flat.warnings[0].find("meshes[0] (" + (d / "tri.obj").string() +
+                                  "): material 'm' has stripes, but the mesh "
+                                  "has no texture coordinates"),
+            std::string::npos)
+      << flat.warnings[0];
   EXPECT_TRUE(parseSceneJson(cameraScene(cam, "tri_uv.obj", stripes), "s.json", d.string()).warnings.empty());
   EXPECT_TRUE(parseSceneJson(cameraScene(cam, "tri.obj"), "s.json", d.string()).warnings.empty());
 }

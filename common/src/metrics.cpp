@@ -71,7 +71,8 @@ glm::vec3 heatmapColour(double td) {
 
 Image withColourBar(const Image& h) {
   // A gap row, the bar, and a row of ticks: at least 4 bar rows, about 1/16 of the height.
-  const std::uint32_t bar = std::max<std::uint32_t>(4, h.height / 16), gap = 1, tick = std::max<std::uint32_t>(2, bar / 2);
+  const std::uint32_t bar = std::max<std::uint32_t>(4, h.height / 16), gap = 1,
+                      tick = std::max<std::uint32_t>(2, bar / 2);
   Image out(h.width, h.height + gap + bar + tick);
   std::copy(h.rgb.begin(), h.rgb.end(), out.rgb.begin());
   for (std::uint32_t i = 0; i < h.width; ++i) {

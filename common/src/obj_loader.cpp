@@ -66,12 +66,14 @@ class Parser {
     const std::string s(w);
     char* end = nullptr;
     const float v = std::strtof(s.c_str(), &end);
-    if (end != s.c_str() + s.size() || s.empty()) fail(line, std::string("expected ") + what + " (a number), got '" + printable(w) + "'");
+    if (end != s.c_str() + s.size() || s.empty())
+      fail(line, std::string("expected ") + what + " (a number), got '" + printable(w) + "'");
     if (!std::isfinite(v)) fail(line, std::string(what) + " must be finite, got '" + printable(w) + "'");
     return v;
   }
   // An OBJ index: 1-based, or negative (relative to the elements read so far).
-  std::int64_t index(std::string_view w, std::size_t line, const char* what, const char* plural, std::size_t count) const {
+  std::int64_t index(std::string_view w, std::size_t line, const char* what, const char* plural,
+                     std::size_t count) const {
     const std::string s(w);
     char* end = nullptr;
     errno = 0;
@@ -97,12 +99,17 @@ Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudg
   forEachLine(text, [&](std::string_view l, std::size_t) {
     splitWords(l, w, 1025);
     if (w.empty()) return;
-    if (w[0] == "v") ++nv;
-    else if (w[0] == "vt") ++nt;
-    else if (w[0] == "vn") ++nn;
-    else if (w[0] == "f" && w.size() > 3) corners += 3 * (std::min<std::size_t>(w.size(), 1025) - 3);
+    if (w[0] == "v")
+      ++nv;
+    else if (w[0] == "vt")
+      ++nt;
+    else if (w[0] == "vn")
+      ++nn;
+    else if (w[0] == "f" && w.size() > 3)
+      corners += 3 * (std::min<std::size_t>(w.size(), 1025) - 3);
   });
-  budget.check(nv * 12 + nt * 8 + nn * 12 + corners * (4 + 12 + 8), path + " (" + std::to_string(corners / 3) + " triangles)");
+  budget.check(nv * 12 + nt * 8 + nn * 12 + corners * (4 + 12 + 8),
+               path + " (" + std::to_string(corners / 3) + " triangles)");
 
   Parser p(path);
   std::vector<glm::vec3> positions, normals;
@@ -120,14 +127,16 @@ Mesh parseObj(const std::string& text, const std::string& path, const MemoryBudg
       // x y z, optionally w or a colour r g b
       if (n != 4 && n != 5 && n != 7) p.fail(line, "a vertex needs x y z (and optionally w, or r g b)");
       for (std::size_t k = 4; k < n; ++k) p.number(w[k], line, "vertex attribute");
-      positions.push_back({p.number(w[1], line, "vertex x"), p.number(w[2], line, "vertex y"), p.number(w[3], line, "vertex z")});
+      positions.push_back(
+          {p.number(w[1], line, "vertex x"), p.number(w[2], line, "vertex y"), p.number(w[3], line, "vertex z")});
     } else if (w[0] == "vt") {
       if (n < 2 || n > 4) p.fail(line, "a texture coordinate needs u [v [w]]");
       for (std::size_t k = 3; k < n; ++k) p.number(w[k], line, "texture w");
       uvs.push_back({p.number(w[1], line, "texture u"), n > 2 ? p.number(w[2], line, "texture v") : 0.0f});
     } else if (w[0] == "vn") {
       if (n != 4) p.fail(line, "a normal needs x y z");
-      normals.push_back({p.number(w[1], line, "normal x"), p.number(w[2], line, "normal y"), p.number(w[3], line, "normal z")});
+      normals.push_back(
+          {p.number(w[1], line, "normal x"), p.number(w[2], line, "normal y"), p.number(w[3], line, "normal z")});
     } else if (w[0] == "f") {
       if (n < 4) p.fail(line, "a face needs at least 3 vertices");
       if (n > 1025) p.fail(line, "a face has more than 1024 vertices");

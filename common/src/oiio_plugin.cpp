@@ -26,7 +26,8 @@ std::string oneLine(std::string s) {
 std::string tempNameForEncoding(const std::string& ext) {
   std::random_device rd;
   return (std::filesystem::temp_directory_path() /
-          ("rtb-encode-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + ext)).string();
+          ("rtb-encode-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + ext))
+      .string();
 }
 
 // EXR and TIFF keep typed attributes; PNG text chunks hold text only, so numbers go as text there.
@@ -35,8 +36,10 @@ void putAttributes(OIIO::ImageSpec& spec, const std::vector<ImageAttribute>& att
     if (!typed || std::holds_alternative<std::string>(a.value)) {
       spec.attribute(a.name, a.text());
     } else if (const auto* i = std::get_if<std::int64_t>(&a.value)) {
-      if (*i >= std::numeric_limits<int>::min() && *i <= std::numeric_limits<int>::max()) spec.attribute(a.name, int(*i));
-      else spec.attribute(a.name, a.text());  // EXR has no 64-bit integer attribute
+      if (*i >= std::numeric_limits<int>::min() && *i <= std::numeric_limits<int>::max())
+        spec.attribute(a.name, int(*i));
+      else
+        spec.attribute(a.name, a.text());  // EXR has no 64-bit integer attribute
     } else {
       spec.attribute(a.name, OIIO::TypeDesc::DOUBLE, &std::get<double>(a.value));
     }
@@ -48,11 +51,16 @@ std::vector<ImageAttribute> getAttributes(const OIIO::ImageSpec& spec) {
   for (const OIIO::ParamValue& p : spec.extra_attribs) {
     ImageAttribute a{p.name().string(), std::string()};
     const OIIO::TypeDesc t = p.type();
-    if (t == OIIO::TypeDesc::STRING) a.value = std::string(p.get_string());
-    else if (t == OIIO::TypeDesc::INT || t == OIIO::TypeDesc::UINT) a.value = std::int64_t(p.get_int());
-    else if (t == OIIO::TypeDesc::DOUBLE) a.value = *static_cast<const double*>(p.data());
-    else if (t == OIIO::TypeDesc::FLOAT) a.value = double(p.get_float());
-    else a.value = std::string(p.get_string());
+    if (t == OIIO::TypeDesc::STRING)
+      a.value = std::string(p.get_string());
+    else if (t == OIIO::TypeDesc::INT || t == OIIO::TypeDesc::UINT)
+      a.value = std::int64_t(p.get_int());
+    else if (t == OIIO::TypeDesc::DOUBLE)
+      a.value = *static_cast<const double*>(p.data());
+    else if (t == OIIO::TypeDesc::FLOAT)
+      a.value = double(p.get_float());
+    else
+      a.value = std::string(p.get_string());
     out.push_back(std::move(a));
   }
   return out;
@@ -117,7 +125,8 @@ bool decode(const std::string& bytes, const std::string& path, DecodeCheck check
   result.width = spec.width, result.height = spec.height;
   result.rgb.resize(pixels * 3);
   for (std::size_t p = 0; p < pixels; ++p)
-    for (std::size_t c = 0; c < 3; ++c) result.rgb[p * 3 + c] = all[p * std::size_t(channels) + (channels == 3 ? c : 0)];
+    for (std::size_t c = 0; c < 3; ++c)
+      result.rgb[p * 3 + c] = all[p * std::size_t(channels) + (channels == 3 ? c : 0)];
   result.attributes = getAttributes(spec);
   return true;
 }

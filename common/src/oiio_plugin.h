@@ -18,7 +18,7 @@ constexpr int kAbiVersion = 1;  // bumped whenever Api or the structs below chan
 struct EncodeRequest {
   std::string path;  // names the format (extension) and the file in errors
   int width = 0, height = 0;
-  bool isFloat = false;          // pixels: float RGB when true, else 8-bit RGB (already converted)
+  bool isFloat = false;  // pixels: float RGB when true, else 8-bit RGB (already converted)
   const void* pixels = nullptr;
   const std::vector<ImageAttribute>* attributes = nullptr;
 };

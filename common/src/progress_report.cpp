@@ -19,15 +19,19 @@ std::string ProgressReport::line(const RenderProgress& p, double now) const {
   if (p.rays > 0 && p.seconds > 0) {
     // krays/s below 0.1 Mrays/s (the naive engine on a large scene), where "0.00 Mrays/s" says nothing.
     const double rate = double(p.rays) / p.seconds;
-    if (rate >= 1e5) std::snprintf(buf, sizeof buf, ", %.2f Mrays/s", rate / 1e6);
-    else std::snprintf(buf, sizeof buf, ", %.2f krays/s", rate / 1e3);
+    if (rate >= 1e5)
+      std::snprintf(buf, sizeof buf, ", %.2f Mrays/s", rate / 1e6);
+    else
+      std::snprintf(buf, sizeof buf, ", %.2f krays/s", rate / 1e3);
     s += buf;
   }
   std::snprintf(buf, sizeof buf, ", %.1f s elapsed", now);
   s += buf;
   // The rest at the rate so far: the wall time per unit of work, not the engine's own clock.
-  if (p.fraction >= 1) s += ", done";
-  else if (p.fraction > 0) s += ", about " + roughDuration(now * (1 - p.fraction) / p.fraction) + " left";
+  if (p.fraction >= 1)
+    s += ", done";
+  else if (p.fraction > 0)
+    s += ", about " + roughDuration(now * (1 - p.fraction) / p.fraction) + " left";
   return s;
 }
 

@@ -65,22 +65,28 @@ void linkRayTree(std::vector<RayRecord>& rays) {
 }
 
 std::string rayRecordJson(const RayRecord& r, bool f) {
-  std::string s = "{\"sample\":" + std::to_string(r.sample) + ",\"ray\":" + std::to_string(r.index) + ",\"parent\":" +
-                  (r.parent ? std::to_string(*r.parent) : "null") + ",\"kind\":\"" + rayKindName(r.kind) +
-                  "\",\"depth\":" + std::to_string(r.depth) + ",\"origin\":";
+  std::string s = "{\"sample\":" + std::to_string(r.sample) + ",\"ray\":" + std::to_string(r.index) +
+                  ",\"parent\":" + (r.parent ? std::to_string(*r.parent) : "null") + ",\"kind\":\"" +
+                  rayKindName(r.kind) + "\",\"depth\":" + std::to_string(r.depth) + ",\"origin\":";
   appendVec(s, r.origin, f);
   s += ",\"direction\":";
   appendVec(s, r.direction, f);
   s += ",\"t\":";
-  if (r.t) appendNumber(s, *r.t, f);
-  else s += "null";
+  if (r.t)
+    appendNumber(s, *r.t, f);
+  else
+    s += "null";
   s += ",\"triangle\":" + (r.triangle ? std::to_string(*r.triangle) : std::string("null"));
   s += ",\"b1\":";
-  if (r.triangle) appendNumber(s, r.b1, f);
-  else s += "null";
+  if (r.triangle)
+    appendNumber(s, r.b1, f);
+  else
+    s += "null";
   s += ",\"b2\":";
-  if (r.triangle) appendNumber(s, r.b2, f);
-  else s += "null";
+  if (r.triangle)
+    appendNumber(s, r.b2, f);
+  else
+    s += "null";
   if (r.kind == RayKind::Shadow) s += std::string(",\"occluded\":") + (r.occluded ? "true" : "false");
   s += ",\"weight\":";
   appendVec(s, r.weight, f);
@@ -275,7 +281,8 @@ std::string tracePixelCommand(const std::string& engine, const std::string& scen
     if (engine.find("watertight") != std::string::npos) program += " --watertight";
   } else if (engine.rfind("vulkan", 0) == 0) {
     program = "rt-vulkan";
-    if (const auto colon = engine.find(':'); colon != std::string::npos) program += " --mode " + engine.substr(colon + 1);
+    if (const auto colon = engine.find(':'); colon != std::string::npos)
+      program += " --mode " + engine.substr(colon + 1);
   } else {
     program = "rt-" + engine;
   }

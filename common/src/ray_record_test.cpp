@@ -42,9 +42,10 @@ TEST(RayRecord, ParentsFollowFromTheCanonicalOrder) {
 TEST(RayRecord, JsonLinesReadBackExactly) {
   const std::vector<RayRecord> v = smallTree();
   const std::string text = rayTreeJsonLines(v, true);
-  EXPECT_EQ(rayRecordJson(v[3], true),
-            R"({"sample":0,"ray":3,"parent":0,"kind":"reflection","depth":1,"origin":[0.1,-2.5,3],"direction":[0,0.6,-0.8],)"
-            R"("t":null,"triangle":null,"b1":null,"b2":null,"weight":[0.5,0.5,0.5],"contribution":[0.1,0.2,0.3]})");
+  EXPECT_EQ(
+      rayRecordJson(v[3], true),
+      R"({"sample":0,"ray":3,"parent":0,"kind":"reflection","depth":1,"origin":[0.1,-2.5,3],"direction":[0,0.6,-0.8],)"
+      R"("t":null,"triangle":null,"b1":null,"b2":null,"weight":[0.5,0.5,0.5],"contribution":[0.1,0.2,0.3]})");
   EXPECT_NE(rayRecordJson(v[2], true).find(R"("occluded":true)"), std::string::npos);
   const std::vector<RayRecord> back = parseRayTree(text, "x.jsonl");
   ASSERT_EQ(back.size(), v.size());

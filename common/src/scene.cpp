@@ -40,21 +40,27 @@ void validateScene(const Scene& s, const std::string& where) {
   for (std::size_t mi = 0; mi < s.meshes.size(); ++mi) {
     const Mesh& m = s.meshes[mi];
     const std::string name = "mesh " + std::to_string(mi) + (m.name.empty() ? "" : " '" + m.name + "'");
-    if (m.indices.size() % 3 != 0) fail(name + ": index count " + std::to_string(m.indices.size()) + " is not a multiple of 3");
-    if (m.material >= s.materials.size()) fail(name + ": material index " + std::to_string(m.material) + " out of range");
+    if (m.indices.size() % 3 != 0)
+      fail(name + ": index count " + std::to_string(m.indices.size()) + " is not a multiple of 3");
+    if (m.material >= s.materials.size())
+      fail(name + ": material index " + std::to_string(m.material) + " out of range");
     for (std::size_t k = 0; k < m.indices.size(); ++k)
       if (m.indices[k] >= m.positions.size())
         fail(name + ": vertex index " + std::to_string(m.indices[k]) + " at position " + std::to_string(k) +
              " is out of range (" + std::to_string(m.positions.size()) + " vertices)");
     for (std::size_t k = 0; k < m.positions.size(); ++k)
-      if (!finite(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is not finite");
-      else if (!bounded(m.positions[k])) fail(name + ": vertex " + std::to_string(k) + " is beyond +-" + kLimit);
+      if (!finite(m.positions[k]))
+        fail(name + ": vertex " + std::to_string(k) + " is not finite");
+      else if (!bounded(m.positions[k]))
+        fail(name + ": vertex " + std::to_string(k) + " is beyond +-" + kLimit);
     if (!m.normals.empty() && m.normals.size() != m.indices.size())
-      fail(name + ": " + std::to_string(m.normals.size()) + " normals for " + std::to_string(m.indices.size()) + " face-vertices");
+      fail(name + ": " + std::to_string(m.normals.size()) + " normals for " + std::to_string(m.indices.size()) +
+           " face-vertices");
     for (std::size_t k = 0; k < m.normals.size(); ++k)
       if (!finite(m.normals[k])) fail(name + ": normal " + std::to_string(k) + " is not finite");
     if (!m.uvs.empty() && m.uvs.size() != m.indices.size())
-      fail(name + ": " + std::to_string(m.uvs.size()) + " uvs for " + std::to_string(m.indices.size()) + " face-vertices");
+      fail(name + ": " + std::to_string(m.uvs.size()) + " uvs for " + std::to_string(m.indices.size()) +
+           " face-vertices");
     for (std::size_t k = 0; k < m.uvs.size(); ++k)
       if (!finite(m.uvs[k])) fail(name + ": uv " + std::to_string(k) + " is not finite");
     if (!finite(m.objectToWorld)) fail(name + ": transform is not finite");
@@ -112,7 +118,8 @@ FlatScene flatten(const Scene& s) {
     const glm::mat3 normalMatrix = glm::transpose(glm::inverse(glm::mat3(m.objectToWorld)));
     for (std::size_t t = 0; t < m.triangleCount(); ++t) {
       glm::vec3 w[3];
-      for (int k = 0; k < 3; ++k) w[k] = glm::vec3(m.objectToWorld * glm::vec4(m.positions[m.indices[3 * t + k]], 1.0f));
+      for (int k = 0; k < 3; ++k)
+        w[k] = glm::vec3(m.objectToWorld * glm::vec4(m.positions[m.indices[3 * t + k]], 1.0f));
       glm::vec3 face = glm::cross(w[1] - w[0], w[2] - w[0]);
       float len = glm::length(face);
       face = len > 0 ? face / len : glm::vec3(0, 0, 1);
@@ -166,8 +173,12 @@ SceneFeatures analyze(std::size_t meshes, const MeshAt& meshAt, const std::vecto
         f.diffuse = true;
         if (mat.pattern == Pattern::Stripes) f.stripes = true;
         break;
-      case MaterialType::Mirror: f.mirror = true; break;
-      case MaterialType::Dielectric: f.dielectric = true; break;
+      case MaterialType::Mirror:
+        f.mirror = true;
+        break;
+      case MaterialType::Dielectric:
+        f.dielectric = true;
+        break;
     }
     if (mat.castsShadow) {
       f.shadowCasters = true;
@@ -183,7 +194,10 @@ SceneFeatures analyze(std::size_t meshes, const MeshAt& meshAt, const std::vecto
 
 SceneFeatures analyzeScene(const Scene& s) {
   return analyze(
-      s.meshes.size(), [&](std::size_t m) { return std::pair<std::uint32_t, std::size_t>(s.meshes[m].material, s.meshes[m].triangleCount()); },
+      s.meshes.size(),
+      [&](std::size_t m) {
+        return std::pair<std::uint32_t, std::size_t>(s.meshes[m].material, s.meshes[m].triangleCount());
+      },
       s.materials, s.lights);
 }
 
@@ -200,7 +214,8 @@ bool SceneFeatures::uses(unsigned featureId) const {
   const SceneFeatures& f = *this;
   switch (featureId) {
 #define RTB_FEATURE_CASE(name, id, test) \
-  case id: return test;
+  case id:                               \
+    return test;
     RTB_SCENE_FEATURES(RTB_FEATURE_CASE)
 #undef RTB_FEATURE_CASE
   }
@@ -224,7 +239,8 @@ std::string SceneFeatures::describe() const {
   add(pointLight, "point");
   if (!lights()) o << "none";
   o << "; shadow casters: " << shadowCasterTriangles << "/" << triangles << " triangles";
-  o << "; deepest recursion: " << (deepestRecursion == kUnboundedDepth ? std::string("max_depth") : std::to_string(deepestRecursion));
+  o << "; deepest recursion: "
+    << (deepestRecursion == kUnboundedDepth ? std::string("max_depth") : std::to_string(deepestRecursion));
   return o.str();
 }
 

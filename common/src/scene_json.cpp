@@ -33,7 +33,8 @@ class Reader {
   std::uint32_t count(const json& j, const std::string& path, std::uint32_t lo, std::uint32_t hi) const {
     if (!j.is_number_integer()) fail(path, "expected an integer");
     long long v = j.get<long long>();
-    if (v < lo || v > hi) fail(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+    if (v < lo || v > hi)
+      fail(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
     return std::uint32_t(v);
   }
   glm::vec3 vec3(const json& j, const std::string& path) const {
@@ -160,9 +161,12 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
     if (file.is_relative()) file = std::filesystem::path(baseDir) / file;
     const std::string ext = file.extension().string();
     Mesh mesh;
-    if (ext == ".geo") mesh = loadGeo(file.string(), budget.minus(used));
-    else if (ext == ".obj") mesh = loadObj(file.string(), budget.minus(used));
-    else r.fail(path + ".file", "expected a .geo or .obj file, got '" + file.string() + "'");
+    if (ext == ".geo")
+      mesh = loadGeo(file.string(), budget.minus(used));
+    else if (ext == ".obj")
+      mesh = loadObj(file.string(), budget.minus(used));
+    else
+      r.fail(path + ".file", "expected a .geo or .obj file, got '" + file.string() + "'");
     if (!jm.contains("material")) r.fail(path + ".material", "missing (a name from materials)");
     const std::string mname = r.string(jm["material"], path + ".material");
     bool found = false;
@@ -223,8 +227,9 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
     const glm::vec3 view = glm::normalize(target - eye);
     if (!(glm::length(glm::cross(view, glm::normalize(up))) > 1e-6f)) {
       std::ostringstream o;
-      o << "the view direction (target - eye = " << (target - eye).x << ", " << (target - eye).y << ", " << (target - eye).z
-        << ") is parallel to up (" << up.x << ", " << up.y << ", " << up.z << "); give the camera another \"up\", e.g. [0, 0, -1]";
+      o << "the view direction (target - eye = " << (target - eye).x << ", " << (target - eye).y << ", "
+        << (target - eye).z << ") is parallel to up (" << up.x << ", " << up.y << ", " << up.z
+        << "); give the camera another \"up\", e.g. [0, 0, -1]";
       r.fail(cam.contains("up") ? "camera.up" : "camera", o.str());
     }
     s.camera.cameraToWorld = glm::inverse(glm::lookAt(eye, target, up));
@@ -249,9 +254,12 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
     }
     if (jr.contains("offset")) {
       const std::string o = r.string(jr["offset"], "render.offset");
-      if (o == "bias") rs.offset = OffsetMode::Bias;
-      else if (o == "robust") rs.offset = OffsetMode::Robust;
-      else r.fail("render.offset", "expected 'bias' or 'robust', got '" + o + "'");
+      if (o == "bias")
+        rs.offset = OffsetMode::Bias;
+      else if (o == "robust")
+        rs.offset = OffsetMode::Robust;
+      else
+        r.fail("render.offset", "expected 'bias' or 'robust', got '" + o + "'");
     }
   }
   validateScene(s, where);
@@ -282,7 +290,8 @@ Scene loadScene(const std::string& spec, const MemoryBudget& budget) {
     const glm::vec3 c = 0.5f * (lo + hi);
     const float radius = std::max(0.5f * glm::length(hi - lo), 1e-6f);
     const float dist = radius / std::tan(glm::radians(36.87f) / 2) * 1.1f;
-    s.camera.cameraToWorld = glm::inverse(glm::lookAt(c + glm::normalize(glm::vec3(0, 0.5f, 1)) * dist, c, glm::vec3(0, 1, 0)));
+    s.camera.cameraToWorld =
+        glm::inverse(glm::lookAt(c + glm::normalize(glm::vec3(0, 0.5f, 1)) * dist, c, glm::vec3(0, 1, 0)));
     Light l;
     l.direction = glm::normalize(glm::vec3(0.5f, -1, -0.5f));
     s.lights.push_back(l);

@@ -23,12 +23,16 @@ TEST(Scene, ValidationNamesTheProblem) {
   EXPECT_NO_THROW(validateScene(oneTriangle(), "t"));
   Scene s = oneTriangle();
   s.meshes[0].indices[2] = 7;
-  EXPECT_THROW({
-    try { validateScene(s, "t"); } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("vertex index 7"), std::string::npos) << e.what();
-      throw;
-    }
-  }, Error);
+  EXPECT_THROW(
+      {
+        try {
+          validateScene(s, "t");
+        } catch (const Error& e) {
+          EXPECT_NE(std::string(e.what()).find("vertex index 7"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      Error);
   s = oneTriangle();
   s.meshes[0].positions[1].y = NAN;
   EXPECT_THROW(validateScene(s, "t"), Error);
@@ -50,7 +54,8 @@ TEST(Scene, ValidationNamesTheProblem) {
 TEST(Scene, FlattenAppliesTransformsToPointsAndNormals) {
   Scene s = oneTriangle();
   s.meshes[0].normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
-  s.meshes[0].objectToWorld = glm::mat4(glm::vec4(2, 0, 0, 0), glm::vec4(0, 1, 0, 0), glm::vec4(0, 0, 1, 0), glm::vec4(5, 6, 7, 1));
+  s.meshes[0].objectToWorld =
+      glm::mat4(glm::vec4(2, 0, 0, 0), glm::vec4(0, 1, 0, 0), glm::vec4(0, 0, 1, 0), glm::vec4(5, 6, 7, 1));
   const FlatScene f = flatten(s);
   ASSERT_EQ(f.triangleCount(), 1u);
   EXPECT_EQ(f.p[1], glm::vec3(7, 6, 7));

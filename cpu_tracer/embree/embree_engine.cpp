@@ -32,11 +32,11 @@ std::string mib(std::uint64_t bytes) {
 
 class EmbreeEngine final : public Engine {
  public:
-  EmbreeEngine(const EngineOptions& options, const EmbreeConfig& config)
-      : m_options(options), m_config(config) {
+  EmbreeEngine(const EngineOptions& options, const EmbreeConfig& config) : m_options(options), m_config(config) {
     if (options.doublePrecision) throw Error("--real double: the embree engine traces float rays only");
     RTB_CHECK(config.tileSize > 0);
-    RTB_CHECK(config.packetWidth == 0 || config.packetWidth == 4 || config.packetWidth == 8 || config.packetWidth == 16);
+    RTB_CHECK(config.packetWidth == 0 || config.packetWidth == 4 || config.packetWidth == 8 ||
+              config.packetWidth == 16);
     if (options.trace != "packet" && options.trace != "wavefront" && options.trace != "single")
       throw Error("--trace: expected packet, wavefront or single, got '" + options.trace + "'");
     m_threads = options.threads ? options.threads : std::uint32_t(tbb::info::default_concurrency());
@@ -49,10 +49,11 @@ class EmbreeEngine final : public Engine {
     m_scene = nullptr;
     if (!m_device) m_device.emplace();
     m_packetWidth = m_options.trace == "single" ? 1
-                    : m_config.packetWidth     ? m_config.packetWidth
-                                               : nativePacketWidth(m_device->handle());
+                    : m_config.packetWidth      ? m_config.packetWidth
+                                                : nativePacketWidth(m_device->handle());
 
-    const std::uint64_t available = m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memInfoBytes("MemAvailable").value_or(0);
+    const std::uint64_t available =
+        m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memInfoBytes("MemAvailable").value_or(0);
     EmbreeBuildOptions build;
     build.robust = m_options.robustBuild;
     build.shadows = m_config.shadowMode == 1   ? EmbreeShadowMode::Masks
@@ -62,8 +63,8 @@ class EmbreeEngine final : public Engine {
       build.shadows = m_device->rayMaskSupported() ? EmbreeShadowMode::Masks : EmbreeShadowMode::Scene;
     const std::uint64_t need = EmbreeIntersector::estimatePeakBytes(scene, build.shadows == EmbreeShadowMode::Scene);
     if (available && need > available)
-      throw Error("scene too large: " + std::to_string(scene.triangleCount()) + " triangles need about " +
-                  mib(need) + " for the Embree BVH, but only " + mib(available) + " of memory is available" +
+      throw Error("scene too large: " + std::to_string(scene.triangleCount()) + " triangles need about " + mib(need) +
+                  " for the Embree BVH, but only " + mib(available) + " of memory is available" +
                   (m_config.memoryLimitBytes ? "" : " (MemAvailable in /proc/meminfo)"));
     m_device->setLimit(available);
 
@@ -97,9 +98,10 @@ class EmbreeEngine final : public Engine {
     const TileGrid grid(settings, m_config.tileSize, m_config.tileSize);
     std::uint32_t samples = 0;
     auto tbbLoop = [](std::uint32_t n, const auto& body) {
-      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 1), [&](const tbb::blocked_range<std::uint32_t>& range) {
-        for (std::uint32_t t = range.begin(); t != range.end(); ++t) body(t);
-      });
+      tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 1),
+                        [&](const tbb::blocked_range<std::uint32_t>& range) {
+                          for (std::uint32_t t = range.begin(); t != range.end(); ++t) body(t);
+                        });
     };
     withFeatureVariant(m_variant, [&](auto variant) {
       using Integrator = WhittedIntegrator<float, EmbreeIntersector, variant.value>;
@@ -110,10 +112,17 @@ class EmbreeEngine final : public Engine {
       auto renderTile = [&](const Tile& t, std::uint32_t k0, std::uint32_t k1, glm::vec3* sums, RayCounts& rays) {
         // The cost image times each pixel alone, which packets cannot: it takes the single-ray path.
         switch (cost ? 1 : m_packetWidth) {
-          case 4: return renderTilePackets<4>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
-          case 8: return renderTilePackets<8>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
-          case 16: return renderTilePackets<16>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays, scratch.local(), wavefront);
-          default: return single(t, k0, k1, sums, rays);
+          case 4:
+            return renderTilePackets<4>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays,
+                                        scratch.local(), wavefront);
+          case 8:
+            return renderTilePackets<8>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays,
+                                        scratch.local(), wavefront);
+          case 16:
+            return renderTilePackets<16>(integrator, *m_isect, t.x0, t.x1, t.y0, t.y1, k0, k1, sums, rays,
+                                         scratch.local(), wavefront);
+          default:
+            return single(t, k0, k1, sums, rays);
         }
       };
       arena.execute([&] { samples = renderTiles<float>(settings, grid, m_threads, progress, r, renderTile, tbbLoop); });

@@ -33,8 +33,8 @@ struct Rendered {
   ImageDiff diff;
 };
 
-RenderSettings settingsFor(const Scene& scene, std::uint32_t w, std::uint32_t h, std::uint32_t spp,
-                           std::uint32_t depth, OffsetMode offset = OffsetMode::Bias) {
+RenderSettings settingsFor(const Scene& scene, std::uint32_t w, std::uint32_t h, std::uint32_t spp, std::uint32_t depth,
+                           OffsetMode offset = OffsetMode::Bias) {
   RenderSettings s = scene.settings;
   s.width = w, s.height = h, s.spp = spp, s.maxDepth = depth, s.offset = offset;
   return s;
@@ -51,10 +51,10 @@ Rendered renderBoth(const std::string& spec, const RenderSettings& s, const Engi
             << (s.offset == OffsetMode::Robust ? " robust" : " bias")
             << (eo.minWeight > 0 ? " min-weight " + std::to_string(eo.minWeight) : "") << ": PSNR " << r.diff.psnr
             << " dB, max abs " << r.diff.maxAbs << ", pixels over 1/255 " << r.diff.pixelsOver
-            << "; rays embree/naive primary " << r.embree.rays.primary << "/" << r.naive.rays.primary
-            << " reflection " << r.embree.rays.reflection << "/" << r.naive.rays.reflection
-            << " refraction " << r.embree.rays.refraction << "/" << r.naive.rays.refraction
-            << " shadow " << r.embree.rays.shadow << "/" << r.naive.rays.shadow << "\n"
+            << "; rays embree/naive primary " << r.embree.rays.primary << "/" << r.naive.rays.primary << " reflection "
+            << r.embree.rays.reflection << "/" << r.naive.rays.reflection << " refraction " << r.embree.rays.refraction
+            << "/" << r.naive.rays.refraction << " shadow " << r.embree.rays.shadow << "/" << r.naive.rays.shadow
+            << "\n"
             << "  worst pixel (" << r.diff.maxI << ", " << r.diff.maxJ << "); trace it in both engines:\n    "
             << tracePixelCommand("naive", spec, s, r.diff.maxI, r.diff.maxJ, "naive.jsonl", eo.minWeight) << "\n    "
             << tracePixelCommand("embree", spec, s, r.diff.maxI, r.diff.maxJ, "embree.jsonl", eo.minWeight)
@@ -245,8 +245,8 @@ TEST(RtEmbree, FarCameraIsAnErrorNotAnAbort) {
   std::ofstream(d + "/quad.geo") << "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
   std::ofstream(d + "/far.json") << R"({"camera": {"eye": [0.5, 0.5, 2e18], "target": [0.5, 0.5, 0]}, "materials": )"
                                     R"({"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})";
-  const std::string cmd = std::string(RTB_EMBREE_BIN) + " --quiet --width 8 --height 6 --scene " + d + "/far.json --out " +
-                          d + "/o.pfm 2>" + d + "/err";
+  const std::string cmd = std::string(RTB_EMBREE_BIN) + " --quiet --width 8 --height 6 --scene " + d +
+                          "/far.json --out " + d + "/o.pfm 2>" + d + "/err";
   const int status = std::system(cmd.c_str());
   std::ifstream f(d + "/err");
   const std::string err((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());

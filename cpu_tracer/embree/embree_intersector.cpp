@@ -33,8 +33,7 @@ std::uint64_t EmbreeIntersector::estimatePeakBytes(const FlatScene& scene, bool 
   return peak + (std::uint64_t(1) << 20);
 }
 
-EmbreeIntersector::EmbreeIntersector(EmbreeDevice& device, const FlatScene& scene,
-                                     const EmbreeBuildOptions& options) {
+EmbreeIntersector::EmbreeIntersector(EmbreeDevice& device, const FlatScene& scene, const EmbreeBuildOptions& options) {
   try {
     build(device, scene, options);
   } catch (...) {
@@ -43,8 +42,7 @@ EmbreeIntersector::EmbreeIntersector(EmbreeDevice& device, const FlatScene& scen
   }
 }
 
-void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
-                              const EmbreeBuildOptions& options) {
+void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene, const EmbreeBuildOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   RTCDevice dev = device.handle();
   device.throwIfError("setup");
@@ -58,8 +56,12 @@ void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
         throw Error("this Embree library was built without ray masks (EMBREE_RAY_MASK); use shadow mode 'scene'");
       masks = true;
       break;
-    case EmbreeShadowMode::Scene: masks = false; break;
-    case EmbreeShadowMode::Auto: masks = device.rayMaskSupported(); break;
+    case EmbreeShadowMode::Scene:
+      masks = false;
+      break;
+    case EmbreeShadowMode::Auto:
+      masks = device.rayMaskSupported();
+      break;
   }
   m_stats.masks = masks;
 
@@ -95,8 +97,8 @@ void EmbreeIntersector::build(EmbreeDevice& device, const FlatScene& scene,
     RTCGeometry g = ref.g;
     // Embree-allocated buffers are padded for its 16-byte vertex loads, which a std::vector of
     // vec3 is not; FlatScene is a triangle soup, hence 3 vertices and identity indices per triangle.
-    auto* v = static_cast<float*>(
-        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * std::size_t(count)));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), 3 * std::size_t(count)));
     auto* idx = static_cast<unsigned*>(
         rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), count));
     device.throwIfError("geometry upload");

@@ -96,7 +96,6 @@ class EmbreeIntersector {
   unsigned shadowMask() const { return m_shadowMask; }
   std::uint32_t triangle(unsigned geomID, unsigned primID) const { return m_firstTri[geomID] + primID; }
 
-
   // std::nextafter(x, 0.0f) for x > 0 (FLT_MAX for +inf) without the libm call; x <= 0 unchanged.
   static float floatBelow(float x) {
     if (!(x > 0.0f)) return x;

@@ -43,7 +43,6 @@ struct PacketScratch {
   std::vector<glm::vec3> radiance;
 };
 
-
 // Adds samples [k0, k1) of every pixel of the tile to sums (row-major, the image's width wide), as
 // WhittedIntegrator::accumulateRect does.
 template <int W, class Integrator>
@@ -179,7 +178,8 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
           if (!sc.occluded[q]) value += sc.queries[q].contrib;
       } else if (n.found) {
         glm::vec3 r[2];
-        for (int c = 0; c < n.sp.n; ++c) r[c] = n.child[c] >= 0 ? sc.radiance[std::size_t(n.child[c])] : integ.background();
+        for (int c = 0; c < n.sp.n; ++c)
+          r[c] = n.child[c] >= 0 ? sc.radiance[std::size_t(n.child[c])] : integ.background();
         value = integ.combine(n.sp, r);
       }
       sc.radiance[k] = value;

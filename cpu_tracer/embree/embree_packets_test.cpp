@@ -66,7 +66,8 @@ TEST(EmbreePackets, RobustOffsetsAndDepthZeroToo) {
     s.width = 64, s.height = 47, s.spp = 1, s.maxDepth = depth, s.offset = OffsetMode::Robust;
     const RenderResult single = render(flat, s, "single", 0, 16, true);
     for (const char* trace : {"packet", "wavefront"})
-      expectSameRender(render(flat, s, trace, 16, 16, true), single, std::string(trace) + " robust depth " + std::to_string(depth));
+      expectSameRender(render(flat, s, trace, 16, 16, true), single,
+                       std::string(trace) + " robust depth " + std::to_string(depth));
   }
 }
 

@@ -28,11 +28,13 @@ TEST(EmbreeTracePixel, CentreOfPenGlassIsTheNaiveTree) {
   const RayTreeDiff exact = compareRayTrees(a, b, 0.0), near = compareRayTrees(a, b, 1e-4);
   std::cout << "[trace-pixel] pen-glass centre, naive vs embree: " << describeRayTreeDiff(near, a)
             << "; exactly: " << describeRayTreeDiff(exact, a) << "\n";
-  EXPECT_TRUE(near.same) << describeRayTreeDiff(near, a) << "\n  " << tracePixelCommand("naive", "pen-glass", s, 80, 58, "a.jsonl")
-                         << "\n  " << tracePixelCommand("embree", "pen-glass", s, 80, 58, "b.jsonl");
+  EXPECT_TRUE(near.same) << describeRayTreeDiff(near, a) << "\n  "
+                         << tracePixelCommand("naive", "pen-glass", s, 80, 58, "a.jsonl") << "\n  "
+                         << tracePixelCommand("embree", "pen-glass", s, 80, 58, "b.jsonl");
   EXPECT_EQ(a.size(), 27u);  // measured: a primary through the glass and its 26 descendants
   EXPECT_LT(near.maxMatched, 1e-5);
-  const auto refractions = std::count_if(a.begin(), a.end(), [](const RayRecord& r) { return r.kind == RayKind::Refraction; });
+  const auto refractions =
+      std::count_if(a.begin(), a.end(), [](const RayRecord& r) { return r.kind == RayKind::Refraction; });
   EXPECT_GT(refractions, 0);
 }
 
@@ -69,8 +71,10 @@ TEST(EmbreeTracePixel, TheStrayRayOfPenGlassSlipsBetweenTwoBackdropTrianglesInMo
     using V = typename I::vec3r;
     const V p0(flat.p[3 * tri]), p1(flat.p[3 * tri + 1]), p2(flat.p[3 * tri + 2]), o(r.origin), dir(r.direction);
     typename V::value_type t, u, v;
-    if constexpr (std::is_same_v<I, WT>) return I::hitWatertight(p0, p1, p2, o, I::shearFor(dir), 1e30f, t, u, v);
-    else return I::hitTriangle(p0, p1 - p0, p2 - p0, o, dir, 1e30, t, u, v);
+    if constexpr (std::is_same_v<I, WT>)
+      return I::hitWatertight(p0, p1, p2, o, I::shearFor(dir), 1e30f, t, u, v);
+    else
+      return I::hitTriangle(p0, p1 - p0, p2 - p0, o, dir, 1e30, t, u, v);
   };
   EXPECT_FALSE(hits(std::type_identity<MT>{}, 1367, a[3]));  // the crack between the two
   EXPECT_FALSE(hits(std::type_identity<MT>{}, 1430, a[3]));

@@ -36,10 +36,15 @@ TEST(RtEmbreeEstimate, DeepGlassIsEstimatedAndWarnedAbout) {
   ASSERT_EQ(r.code, 0) << r.output;
   // The estimate: rays and time, extrapolated from shallower pilots (the depth-32 pilot alone would
   // take many seconds).
-  EXPECT_TRUE(std::regex_search(r.output, std::regex(R"(rt-embree: estimate: about \S+ (min|h|days) of tracing, [0-9.e+]+ rays \(pilots of 40x29 at 1 spp in \S+ m?s; extrapolated from pilots at depths \d+ and \d+\))")))
+  EXPECT_TRUE(std::regex_search(
+      r.output,
+      std::regex(
+          R"(rt-embree: estimate: about \S+ (min|h|days) of tracing, [0-9.e+]+ rays \(pilots of 40x29 at 1 spp in \S+ m?s; extrapolated from pilots at depths \d+ and \d+\))")))
       << r.output;
   EXPECT_TRUE(has(r.output, "rt-embree: warning: this render is estimated at about ")) << r.output;
-  EXPECT_TRUE(std::regex_search(r.output, std::regex(R"(its cost grows about 1\.\d\dx per depth level \(--depth 32\))"))) << r.output;
+  EXPECT_TRUE(
+      std::regex_search(r.output, std::regex(R"(its cost grows about 1\.\d\dx per depth level \(--depth 32\))")))
+      << r.output;
   EXPECT_TRUE(has(r.output, "--min-weight 1e-5")) << r.output;
   EXPECT_FALSE(has(r.output, "spp (")) << "--estimate-only rendered:\n" << r.output;
 }

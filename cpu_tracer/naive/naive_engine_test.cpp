@@ -160,7 +160,8 @@ struct CliRun {
   std::string err;
 };
 CliRun runShell(const std::string& cmd) {
-  const std::string errFile = (std::filesystem::temp_directory_path() / ("rtb_cli_" + std::to_string(::getpid()) + ".err")).string();
+  const std::string errFile =
+      (std::filesystem::temp_directory_path() / ("rtb_cli_" + std::to_string(::getpid()) + ".err")).string();
   const std::string full = "bash -c '" + cmd + "' 2>" + errFile;
   const int status = std::system(full.c_str());
   std::ifstream f(errFile);
@@ -198,11 +199,13 @@ TEST(RtNaive, HostileInputTable) {
   write(d + "/nan.geo", "1 3 0 1 2  0 0 0 1 nan 0 0 1 0  0 0 1 0 0 1 0 0 1  0 0 1 0 0 1");
   write(d + "/inf-normal.geo", "1 3 0 1 2  0 0 0 1 0 0 0 1 0  0 0 inf 0 0 1 0 0 1  0 0 1 0 0 1");
   write(d + "/huge.geo", "1 3 0 1 2  0 0 0 1e30 0 0 0 1e30 0  0 0 1 0 0 1 0 0 1  0 0 1 0 0 1");
-  write(d + "/degenerate.geo", "2 3 3 0 1 2 0 0 0  0 0 0 1 0 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 0 1 0 0 1 0 0 1");
+  write(d + "/degenerate.geo",
+        "2 3 3 0 1 2 0 0 0  0 0 0 1 0 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 0 1 0 0 1 0 0 1");
   write(d + "/ior.json", jsonScene("quad.geo", "", R"({"type": "dielectric", "ior": 1e999})"));
   write(d + "/ior-text.json", jsonScene("quad.geo", "", R"({"type": "dielectric", "ior": "nan"})"));
   write(d + "/light.json", jsonScene("quad.geo", R"(, "lights": [{"direction": [0, -1, 0], "intensity": 1e999}])"));
-  write(d + "/nomesh.json", R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0]}, "materials": {"m": {}}, "meshes": []})");
+  write(d + "/nomesh.json",
+        R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0]}, "materials": {"m": {}}, "meshes": []})");
   write(d + "/nocamera.json", R"({"materials": {"m": {}}, "meshes": [{"file": "quad.geo", "material": "m"}]})");
   write(d + "/nolight.json", jsonScene("quad.geo"));
   const std::string out = d + "/out.pfm";
@@ -241,9 +244,10 @@ TEST(RtNaive, HostileInputTable) {
   };
   for (const Row& r : rows) {
     std::filesystem::remove(out);
-    const CliRun run = runNaive((r.args.find("--width") == std::string::npos ? r.args + " --width 8 --height 6" : r.args) +
-                                (r.args.find("--depth") == std::string::npos ? " --depth 2" : "") +
-                                (r.args.find("--out") == std::string::npos ? " --out " + out : "") + " --quiet");
+    const CliRun run =
+        runNaive((r.args.find("--width") == std::string::npos ? r.args + " --width 8 --height 6" : r.args) +
+                 (r.args.find("--depth") == std::string::npos ? " --depth 2" : "") +
+                 (r.args.find("--out") == std::string::npos ? " --out " + out : "") + " --quiet");
     EXPECT_EQ(run.code, r.code) << r.args << ": " << run.err;
     if (r.code == 0) {
       EXPECT_TRUE(std::filesystem::exists(out)) << r.args;
@@ -273,8 +277,8 @@ TEST(RtNaive, FullDiskLeavesNoPartialFile) {
 TEST(RtNaive, WritesImageAndStats) {
   const auto dir = std::filesystem::temp_directory_path() / ("rtb_cli_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  const CliRun r = runNaive("--scene still-life --width 24 --height 16 --depth 2 --quiet --out " + (dir / "a.pfm").string() +
-                         " --stats " + (dir / "a.json").string());
+  const CliRun r = runNaive("--scene still-life --width 24 --height 16 --depth 2 --quiet --out " +
+                            (dir / "a.pfm").string() + " --stats " + (dir / "a.json").string());
   ASSERT_EQ(r.code, 0) << r.err;
   const Image img = readImage((dir / "a.pfm").string());
   EXPECT_EQ(img.width, 24u);
@@ -309,7 +313,8 @@ TEST(RtNaive, NearMissFlagSuggestsTheRealOne) {
 }
 
 TEST(RtNaive, OneSideKeepsTheSceneAspect) {
-  const std::string out = (std::filesystem::temp_directory_path() / ("rtb_aspect_" + std::to_string(::getpid()) + ".pfm")).string();
+  const std::string out =
+      (std::filesystem::temp_directory_path() / ("rtb_aspect_" + std::to_string(::getpid()) + ".pfm")).string();
   for (const char* side : {"--width 16", "--height 12"}) {  // pen-glass is 1024x747: 16x11.7, 16.4x12
     const CliRun r = runNaive(std::string("--scene pen-glass ") + side + " --depth 0 --quiet --out " + out);
     ASSERT_EQ(r.code, 0) << side << ": " << r.err;
@@ -323,10 +328,11 @@ TEST(RtNaive, OneSideKeepsTheSceneAspect) {
 TEST(RtNaive, HelpShowsTheDefaults) {
   const CliRun r = runShell(std::string(RTB_NAIVE_BIN) + " --help 1>&2");
   EXPECT_EQ(r.code, 0);
-  for (const char* text : {"(jittered; 1 = pixel centre; default: the scene's, 1 for built-ins)",
-                           "(0 = primary and shadow rays only; default: the scene's, 10 for built-ins)",
-                           "Offset distance for --offset bias (default: the scene's, 0.001 for built-ins)",
-                           "(default: the scene's, 1024x747 for built-ins; alone, the height follows the scene's aspect)"})
+  for (const char* text :
+       {"(jittered; 1 = pixel centre; default: the scene's, 1 for built-ins)",
+        "(0 = primary and shadow rays only; default: the scene's, 10 for built-ins)",
+        "Offset distance for --offset bias (default: the scene's, 0.001 for built-ins)",
+        "(default: the scene's, 1024x747 for built-ins; alone, the height follows the scene's aspect)"})
     EXPECT_NE(r.err.find(text), std::string::npos) << text << "\n" << r.err;
 }
 

@@ -65,7 +65,7 @@ class NaiveIntersector {
   }
 
   struct Tri {
-    vec3r v0, e1, e2;  // the watertight test rebuilds p1 = v0 + e1 exactly only for exact sums,
+    vec3r v0, e1, e2;     // the watertight test rebuilds p1 = v0 + e1 exactly only for exact sums,
     std::uint32_t index;  // so it keeps the original vertices too
     vec3r p1, p2;
   };
@@ -74,8 +74,11 @@ class NaiveIntersector {
     const std::size_t n = scene.triangleCount();
     m_tris.reserve(n);
     for (std::uint32_t t = 0; t < n; ++t) {
-      Tri tri{vec3r(scene.p[3 * t]), vec3r(scene.p[3 * t + 1]) - vec3r(scene.p[3 * t]),
-              vec3r(scene.p[3 * t + 2]) - vec3r(scene.p[3 * t]), t, vec3r(scene.p[3 * t + 1]),
+      Tri tri{vec3r(scene.p[3 * t]),
+              vec3r(scene.p[3 * t + 1]) - vec3r(scene.p[3 * t]),
+              vec3r(scene.p[3 * t + 2]) - vec3r(scene.p[3 * t]),
+              t,
+              vec3r(scene.p[3 * t + 1]),
               vec3r(scene.p[3 * t + 2])};
       m_tris.push_back(tri);
       if (scene.castsShadow(t)) m_casters.push_back(tri);
@@ -83,8 +86,8 @@ class NaiveIntersector {
   }
 
   // Moeller-Trumbore: t in (0, tMax), barycentrics u, v of vertices 1 and 2.
-  static bool hitTriangle(const vec3r& v0, const vec3r& e1, const vec3r& e2, const vec3r& o,
-                          const vec3r& d, Real tMax, Real& t, Real& u, Real& v) {
+  static bool hitTriangle(const vec3r& v0, const vec3r& e1, const vec3r& e2, const vec3r& o, const vec3r& d, Real tMax,
+                          Real& t, Real& u, Real& v) {
     const vec3r pv = glm::cross(d, e2);
     const Real det = glm::dot(e1, pv);
     if (det == Real(0) || !(det == det)) return false;  // parallel, or degenerate triangle
@@ -99,9 +102,12 @@ class NaiveIntersector {
     return t > Real(0) && t < tMax;
   }
 
-  bool test(const Tri& tri, const vec3r& o, const vec3r& d, const Shear& s, Real tMax, Real& t, Real& u, Real& v) const {
-    if constexpr (Watertight) return hitWatertight(tri.v0, tri.p1, tri.p2, o, s, tMax, t, u, v);
-    else return hitTriangle(tri.v0, tri.e1, tri.e2, o, d, tMax, t, u, v);
+  bool test(const Tri& tri, const vec3r& o, const vec3r& d, const Shear& s, Real tMax, Real& t, Real& u,
+            Real& v) const {
+    if constexpr (Watertight)
+      return hitWatertight(tri.v0, tri.p1, tri.p2, o, s, tMax, t, u, v);
+    else
+      return hitTriangle(tri.v0, tri.e1, tri.e2, o, d, tMax, t, u, v);
   }
 
   bool intersect(const vec3r& o, const vec3r& d, Hit<Real>& hit) const {

@@ -43,9 +43,15 @@ int countMisses(const FlatScene& box, bool throughVertices) {
     const float along = throughVertices ? v : -1 + 2 * std::fmod(a, 1.0f);
     glm::vec3 target;
     switch (k % 3) {
-      case 0: target = glm::vec3(u, along, 1); break;
-      case 1: target = glm::vec3(-1, u, along); break;
-      default: target = glm::vec3(along, 1, u); break;
+      case 0:
+        target = glm::vec3(u, along, 1);
+        break;
+      case 1:
+        target = glm::vec3(-1, u, along);
+        break;
+      default:
+        target = glm::vec3(along, 1, u);
+        break;
     }
     const glm::vec3 d = glm::normalize(target - o);
     Hit<float> hit;
@@ -71,7 +77,8 @@ TEST(NaiveIntersector, WatertightAndMoellerTrumboreAgreeAwayFromEdges) {
   int agree = 0, n = 0;
   for (int k = 0; k < 300; ++k) {
     const glm::vec3 o(0, 8, 16);
-    const glm::vec3 d = glm::normalize(glm::vec3(-0.4f + 0.8f * float(k % 20) / 20, -0.45f + 0.5f * float(k / 20) / 15, -1));
+    const glm::vec3 d =
+        glm::normalize(glm::vec3(-0.4f + 0.8f * float(k % 20) / 20, -0.45f + 0.5f * float(k / 20) / 15, -1));
     Hit<float> a, b;
     const bool ha = mt.intersect(o, d, a), hb = wt.intersect(o, d, b);
     ++n;

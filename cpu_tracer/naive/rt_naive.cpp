@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
     cli->add_flag("!--no-specialize", o.specialize,
                   "Run the integrator variant with every material and light branch instead of the scene's own");
   };
-  spec.refusedFlags = {{"--threads", "rt-naive is single-threaded by design; use rt-embree --threads N for a multi-threaded CPU render"}};
+  spec.refusedFlags = {
+      {"--threads",
+       "rt-naive is single-threaded by design; use rt-embree --threads N for a multi-threaded CPU render"}};
   return rtb::runCli(argc, argv, spec);
 }

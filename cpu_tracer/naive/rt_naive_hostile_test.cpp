@@ -59,20 +59,24 @@ class Hostile : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    m_dir = fs::temp_directory_path() / ("rtb_hostile2_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    m_dir =
+        fs::temp_directory_path() / ("rtb_hostile2_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(m_dir);
     fs::create_directories(m_dir);
   }
   void TearDown() override { fs::remove_all(m_dir); }
   std::string p(const std::string& name) const { return (m_dir / name).string(); }
-  void write(const std::string& name, const std::string& text) const { std::ofstream(p(name), std::ios::binary) << text; }
+  void write(const std::string& name, const std::string& text) const {
+    std::ofstream(p(name), std::ios::binary) << text;
+  }
   std::string read(const std::string& name) const {
     std::ifstream f(p(name), std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
   }
   // `timeout` bounds a hang (a FIFO opened for reading blocks forever): 124 is the timeout.
   Outcome naive(const std::string& args, int timeoutSeconds = 60) const {
-    return runCmd("timeout " + std::to_string(timeoutSeconds) + " " + RTB_NAIVE_BIN + " --quiet " + args, m_dir / ".stderr");
+    return runCmd("timeout " + std::to_string(timeoutSeconds) + " " + RTB_NAIVE_BIN + " --quiet " + args,
+                  m_dir / ".stderr");
   }
   static int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
   bool isCharDevice(const std::string& name) const {
@@ -94,8 +98,10 @@ class Hostile : public ::testing::Test {
 const char* kQuad = "1 4 0 1 2 3  0 0 0 1 0 0 1 1 0 0 1 0  0 0 1 0 0 1 0 0 1 0 0 1  0 0 1 0 1 1 0 1";
 const char* kSmall = " --width 8 --height 6 --depth 1";
 
-std::string scene(const std::string& mesh, const std::string& camera = R"("eye": [0.5, 0.5, 3], "target": [0.5, 0.5, 0])",
-                  const std::string& meshExtra = "", const std::string& material = "{}", const std::string& extra = "") {
+std::string scene(const std::string& mesh,
+                  const std::string& camera = R"("eye": [0.5, 0.5, 3], "target": [0.5, 0.5, 0])",
+                  const std::string& meshExtra = "", const std::string& material = "{}",
+                  const std::string& extra = "") {
   return R"({"camera": {)" + camera + R"(}, "materials": {"m": )" + material + R"(}, "meshes": [{"file": ")" + mesh +
          R"(", "material": "m")" + meshExtra + "}]" + extra + "}";
 }
@@ -117,8 +123,8 @@ TEST_F(Hostile, SpecialFileOutputsAreWrittenNotReplaced) {
 
   // A FIFO with a reader receives the image; one without a reader is an error, not a hang.
   ASSERT_EQ(::mkfifo(p("f.ppm").c_str(), 0644), 0);
-  r = runCmd("timeout 20 cat " + p("f.ppm") + " > " + p("got") + " & timeout 60 " + RTB_NAIVE_BIN + " --quiet --scene still-life" +
-                 kSmall + " --out " + p("f.ppm") + "; s=$?; wait; exit $s",
+  r = runCmd("timeout 20 cat " + p("f.ppm") + " > " + p("got") + " & timeout 60 " + RTB_NAIVE_BIN +
+                 " --quiet --scene still-life" + kSmall + " --out " + p("f.ppm") + "; s=$?; wait; exit $s",
              m_dir / ".stderr");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(isFifo("f.ppm")) << "--out replaced the FIFO with a regular file";
@@ -178,8 +184,9 @@ TEST_F(Hostile, FarCamerasAndStretchingTransformsAreRefused) {
 // output paths are checked before rendering. Item 8: a legal 250-character name is written.
 TEST_F(Hostile, FailedRunsLeaveEveryOutputUntouched) {
   write("quad.geo", kQuad);
-  write("hot.json", scene("quad.geo", R"("eye": [0.5, 0.5, 3], "target": [0.5, 0.5, 0])", "", R"({"albedo": [3e38, 3e38, 3e38]})",
-                          R"(, "lights": [{"direction": [0, 0, -1], "intensity": 3e38}])"));
+  write("hot.json",
+        scene("quad.geo", R"("eye": [0.5, 0.5, 3], "target": [0.5, 0.5, 0])", "", R"({"albedo": [3e38, 3e38, 3e38]})",
+              R"(, "lights": [{"direction": [0, 0, -1], "intensity": 3e38}])"));
   write("keep.pfm", "old image");
   write("keep.json", "old stats");
   Outcome r = naive("--scene " + p("hot.json") + kSmall + " --out " + p("keep.pfm") + " --stats " + p("keep.json"));
@@ -236,8 +243,8 @@ TEST_F(Hostile, ParsingMemoryIsBoundedByTheBudget) {
     EXPECT_EQ(r.code, 1) << mesh << ": " << r.err;
     EXPECT_NE(r.err.find("allowed by --max-memory"), std::string::npos) << mesh << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << mesh << ": " << r.err;
-    EXPECT_LT(r.maxRssKb, base.maxRssKb + 24 * 1024) << mesh << ": peak " << r.maxRssKb << " KiB, a tiny render took "
-                                                    << base.maxRssKb << " KiB";
+    EXPECT_LT(r.maxRssKb, base.maxRssKb + 24 * 1024)
+        << mesh << ": peak " << r.maxRssKb << " KiB, a tiny render took " << base.maxRssKb << " KiB";
   }
   // Trailing data after the mesh is refused, not ignored.
   write("trailing.geo", std::string(kQuad) + " 1 2 3 4");
@@ -265,8 +272,9 @@ TEST_F(Hostile, LenientInputsAreRefusedNamingTheProblem) {
   write("minus5.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -5\n");
   write("nul.geo", std::string("1 3 0 1 2 0 0 0 1 0 0 0 1 0 0 0 1 0 0 1 0 0 1 0 0 1 0 0") + std::string(1, '\0') + "1");
   write("nul-path.json", scene("quad.geo\\u0000.geo"));
-  write("dup.json", R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0], "fov": 30, "fov": 40}, "materials": {"m": {}},)"
-                    R"( "meshes": [{"file": "quad.geo", "material": "m"}]})");
+  write("dup.json",
+        R"({"camera": {"eye": [0, 1, 5], "target": [0, 0, 0], "fov": 30, "fov": 40}, "materials": {"m": {}},)"
+        R"( "meshes": [{"file": "quad.geo", "material": "m"}]})");
   fs::create_directories(p("folder.geo"));
   const struct {
     std::string args;

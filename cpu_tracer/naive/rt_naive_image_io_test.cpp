@@ -26,7 +26,8 @@ class CliImages : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    m_dir = fs::temp_directory_path() / ("rtb_cli_images_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    m_dir =
+        fs::temp_directory_path() / ("rtb_cli_images_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(m_dir);
     fs::create_directories(m_dir);
   }
@@ -34,7 +35,8 @@ class CliImages : public ::testing::Test {
   std::string p(const std::string& name) const { return (m_dir / name).string(); }
   // rt-naive on a tiny render; `env` prefixes the command (VAR=value ...).
   Outcome naive(const std::string& args, const std::string& env = "") const {
-    const std::string cmd = env + " timeout 60 " + RTB_NAIVE_BIN + " --width 8 --height 6 " + args + " 2>" + p(".stderr");
+    const std::string cmd =
+        env + " timeout 60 " + RTB_NAIVE_BIN + " --width 8 --height 6 " + args + " 2>" + p(".stderr");
     Outcome r;
     const int status = std::system(cmd.c_str());
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -34,7 +34,8 @@ class PtyRun {
   explicit PtyRun(const std::string& args) {
     m_pid = ::forkpty(&m_fd, nullptr, nullptr, nullptr);
     if (m_pid == 0) {
-      ::execl("/bin/sh", "sh", "-c", (std::string("exec ") + RTB_NAIVE_BIN + " " + args).c_str(), static_cast<char*>(nullptr));
+      ::execl("/bin/sh", "sh", "-c", (std::string("exec ") + RTB_NAIVE_BIN + " " + args).c_str(),
+              static_cast<char*>(nullptr));
       ::_exit(127);
     }
   }
@@ -83,8 +84,8 @@ std::uint32_t sppShown(const std::string& out) {
 
 fs::path tempPath(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path p = fs::temp_directory_path() / (std::string("rt_naive_passes_") + info->name() + "_" +
-                                                   std::to_string(::getpid()) + "_" + name);
+  const fs::path p = fs::temp_directory_path() /
+                     (std::string("rt_naive_passes_") + info->name() + "_" + std::to_string(::getpid()) + "_" + name);
   fs::remove(p);
   return p;
 }
@@ -94,8 +95,11 @@ TEST(RtNaivePasses, ProgressMovesBySamplePassOnATerminal) {
   // at once; then it is stopped (SIGINT) rather than waited for.
   PtyRun run("--scene pen-glass --width 32 --height 24 --spp 100000 --depth 3 --no-estimate");
   // Rewritten in place: \r-updates carrying the samples, the rate and the time left.
-  const std::regex line(R"(\rrt-naive: \d+/100000 spp \(\d+\.\d%\), \d+\.\d\d [Mk]rays/s, \d+\.\d s elapsed, about [^\r\n]+ left)");
-  auto updates = [&](const std::string& o) { return std::distance(std::sregex_iterator(o.begin(), o.end(), line), std::sregex_iterator()); };
+  const std::regex line(
+      R"(\rrt-naive: \d+/100000 spp \(\d+\.\d%\), \d+\.\d\d [Mk]rays/s, \d+\.\d s elapsed, about [^\r\n]+ left)");
+  auto updates = [&](const std::string& o) {
+    return std::distance(std::sregex_iterator(o.begin(), o.end(), line), std::sregex_iterator());
+  };
   // Two passes done, and two updates with a rate (however slow the machine makes each pass).
   ASSERT_TRUE(run.readUntil([&](const std::string& o) { return updates(o) >= 2 && sppShown(o) >= 2; })) << run.output;
   EXPECT_EQ(run.output.find('\n'), std::string::npos) << "a terminal gets one line, rewritten:\n" << run.output;
@@ -112,7 +116,8 @@ TEST(RtNaivePasses, SigintWritesThePartialImageAndStats) {
   ASSERT_EQ(run.wait(), 130) << run.output;
   EXPECT_NE(run.output.find("interrupted: finishing the sample pass in flight"), std::string::npos) << run.output;
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(run.output, m, std::regex(R"(SIGINT: stopped at (\d+) of 100000 spp \(a partial render\); wrote )")))
+  ASSERT_TRUE(std::regex_search(run.output, m,
+                                std::regex(R"(SIGINT: stopped at (\d+) of 100000 spp \(a partial render\); wrote )")))
       << run.output;
   const std::uint32_t reached = std::uint32_t(std::stoul(m[1]));
   EXPECT_GE(reached, 2u);
@@ -144,7 +149,8 @@ TEST(RtNaivePasses, SecondSigintQuitsAtOnceWritingNothing) {
   PtyRun run("--scene pen-glass --width 160 --height 117 --spp 4 --depth 10 --no-estimate --out " + out.string());
   ASSERT_TRUE(run.readUntil([](const std::string& o) { return o.find("0/4 spp") != std::string::npos; })) << run.output;
   run.signal(SIGINT);
-  ASSERT_TRUE(run.readUntil([](const std::string& o) { return o.find("interrupted:") != std::string::npos; })) << run.output;
+  ASSERT_TRUE(run.readUntil([](const std::string& o) { return o.find("interrupted:") != std::string::npos; }))
+      << run.output;
   run.signal(SIGINT);
   EXPECT_EQ(run.wait(), 130) << run.output;
   EXPECT_NE(run.output.find("interrupted again: quitting, nothing written"), std::string::npos) << run.output;

@@ -38,9 +38,8 @@ int runCli(int argc, char** argv, const CliSpec& spec);
 // The stats JSON written by --stats (and read by the harness): scene, settings, triangles,
 // rays by kind, build and render seconds, Mrays/s; `phases` (name, wall seconds) become
 // "phases_seconds", the CLI's cold-start breakdown (startup = exec to main).
-std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings,
-                      const SceneFeatures& features, const RenderResult& result,
-                      const std::vector<std::pair<std::string, double>>& phases = {});
+std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings, const SceneFeatures& features,
+                      const RenderResult& result, const std::vector<std::pair<std::string, double>>& phases = {});
 
 // The option of `known` (long names with their dashes) that an unknown `flag` most likely meant:
 // a common synonym (--samples: --spp) or a typo within two edits; empty when none is close.

@@ -23,7 +23,7 @@ inline constexpr double kEstimateMinExtrapolateSeconds = 0.02;
 inline constexpr double kEstimateWarnSeconds = 300;
 
 struct RenderEstimate {
-  bool ran = false;         // false: obviously small, no pilot rendered (line gives the bound)
+  bool ran = false;  // false: obviously small, no pilot rendered (line gives the bound)
   CostEstimate cost;
   double pilotSeconds = 0;  // wall time the pilots took
   std::string line;         // "estimate: about 1.2e+09 rays, 14 min (...)"

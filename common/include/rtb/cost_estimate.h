@@ -43,9 +43,9 @@ struct PilotPolicy {
 
 struct CostEstimate {
   double seconds = 0;
-  double rays = 0;      // 0: the pilots counted none
-  double growth = 0;    // per depth level, where extrapolated (else 0)
-  std::string how;      // empty, or how it was extrapolated ("extrapolated from pilots at depths 12 and 16")
+  double rays = 0;    // 0: the pilots counted none
+  double growth = 0;  // per depth level, where extrapolated (else 0)
+  std::string how;    // empty, or how it was extrapolated ("extrapolated from pilots at depths 12 and 16")
 };
 
 // The pilot of a render: one sample per pixel, at a quarter of its width and height (at least 4x3)

@@ -43,8 +43,9 @@ struct ImageAttribute {
   std::string text() const {
     if (const auto* s = std::get_if<std::string>(&value)) return *s;
     char buf[32];
-    const auto r = std::holds_alternative<std::int64_t>(value) ? std::to_chars(buf, buf + sizeof buf, std::get<std::int64_t>(value))
-                                                                : std::to_chars(buf, buf + sizeof buf, std::get<double>(value));
+    const auto r = std::holds_alternative<std::int64_t>(value)
+                       ? std::to_chars(buf, buf + sizeof buf, std::get<std::int64_t>(value))
+                       : std::to_chars(buf, buf + sizeof buf, std::get<double>(value));
     return std::string(buf, r.ptr);
   }
 };
@@ -58,8 +59,8 @@ struct WriteOptions {
 // (8-bit, like PNG: clamp(0,1)*255, no gamma unless srgb). Throws rtb::Error on failure, leaving no
 // partial file behind.
 void writeImage(const Image& image, const std::string& path, const WriteOptions& options = {});
-Image readImage(const std::string& path);  // a regular file only (never a FIFO or device)
-bool imageFormatSupported(const std::string& path);  // can this build write that extension?
+Image readImage(const std::string& path);                  // a regular file only (never a FIFO or device)
+bool imageFormatSupported(const std::string& path);        // can this build write that extension?
 bool imageFormatKeepsAttributes(const std::string& path);  // .exr, .png, .tif: metadata survives
 bool imageFormatIsFloat(const std::string& path);          // .pfm, .exr, .hdr, .tif: --srgb does not apply
 // The metadata of an image file (empty for PFM/PPM). Throws rtb::Error when it cannot be read.

@@ -9,12 +9,12 @@
 namespace rtb {
 
 struct ImageDiff {
-  double rmse = 0;         // over all channels
-  double psnr = 0;         // 10 log10(peak^2 / mse), peak 1; +inf when identical
-  double maxAbs = 0;       // largest channel difference ...
+  double rmse = 0;                   // over all channels
+  double psnr = 0;                   // 10 log10(peak^2 / mse), peak 1; +inf when identical
+  double maxAbs = 0;                 // largest channel difference ...
   std::uint32_t maxI = 0, maxJ = 0;  // ... and its pixel
-  double meanAbs = 0;      // mean absolute channel difference
-  std::uint64_t pixelsOver = 0;  // pixels whose largest channel difference exceeds the threshold
+  double meanAbs = 0;                // mean absolute channel difference
+  std::uint64_t pixelsOver = 0;      // pixels whose largest channel difference exceeds the threshold
   double threshold = 0;
 };
 

@@ -26,18 +26,18 @@ const char* rayKindName(RayKind kind);
 
 struct RayRecord {
   std::uint32_t sample = 0;
-  std::uint32_t index = 0;                 // position within its sample, canonical order
-  std::optional<std::uint32_t> parent;     // index of the ray that spawned it; none for the primary
+  std::uint32_t index = 0;              // position within its sample, canonical order
+  std::optional<std::uint32_t> parent;  // index of the ray that spawned it; none for the primary
   RayKind kind = RayKind::Primary;
-  std::uint32_t depth = 0;                 // a shadow ray has the depth of the hit it leaves
+  std::uint32_t depth = 0;  // a shadow ray has the depth of the hit it leaves
   glm::dvec3 origin{0}, direction{0};
   // Closest-hit rays: the hit's t (none on a miss). Shadow rays: the query's bound (none: unbounded).
   std::optional<double> t;
-  std::optional<std::uint32_t> triangle;   // flat triangle index of the hit; none on a miss and for shadow rays
-  double b1 = 0, b2 = 0;                   // barycentric weights of vertices 1 and 2 (hits only)
-  bool occluded = false;                   // shadow rays: the query found a caster
-  glm::dvec3 weight{1};                    // path throughput: product of the tints and Fresnel weights above
-  glm::dvec3 contribution{0};              // what this ray adds to the sample by itself (see below)
+  std::optional<std::uint32_t> triangle;  // flat triangle index of the hit; none on a miss and for shadow rays
+  double b1 = 0, b2 = 0;                  // barycentric weights of vertices 1 and 2 (hits only)
+  bool occluded = false;                  // shadow rays: the query found a caster
+  glm::dvec3 weight{1};                   // path throughput: product of the tints and Fresnel weights above
+  glm::dvec3 contribution{0};             // what this ray adds to the sample by itself (see below)
 };
 // Contribution: a miss adds weight * background; an unoccluded shadow ray weight * albedo * E * lambert;
 // a mirror or dielectric hit the background of its children beyond max depth (never traced); the rest
@@ -58,11 +58,11 @@ std::vector<RayRecord> parseRayTree(const std::string& text, const std::string& 
 // integers, kinds, triangles, hit/miss and occlusion must be equal.
 struct RayTreeDiff {
   bool same = true;
-  std::size_t ray = 0;        // position in the files (0-based) of the first difference
-  std::string field;          // "kind", "triangle", "t", "origin[1]", ..., or "count"
-  std::string a, b;           // the two values as text
-  double difference = 0;      // |a - b| for numbers (0 otherwise)
-  double maxMatched = 0;      // largest relative float difference seen among the rays before it
+  std::size_t ray = 0;    // position in the files (0-based) of the first difference
+  std::string field;      // "kind", "triangle", "t", "origin[1]", ..., or "count"
+  std::string a, b;       // the two values as text
+  double difference = 0;  // |a - b| for numbers (0 otherwise)
+  double maxMatched = 0;  // largest relative float difference seen among the rays before it
   std::size_t countA = 0, countB = 0;
 };
 RayTreeDiff compareRayTrees(const std::vector<RayRecord>& a, const std::vector<RayRecord>& b, double tolerance);

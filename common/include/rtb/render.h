@@ -50,10 +50,10 @@ struct RenderResult {
 
 // Where a render stands, reported during each sample pass and at its end (GPU: after each submit).
 struct RenderProgress {
-  double fraction = 0;             // pixel-samples traced / width x height x spp, in [0, 1]
-  std::uint32_t samplesDone = 0;   // complete sample passes: every pixel holds this many samples
-  std::uint64_t rays = 0;          // traced so far; 0 when the engine does not count them
-  double seconds = 0;              // tracing time so far
+  double fraction = 0;            // pixel-samples traced / width x height x spp, in [0, 1]
+  std::uint32_t samplesDone = 0;  // complete sample passes: every pixel holds this many samples
+  std::uint64_t rays = 0;         // traced so far; 0 when the engine does not count them
+  double seconds = 0;             // tracing time so far
 };
 
 // Called from a rendering thread (one at a time), possibly several times per pass; may be empty.

@@ -93,18 +93,18 @@ struct Scene {
 constexpr float kMaxCoordinate = 1e12f;
 
 // Checks the invariants every engine relies on (indices in range, finite numbers within
-// kMaxCoordinate, valid material references, at least one triangle, normalized light directions). Throws rtb::Error naming the
-// first problem, prefixed by `where` (a file name or scene name).
+// kMaxCoordinate, valid material references, at least one triangle, normalized light directions). Throws rtb::Error
+// naming the first problem, prefixed by `where` (a file name or scene name).
 void validateScene(const Scene& scene, const std::string& where);
 
 // The world-space triangle soup all engines trace: one flat array per attribute, three entries per
 // triangle (vertex 0, 1, 2), plus the mesh each triangle came from. Positions are float in every
 // engine (the double-precision engine converts them exactly), so engines differ only in arithmetic.
 struct FlatScene {
-  std::vector<glm::vec3> p;       // 3 per triangle, world space
-  std::vector<glm::vec3> n;       // 3 per triangle, world space, normalized (face normal when !smooth)
-  std::vector<glm::vec2> uv;      // 3 per triangle
-  std::vector<std::uint32_t> triMesh;  // mesh index of each triangle
+  std::vector<glm::vec3> p;                 // 3 per triangle, world space
+  std::vector<glm::vec3> n;                 // 3 per triangle, world space, normalized (face normal when !smooth)
+  std::vector<glm::vec2> uv;                // 3 per triangle
+  std::vector<std::uint32_t> triMesh;       // mesh index of each triangle
   std::vector<std::uint32_t> meshFirstTri;  // first triangle of each mesh (size meshes + 1)
   std::vector<std::uint32_t> meshMaterial;
   std::vector<Material> materials;
@@ -133,7 +133,7 @@ struct SceneFeatures {
   bool specular() const { return mirror || dielectric; }
   bool lights() const { return distantLight || pointLight; }
   bool uses(unsigned featureId) const;  // the test of the feature of that id in RTB_SCENE_FEATURES
-  std::string describe() const;  // one line, e.g. "diffuse+stripes, dielectric; distant light; ..."
+  std::string describe() const;         // one line, e.g. "diffuse+stripes, dielectric; distant light; ..."
 };
 
 // The features engines compile out (common/shading/scene_features.glsl.h), ids 0 to count - 1.

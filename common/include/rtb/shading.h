@@ -23,15 +23,15 @@ using glm::vec3;
 #include "../../shading/pcg.glsl.h"
 
 // The names prelude.glsl.h asks of a precision namespace.
-#define RTB_SHADING_TYPES(Real, Vec2, Vec3, Bits)                                                    \
-  using real = Real;                                                                               \
-  using vec2r = Vec2;                                                                              \
-  using vec3r = Vec3;                                                                              \
-  using realbits = Bits;                                                                           \
-  inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }                        \
-  inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }                            \
-  using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::length, glm::max, glm::min, \
-      glm::normalize, glm::sqrt;
+#define RTB_SHADING_TYPES(Real, Vec2, Vec3, Bits)                                                                \
+  using real = Real;                                                                                             \
+  using vec2r = Vec2;                                                                                            \
+  using vec3r = Vec3;                                                                                            \
+  using realbits = Bits;                                                                                         \
+  inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }                                      \
+  inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }                                          \
+  using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::length, glm::max, glm::min, glm::normalize, \
+      glm::sqrt;
 
 namespace f32 {
 RTB_SHADING_TYPES(float, glm::vec2, glm::vec3, std::int32_t)
@@ -47,25 +47,34 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
 // Shading<float> / Shading<double>: a tag to reach the right namespace from templates. Its
 // members name the namespace's shared types and functions (references, so calls keep the
 // functions' own signatures), generated from one list.
-#define RTB_SHADING_SHARED_TYPES(X) X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) \
-  X(ShadowRay) X(Branch)
-#define RTB_SHADING_SHARED_FUNCTIONS(X)                                                                  \
-  X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)            \
-  X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)         \
-  X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)          \
+#define RTB_SHADING_SHARED_TYPES(X) \
+  X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) X(ShadowRay) X(Branch)
+// clang-format off
+#define RTB_SHADING_SHARED_FUNCTIONS(X)                                                            \
+  X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)        \
+  X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)     \
+  X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)      \
   X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch)
+// clang-format on
 #define RTB_SHADING_TYPE(name) using name = RTB_SHADING_NS::name;
 #define RTB_SHADING_FUNCTION(name) static constexpr auto& name = RTB_SHADING_NS::name;
-#define RTB_SHADING_MEMBERS                          \
-  RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE)         \
+#define RTB_SHADING_MEMBERS                  \
+  RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE) \
   RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FUNCTION)
 
-template <class Real> struct Shading;
+template <class Real>
+struct Shading;
 #define RTB_SHADING_NS f32
-template <> struct Shading<float> { RTB_SHADING_MEMBERS };
+template <>
+struct Shading<float> {
+  RTB_SHADING_MEMBERS
+};
 #undef RTB_SHADING_NS
 #define RTB_SHADING_NS f64
-template <> struct Shading<double> { RTB_SHADING_MEMBERS };
+template <>
+struct Shading<double> {
+  RTB_SHADING_MEMBERS
+};
 #undef RTB_SHADING_NS
 
 // The camera constants of DESIGN §2, once per render on the host: s = tan(fov/2), evaluated in
