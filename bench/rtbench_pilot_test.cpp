@@ -115,26 +115,11 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
 // pen-glass at 160x117 depth 16 (a 40x29 pilot of ~0.4 M rays, several seconds) is extrapolated.
 TEST(Rtbench, DeepPointsArePredictedFromShallowerPilotsEvenAlone) {
   const fs::path out = tempDir("deep");
-  const std::vector<std::string> args = {"--engines",
-                                         "naive",
-                                         "--sizes",
-                                         "160x117",
-                                         "--depths",
-                                         "16",
-                                         "--spp",
-                                         "1",
-                                         "--repetitions",
-                                         "1",
-                                         "--min-time",
-                                         "0",
-                                         "--max-seconds-per-point",
-                                         "1",
-                                         "--no-reference",
-                                         "--no-images",
-                                         "--out",
-                                         out.string(),
-                                         "--machine",
-                                         "m"};
+  // clang-format off
+  const std::vector<std::string> args = {"--engines", "naive", "--sizes", "160x117", "--depths", "16", "--spp", "1",
+                                         "--repetitions", "1", "--min-time", "0", "--max-seconds-per-point", "1",
+                                         "--no-reference", "--no-images", "--out", out.string(), "--machine", "m"};
+  // clang-format on
   ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
   ResultTable t = readTable(out);
   ASSERT_EQ(t.rows().size(), 1u);

@@ -24,38 +24,13 @@ fs::path tempDir(const std::string& name) {
 
 TEST(ResultTable, SchemaHasSettingsStatisticsCountersAndErrors) {
   const auto& c = tableColumns();
-  for (const char* name : {"key",
-                           "status",
-                           "machine",
-                           "scene",
-                           "engine",
-                           "width",
-                           "height",
-                           "spp",
-                           "max_depth",
-                           "offset",
-                           "threads",
-                           "time_ms_mean",
-                           "time_ms_median",
-                           "time_ms_stddev",
-                           "build_ms",
-                           "render_ms",
-                           "wall_ms",
-                           "rays_primary",
-                           "rays_reflection",
-                           "rays_refraction",
-                           "rays_shadow",
-                           "mrays_per_s",
-                           "ref_rmse",
-                           "ref_psnr",
-                           "ref_max_abs",
-                           "ref_mean_abs",
-                           "ref_flip",
-                           "naive_rmse",
-                           "naive_psnr",
-                           "naive_flip",
-                           "predicted_s",
-                           "image"})
+  // clang-format off
+  for (const char* name : {"key", "status", "machine", "scene", "engine", "width", "height", "spp", "max_depth",
+                           "offset", "threads", "time_ms_mean", "time_ms_median", "time_ms_stddev", "build_ms",
+                           "render_ms", "wall_ms", "rays_primary", "rays_reflection", "rays_refraction",
+                           "rays_shadow", "mrays_per_s", "ref_rmse", "ref_psnr", "ref_max_abs", "ref_mean_abs",
+                           "ref_flip", "naive_rmse", "naive_psnr", "naive_flip", "predicted_s", "image"})
+    // clang-format on
     EXPECT_NE(std::find(c.begin(), c.end(), name), c.end()) << name;
   EXPECT_EQ(std::set<std::string>(c.begin(), c.end()).size(), c.size());
 }

@@ -91,24 +91,10 @@ inline std::string lastLine(const fs::path& log) {
 
 // The points of a tiny sweep: naive, 16x12, 1 spp, the given depths.
 inline std::vector<std::string> tinySweep(const fs::path& out, const std::string& depths) {
-  return {"--engines",
-          "naive",
-          "--sizes",
-          "16x12",
-          "--depths",
-          depths,
-          "--spp",
-          "1",
-          "--repetitions",
-          "1",
-          "--min-time",
-          "0",
-          "--max-seconds-per-point",
-          "60",
-          "--out",
-          out.string(),
-          "--machine",
-          "test-machine"};
+  // clang-format off
+  return {"--engines", "naive", "--sizes", "16x12", "--depths", depths, "--spp", "1", "--repetitions", "1",
+          "--min-time", "0", "--max-seconds-per-point", "60", "--out", out.string(), "--machine", "test-machine"};
+  // clang-format on
 }
 
 }  // namespace

@@ -5,6 +5,10 @@
 # generation, BVH build), so start-up (about 1.0 G instructions, most of it the dynamic linker
 # binding the 263 shared libraries OpenImageIO pulls in) drops out.
 # usage: scripts/callgrind_specialize.sh OUT.csv   (needs valgrind; takes about 4 minutes)
+#   BUILD=dir        the build tree (default build)
+#   CASES="scene w h;..."  default "still-life 80 60;mirror-box 80 60;pen-glass 40 30"
+#   VARIANTS="1 0"   specialized (1) and not (0)
+#   EXTRA=flags      added to every render, e.g. --no-estimate (keeps the cost pilot out of the count)
 set -euo pipefail
 out=${1:?usage: scripts/callgrind_specialize.sh OUT.csv}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,17 +24,20 @@ instructions() {
 }
 
 echo "engine,scene,width,height,spp,depth,specialize,instructions_total,instructions_startup,instructions_render" >"$tmp/rows.csv"
+build=${BUILD:-$root/build}
+IFS=';' read -ra cases <<<"${CASES:-still-life 80 60;mirror-box 80 60;pen-glass 40 30}"
+read -ra extraFlags <<<"${EXTRA:-}"
 for engine in naive embree; do
-  exe=$root/build/cpu_tracer/$engine/rt-$engine
+  exe=$build/cpu_tracer/$engine/rt-$engine
   [ -x "$exe" ] || { echo "callgrind_specialize: no $exe (build first)" >&2; exit 1; }
   extra=()
   [ "$engine" = embree ] && extra=(--threads 1)
-  for spec in "still-life 80 60" "mirror-box 80 60" "pen-glass 40 30"; do
+  for spec in "${cases[@]}"; do
     read -r scene w h <<<"$spec"
-    for specialize in 1 0; do
+    for specialize in ${VARIANTS:-1 0}; do
       flag=()
       [ "$specialize" = 0 ] && flag=(--no-specialize)
-      args=("$exe" "${extra[@]}" --scene "$scene" --spp 1 --depth 10 "${flag[@]}")
+      args=("$exe" "${extra[@]}" "${extraFlags[@]}" --scene "$scene" --spp 1 --depth 10 "${flag[@]}")
       total=$(instructions "${args[@]}" --width "$w" --height "$h")
       startup=$(instructions "${args[@]}" --width 1 --height 1)
       echo "$engine,$scene,$w,$h,1,10,$specialize,$total,$startup,$((total - startup))" | tee -a "$tmp/rows.csv" >&2
