@@ -22,6 +22,7 @@ PointState stateAt(std::uint32_t w, std::uint32_t h) {
 
 TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
   FakeEngine engine;
+  engine.wallSleep = 0.02;
   PointState st = stateAt(8, 6);
   st.rays = {1, 2, 3, 4}, st.raysKnown = true;  // counted apart, by a render that counts
   const std::vector<GbRun> runs = runPoint(1, [&](benchmark::State& s) {
@@ -38,7 +39,7 @@ TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
   EXPECT_DOUBLE_EQ(double(c.at("threads_used")), 3);
   EXPECT_DOUBLE_EQ(double(c.at("build_ms")), 500);
   EXPECT_NEAR(double(c.at("render_ms")), 10, 1e-9);
-  EXPECT_NEAR(double(c.at("wall_ms")), 20, 1e-9);
+  EXPECT_GE(double(c.at("wall_ms")), 20) << "the render call's own clock time, not the timestamps'";
   EXPECT_DOUBLE_EQ(double(c.at("rays_shadow")), 4);
   EXPECT_EQ(c.count("ref_rmse"), 0u);
 }

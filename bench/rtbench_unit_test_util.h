@@ -2,7 +2,9 @@
 // sets and remembers what it was asked; and one point run under Google Benchmark in this process.
 #pragma once
 
+#include <chrono>
 #include <functional>
+#include <thread>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -13,29 +15,36 @@
 
 namespace rtb::bench {
 
+// Engine::render is the fixed wrapper, so the fake reports through it as every engine does: its
+// device, threads and build time; its wall time is real (the render sleeps `wallSleep`).
 struct FakeEngine : Engine {
   std::function<double(int render)> seconds = [](int) { return 0.01; };  // renderSeconds
   std::function<RayCounts(int render)> rays = [](int) { return RayCounts{100, 10, 5, 20}; };
+  double wallSleep = 0;                 // seconds each render takes on the clock
   int failAt = -1;                      // the render (0-based) that throws rtb::Error
   std::vector<RenderSettings> renders;  // every render's settings, in order
 
+  FakeEngine() { m_buildSeconds = 0.5; }
   std::string name() const override { return "fake"; }
   void build(const FlatScene&) override {}
-  RenderResult render(const RenderSettings& s, const ProgressFn&) override {
-    const int n = int(renders.size());
-    renders.push_back(s);
-    if (n == failAt) throw Error("fake device lost");
-    RenderResult r;
-    r.engine = "fake", r.device = "fake device", r.threads = 3;
-    r.renderSeconds = seconds(n), r.wallSeconds = 2 * seconds(n), r.buildSeconds = 0.5;
-    r.rays = rays(n);
-    r.image = Image(s.width, s.height);
-    return r;
-  }
   std::vector<RayRecord> tracePixel(const RenderSettings&, std::uint32_t, std::uint32_t,
                                     std::optional<std::uint32_t>) override {
     return {};
   }
+
+ protected:
+  std::uint32_t renderSamples(const RenderSettings& s, const ProgressFn&, RenderResult& r) override {
+    const int n = int(renders.size());
+    renders.push_back(s);
+    if (n == failAt) throw Error("fake device lost");
+    if (wallSleep > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wallSleep));
+    r.renderSeconds = seconds(n);
+    r.rays = rays(n);
+    r.image = Image(s.width, s.height);
+    return s.spp;
+  }
+  std::string deviceName() const override { return "fake device"; }
+  std::uint32_t threadCount() const override { return 3; }
 };
 
 using GbRun = benchmark::BenchmarkReporter::Run;

@@ -92,11 +92,11 @@ class Engine {
   // and the sample to lie. Throws rtb::Error where the engine cannot trace one pixel.
   virtual std::vector<RayRecord> tracePixel(const RenderSettings& settings, std::uint32_t x, std::uint32_t y,
                                             std::optional<std::uint32_t> sample) = 0;
+  // Vulkan: whether the next renders count rays (the counters cost GPU time); CPU engines always count.
+  virtual void setCountRays(bool on) { (void)on; }
   // Host memory the engine will allocate for a scene of `triangles` triangles beyond the scene
   // itself (acceleration structure, per-thread state), so a run that cannot fit is refused before
   // it starts. GPU engines check device memory themselves.
-  // Vulkan: whether the next renders count rays (the counters cost GPU time); CPU engines always count.
-  virtual void setCountRays(bool on) { (void)on; }
   virtual std::uint64_t estimateHostBytes(std::uint64_t triangles, const RenderSettings& settings) const {
     (void)triangles, (void)settings;
     return 0;
