@@ -156,11 +156,10 @@ class WhittedIntegrator {
         accumulatePixel(i, j, k0, k1, sums[std::size_t(j) * m_settings.width + i], rays);
   }
 
-  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image; with a cost image
-  // (sized for the whole image), also each pixel's rays and time (--cost-image).
+  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image, one loop over all spp
+  // per pixel: the oracle the sample passes are tested against (engines render by accumulateRect).
   void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
-                  Image& image, RayCounts& rays, CostImage* cost = nullptr) const {
-    if (cost) return renderRectCosted(colBegin, colEnd, rowBegin, rowEnd, image, rays, *cost);
+                  Image& image, RayCounts& rays) const {
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
   }
@@ -198,20 +197,6 @@ class WhittedIntegrator {
         accumulatePixel(i, j, k0, k1, sums[p], rays);
         cost.seconds[p] += std::chrono::duration<float>(Clock::now() - t0).count();
         cost.rays[p] += rays.total() - before;
-      }
-  }
-
-  [[gnu::noinline]] void renderRectCosted(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin,
-                                          std::uint32_t rowEnd, Image& image, RayCounts& rays, CostImage& cost) const {
-    using Clock = std::chrono::steady_clock;
-    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
-      for (std::uint32_t i = colBegin; i < colEnd; ++i) {
-        const std::uint64_t before = rays.total();
-        const auto t0 = Clock::now();
-        image.set(i, j, renderPixel(i, j, rays));
-        const std::size_t p = std::size_t(j) * m_settings.width + i;
-        cost.seconds[p] = std::chrono::duration<float>(Clock::now() - t0).count();
-        cost.rays[p] = rays.total() - before;
       }
   }
 
