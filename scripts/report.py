@@ -29,9 +29,14 @@ REPO = os.path.dirname(HERE)
 ASSETS = os.path.join(HERE, "report_assets")
 PLOTLY = "plotly-basic.min.js"
 sys.path.insert(0, HERE)
+# report_index imports this module by name: one copy of its state (CHECK_ONLY) when run as a script.
+sys.modules.setdefault("report", sys.modules[__name__])
 import report_images  # noqa: E402
 import rtbench_csv  # noqa: E402
 
+# --check: compare with what is on disk, write nothing; STALE collects what differs.
+CHECK_ONLY = False
+STALE = []
 # rtbench's --heatmap-max default: the absolute difference at the top of the heatmap ramp.
 HEATMAP_MAX_DEFAULT = 0.25
 
@@ -92,7 +97,11 @@ def shown_image(folder, rel, converted):
         return os.path.relpath(stem + ".png", folder)
     if ext.lower() in (".pfm", ".ppm") and os.path.exists(src):
         out = os.path.join(folder, "report_images", os.path.basename(stem) + ".png")
-        report_images.convert_once(src, out)
+        if CHECK_ONLY:
+            if not os.path.exists(out):
+                STALE.append(out)
+        else:
+            report_images.convert_once(src, out)
         converted.append(os.path.relpath(out, folder))
         return os.path.relpath(out, folder)
     return ""
@@ -236,6 +245,15 @@ def page(title, body_template, data, folder):
 
 
 def write_atomic(path, text):
+    if CHECK_ONLY:
+        try:
+            with open(path) as fh:
+                same = fh.read() == text
+        except OSError:
+            same = False
+        if not same:
+            STALE.append(path)
+        return
     tmp = path + ".partial"
     with open(tmp, "w") as fh:
         fh.write(text)
@@ -248,8 +266,9 @@ def write_report(folder):
     data = folder_data(folder)
     out = os.path.join(folder, "report.html")
     write_atomic(out, page(f"rtbench report: {data['machine']}", "report.html", data, folder))
-    print(f"report: wrote {out} ({os.path.getsize(out) // 1024} KiB; {len(data['points'])} rows, "
-          f"{len(data['converted'])} images converted)")
+    if not CHECK_ONLY:
+        print(f"report: wrote {out} ({os.path.getsize(out) // 1024} KiB; {len(data['points'])} rows, "
+              f"{len(data['converted'])} float images shown as PNG)")
     return out
 
 
@@ -258,7 +277,19 @@ def main(argv=None):
     ap.add_argument("dirs", nargs="*", help="results folders (with --all/--index: the results root)")
     ap.add_argument("--all", action="store_true", help="every folder of the results root, then its index.html")
     ap.add_argument("--index", action="store_true", help="only the results root's index.html")
+    ap.add_argument("--check", action="store_true", help="write nothing; exit 1 when a page on disk is out of date")
     args = ap.parse_args(argv)
+    global CHECK_ONLY
+    CHECK_ONLY = args.check
+    STALE.clear()
+    rc = generate(ap, args)
+    if rc == 0 and STALE:
+        print(f"report: out of date: {', '.join(STALE)}; run scripts/report.py --all", file=sys.stderr)
+        return 1
+    return rc
+
+
+def generate(ap, args):
     if args.all or args.index:
         if len(args.dirs) > 1:
             ap.error("--all and --index take one results root")
