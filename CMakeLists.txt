@@ -126,7 +126,14 @@ if(RTB_WITH_TESTS)
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start.py test
                      ${PROJECT_BINARY_DIR}/cold_start_test.csv --bin-dir ${PROJECT_BINARY_DIR} --engines naive
                      --naive-size 8x6 --configs 0:1,2:2 --runs 1)
+    add_test(NAME Scripts.ReportGenerator COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report_test.py)
+    add_test(NAME Results.ReportsMatchTheCommittedResults
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report.py --all --check)
   endif()
+  # The HTML reports in a real browser: Playwright in the venv scripts/setup.sh makes, Debian's headless Chromium.
+  set(RTB_BROWSER_PYTHON /opt/rtbench-venv/bin/python CACHE FILEPATH "Python with Playwright (scripts/setup.sh)")
+  add_test(NAME Scripts.ReportInABrowser COMMAND ${RTB_BROWSER_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/report_test.py --browser)
+  set_tests_properties(Scripts.ReportInABrowser PROPERTIES TIMEOUT 180)
 endif()
 
 # C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format.

@@ -17,7 +17,21 @@ pkgs=(
   clang-14 libclang-rt-14-dev
   valgrind clang-format
   munge slurmctld slurmd slurm-client
+  chromium-headless-shell python3-venv
 )
+# The HTML reports' browser tests (scripts/report_test.py --browser) drive Debian's headless Chromium with
+# Playwright for Python, from PyPI into a venv (Debian 12's python3 refuses pip installs; no browser download).
+venv=${RTB_BROWSER_VENV:-/opt/rtbench-venv}
+playwright_version=1.65.2
+browser_venv() {
+  if "$venv/bin/python" -c "import sys, importlib.metadata as m, playwright.sync_api
+sys.exit(m.version('playwright') != '$playwright_version')" 2>/dev/null; then
+    return
+  fi
+  echo "setup: Playwright $playwright_version for Python in $venv"
+  $sudo_ /usr/bin/python3 -m venv "$venv"
+  $sudo_ "$venv/bin/python" -m pip install -q --disable-pip-version-check "playwright==$playwright_version"
+}
 
 sudo_=""
 if [ "$(id -u)" != 0 ]; then
@@ -36,6 +50,7 @@ v=$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)
 case "$v" in 2[4-9].*|[3-9][0-9].*) mesa_ok=1 ;; esac
 
 if [ ${#missing[@]} -eq 0 ] && [ $mesa_ok = 1 ]; then
+  browser_venv
   echo "setup: all packages present"
   exit 0
 fi
@@ -60,4 +75,5 @@ fi
 if [ $mesa_ok = 0 ]; then
   $sudo_ apt-get install -y -qq --no-install-recommends -t bookworm-backports mesa-vulkan-drivers
 fi
+browser_venv
 echo "setup: done"
