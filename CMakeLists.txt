@@ -127,6 +127,7 @@ if(RTB_WITH_TESTS)
                      ${PROJECT_BINARY_DIR}/cold_start_test.csv --bin-dir ${PROJECT_BINARY_DIR} --engines naive
                      --naive-size 8x6 --configs 0:1,2:2 --runs 1)
     add_test(NAME Scripts.ReportGenerator COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report_test.py)
+    add_test(NAME Scripts.ResultBundles COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bundle_test.py)
     add_test(NAME Results.ReportsMatchTheCommittedResults
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report.py --all --check)
   endif()

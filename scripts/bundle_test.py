@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Tests of scripts/bundle.py on the committed results/h100 (standard library only)."""
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import bundle  # noqa: E402
+import cross_machine  # noqa: E402
+
+H100 = os.path.join(REPO, "results", "h100")
+SWEEP = os.path.join(REPO, "bench", "sweeps", "gpu.json")
+
+
+def machine_lines(root, machine):
+    return [ln for ln in cross_machine.build(root).splitlines() if ln.startswith(f"| {machine} |")]
+
+
+class Bundles(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="rtb-bundle-")
+        self.binary = os.path.join(self.tmp, "rtbench")
+        with open(self.binary, "wb") as fh:
+            fh.write(b"stand-in for the rtbench binary that ran")
+        self.out = os.path.join(self.tmp, "h100.tar.gz")
+        bundle.make(H100, self.out, SWEEP, self.binary)
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp)
+
+    def refused(self, path, message):
+        with self.assertRaises(bundle.Refused) as cm:
+            bundle.check_bytes(bundle.read_members(path))
+        self.assertEqual(str(cm.exception), message)
+
+    def rewrite(self, change):
+        """A copy of the bundle with its members passed through change(dict) (bundle.json left as it was)."""
+        files = bundle.read_members(self.out)
+        change(files)
+        path = os.path.join(self.tmp, "edited.tar.gz")
+        with tarfile.open(path, "w:gz") as tar:
+            for name, data in files.items():
+                info = tarfile.TarInfo(name)
+                info.size = len(data)
+                tar.addfile(info, io.BytesIO(data))
+        return path
+
+    def test_contents_and_checksums(self):
+        files = bundle.read_members(self.out)
+        self.assertEqual(sorted(files), ["bundle.json", "manifest.json", "rtbench.csv", "sweep/gpu.json"])
+        desc = json.loads(files["bundle.json"])
+        with open(os.path.join(H100, "rtbench.csv"), "rb") as fh:
+            self.assertEqual(files["rtbench.csv"], fh.read())
+        self.assertEqual(desc["binary"]["sha256"], bundle.file_sha256(self.binary))
+        self.assertEqual(desc["files"]["sweep/gpu.json"], bundle.file_sha256(SWEEP))
+        self.assertEqual(desc["machine"], "h100")
+        self.assertEqual(desc["host"]["logical_cores"], 16)
+        self.assertEqual(desc["scenes"]["pen-glass"], {"scene_hash": "7d5a626f92eec7cd"})
+
+    def test_round_trip_gives_the_same_table(self):
+        # Another checkout's results: the other machines' files, then the bundle unpacked beside them.
+        elsewhere = os.path.join(self.tmp, "results")
+        src = os.path.join(REPO, "results", "cpu-2core")
+        shutil.copytree(src, os.path.join(elsewhere, "cpu-2core"), ignore=lambda d, names: [
+            n for n in names if not (n.endswith((".csv", ".json")) or n == "headline") or n == "cold_start.csv"])
+        p = subprocess.run([sys.executable, os.path.join(HERE, "bundle.py"), "--extract", self.out, elsewhere],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(len(machine_lines(elsewhere, "h100")), 6)
+        self.assertEqual(cross_machine.build(elsewhere), cross_machine.build(os.path.join(REPO, "results")))
+
+    def test_tampered_row_refused(self):
+        bad = self.rewrite(lambda f: f.update({"rtbench.csv": f["rtbench.csv"].replace(b",ok,", b",ok,", 1)[:-40]}))
+        self.refused(bad, "rtbench.csv: checksum differs from bundle.json (altered after bundling)")
+        p = subprocess.run([sys.executable, os.path.join(HERE, "bundle.py"), "--check", bad], capture_output=True, text=True)
+        self.assertEqual((p.returncode, p.stderr.count("\n")), (1, 1))
+
+    def test_incomplete_or_padded_refused(self):
+        self.refused(self.rewrite(lambda f: f.pop("manifest.json")), "bundle has no manifest.json")
+        self.refused(self.rewrite(lambda f: f.pop("sweep/gpu.json")), "bundle: sweep/gpu.json listed in bundle.json is missing")
+        self.refused(self.rewrite(lambda f: f.update({"extra.csv": b"x"})), "bundle: extra.csv is not listed in bundle.json")
+
+    def test_not_an_archive_or_truncated(self):
+        junk = os.path.join(self.tmp, "junk.tar.gz")
+        with open(self.out, "rb") as fh:
+            data = fh.read()
+        with open(junk, "wb") as fh:
+            fh.write(data[: len(data) // 2])
+        with self.assertRaisesRegex(bundle.Refused, "truncated or damaged archive|not a gzip tar archive"):
+            bundle.read_members(junk)
+
+    def test_rows_of_another_machine_refused(self):
+        def edit(f):
+            f["rtbench.csv"] = f["rtbench.csv"].replace(b",h100,", b",h200,", 1)
+            desc = json.loads(f["bundle.json"])
+            desc["files"]["rtbench.csv"] = bundle.sha256(f["rtbench.csv"])  # checksums redone: rows still checked
+            f["bundle.json"] = json.dumps(desc).encode()
+        self.refused(self.rewrite(edit), "rtbench.csv: rows of machine h200, the bundle is of h100")
+
+    def test_missing_inputs_named(self):
+        with self.assertRaises(bundle.Refused) as cm:
+            bundle.make(H100, os.path.join(self.tmp, "x.tar.gz"), SWEEP, os.path.join(self.tmp, "none"))
+        self.assertIn("rtbench binary", str(cm.exception))
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "x.tar.gz")))
+        # A folder from an rtbench that recorded no code version cannot be bundled.
+        with self.assertRaisesRegex(bundle.Refused, "a run without a code version"):
+            bundle.make(os.path.join(REPO, "results", "cpu-2core"), os.path.join(self.tmp, "y.tar.gz"),
+                        os.path.join(REPO, "bench", "sweeps", "canonical.json"), self.binary)
+
+    def test_extract_refuses_to_overwrite(self):
+        root = os.path.join(self.tmp, "results")
+        os.makedirs(os.path.join(root, "h100"))
+        with self.assertRaisesRegex(bundle.Refused, "exists already"):
+            bundle.extract(self.out, root)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
