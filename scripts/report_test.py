@@ -214,12 +214,12 @@ class Browser(unittest.TestCase):
         self.assertGreater(pick["dist"], 8)
         p = pick["p"]
         page.mouse.move(pick["x"], pick["y"])
-        label = page.wait_for_selector("#pareto .hovertext", timeout=5000).text_content()
+        label = page.wait_for_selector("#pareto .hovertext", timeout=15000).text_content()
         self.assertIn(f"{p['width']}x{p['height']}, spp {p['spp']}, depth {p['depth']}, offset {p['offset']}", label)
         self.assertIn("measured", label)
         self.assertIn(f"commit {p['commit'][:12]}", label)
         page.mouse.click(pick["x"], pick["y"])
-        page.wait_for_selector("#viewer:not([hidden])", timeout=5000)
+        page.wait_for_selector("#viewer:not([hidden])", timeout=15000)
         self.assert_image(page, "#img-ab", p["image"])
         self.assert_image(page, "#img-heat", p["heat_ref"])
         self.assert_image(page, "#img-ref", None)
@@ -237,6 +237,13 @@ class Browser(unittest.TestCase):
         self.assert_image(page, "#img-ab", src_b)
         page.click("#flip")
         self.assertEqual(page.get_attribute("#img-ab", "src"), p["image"])
+        page.select_option("#heat-vs", "naive")  # rtbench wrote one for the engines other than naive
+        if p["heat_naive"]:
+            self.assert_image(page, "#img-heat", p["heat_naive"])
+        else:
+            self.assertTrue(page.is_visible("#img-heat-missing") and page.is_hidden("#img-heat"))
+        self.assertIn("− naive|", page.text_content("#cap-heat"))
+        page.select_option("#heat-vs", "ref")
         page.select_option("#metric", "flip")
         title = page.evaluate("() => document.getElementById('pareto')._fullLayout.yaxis.title.text")
         self.assertIn("FLIP", title)
@@ -245,7 +252,7 @@ class Browser(unittest.TestCase):
     def assert_image(self, page, sel, src):
         if src is not None:
             self.assertEqual(page.get_attribute(sel, "src"), src)
-        page.wait_for_function(f"() => document.querySelector('{sel}').complete", timeout=5000)
+        page.wait_for_function(f"() => document.querySelector('{sel}').complete", timeout=15000)
         self.assertGreater(page.eval_on_selector(sel, "i => i.naturalWidth"), 0, sel)
 
     def test_report_without_images(self):

@@ -101,11 +101,13 @@ function showViewer() {
   const ref = D.references[p.ref_hash] || {};
   setImage("img-ref", ref.image, "", "no reference image in this folder");
   el("cap-ref").textContent = ref.engine ? `reference ${p.ref_hash}: ${ref.engine}, ${ref.spp} spp, depth ${ref.max_depth}` : "";
-  setImage("img-heat", p.heat_ref, "", "no heatmap kept for this point");
+  const vsNaive = el("heat-vs").value === "naive";
+  setImage("img-heat", vsNaive ? p.heat_naive : p.heat_ref, "",
+    vsNaive && p.engine === "naive" ? "naive against itself: no heatmap" : "no heatmap kept for this point");
   const h = D.heatmap_max;
   el("ticks").innerHTML = [0, 0.25, 0.5, 0.75, 1].map((t) => `<span>${fmt(t * h, 2)}</span>`).join("");
-  el("cap-heat").textContent = `|${e} − reference|, largest channel per pixel, fixed scale 0 to ${h} ` +
-    "(rtbench --heatmap-max; above it: red; non-finite: magenta)";
+  el("cap-heat").textContent = `|${e} − ${vsNaive ? "naive" : "reference"}|, largest channel per pixel, fixed ` +
+    `scale 0 to ${h} (rtbench --heatmap-max; above it: red; non-finite: magenta)`;
 }
 
 function drawTiming() {
@@ -219,6 +221,7 @@ el("title").textContent = `rtbench report: ${D.machine}`;
 el("metric").addEventListener("change", drawPareto);
 el("ty").addEventListener("change", drawTiming);
 el("tx").addEventListener("change", drawTiming);
+el("heat-vs").addEventListener("change", () => viewer && showViewer());
 el("flip").addEventListener("click", () => { viewer.showing = viewer.showing === "a" ? "b" : "a"; showViewer(); });
 for (const [id, k] of [["engine-a", "a"], ["engine-b", "b"]]) {
   el(id).addEventListener("change", (ev) => { viewer[k] = ev.target.value; viewer.showing = k; showViewer(); });
