@@ -271,6 +271,7 @@ class Browser(unittest.TestCase):
         pg = self.open("index.html")
         page = pg.page
         lines = page.evaluate("() => window.rtbIndex.data.lines.map((l) => l.cells)")
+        col = page.evaluate("() => window.rtbIndex.data.col")
         import cross_machine
         table = [ln for ln in cross_machine.build(self.tmp).splitlines() if ln.startswith("| ") and "---" not in ln]
         self.assertEqual(len(lines), len(table) - 1)
@@ -280,16 +281,17 @@ class Browser(unittest.TestCase):
         checked = 0
         for cells, hrefs in zip(lines, links):
             self.assertTrue(all(hrefs), cells)
-            self.assertEqual(len(set(hrefs[1:])), 1, cells)  # one row per line: every figure of it from there
-            self.assertTrue(os.path.exists(hrefs[0][len("file://"):]), hrefs[0])
-            checked += self.check_link(hrefs[1], cells)
+            self.assertEqual(len({h for i, h in enumerate(hrefs) if i != col["machine"]}), 1, cells)  # one row a line
+            self.assertTrue(os.path.exists(hrefs[col["machine"]][len("file://"):]), hrefs[0])
+            point = (cells[col["engine"]], cells[col["spp"]], cells[col["how"]])
+            checked += self.check_link([h for i, h in enumerate(hrefs) if i != col["machine"]][0], point)
         self.assertEqual(checked, len(lines))
         bars = page.evaluate("() => document.getElementById('mrays').data.length")
-        self.assertEqual(bars, len({(c[1], c[2]) for c in lines}))
+        self.assertEqual(bars, len({(c[col["spp"]], c[col["engine"]]) for c in lines}))
         self.shot(pg, "index.png")
         pg.check_offline(self)
 
-    def check_link(self, href, cells):
+    def check_link(self, href, point):
         """The file the link names exists; its #row anchor is a row of the same engine."""
         path, _, frag = href[len("file://"):].partition("#")
         self.assertTrue(os.path.exists(path), href)
@@ -302,11 +304,12 @@ class Browser(unittest.TestCase):
         row = target.page.evaluate(f"() => {{ const r = document.getElementById('{frag}'); "
                                    "return r && [...r.querySelectorAll('td')].map((td) => td.textContent); }")
         self.assertIsNotNone(row, href)
-        self.assertEqual(row[2].split(":")[0], cells[2], href)
+        engine, spp, how = point
+        self.assertEqual(row[2].split(":")[0], engine, href)
         # The row is the table's point, or for a 'from rate' figure the smaller point whose rate it used.
         import cross_machine
-        m = re.match(r"from rate at (\d+x\d+) spp (\d+)", cells[7])
-        size, spp = m.groups() if m else (f"{cross_machine.WIDTH}x{cross_machine.HEIGHT}", cells[1])
+        m = re.search(r"at (\d+x\d+) spp (\d+)", how)
+        size, spp = m.groups() if m else (f"{cross_machine.WIDTH}x{cross_machine.HEIGHT}", spp)
         self.assertEqual((row[4], row[5]), (size, spp), href)
         return 1
 
