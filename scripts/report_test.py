@@ -198,10 +198,10 @@ class Browser(unittest.TestCase):
     def open(self, rel):
         return Page(self.browser, os.path.join(self.tmp, rel))
 
-    def shot(self, pg, name):
+    def shot(self, pg, name, full_page=False):
         if self.shots:
             os.makedirs(self.shots, exist_ok=True)
-            pg.page.screenshot(path=os.path.join(self.shots, name))
+            pg.page.screenshot(path=os.path.join(self.shots, name), full_page=full_page)
 
     def test_report_offline_traces_hover_click_flip(self):
         pg = self.open("cpu-2core/report.html")
@@ -288,7 +288,7 @@ class Browser(unittest.TestCase):
         self.assertEqual(checked, len(lines))
         bars = page.evaluate("() => document.getElementById('mrays').data.length")
         self.assertEqual(bars, len({(c[col["spp"]], c[col["engine"]]) for c in lines}))
-        self.shot(pg, "index.png")
+        self.shot(pg, "index.png", full_page=True)
         pg.check_offline(self)
 
     def check_link(self, href, point):

@@ -174,7 +174,7 @@ function drawCold() {
   el("cold-note").textContent = `Mean of ${rows.length / cats.length} cold process runs per case (cold_start.csv): ` +
     "process start-up, scene parse and build, engine creation (device, pipelines), acceleration structure build, " +
     "render, image write.";
-  Plotly.react("cold", traces, { barmode: "stack", margin: { t: 10, b: 140 },
+  Plotly.react("cold", traces, { barmode: "stack", margin: { t: 10, b: 150, l: 110 },
     yaxis: { title: { text: "seconds" } }, xaxis: { tickangle: -30 } }, CONFIG);
 }
 
