@@ -54,11 +54,14 @@ def row_id(source, key):
 
 
 def load_json(path):
+    """A manifest, {} where there is none (a folder from before manifests), BadInput where it is not JSON."""
     try:
         with open(path) as fh:
             return json.load(fh)
-    except (OSError, ValueError):
+    except OSError:
         return {}
+    except ValueError as e:
+        raise BadInput(f"{path}: not JSON ({e})")
 
 
 def read_csv(path):
@@ -67,6 +70,35 @@ def read_csv(path):
             return list(csv.DictReader(fh))
     except OSError:
         return []
+
+
+class BadInput(Exception):
+    """One line naming what is wrong with a results folder's files."""
+
+
+REQUIRED = ("key", "status", "engine", "scene", "width", "height", "spp", "max_depth", "offset", "threads")
+INTEGERS = ("width", "height", "spp", "max_depth", "threads")
+
+
+def read_rows(path):
+    """The rows of an rtbench.csv, or BadInput naming the first column or row that cannot be drawn."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            rows = list(reader)
+            cols = reader.fieldnames or []
+    except UnicodeDecodeError:
+        raise BadInput(f"{path}: not a UTF-8 CSV")
+    except (OSError, csv.Error) as e:
+        raise BadInput(f"{path}: {e}")
+    missing = [c for c in REQUIRED if c not in cols]
+    if missing:
+        raise BadInput(f"{path}: missing columns {', '.join(missing)} (not an rtbench CSV)")
+    for n, r in enumerate(rows, start=2):
+        for c in INTEGERS:
+            if not str(r.get(c) or "").isdigit():
+                raise BadInput(f"{path}: line {n}: {c} {r.get(c)!r} is not a whole number")
+    return rows
 
 
 def run_of(manifest, timestamp):
@@ -204,9 +236,9 @@ def folder_data(folder):
     sources = [("rtbench.csv", "manifest.json"), ("headline/rtbench.csv", "headline/manifest.json")]
     points, manifests, prov, converted = [], [], [], []
     for csv_rel, man_rel in sources:
-        rows = read_csv(os.path.join(folder, csv_rel))
-        if not rows:
+        if not os.path.exists(os.path.join(folder, csv_rel)):
             continue
+        rows = read_rows(os.path.join(folder, csv_rel))
         manifest = load_json(os.path.join(folder, man_rel))
         manifests.append(manifest)
         prov.append(provenance(manifest, man_rel))
@@ -282,7 +314,7 @@ def main(argv=None):
     global CHECK_ONLY
     CHECK_ONLY = args.check
     STALE.clear()
-    rc = generate(ap, args)
+    rc = run(ap, args)
     if rc == 0 and STALE:
         print(f"report: out of date: {', '.join(STALE)}; run scripts/report.py --all", file=sys.stderr)
         return 1
@@ -312,6 +344,14 @@ def generate(ap, args):
     for d in args.dirs:
         write_report(d)
     return 0
+
+
+def run(ap, args):
+    try:
+        return generate(ap, args)
+    except BadInput as e:
+        print(f"report: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -93,6 +93,25 @@ class Generator(unittest.TestCase):
         self.assertEqual(p.returncode, 2)
         self.assertEqual(p.stderr.strip().splitlines(), [f"report: {tmp}: no rtbench.csv (not an rtbench results folder)"])
 
+    def test_bad_folders_refused_in_one_line(self):
+        head = "key,status,engine,scene,width,height,spp,max_depth,offset,threads\n"
+        cases = [("foo,bar\n1,2\n", None, "rtbench.csv: missing columns key, status, engine, scene, width, height, "
+                  "spp, max_depth, offset, threads (not an rtbench CSV)"),
+                 (head + "k,ok,naive,s,12,x,1,1,bias,1\n", None, "rtbench.csv: line 2: height 'x' is not a whole number"),
+                 (head + "k,ok,naive,s,12\n", None, "rtbench.csv: line 2: height None is not a whole number"),
+                 (head, "{bad", "manifest.json: not JSON (Expecting property name enclosed in double quotes: "
+                  "line 1 column 2 (char 1))")]
+        for text, manifest, message in cases:
+            with tempfile.TemporaryDirectory() as tmp:
+                with open(os.path.join(tmp, "rtbench.csv"), "w") as fh:
+                    fh.write(text)
+                if manifest:
+                    with open(os.path.join(tmp, "manifest.json"), "w") as fh:
+                        fh.write(manifest)
+                p = subprocess.run([sys.executable, os.path.join(HERE, "report.py"), tmp], capture_output=True, text=True)
+                self.assertEqual((p.returncode, p.stderr), (1, f"report: {tmp}/{message}\n"))
+                self.assertFalse(os.path.exists(os.path.join(tmp, "report.html")))
+
     def test_heatmap_scale_comes_from_the_command(self):
         self.assertEqual(report.heatmap_max({"runs": [{"command": "rtbench --sweep s.json"}]}), 0.25)
         self.assertEqual(report.heatmap_max({"runs": [{"command": "rtbench --heatmap-max 0.5 --out x"}]}), 0.5)
