@@ -127,7 +127,12 @@ if(RTB_WITH_TESTS)
                      ${PROJECT_BINARY_DIR}/cold_start_test.csv --bin-dir ${PROJECT_BINARY_DIR} --engines naive
                      --naive-size 8x6 --configs 0:1,2:2 --runs 1)
     add_test(NAME Scripts.ReportGenerator COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report_test.py)
-    add_test(NAME Scripts.ResultBundles COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bundle_test.py)
+    # With the harness built, a bundle's round trip also goes through rtbench merge.
+    set(_rtb_merge "")
+    if(TARGET rtbench)
+      set(_rtb_merge --rtbench $<TARGET_FILE:rtbench>)
+    endif()
+    add_test(NAME Scripts.ResultBundles COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bundle_test.py ${_rtb_merge})
     add_test(NAME Results.ReportsMatchTheCommittedResults
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/report.py --all --check)
   endif()

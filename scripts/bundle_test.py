@@ -53,6 +53,14 @@ class Bundles(unittest.TestCase):
                 tar.addfile(info, io.BytesIO(data))
         return path
 
+    def other_checkout(self):
+        """Another checkout's results: the base machine's rows (the table's ratios use them), no h100."""
+        elsewhere = os.path.join(self.tmp, "results")
+        src = os.path.join(REPO, "results", "cpu-2core")
+        shutil.copytree(src, os.path.join(elsewhere, "cpu-2core"), ignore=lambda d, names: [
+            n for n in names if not (n.endswith((".csv", ".json")) or n == "headline") or n == "cold_start.csv"])
+        return elsewhere
+
     def test_contents_and_checksums(self):
         files = bundle.read_members(self.out)
         self.assertEqual(sorted(files), ["bundle.json", "manifest.json", "rtbench.csv", "sweep/gpu.json"])
@@ -66,16 +74,25 @@ class Bundles(unittest.TestCase):
         self.assertEqual(desc["scenes"]["pen-glass"], {"scene_hash": "7d5a626f92eec7cd"})
 
     def test_round_trip_gives_the_same_table(self):
-        # Another checkout's results: the other machines' files, then the bundle unpacked beside them.
-        elsewhere = os.path.join(self.tmp, "results")
-        src = os.path.join(REPO, "results", "cpu-2core")
-        shutil.copytree(src, os.path.join(elsewhere, "cpu-2core"), ignore=lambda d, names: [
-            n for n in names if not (n.endswith((".csv", ".json")) or n == "headline") or n == "cold_start.csv"])
+        elsewhere = self.other_checkout()
         p = subprocess.run([sys.executable, os.path.join(HERE, "bundle.py"), "--extract", self.out, elsewhere],
                            capture_output=True, text=True)
         self.assertEqual(p.returncode, 0, p.stderr)
         self.assertEqual(len(machine_lines(elsewhere, "h100")), 6)
         self.assertEqual(cross_machine.build(elsewhere), cross_machine.build(os.path.join(REPO, "results")))
+
+    def test_round_trip_through_rtbench_merge(self):
+        # As a receiver with rtbench would: unpack into a staging folder, then rtbench merge into the results.
+        if not RTBENCH:
+            self.skipTest("no rtbench binary named (--rtbench PATH)")
+        staging, elsewhere = os.path.join(self.tmp, "staging"), self.other_checkout()
+        bundle.extract(self.out, staging)
+        p = subprocess.run([RTBENCH, "merge", os.path.join(elsewhere, "h100"), os.path.join(staging, "h100")],
+                           capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("152 points from 1 folder(s)", p.stdout + p.stderr)
+        self.assertEqual(len(machine_lines(elsewhere, "h100")), 6)
+        self.assertEqual(machine_lines(elsewhere, "h100"), machine_lines(os.path.join(REPO, "results"), "h100"))
 
     def test_tampered_row_refused(self):
         bad = self.rewrite(lambda f: f.update({"rtbench.csv": f["rtbench.csv"].replace(b",ok,", b",ok,", 1)[:-40]}))
@@ -122,5 +139,10 @@ class Bundles(unittest.TestCase):
             bundle.extract(self.out, root)
 
 
+RTBENCH = None
+
 if __name__ == "__main__":
+    if len(sys.argv) > 2 and sys.argv[1] == "--rtbench":
+        RTBENCH = sys.argv.pop(2)
+        sys.argv.pop(1)
     unittest.main(verbosity=2)
