@@ -33,6 +33,10 @@ sys.path.insert(0, HERE)
 sys.modules.setdefault("report", sys.modules[__name__])
 import report_images  # noqa: E402
 import rtbench_csv  # noqa: E402
+try:
+    import rtbench_predict  # noqa: E402  (the README's time basis, where this checkout has it)
+except ImportError:
+    rtbench_predict = None
 
 # --check: compare with what is on disk, write nothing; STALE collects what differs.
 CHECK_ONLY = False
@@ -110,10 +114,24 @@ def run_of(manifest, timestamp):
     return runs[-1] if runs else {}
 
 
-def time_basis(row):
+def seconds_of(row):
+    """(seconds per render, its basis in words, GPU timestamp seconds or None) of an ok row.
+
+    The basis is results/README.md's: where scripts/rtbench_predict.py is present, its one basis (the wall
+    time of one render call for every engine, GPU timestamps apart); before it, the CSV's time_ms_median
+    (tracing for the CPU engines, GPU timestamps for Vulkan)."""
     reps = row.get("repetitions") or "?"
-    what = "GPU timestamps" if row.get("engine", "").startswith("vulkan") else "tracing only (wall clock)"
-    return f"median of {reps} repetitions, {what}"
+    gpu = row.get("engine", "").startswith("vulkan")
+    if rtbench_predict is None:
+        t = fnum(row.get("time_ms_median"))
+        what = "GPU timestamps" if gpu else "the render call's wall time"
+        return (t / 1e3 if t else None), f"median of {reps} repetitions, {what}", None
+    s, g = rtbench_predict.wall_s(row), rtbench_predict.gpu_s(row)
+    if gpu and "gpu_ms_median" not in row:
+        basis = f"wall time of the render call, mean of {reps} repetitions (an older row: its median is the GPU's)"
+    else:
+        basis = f"median of {reps} repetitions, wall time of the render call"
+    return s, basis, g
 
 
 def shown_image(folder, rel, converted):
@@ -142,6 +160,8 @@ def shown_image(folder, rel, converted):
 def point_of(row, source, manifest, folder, converted):
     run = run_of(manifest, row.get("timestamp", ""))
     ok = row.get("status") == "ok"
+    secs, basis, gpu_s = seconds_of(row) if ok else (None, "", None)
+    rays = fnum(row.get("rays_total"))
     return {
         "id": row_id(source, row.get("key", "")), "source": source, "key": row.get("key", ""),
         "status": row.get("status", ""), "measured": ok, "note": row.get("note", ""),
@@ -150,9 +170,8 @@ def point_of(row, source, manifest, folder, converted):
         "width": fnum(row.get("width")), "height": fnum(row.get("height")), "spp": fnum(row.get("spp")),
         "depth": fnum(row.get("max_depth")), "offset": row.get("offset", ""), "threads": fnum(row.get("threads")),
         "threads_used": fnum(row.get("threads_used")), "device": row.get("device", ""),
-        "time_s": fnum(row.get("time_ms_median")) / 1e3 if ok and fnum(row.get("time_ms_median")) else None,
-        "predicted_s": fnum(row.get("predicted_s")), "time_basis": time_basis(row),
-        "rays": fnum(row.get("rays_total")), "mrays": fnum(row.get("mrays_per_s")) if ok else None,
+        "time_s": secs, "gpu_s": gpu_s, "predicted_s": fnum(row.get("predicted_s")), "time_basis": basis,
+        "rays": rays, "mrays": rays / secs / 1e6 if ok and rays and secs else None,
         "rmse": fnum(row.get("ref_rmse")), "flip": fnum(row.get("ref_flip")),
         "naive_rmse": fnum(row.get("naive_rmse")), "ref_hash": row.get("ref_hash", ""),
         "commit": run.get("commit") or manifest.get("git_commit", ""), "code_version": run.get("code_version", ""),

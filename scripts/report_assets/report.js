@@ -19,7 +19,8 @@ const settings = (p) => `${p.width}x${p.height}, spp ${p.spp}, depth ${p.depth},
 
 function hoverText(p) {
   const how = p.measured ? "measured" : `predicted (pilot; ${esc(p.status)})`;
-  const t = p.measured ? `${fmt(p.time_s)} s (${p.time_basis})` : `${fmt(p.predicted_s)} s predicted`;
+  const t = (p.measured ? `${fmt(p.time_s)} s (${p.time_basis})` : `${fmt(p.predicted_s)} s predicted`) +
+    (p.gpu_s ? `<br>GPU timestamps ${fmt(p.gpu_s)} s` : "");
   return `<b>${esc(p.engine)}</b> ${esc(p.engine_name)} on ${esc(p.device || "?")}<br>${esc(p.scene)}: ${settings(p)}` +
     `<br>time ${t}<br>rays ${p.rays === null ? "n/a" : p.rays.toLocaleString("en")}, ${fmt(p.mrays)} Mrays/s` +
     `<br>RMSE ${fmt(p.rmse)}, FLIP ${fmt(p.flip)}<br>${how}` +
