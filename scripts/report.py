@@ -268,7 +268,10 @@ def folder_data(folder):
     for p in rtbench_csv.select(first, rtbench_csv.main_config(first)):
         p["grid"] = True
     main = manifests[0] if manifests else {}
-    return {"machine": main.get("machine") or os.path.basename(os.path.abspath(folder)), "points": points,
+    links = [(href, text) for href, text in (("../index.html", "all machines"), ("README.md", "this folder's tables"),
+                                             ("rtbench.csv", "the rows (CSV)"), ("manifest.json", "manifest"))
+             if os.path.exists(os.path.join(folder, href))]
+    return {"links": links, "machine": main.get("machine") or os.path.basename(os.path.abspath(folder)), "points": points,
             "references": references(folder, manifests, converted), "heatmap_max": heatmap_max(main),
             "cold_start": cold_start(folder), "stability": stability(folder), "provenance": prov,
             "converted": sorted(set(converted))}

@@ -219,6 +219,7 @@ function drawRows() {
 }
 
 el("title").textContent = `rtbench report: ${D.machine}`;
+el("links").innerHTML = D.links.map(([href, text]) => `<a href="${esc(href)}">${esc(text)}</a>`).join(" · ");
 el("metric").addEventListener("change", drawPareto);
 el("ty").addEventListener("change", drawTiming);
 el("tx").addEventListener("change", drawTiming);
