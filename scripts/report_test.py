@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import unittest
+import urllib.parse
 import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -180,9 +181,14 @@ class Page:
         self.page.wait_for_load_state("load")
 
     def check_offline(self, t):
+        """No request but file://, no console error, and every link of the page names a file that exists."""
         t.assertTrue(self.requests)
         t.assertEqual([u for u in self.requests if not u.startswith("file://")], [])
         t.assertEqual(self.errors, [])
+        hrefs = self.page.eval_on_selector_all("a[href]", "as => as.map((a) => a.href)")
+        t.assertTrue(hrefs)
+        t.assertEqual([h for h in hrefs if not h.startswith("file://") or
+                       not os.path.exists(urllib.parse.unquote(h[len("file://"):].partition("#")[0]))], [])
 
 
 def expected_pareto_counts(folder):
@@ -204,6 +210,7 @@ class Browser(unittest.TestCase):
         for m in ("cpu-2core", "h100"):
             shutil.copytree(os.path.join(RESULTS, m), os.path.join(cls.tmp, m),
                             ignore=shutil.ignore_patterns("report.html", "report_images"))
+        shutil.copy(os.path.join(RESULTS, "README.md"), cls.tmp)  # the index links to it
         assert report.main(["--all", cls.tmp]) == 0
         cls.pw = sync_playwright().start()
         cls.browser = cls.pw.chromium.launch(executable_path=chromium(), args=ARGS)
