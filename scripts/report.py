@@ -41,6 +41,7 @@ except ImportError:
 # --check: compare with what is on disk, write nothing; STALE collects what differs.
 CHECK_ONLY = False
 STALE = []
+WITH_INDEX = False  # --all: the results root gets an index.html too
 # rtbench's --heatmap-max default: the absolute difference at the top of the heatmap ramp.
 HEATMAP_MAX_DEFAULT = 0.25
 
@@ -268,9 +269,10 @@ def folder_data(folder):
     for p in rtbench_csv.select(first, rtbench_csv.main_config(first)):
         p["grid"] = True
     main = manifests[0] if manifests else {}
+    # --all writes the index after the reports: its link is there from the first run.
     links = [(href, text) for href, text in (("../index.html", "all machines"), ("README.md", "this folder's tables"),
                                              ("rtbench.csv", "the rows (CSV)"), ("manifest.json", "manifest"))
-             if os.path.exists(os.path.join(folder, href))]
+             if os.path.exists(os.path.join(folder, href)) or (href == "../index.html" and WITH_INDEX)]
     return {"links": links, "machine": main.get("machine") or os.path.basename(os.path.abspath(folder)), "points": points,
             "references": references(folder, manifests, converted), "heatmap_max": heatmap_max(main),
             "cold_start": cold_start(folder), "stability": stability(folder), "provenance": prov,
@@ -333,8 +335,8 @@ def main(argv=None):
     ap.add_argument("--index", action="store_true", help="only the results root's index.html")
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 when a page on disk is out of date")
     args = ap.parse_args(argv)
-    global CHECK_ONLY
-    CHECK_ONLY = args.check
+    global CHECK_ONLY, WITH_INDEX
+    CHECK_ONLY, WITH_INDEX = args.check, args.all
     STALE.clear()
     rc = run(ap, args)
     if rc == 0 and STALE:
