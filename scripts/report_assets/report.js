@@ -40,8 +40,9 @@ function drawPareto() {
   const grid = P.filter((p) => p.grid && p.measured && p.time_s && p[key] !== null);
   const traces = [];
   for (const e of engines(grid)) {
-    const pts = grid.filter((p) => p.engine === e);
-    const f = new Set(front(pts, key));
+    const f = new Set(front(grid.filter((p) => p.engine === e), key));
+    // Front points first: the legend draws the first point's marker.
+    const pts = grid.filter((p) => p.engine === e).sort((a, b) => f.has(b) - f.has(a));
     traces.push({ type: "scatter", mode: "markers", name: e, x: pts.map((p) => p.time_s), y: pts.map((p) => p[key]),
       customdata: pts.map((p) => P.indexOf(p)), text: pts.map(hoverText), hovertemplate: "%{text}<extra></extra>",
       marker: { color: colour(e), size: 9, symbol: pts.map((p) => (f.has(p) ? "circle" : "circle-open")) },
