@@ -106,6 +106,8 @@ function(rtb_source_hash var)
   set(${var} ${_all} PARENT_SCOPE)
 endfunction()
 
+include(bench/code_version.cmake)
+
 add_subdirectory(common)
 add_subdirectory(cpu_tracer)
 if(RTB_WITH_VULKAN)

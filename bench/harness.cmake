@@ -67,21 +67,10 @@ add_custom_target(rtbench_git_commit
 add_dependencies(rtb_bench_core rtbench_git_commit)
 target_include_directories(rtb_bench_core PRIVATE ${_rtb_generated})
 
-# The code version every row and reference is keyed on: the sources that change images or timings
-# (scene model and loaders, shading, integrator, engines, shaders, the error metrics), tests and
-# command-line front ends left out.
-file(GLOB_RECURSE _rtb_code_sources CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/common/include/*.h ${PROJECT_SOURCE_DIR}/common/shading/*
-  ${PROJECT_SOURCE_DIR}/common/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_tracer/*.h ${PROJECT_SOURCE_DIR}/cpu_tracer/*.cpp
-  ${PROJECT_SOURCE_DIR}/gpu_tracer/*.h ${PROJECT_SOURCE_DIR}/gpu_tracer/*.cpp ${PROJECT_SOURCE_DIR}/gpu_tracer/shaders/*
-  ${CMAKE_CURRENT_SOURCE_DIR}/flip.cpp ${CMAKE_CURRENT_SOURCE_DIR}/flip.h)
-list(FILTER _rtb_code_sources EXCLUDE REGEX "(_test\\.cpp|/rt_[a-z]+\\.cpp|/cli\\.cpp)$")
-list(SORT _rtb_code_sources)
-rtb_source_hash(_rtb_code_version ${_rtb_code_sources})
-string(SUBSTRING ${_rtb_code_version} 0 16 _rtb_code_version)
-target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_CODE_VERSION="${_rtb_code_version}"
+# The code version every row and reference is keyed on (code_version.cmake: one for the whole tree).
+target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_CODE_VERSION="${RTB_CODE_VERSION}"
                                                   RTBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
-string(JOIN "|" _rtb_code_list ${_rtb_code_sources})
+string(JOIN "|" _rtb_code_list ${RTB_CODE_VERSION_FILES})
 
 add_executable(rtbench rtbench.cpp)
 target_link_libraries(rtbench PRIVATE rtb_bench_core CLI11::CLI11)

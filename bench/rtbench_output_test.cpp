@@ -123,7 +123,7 @@ TEST(RtbenchOutput, ImagesAndHeatmapsGoToTheirFoldersInTheBuildsFormats) {
 // Columns that hold measured time (or what follows from it) and may differ between two runs.
 bool isTimingColumn(const std::string& c) {
   return c == "timestamp" || c == "predicted_s" || c == "iterations" || c == "build_ms" || c == "render_ms" ||
-         c == "wall_ms" || c == "mrays_per_s" || c.rfind("time_ms_", 0) == 0;
+         c == "wall_ms" || c == "mrays_per_s" || c.rfind("time_ms_", 0) == 0 || c.rfind("gpu_ms_", 0) == 0;
 }
 
 TEST(Rtbench, ResumesAfterSigkillWithoutLosingOrDuplicatingRows) {

@@ -39,8 +39,10 @@ TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, Poin
       break;
     }
     const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    state.SetIterationTime(std::max(gpu ? r.renderSeconds : callSeconds, 1e-9));
-    sums.renderSeconds += r.renderSeconds, sums.wallSeconds += r.wallSeconds;
+    // One basis for every engine: what a caller of render() waits for. A GPU's timestamps are
+    // published on their own (gpu_ms), never as the point's time.
+    state.SetIterationTime(std::max(callSeconds, 1e-9));
+    sums.renderSeconds += r.renderSeconds, sums.wallSeconds += r.wallSeconds, sums.gpu = gpu;
     if (!gpu) {
       if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
       st.rays = r.rays, st.raysKnown = true;
@@ -58,6 +60,7 @@ void publishCounters(benchmark::State& state, const PointState& st, const TimedR
   state.counters["build_ms"] = st.buildSeconds * 1e3;
   state.counters["render_ms"] = sums.renderSeconds / n * 1e3;
   state.counters["wall_ms"] = sums.wallSeconds / n * 1e3;
+  if (sums.gpu) state.counters["gpu_ms"] = sums.renderSeconds / n * 1e3;
   state.counters["rays_primary"] = double(st.rays.primary);
   state.counters["rays_reflection"] = double(st.rays.reflection);
   state.counters["rays_refraction"] = double(st.rays.refraction);

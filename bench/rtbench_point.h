@@ -50,15 +50,17 @@ struct PointState {
 // Sums over one repetition's timed renders.
 struct TimedRenders {
   double renderSeconds = 0, wallSeconds = 0;
+  bool gpu = false;  // renderSeconds are the GPU's timestamps
 };
 
-// Google Benchmark's loop over renders of `st.settings`: manual time for every engine (GPU: its
-// timestamps; CPU: the render call), so that names end alike ("/manual_time") and compare.py pairs
-// engines. CPU renders' rays are kept (and checked to repeat); a GPU's are counted apart. A render
+// Google Benchmark's loop over renders of `st.settings`: manual time, the render call's wall time for
+// every engine (a GPU's timestamps go to their own counter), so that names end alike ("/manual_time"),
+// compare.py pairs engines and every ratio of two points' times has one basis. CPU renders' rays are kept (and checked to repeat); a GPU's are counted apart. A render
 // error skips the repetition with its message (state.error_occurred()).
 TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, PointState& st);
 
-// The repetition's counters: engine threads, build, render and wall times, rays, Mrays/s and the
+// The repetition's counters: engine threads, build, render and wall times (GPU: gpu_ms, the
+// timestamps), rays, Mrays/s and the
 // errors (Google Benchmark's JSON has no infinity: only finite errors are published).
 void publishCounters(benchmark::State& state, const PointState& st, const TimedRenders& sums);
 

@@ -20,7 +20,7 @@ PointState stateAt(std::uint32_t w, std::uint32_t h) {
   return st;
 }
 
-TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
+TEST(RtbenchPoint, GpuRendersAreTimedByTheCallWithTheirTimestampsApart) {
   FakeEngine engine;
   engine.wallSleep = 0.02;
   PointState st = stateAt(8, 6);
@@ -31,7 +31,7 @@ TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
   });
   ASSERT_EQ(runs.size(), 1u);
   EXPECT_FALSE(runs[0].error_occurred);
-  EXPECT_NEAR(runMilliseconds(runs[0]), 10.0, 1e-6);
+  EXPECT_GE(runMilliseconds(runs[0]), 20.0) << "the render call's wall time, as for a CPU engine";
   EXPECT_EQ(st.rays, (RayCounts{1, 2, 3, 4})) << "a GPU's timed renders do not count rays";
   EXPECT_EQ(st.engineName, "fake");
   EXPECT_EQ(st.image.width, 8u);
@@ -40,6 +40,7 @@ TEST(RtbenchPoint, GpuRendersAreTimedByTheirTimestampsAndPublishTheirCounters) {
   EXPECT_DOUBLE_EQ(double(c.at("build_ms")), 500);
   EXPECT_NEAR(double(c.at("render_ms")), 10, 1e-9);
   EXPECT_GE(double(c.at("wall_ms")), 20) << "the render call's own clock time, not the timestamps'";
+  EXPECT_NEAR(double(c.at("gpu_ms")), 10, 1e-9) << "the timestamps, in their own counter";
   EXPECT_DOUBLE_EQ(double(c.at("rays_shadow")), 4);
   EXPECT_EQ(c.count("ref_rmse"), 0u);
 }
@@ -50,8 +51,9 @@ TEST(RtbenchPoint, CpuRaysAreKeptAndTheirVariationNoticed) {
   PointState st = stateAt(4, 3);
   int calls = 0;
   runPoint(3, [&](benchmark::State& s) {
-    timeRenders(s, engine, false, st);
+    publishCounters(s, st, timeRenders(s, engine, false, st));
     EXPECT_EQ(st.raysStable, ++calls < 3) << "after render " << calls;
+    EXPECT_EQ(s.counters.count("gpu_ms"), 0u) << "a CPU engine has no timestamps";
   });
   EXPECT_EQ(calls, 3);
   EXPECT_EQ(st.rays.primary, 101u);

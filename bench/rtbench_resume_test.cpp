@@ -87,6 +87,53 @@ TEST(RtbenchResume, ListedStatusTellsTodoStaleAndTheRowsOwn) {
   EXPECT_EQ(listedStatus(&old, "v1"), "stale");
 }
 
+// A shard pins the reference engine ("auto" could pick different ones per shard); the key leaves
+// it out, so one point has one key however it was run.
+TEST(RtbenchResume, AMergedShardFolderResumesUnshardedAndTheOtherWayRound) {
+  const fs::path out = tempDir("shardkeys");
+  auto sweep = [&](const fs::path& folder, const std::string& shard) {
+    auto a = tinySweep(folder, "0,1");
+    a.insert(a.end(), {"--reference-spp", "2", "--reference-depth", "2"});
+    if (!shard.empty()) a.insert(a.end(), {"--shard", shard});
+    return a;
+  };
+  for (const char* k : {"1", "2"})
+    ASSERT_EQ(runRtbench(sweep(out / ("shard" + std::string(k)), std::string(k) + "/2"), out / "log.txt"), 0)
+        << readFile(out / "log.txt");
+  ASSERT_EQ(runRtbench({"merge", (out / "merged").string(), (out / "shard1").string(), (out / "shard2").string()},
+                       out / "log.txt"),
+            0)
+      << readFile(out / "log.txt");
+  auto list = sweep(out / "merged", "");
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list1.txt"), 0) << readFile(out / "list1.txt");
+  EXPECT_NE(readFile(out / "list1.txt").find("2 points, 2 done, 0 to run"), std::string::npos)
+      << readFile(out / "list1.txt");
+
+  ASSERT_EQ(runRtbench(sweep(out / "single", ""), out / "log.txt"), 0) << readFile(out / "log.txt");
+  list = sweep(out / "single", "1/1");
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list2.txt"), 0) << readFile(out / "list2.txt");
+  EXPECT_NE(readFile(out / "list2.txt").find("2 points, 2 done, 0 to run"), std::string::npos)
+      << readFile(out / "list2.txt");
+  for (const char* folder : {"single", "merged"}) {
+    const std::string engine = readTable(out / folder).rows().front().at("ref_engine");
+    EXPECT_TRUE(!engine.empty() && engine != "auto") << folder << ": the engine that rendered it, in its column";
+  }
+  fs::remove_all(out);
+}
+
+TEST(RtbenchResume, AKeyOfAnOlderVersionNamingTheReferenceEngineReadsAsTodays) {
+  SweepPoint p = point(0);
+  p.reference = RenderSettings{};
+  p.reference->spp = 8;
+  std::string old = p.key();
+  old.insert(old.find(";reference=") + 11, "engine:embree,");
+  EXPECT_EQ(currentKey(old), p.key());
+  EXPECT_EQ(currentKey(p.key()), p.key());
+  EXPECT_EQ(currentKey(point(1).key()), point(1).key());
+}
+
 TEST(RtbenchProvenance, EveryRowCarriesCommitCodeVersionAndMachineAndEveryRunHasItsEntry) {
   const fs::path out = tempDir("provenance");
   auto args = tinySweep(out, "0");
@@ -160,7 +207,7 @@ TEST(RtbenchProvenance, ResumeWithAnotherCodeVersionIsRefusedOrRemeasuredNeverMi
   fs::remove_all(out);
 }
 
-TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorAndEngineSources) {
+TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorEngineMetricsAndHarnessSources) {
   const std::string files = RTBENCH_CODE_VERSION_FILES;
   const fs::path root = RTB_SOURCE_DIR;
   std::vector<fs::path> must = {root / "cpu_tracer/integrator.h",
@@ -168,13 +215,21 @@ TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorAndEngineSources) {
                                 root / "cpu_tracer/embree/embree_engine.cpp",
                                 root / "gpu_tracer/vulkan_engine.cpp",
                                 root / "gpu_tracer/shaders/integrator.glsl.h",
-                                root / "common/src/scene.cpp"};
+                                root / "common/src/scene.cpp",
+                                root / "common/src/metrics.cpp",
+                                root / "bench/flip.cpp",
+                                root / "bench/rtbench_pilot.cpp",
+                                root / "bench/rtbench_point.cpp",
+                                root / "bench/rtbench_measure.cpp",
+                                root / "bench/rtbench_sweep.cpp",
+                                root / "bench/rtbench.cpp"};
   for (const auto& e : fs::directory_iterator(root / "common/shading")) must.push_back(e.path());
   for (const fs::path& f : must) {
     if (!fs::exists(f)) continue;  // an engine left out of this build
     EXPECT_NE(files.find(f.lexically_normal().string()), std::string::npos) << f << " is not in the code version";
   }
   EXPECT_EQ(files.find("_test.cpp"), std::string::npos) << "tests do not change images or timings";
+  EXPECT_EQ(files.find("_test_util.h"), std::string::npos) << "nor do their helpers";
 }
 
 TEST(RtbenchProvenance, ResumeWithOtherReferenceSettingsOrMachineIsRefused) {

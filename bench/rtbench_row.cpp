@@ -116,6 +116,11 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   row["build_ms"] = csvNumber(counterMean("build_ms"), 8);
   row["render_ms"] = csvNumber(counterMean("render_ms"), 8);
   row["wall_ms"] = csvNumber(counterMean("wall_ms"), 8);
+  // A GPU's timestamp time, over the repetitions as time_ms_* are; empty for CPU engines.
+  if (counters.count("gpu_ms")) {
+    row["gpu_ms_mean"] = csvNumber(counterMean("gpu_ms"), 8);
+    row["gpu_ms_median"] = csvNumber(double(aggregate(runs, "median").counters.at("gpu_ms")), 8);
+  }
   row["rays_primary"] = std::to_string(st.rays.primary);
   row["rays_reflection"] = std::to_string(st.rays.reflection);
   row["rays_refraction"] = std::to_string(st.rays.refraction);

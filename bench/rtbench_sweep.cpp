@@ -177,8 +177,10 @@ std::string SweepPoint::settingsKey() const {
 std::string SweepPoint::key() const {
   std::ostringstream o;
   o << settingsKey() << ";reference=";
+  // The reference engine is not in the key: "auto" and the engine a shard pins it to render the same
+  // image (the cache is keyed by settings alone), and the row's ref_engine names the one that did.
   if (reference)
-    o << "engine:" << referenceEngine << ",spp:" << reference->spp << ",depth:" << reference->maxDepth
+    o << "spp:" << reference->spp << ",depth:" << reference->maxDepth
       << ",offset:" << offsetName(reference->offset) << ",min_weight:" << formatFloat(referenceMinWeight)
       << ",seed:" << reference->seed;
   else
@@ -193,6 +195,15 @@ std::string referencePartOf(const std::string& key) {
   const auto b = key.rfind(";reference="), e = key.rfind(";machine=");
   if (b == std::string::npos || e == std::string::npos || e < b) return "";
   return key.substr(b + 11, e - b - 11);
+}
+
+std::string currentKey(const std::string& key) {
+  const std::string marker = ";reference=engine:";
+  const auto b = key.rfind(marker);
+  if (b == std::string::npos) return key;
+  const auto comma = key.find(',', b + marker.size());
+  if (comma == std::string::npos) return key;
+  return key.substr(0, b + 11) + key.substr(comma + 1);
 }
 
 std::string SweepPoint::benchmarkName() const {

@@ -111,9 +111,12 @@ struct EngineResolver {
 std::vector<SweepPoint> expandSweeps(const std::vector<Sweep>& sweeps, const EngineResolver& resolver);
 
 // The parts of a key() (as recorded in a CSV row): its settingsKey(), its reference settings
-// ("none" or "engine:auto,spp:...") and its machine.
+// ("none" or "spp:...,depth:...") and its machine.
 std::string settingsKeyOf(const std::string& key);
 std::string referencePartOf(const std::string& key);
+// A key as key() writes it today: older versions named the reference engine ("engine:NAME," at the
+// start of the reference part); rows read from disk are migrated with this.
+std::string currentKey(const std::string& key);
 
 // Reference render settings for a scene at one size, from every sweep that uses that scene. The
 // seed is referenceSeed(sweep.seed): the reference draws samples independent of the images it grades

@@ -106,7 +106,7 @@ TEST(Sweep, KeyNamesEverySetting) {
   r.reference = referenceSettings(sw, 32, 24);
   EXPECT_NE(r.key(), p.key());
   EXPECT_EQ(referencePartOf(r.key()),
-            "engine:auto,spp:256,depth:32,offset:bias,min_weight:0,seed:" + std::to_string(referenceSeed(0)));
+            "spp:256,depth:32,offset:bias,min_weight:0,seed:" + std::to_string(referenceSeed(0)));
   SweepPoint m = r;
   m.machine = "other";
   EXPECT_NE(m.key(), r.key());

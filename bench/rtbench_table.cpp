@@ -10,6 +10,7 @@
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"
+#include "rtbench_sweep.h"
 
 namespace rtb::bench {
 
@@ -32,7 +33,7 @@ const std::vector<std::string>& tableColumns() {
       "offset", "bias", "seed", "threads", "threads_used",
       // timing statistics over the repetitions (per render, milliseconds)
       "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev", "time_ms_min",
-      "time_ms_max", "build_ms", "render_ms", "wall_ms",
+      "time_ms_max", "build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median",
       // rays
       "rays_primary", "rays_reflection", "rays_refraction", "rays_shadow", "rays_total", "mrays_per_s",
       // error against the reference
@@ -117,6 +118,7 @@ void ResultTable::load(const std::string& path) {
                   " fields, expected " + std::to_string(header.size()));
     Row row;
     for (std::size_t c = 0; c < header.size(); ++c) row[header[c]] = records[r][c];
+    row["key"] = currentKey(row["key"]);  // rows of older versions named the reference engine
     upsert(row);
   }
 }

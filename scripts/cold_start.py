@@ -5,9 +5,12 @@ Runs each engine's CLI as a user would (a fresh process per render), reads the p
 --stats records (rtb/cli.h: startup = exec to main, parse, scene, engine_create, flatten, build,
 render, image_write; the Vulkan engine adds device creation, uploads, BLAS/TLAS build, pipeline
 compilation and read-back inside them) and writes one CSV row per run with the outer wall time as
-this script saw it. Each configuration runs twice: run 1 is the first process on this machine for
-it (driver shader caches cold unless an earlier run warmed them), run 2 the same command again.
-scripts/plot_cold_start.py stacks the phases.
+this script saw it. Each configuration runs --runs times with its own shader cache, which the
+script controls: run 1 starts from a fresh empty cache folder (XDG_CACHE_HOME,
+__GL_SHADER_DISK_CACHE_PATH and MESA_SHADER_CACHE_DIR all pointed into it, so neither NVIDIA's nor
+Mesa's driver finds a compiled pipeline): shader_cache "cold"; runs 2.. the same command again with
+the cache run 1 left: "warm". Run numbers continue after the rows already in OUT.csv (--append), so
+no two rows of one setting share one. scripts/plot_cold_start.py stacks the phases.
 
 usage: scripts/cold_start.py MACHINE OUT.csv [--runner RUN.sh] [--bin-dir DIR] [--engines LIST]
                             [--size WxH] [--naive-size WxH] [--configs DEPTH:SPP,...] [--timeout S]
@@ -20,10 +23,15 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 import time
+
+# The variables that point the drivers' on-disk shader caches somewhere (NVIDIA, Mesa, and the XDG
+# base both fall back to).
+CACHE_VARS = ("XDG_CACHE_HOME", "__GL_SHADER_DISK_CACHE_PATH", "MESA_SHADER_CACHE_DIR")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BUILD_PATHS = {
@@ -34,7 +42,7 @@ BUILD_PATHS = {
 CLI_PHASES = ["startup", "parse", "scene", "engine_create", "flatten", "build", "render", "image_write"]
 ENGINE_PHASES = ["device", "upload", "blas", "compact", "tlas", "pipeline", "readback"]
 COLUMNS = (["machine", "engine", "engine_name", "device", "scene", "width", "height", "spp", "depth", "run",
-            "status", "outer_s"] + [p + "_s" for p in CLI_PHASES] + [p + "_s" for p in ENGINE_PHASES] +
+            "shader_cache", "status", "outer_s"] + [p + "_s" for p in CLI_PHASES] + [p + "_s" for p in ENGINE_PHASES] +
            ["trace_s", "rays_total", "note"])
 
 
@@ -47,6 +55,29 @@ def command_for(engine, args):
             if os.access(cand, os.X_OK):
                 return [cand]
     return None
+
+
+def setting_of(row):
+    return tuple(str(row.get(k, "")) for k in ("machine", "engine", "scene", "width", "height", "spp", "depth"))
+
+
+def next_runs(rows):
+    """The last run number recorded per setting (rows appended to keep numbering after them)."""
+    last = {}
+    for r in rows:
+        try:
+            last[setting_of(r)] = max(last.get(setting_of(r), 0), int(r.get("run") or 0))
+        except ValueError:
+            continue
+    return last
+
+
+def cache_env(folder):
+    env = dict(os.environ)
+    for v in CACHE_VARS:
+        env[v] = folder
+    env["__GL_SHADER_DISK_CACHE"] = "1"
+    return env
 
 
 def parse_size(text, flag):
@@ -87,6 +118,7 @@ def main():
         with open(args.out, newline="") as fh:
             rows = list(csv.DictReader(fh))
     tmp = tempfile.mkdtemp(prefix="rtb_cold_")
+    last_run = next_runs(rows)
     for engine in [e for e in args.engines.split(",") if e]:
         if engine not in BUILD_PATHS:
             sys.exit(f"cold_start: unknown engine {engine} (expected naive, embree, vulkan)")
@@ -96,7 +128,12 @@ def main():
             continue
         w, h = naive_size if engine == "naive" else size
         for depth, spp in configs:
-            for run in range(1, args.runs + 1):
+            first = last_run.get(setting_of({"machine": args.machine, "engine": engine, "scene": args.scene,
+                                             "width": w, "height": h, "spp": spp, "depth": depth}), 0) + 1
+            cache = os.path.join(tmp, f"cache_{engine}_{depth}_{spp}")
+            shutil.rmtree(cache, ignore_errors=True)
+            os.makedirs(cache)
+            for run in range(first, first + args.runs):
                 stats = os.path.join(tmp, f"{engine}_{depth}_{spp}_{run}.json")
                 out = os.path.join(tmp, f"{engine}.pfm")
                 # --no-estimate: the pilots would add a phase and compile the pipeline before "render".
@@ -105,10 +142,10 @@ def main():
                 if engine == "vulkan" and args.vulkan_args:
                     argv += args.vulkan_args.split()
                 row = {"machine": args.machine, "engine": engine, "scene": args.scene, "width": w, "height": h,
-                       "spp": spp, "depth": depth, "run": run}
+                       "spp": spp, "depth": depth, "run": run, "shader_cache": "cold" if run == first else "warm"}
                 t0 = time.perf_counter()
                 try:
-                    p = subprocess.run(argv, capture_output=True, text=True, timeout=args.timeout)
+                    p = subprocess.run(argv, capture_output=True, text=True, timeout=args.timeout, env=cache_env(cache))
                     row["outer_s"] = f"{time.perf_counter() - t0:.6f}"
                     if p.returncode != 0:
                         row["status"] = "error"
@@ -130,7 +167,8 @@ def main():
                     row["trace_s"] = f"{j['render_seconds']:.6f}"
                     row["rays_total"] = j["rays"]["total"]
                 rows.append(row)
-                print(f"cold_start: {engine} {w}x{h} depth {depth} spp {spp} run {run}: {row['status']} "
+                print(f"cold_start: {engine} {w}x{h} depth {depth} spp {spp} run {run} ({row['shader_cache']} shader "
+                      f"cache): {row['status']} "
                       f"{row.get('outer_s', '-')} s{(' (' + row['note'] + ')') if row.get('note') else ''}",
                       flush=True)
                 if row["status"] == "timeout":
@@ -143,6 +181,7 @@ def main():
         for r in rows:
             wr.writerow(r)
     os.replace(part, args.out)
+    shutil.rmtree(tmp, ignore_errors=True)
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"cold_start: wrote {args.out}: {ok} of {len(rows)} runs ok")
     return 0 if ok else 1

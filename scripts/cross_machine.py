@@ -2,17 +2,16 @@
 """results/README.md: the seed report's headline across machines, from the committed results.
 
 usage: scripts/cross_machine.py [RESULTS_DIR] [--out FILE] [--check]
-Reads every results/MACHINE/rtbench.csv and results/MACHINE/headline/rtbench.csv (rtbench rows)
-and results/MACHINE/naive_*.json (rt-naive --stats of a render too long for a sweep), and writes
-one table at pen-glass 1024x747, depth 10, 1 and 64 spp: naive (one thread), Embree (all cores),
-Vulkan; time per render, Mrays/s, speedup over naive on the same machine and over the reference
-machine's naive (cpu-2core), and where each figure comes from. A figure is 'measured' (rtbench's
-median of its repetitions, or the --stats render), 'from rate' (the rays of the point, counted by
-another engine on that machine, over the engine's Mrays/s measured at the same depth at a smaller
-size or spp) or, where no such rate exists, 'predicted' (rtbench's pilot prediction for a point over
-its time budget). Nothing is
-typed in. --check exits 1 when the file on disk differs from what would be written (for tests).
-Standard library only.
+Reads every results/MACHINE/rtbench.csv and results/MACHINE/headline/rtbench.csv (rtbench rows),
+results/MACHINE/*.json written by an rt-ENGINE --stats render, and results/MACHINE/cold_start.csv,
+and writes one table at pen-glass 1024x747, depth 10, 1 and 64 spp: naive (one thread), Embree (all
+cores), Vulkan; time per render on one basis (the wall time of one render call, every engine),
+Mrays/s, speedup over naive on the same machine and over the reference machine's naive (cpu-2core),
+and how each figure was obtained: scripts/rtbench_predict.py ranks measured > measured by crops >
+measured in one process > the point's ray count times the engine's seconds per ray at a smaller size
+> the pilot's prediction, and shows each predicted figure's back-test on that machine beside it.
+Nothing is typed in. --check exits 1 when the file on disk differs from what would be written (for
+tests). Standard library only.
 """
 import argparse
 import csv
@@ -20,6 +19,8 @@ import glob
 import json
 import os
 import sys
+
+import rtbench_predict as rp
 
 SCENE, WIDTH, HEIGHT, DEPTH = "pen-glass", 1024, 747, 10
 SPPS = (1, 64)
@@ -29,11 +30,8 @@ BASE_MACHINE = "cpu-2core"
 REPORT = "Scratchapixel's single-threaded CPU program 1537 s, a Vulkan ray-query compute shader on a Tesla T4 3.11 s"
 
 
-def num(v):
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return None
+def machine_of(results, path):
+    return os.path.relpath(path, results).split(os.sep)[0]
 
 
 def read_rows(results):
@@ -41,65 +39,70 @@ def read_rows(results):
     out = []
     for path in sorted(glob.glob(os.path.join(results, "*", "rtbench.csv")) +
                        glob.glob(os.path.join(results, "*", "headline", "rtbench.csv"))):
-        machine = os.path.relpath(path, results).split(os.sep)[0]
         with open(path, newline="") as fh:
             for r in csv.DictReader(fh):
-                r["_machine"], r["_source"] = machine, os.path.relpath(path, results)
+                r["_machine"], r["_source"] = machine_of(results, path), os.path.relpath(path, results)
                 out.append(r)
     return out
 
 
-def read_stats(results):
-    out = []
-    for path in sorted(glob.glob(os.path.join(results, "*", "naive_*.json"))):
+def engine_family(engine):
+    return "vulkan" if str(engine).startswith("vulkan") else str(engine)
+
+
+def stats_render(results, path):
+    """An rt-ENGINE --stats JSON as one render of its point (wall time of the render call), or None."""
+    try:
         with open(path) as fh:
             j = json.load(fh)
-        s = j.get("settings", {})
-        out.append({"_machine": os.path.relpath(path, results).split(os.sep)[0], "_source": os.path.relpath(path, results),
-                    "engine": j.get("engine", ""), "scene": j.get("scene", ""), "width": s.get("width"),
-                    "height": s.get("height"), "spp": s.get("spp"), "max_depth": s.get("max_depth"),
-                    "seconds": j.get("render_seconds"), "rays": j.get("rays", {}).get("total"), "threads": j.get("threads")})
+    except (OSError, ValueError):
+        return None
+    if not isinstance(j, dict) or "settings" not in j or "render_seconds" not in j:
+        return None  # not a --stats render (rt-compare output, a plan...)
+    s = j.get("settings", {})
+    return {"_machine": machine_of(results, path), "_source": os.path.relpath(path, results),
+            "engine": engine_family(j.get("engine", "")), "scene": j.get("scene", ""), "width": s.get("width"),
+            "height": s.get("height"), "spp": s.get("spp"), "max_depth": s.get("max_depth"),
+            "offset": s.get("offset", "bias"), "seconds": j.get("wall_seconds", j.get("render_seconds")),
+            "gpu_seconds": j.get("render_seconds") if rp.is_gpu(j.get("engine", "")) else None,
+            "rays": (j.get("rays") or {}).get("total"),
+            "detail": f"(rt-{engine_family(j.get('engine', ''))} --stats: its process's first render call)"}
+
+
+def cold_start_renders(results, path):
+    """scripts/cold_start.py's processes, one render per setting: the median render phase."""
+    groups = {}
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            if r.get("status") == "ok" and rp.num(r.get("render_s")):
+                k = (r["engine"], r["scene"], r["width"], r["height"], r["spp"], r["depth"])
+                groups.setdefault(k, []).append(r)
+    out = []
+    for (engine, scene, w, h, spp, depth), rs in sorted(groups.items()):
+        secs = sorted(rp.num(r["render_s"]) for r in rs)
+        out.append({"_machine": machine_of(results, path), "_source": os.path.relpath(path, results),
+                    "engine": engine, "scene": scene, "width": w, "height": h, "spp": spp, "max_depth": depth,
+                    "offset": "bias", "seconds": secs[len(secs) // 2], "rays": rs[0].get("rays_total"),
+                    "detail": f"(scripts/cold_start.py, median render phase of {len(rs)} processes)"})
     return out
 
 
-def engine_of(row):
-    e = row.get("engine", "")
-    return "vulkan" if e.startswith("vulkan") else e
+def read_renders(results):
+    out = []
+    for path in sorted(glob.glob(os.path.join(results, "*", "*.json"))):
+        if os.path.basename(path) != "manifest.json":
+            r = stats_render(results, path)
+            if r:
+                out.append(r)
+    # A render that counted its rays first (its point's figure can give Mrays/s).
+    out.sort(key=lambda r: not r.get("rays"))
+    for path in sorted(glob.glob(os.path.join(results, "*", "cold_start.csv"))):
+        out += cold_start_renders(results, path)
+    return out
 
 
-def is_point(r, spp, width=WIDTH, height=HEIGHT, depth=DEPTH):
-    return (r.get("scene") == SCENE and str(r.get("width")) == str(width) and str(r.get("height")) == str(height)
-            and str(r.get("spp")) == str(spp) and str(r.get("max_depth")) == str(depth))
-
-
-def figure(machine, engine, spp, rows, stats):
-    """(seconds, rays, how, source, extra) for one cell, or None."""
-    mine = [r for r in rows if r["_machine"] == machine and engine_of(r) == engine]
-    # rtbench's threads column: 0 means all cores (the default); for naive it is 1.
-    ok = [r for r in mine if is_point(r, spp) and r.get("status") == "ok" and num(r.get("time_ms_median"))]
-    rays_known = [num(r.get("rays_total")) for r in rows
-                  if r["_machine"] == machine and is_point(r, spp) and num(r.get("rays_total"))]
-    rays = rays_known[0] if rays_known else None
-    if ok:
-        r = ok[-1]
-        return num(r["time_ms_median"]) / 1e3, num(r["rays_total"]), "measured", r["_source"], r
-    for s in stats:
-        if (s["_machine"] == machine and s["engine"] == engine and is_point(s, spp) and s["seconds"]):
-            return float(s["seconds"]), float(s["rays"]), "measured (rt-naive --stats)", s["_source"], s
-    # The engine's ray rate at the same depth, measured at its largest smaller point, over the rays:
-    # a measurement, so it goes before the pilot's prediction, which is an upper bound (a quarter-size
-    # pilot leaves 16 cores part idle: on the H100 host it said 43.5 s where the rate gives 19 s).
-    same_depth = [r for r in mine if r.get("scene") == SCENE and str(r.get("max_depth")) == str(DEPTH)
-                  and r.get("status") == "ok" and num(r.get("mrays_per_s"))]
-    if same_depth and rays:
-        r = max(same_depth, key=lambda x: (num(x["width"]) * num(x["height"]) * num(x["spp"])))
-        rate = num(r["mrays_per_s"]) * 1e6
-        return rays / rate, rays, f"from rate at {r['width']}x{r['height']} spp {r['spp']}", r["_source"], r
-    skipped = [r for r in mine if is_point(r, spp) and r.get("status") == "skipped" and num(r.get("predicted_s"))]
-    if skipped:
-        r = skipped[-1]
-        return num(r["predicted_s"]), rays, "predicted (pilot)", r["_source"], r
-    return None
+def headline_point(spp):
+    return (SCENE, WIDTH, HEIGHT, spp, DEPTH, "bias")
 
 
 def manifest_line(results, machine):
@@ -123,50 +126,98 @@ def fmt_s(s):
     return "—" if s is None else (f"{s:.3g} s" if s < 100 else f"{s:,.0f} s")
 
 
+def fmt_x(v):
+    return f"{v:.3g}" if v < 100 else f"{v:,.0f}"
+
+
+def tag(fig):
+    """Beside a predicted figure: its method and that method's back-test on its machine."""
+    return f" ({fig.how()}; {fig.band})" if fig.predicted else ""
+
+
+def ratio(num_fig, den_fig):
+    if not num_fig or not den_fig or not den_fig.seconds:
+        return "—"
+    if num_fig is den_fig:
+        return "1"
+    parts = [f"{name} by {f.how()}, {f.band}" for name, f in (("naive", num_fig), (den_fig.engine, den_fig))
+             if f.predicted]
+    text = fmt_x(num_fig.seconds / den_fig.seconds)
+    return text + (" (predicted: " + "; ".join(parts) + ")" if parts else "")
+
+
 def build(results):
-    rows, stats = read_rows(results), read_stats(results)
-    machines = sorted({r["_machine"] for r in rows} | {s["_machine"] for s in stats},
+    rows, renders = read_rows(results), read_renders(results)
+    machines = sorted({r["_machine"] for r in rows} | {s["_machine"] for s in renders},
                       key=lambda m: (m != BASE_MACHINE, m))
-    cells = {}
+    cells, tests = {}, {}
     for m in machines:
+        pred = rp.Predictor([r for r in rows if r["_machine"] == m], [s for s in renders if s["_machine"] == m],
+                            engine_of=lambda r: engine_family(r.get("engine", "")))
+        tests[m] = pred.backtest()
         for spp in SPPS:
             for e in ENGINES:
-                cells[(m, spp, e)] = figure(m, e, spp, rows, stats)
+                f = pred.figure(e, headline_point(spp))
+                if f:
+                    f.engine, f.band = e, rp.band_text(tests[m], e, f.method)
+                cells[(m, spp, e)] = f
     out = ["# rtbench results across machines", "",
            "Generated by `scripts/cross_machine.py` from the committed results "
-           "(`results/MACHINE/rtbench.csv`, `results/MACHINE/headline/rtbench.csv`, `results/MACHINE/naive_*.json`); "
-           "do not edit by hand. The seed report's headline, re-measured: pen-glass at the lesson's "
-           f"{WIDTH}x{HEIGHT}, depth {DEPTH}. naive runs one thread; Embree all the machine's cores; Vulkan the "
-           "machine's device (lavapipe, a CPU driver, on cpu-2core). Times are per render: tracing only for the "
-           "CPU engines, GPU timestamps for Vulkan (scene build and process start-up excluded: see each folder's "
-           "cold-start breakdown).", "",
-           f"The report: {REPORT} (494x).", "",
-           "| machine | spp | engine | time per render | Mrays/s | x naive (same machine) "
-           f"| x naive on {BASE_MACHINE} | how |",
-           "|---|---|---|---|---|---|---|---|"]
+           "(`results/MACHINE/rtbench.csv`, `results/MACHINE/headline/rtbench.csv`, `rt-ENGINE --stats` JSON and "
+           "`cold_start.csv` in each folder); do not edit by hand. The seed report's headline, re-measured: pen-glass "
+           f"at the lesson's {WIDTH}x{HEIGHT}, depth {DEPTH}. naive runs one thread; Embree all the machine's cores; "
+           "Vulkan the machine's device (lavapipe, a CPU driver, on cpu-2core). One time basis: the wall time of one "
+           "render call as its caller waits for it, for every engine (scene build and process start-up excluded: see "
+           "each folder's cold-start breakdown); a GPU's timestamps are shown apart and never divided into a CPU time.",
+           "", f"The report: {REPORT} (494x).", "",
+           "How a figure was obtained (`scripts/rtbench_predict.py`), best first: *measured* (rtbench, median of its "
+           "repetitions), *measured (N crops)* (the sum of N crop renders), *measured (one render)* (an `rt-ENGINE "
+           "--stats` render or a `cold_start.py` process), *rays x s/ray* (the point's ray count, counted there by "
+           "another engine, times this engine's seconds per ray at the same depth at a smaller size), *pilot* "
+           "(rtbench's extrapolation over depth). Beside every predicted figure: predicted/measured of that method "
+           "on that machine's measured points (each predicted without itself; each folder's README lists them).", "",
+           "| machine | spp | engine | time per render (wall) | GPU timestamps | Mrays/s (wall) "
+           f"| x naive, same machine (wall / wall) | x naive on {BASE_MACHINE} (wall / wall) | how |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for m in machines:
         for spp in SPPS:
-            base_same = cells.get((m, spp, "naive"))
-            base_ref = cells.get((BASE_MACHINE, spp, "naive"))
             for e in ENGINES:
                 c = cells[(m, spp, e)]
                 if c is None:
-                    out.append(f"| {m} | {spp} | {e} | — | — | — | — | not measured |")
+                    out.append(f"| {m} | {spp} | {e} | — | — | — | — | — | not measured, nothing to predict from |")
                     continue
-                s, rays, how, src, _ = c
-                rate = f"{rays / s / 1e6:.3g}" if rays and s else "—"
-                same = f"{base_same[0] / s:,.3g}" if base_same and s else "—"
-                ref = f"{base_ref[0] / s:,.3g}" if base_ref and s else "—"
-                out.append(f"| {m} | {spp} | {e} | {fmt_s(s)} | {rate} | {same} | {ref} | {how}: `{src}` |")
+                gpu = gpu_figure(rows, renders, m, e, spp)
+                rate = f"{c.rays / c.seconds / 1e6:.3g}" if c.rays and c.seconds else "—"
+                same = ratio(cells.get((m, spp, "naive")), c)
+                ref = ratio(cells.get((BASE_MACHINE, spp, "naive")), c)
+                out.append(f"| {m} | {spp} | {e} | {fmt_s(c.seconds)}{tag(c)} | {gpu} | {rate} | {same} | "
+                           f"{ref} | {c.how()}: `{c.source}` |")
     out += ["", "Where each folder's figures come from:", ""]
     for m in machines:
         for line in manifest_line(results, m):
             out.append(f"- {line}")
     out += ["", "Rays are counted by the engines (every kind: primary, reflection, refraction, shadow); the "
-            "engines trace the same rays, so a 'from rate' or 'predicted' time uses the count another engine "
-            "measured at the same point on that machine. Ratios across machines compare different hardware, "
-            "as the report's 494x did; the same-machine column is the fair one.", ""]
+            "engines trace the same rays, so a predicted time uses the count another engine measured at the same "
+            "point on that machine. Ratios across machines compare different hardware, as the report's 494x did; "
+            "the same-machine column is the fair one. A ratio with a predicted operand says so and carries that "
+            "operand's back-test.", ""]
     return "\n".join(out)
+
+
+def gpu_figure(rows, renders, machine, engine, spp):
+    """The GPU timestamps of the measured point, for the record (never a ratio's operand)."""
+    # (the rtbench row's, else a --stats render's)
+    if engine != "vulkan":
+        return "—"
+    p = headline_point(spp)
+    for r in rows:
+        if r["_machine"] == machine and engine_family(r.get("engine")) == engine and rp.point_of(r) == p \
+                and rp.gpu_s(r):
+            return fmt_s(rp.gpu_s(r))
+    for s in renders:
+        if s["_machine"] == machine and s["engine"] == engine and rp.point_of(s) == p and s.get("gpu_seconds"):
+            return fmt_s(s["gpu_seconds"])
+    return "—"
 
 
 def main():

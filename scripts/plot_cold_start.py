@@ -2,9 +2,11 @@
 """Stacked bars of where a render process's wall time goes (the CSVs of scripts/cold_start.py).
 
 usage: scripts/plot_cold_start.py OUT.png IN.csv [IN.csv ...] [--md OUT.md] [--run N]
-One bar per machine, engine and setting (run 1, the cold process, by default), in seconds and as a
-share of the process's wall time; --md writes the same figures as a Markdown table with the part
-that dominates each bar.
+One bar per machine, engine and setting (run 1, the process that started with an empty shader
+cache, by default), in seconds and as a share of the process's wall time; --md writes the same
+figures as a Markdown table with the part that dominates each bar and the shader cache's state
+(cold: emptied by cold_start.py; warm: left by the run before; "not recorded" in CSVs from before
+the column). Two rows of one setting and run number are refused: they would be two processes.
 """
 import argparse
 import csv
@@ -43,7 +45,22 @@ def parts_of(row):
 
 def label(row):
     eng = row.get("engine_name") or row["engine"]
-    return f"{row['machine']} {eng} {row['width']}x{row['height']} d{row['depth']} spp{row['spp']}"
+    return f"{row['machine']} {eng} {row['width']}x{row['height']} d{row['depth']} spp{row['spp']} run {row['run']}"
+
+
+def cache_state(row):
+    return row.get("shader_cache") or "not recorded"
+
+
+def duplicates(rows):
+    seen, dup = set(), []
+    for r in rows:
+        k = (r["machine"], r.get("engine_name") or r["engine"], r["scene"], r["width"], r["height"], r["spp"],
+             r["depth"], r["run"])
+        if k in seen:
+            dup.append(label(r))
+        seen.add(k)
+    return dup
 
 
 def main():
@@ -59,16 +76,20 @@ def main():
             rows += [r for r in csv.DictReader(fh) if r["status"] == "ok" and int(r["run"]) == args.run]
     if not rows:
         sys.exit("plot_cold_start: no ok rows of run %d in %s" % (args.run, ", ".join(args.csv)))
+    dup = duplicates(rows)
+    if dup:
+        sys.exit("plot_cold_start: two processes recorded as one run: " + "; ".join(dup) +
+                 " (record them again with scripts/cold_start.py, which numbers runs after those in the file)")
 
     if args.md:
-        lines = ["| machine, engine, setting | process wall s | dominant part | " +
+        lines = ["| machine, engine, setting | shader cache | process wall s | dominant part | " +
                  " | ".join(n for n, _ in parts_of(rows[0])) + " |",
-                 "|---|---|---|" + "---|" * len(parts_of(rows[0]))]
+                 "|---|---|---|---|" + "---|" * len(parts_of(rows[0]))]
         for r in rows:
             ps = parts_of(r)
             outer = f(r, "outer_s")
             top = max(ps, key=lambda p: p[1])
-            lines.append(f"| {label(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
+            lines.append(f"| {label(r)} | {cache_state(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
                          " | ".join(f"{v:.3f}" if v >= 0.0005 else "0" for _, v in ps) + " |")
         tmp = args.md + ".partial"
         with open(tmp, "w") as fh:
@@ -94,7 +115,7 @@ def main():
         ax.set_xlabel("share of the process's wall time" if share else "seconds (one process, run %d)" % args.run)
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(ys)
-    axes[0].set_yticklabels([label(r) for r in rows], fontsize=8)
+    axes[0].set_yticklabels([f"{label(r)} ({cache_state(r)} cache)" for r in rows], fontsize=8)
     axes[1].set_xlim(0, 1)
     fig.legend(loc="lower center", ncol=6, fontsize=8, frameon=False)
     fig.suptitle("Where a render process spends its time (scripts/cold_start.py)")

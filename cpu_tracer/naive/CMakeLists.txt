@@ -2,15 +2,9 @@ add_library(rtb_naive naive_engine.cpp naive_reference.cpp)
 target_include_directories(rtb_naive PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rtb_naive PUBLIC rtb_integrator Threads::Threads)
 
-# The cached naive references of the tests (naive_reference.h) are keyed by a hash of the code
-# that produces them; configure again whenever any of it changes.
-file(GLOB _rtb_ref_sources CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/common/shading/*.h ${PROJECT_SOURCE_DIR}/common/include/rtb/*.h
-  ${PROJECT_SOURCE_DIR}/common/src/builtin_scenes.cpp ${PROJECT_SOURCE_DIR}/common/src/scene.cpp
-  ${PROJECT_SOURCE_DIR}/cpu_tracer/integrator.h ${PROJECT_SOURCE_DIR}/cpu_tracer/sample_passes.h
-  ${PROJECT_SOURCE_DIR}/cpu_tracer/tile_scheduler.h ${CMAKE_CURRENT_SOURCE_DIR}/naive_intersector.h)
-rtb_source_hash(_rtb_ref_hash ${_rtb_ref_sources})
-set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS RTB_REFERENCE_CODE_HASH="${_rtb_ref_hash}")
+# The cached naive references of the tests (naive_reference.h) are keyed by the tree's one code
+# version (bench/code_version.cmake), the same that keys rtbench's rows.
+set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS RTB_REFERENCE_CODE_HASH="${RTB_CODE_VERSION}")
 
 add_executable(rt-naive rt_naive.cpp)
 target_link_libraries(rt-naive PRIVATE rtb_naive CLI11::CLI11)

@@ -46,7 +46,7 @@ compare_rows() {
   python3 - "$1" "$2" <<'EOF'
 import csv, sys
 ignore = {"key", "image", "heatmap_ref", "heatmap_naive", "timestamp", "machine", "device", "predicted_s", "iterations", "time_ms_mean", "time_ms_median",
-          "time_ms_stddev", "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms", "mrays_per_s"}
+          "time_ms_stddev", "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median", "mrays_per_s"}
 def rows(p):
     with open(p, newline="") as f:
         r = list(csv.DictReader(f))
