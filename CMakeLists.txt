@@ -124,6 +124,24 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.CrossMachineTable COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine_test.py)
     add_test(NAME Results.ReadmeMatchesTheCommittedResults
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine.py --check)
+    add_test(NAME Scripts.PredictorAndItsBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtbench_predict_test.py)
+    add_test(NAME Scripts.ColdStartCacheAndRunNumbers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start_test.py)
+    # Every committed folder's README is what plot.py writes from the folder's raw files.
+    file(GLOB _rtb_result_csvs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/results/*/rtbench.csv)
+    foreach(_csv IN LISTS _rtb_result_csvs)
+      get_filename_component(_dir ${_csv} DIRECTORY)
+      get_filename_component(_machine ${_dir} NAME)
+      add_test(NAME Results.FolderReadmeMatches.${_machine}
+               COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot.py ${_dir} --check)
+    endforeach()
+    file(GLOB _rtb_ceilings CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/results/*/ceiling/one_thread.txt)
+    foreach(_txt IN LISTS _rtb_ceilings)
+      get_filename_component(_dir ${_txt} DIRECTORY)
+      get_filename_component(_machine ${_dir} DIRECTORY)
+      get_filename_component(_machine ${_machine} NAME)
+      add_test(NAME Results.CeilingReadmeMatches.${_machine}
+               COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/ceiling_readme.py ${_dir} --check)
+    endforeach()
     add_test(NAME Scripts.ColdStartBreaksDownARender
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start.py test
                      ${PROJECT_BINARY_DIR}/cold_start_test.csv --bin-dir ${PROJECT_BINARY_DIR} --engines naive

@@ -55,8 +55,8 @@ struct TimedRenders {
 
 // Google Benchmark's loop over renders of `st.settings`: manual time, the render call's wall time for
 // every engine (a GPU's timestamps go to their own counter), so that names end alike ("/manual_time"),
-// compare.py pairs engines and every ratio of two points' times has one basis. CPU renders' rays are kept (and checked to repeat); a GPU's are counted apart. A render
-// error skips the repetition with its message (state.error_occurred()).
+// compare.py pairs engines and every ratio of two points' times has one basis. CPU renders' rays are kept (and checked
+// to repeat); a GPU's are counted apart. A render error skips the repetition with its message (state.error_occurred()).
 TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, PointState& st);
 
 // The repetition's counters: engine threads, build, render and wall times (GPU: gpu_ms, the

@@ -180,9 +180,8 @@ std::string SweepPoint::key() const {
   // The reference engine is not in the key: "auto" and the engine a shard pins it to render the same
   // image (the cache is keyed by settings alone), and the row's ref_engine names the one that did.
   if (reference)
-    o << "spp:" << reference->spp << ",depth:" << reference->maxDepth
-      << ",offset:" << offsetName(reference->offset) << ",min_weight:" << formatFloat(referenceMinWeight)
-      << ",seed:" << reference->seed;
+    o << "spp:" << reference->spp << ",depth:" << reference->maxDepth << ",offset:" << offsetName(reference->offset)
+      << ",min_weight:" << formatFloat(referenceMinWeight) << ",seed:" << reference->seed;
   else
     o << "none";
   o << ";machine=" << machine;

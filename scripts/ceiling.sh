@@ -68,4 +68,5 @@ if [ -z "${NO_PERF:-}" ] && command -v perf >/dev/null; then
   done
   python3 "$root/scripts/ceiling_profile.py" "$out/profile.txt" >"$out/profile.md"
 fi
+python3 "$root/scripts/ceiling_readme.py" "$out"
 echo "wrote $out" >&2

@@ -50,54 +50,17 @@ def engine_family(engine):
     return "vulkan" if str(engine).startswith("vulkan") else str(engine)
 
 
-def stats_render(results, path):
-    """An rt-ENGINE --stats JSON as one render of its point (wall time of the render call), or None."""
-    try:
-        with open(path) as fh:
-            j = json.load(fh)
-    except (OSError, ValueError):
-        return None
-    if not isinstance(j, dict) or "settings" not in j or "render_seconds" not in j:
-        return None  # not a --stats render (rt-compare output, a plan...)
-    s = j.get("settings", {})
-    return {"_machine": machine_of(results, path), "_source": os.path.relpath(path, results),
-            "engine": engine_family(j.get("engine", "")), "scene": j.get("scene", ""), "width": s.get("width"),
-            "height": s.get("height"), "spp": s.get("spp"), "max_depth": s.get("max_depth"),
-            "offset": s.get("offset", "bias"), "seconds": j.get("wall_seconds", j.get("render_seconds")),
-            "gpu_seconds": j.get("render_seconds") if rp.is_gpu(j.get("engine", "")) else None,
-            "rays": (j.get("rays") or {}).get("total"),
-            "detail": f"(rt-{engine_family(j.get('engine', ''))} --stats: its process's first render call)"}
-
-
-def cold_start_renders(results, path):
-    """scripts/cold_start.py's processes, one render per setting: the median render phase."""
-    groups = {}
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(fh):
-            if r.get("status") == "ok" and rp.num(r.get("render_s")):
-                k = (r["engine"], r["scene"], r["width"], r["height"], r["spp"], r["depth"])
-                groups.setdefault(k, []).append(r)
-    out = []
-    for (engine, scene, w, h, spp, depth), rs in sorted(groups.items()):
-        secs = sorted(rp.num(r["render_s"]) for r in rs)
-        out.append({"_machine": machine_of(results, path), "_source": os.path.relpath(path, results),
-                    "engine": engine, "scene": scene, "width": w, "height": h, "spp": spp, "max_depth": depth,
-                    "offset": "bias", "seconds": secs[len(secs) // 2], "rays": rs[0].get("rays_total"),
-                    "detail": f"(scripts/cold_start.py, median render phase of {len(rs)} processes)"})
-    return out
-
-
 def read_renders(results):
     out = []
     for path in sorted(glob.glob(os.path.join(results, "*", "*.json"))):
         if os.path.basename(path) != "manifest.json":
-            r = stats_render(results, path)
+            r = rp.stats_render(path, machine_of(results, path), os.path.relpath(path, results))
             if r:
                 out.append(r)
     # A render that counted its rays first (its point's figure can give Mrays/s).
     out.sort(key=lambda r: not r.get("rays"))
     for path in sorted(glob.glob(os.path.join(results, "*", "cold_start.csv"))):
-        out += cold_start_renders(results, path)
+        out += rp.cold_start_renders(path, machine_of(results, path), os.path.relpath(path, results))
     return out
 
 

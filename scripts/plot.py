@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Plots and the README of an rtbench results folder, all drawn from its rtbench.csv.
 
-usage: plot.py RESULTS_DIR [--readme] [--default-depth D] [--default-spp S]
+usage: plot.py RESULTS_DIR [--readme | --check] [--default-depth D] [--default-spp S]
 
 Writes RESULTS_DIR/plots/*.png:
   time_vs_depth.png     render time vs max depth per engine, one panel per spp (log y)
@@ -12,7 +12,9 @@ Writes RESULTS_DIR/plots/*.png:
   grid_<engine>.png     renders and difference-to-reference heatmaps across depth x spp
 Points skipped by the time budget are drawn hollow at their predicted time, never as measurements.
 With --readme, also writes RESULTS_DIR/README.md: the headline table (engines side by side at the
-default settings) and the fastest configuration per error level, generated from the CSV.
+default settings, measured or predicted with the method and its back-test), the back-test, and the
+fastest configuration per error level, generated from the folder's raw files. --check draws nothing
+and exits 1 when README.md differs from what --readme would write (standard library only; CI).
 """
 import argparse
 import math
@@ -41,14 +43,20 @@ def _plotting_modules_or_exit():
              "otherwise: python3 -m pip install matplotlib numpy), or name an interpreter that has them with PYTHON=...")
 
 
-_plotting_modules_or_exit()
-import matplotlib  # noqa: E402
+plt = np = None  # matplotlib.pyplot and numpy, imported by load_plotting() (--check needs neither)
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-from plot_readme import write_readme  # noqa: E402
+def load_plotting():
+    global plt, np
+    _plotting_modules_or_exit()
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+    import numpy
+    plt, np = matplotlib.pyplot, numpy
+
+
+from plot_readme import readme_text, write_readme  # noqa: E402
 from rtbench_csv import engine_sort, fnum, load, main_config, predicted_s, select, time_s  # noqa: E402
 
 MARKERS = {"naive": "o", "naive-double": "D", "embree": "s", "vulkan": "^", "vulkan:query": "^", "vulkan:pipeline": "v"}
@@ -177,14 +185,15 @@ def error_plot(rows, results, name):
 
 
 def ladder_plot(all_rows, results, name):
-    rows = [r for r in all_rows if ":tess=" in r["scene"] and r["status"] == "ok" and r["triangles"]]
+    rows = [r for r in all_rows if ":tess=" in r["scene"] and time_s(r) and r["triangles"]]
     if not rows:
         return None
     engines = engine_sort({r["engine"] for r in rows})
     col = colors(engines)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for e in engines:
-        pts = sorted((r["triangles"], fnum(r, "mrays_per_s")) for r in rows if r["engine"] == e)
+        pts = sorted((r["triangles"], fnum(r, "rays_total") / time_s(r) / 1e6) for r in rows
+                     if r["engine"] == e and time_s(r) and fnum(r, "rays_total"))
         ax.plot(*zip(*pts), marker=MARKERS.get(e, "o"), color=col[e], label=e)
     skipped = [r for r in all_rows if ":tess=" in r["scene"] and r["status"] == "skipped"]
     for r in skipped:
@@ -193,7 +202,7 @@ def ladder_plot(all_rows, results, name):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("triangles (pen-glass:tess=N)")
-    ax.set_ylabel("Mrays/s")
+    ax.set_ylabel("Mrays/s (render call's wall time)")
     settings = sorted({(r["width"], r["height"], r["spp"], r["max_depth"]) for r in rows})
     ax.set_title("Throughput vs scene size " + ", ".join(f"{w}x{h} spp {s} depth {d}" for w, h, s, d in settings))
     ax.grid(True, which="both", alpha=0.3)
@@ -268,6 +277,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results")
     ap.add_argument("--readme", action="store_true", help="also write RESULTS/README.md")
+    ap.add_argument("--check", action="store_true", help="draw nothing; exit 1 if RESULTS/README.md is not current")
     ap.add_argument("--default-depth", type=int, default=10, help="depth of the headline table (scene default 10)")
     ap.add_argument("--default-spp", type=int, default=1, help="spp of the headline table (scene default 1)")
     args = ap.parse_args()
@@ -276,21 +286,32 @@ def main():
     all_rows = load(args.results)
     cfg = main_config(all_rows)
     rows = select(all_rows, cfg)
-    plots = []
+    if args.check:
+        path = os.path.join(args.results, "README.md")
+        old = open(path).read() if os.path.exists(path) else ""
+        if old != readme_text(args.results, all_rows, rows, cfg, args.default_depth, args.default_spp):
+            print(f"plot.py: {path} is out of date; run scripts/plot.py {args.results} --readme", file=sys.stderr)
+            return 1
+        return 0
+    load_plotting()
+    draw(args.results, all_rows, rows, cfg)
+    if args.readme:
+        write_readme(args.results, readme_text(args.results, all_rows, rows, cfg, args.default_depth,
+                                               args.default_spp))
+    return 0
+
+
+def draw(results, all_rows, rows, cfg):
     if rows:
         title = f"{cfg[0]} {cfg[1]}x{cfg[2]}, offset {cfg[3]}"
-        plots.append(line_panels(rows, args.results, "spp", "max_depth", "time_vs_depth.png",
-                                 f"Render time vs max depth ({title})", False))
-        plots.append(line_panels(rows, args.results, "max_depth", "spp", "time_vs_spp.png",
-                                 f"Render time vs spp ({title})", True))
-        plots.append(speedup_plot(rows, args.results, "speedup_vs_naive.png"))
-        plots.append(error_plot(rows, args.results, "error_vs_time.png"))
-    plots.append(ladder_plot(all_rows, args.results, "mrays_vs_triangles.png"))
+        line_panels(rows, results, "spp", "max_depth", "time_vs_depth.png", f"Render time vs max depth ({title})", False)
+        line_panels(rows, results, "max_depth", "spp", "time_vs_spp.png", f"Render time vs spp ({title})", True)
+        speedup_plot(rows, results, "speedup_vs_naive.png")
+        error_plot(rows, results, "error_vs_time.png")
+    ladder_plot(all_rows, results, "mrays_vs_triangles.png")
     for e in engine_sort({r["engine"] for r in rows}):
-        plots.append(grid_plot(rows, args.results, e, f"grid_{e.replace(':', '_')}.png"))
-    if args.readme:
-        write_readme(args.results, all_rows, rows, cfg, plots, args.default_depth, args.default_spp)
+        grid_plot(rows, results, e, f"grid_{e.replace(':', '_')}.png")
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -63,6 +63,20 @@ def duplicates(rows):
     return dup
 
 
+def markdown_table(rows):
+    """The bars as a Markdown table (standard library only: plot_readme.py writes it into READMEs)."""
+    lines = ["| machine, engine, setting | shader cache | process wall s | dominant part | " +
+             " | ".join(n for n, _ in parts_of(rows[0])) + " |",
+             "|---|---|---|---|" + "---|" * len(parts_of(rows[0]))]
+    for r in rows:
+        ps = parts_of(r)
+        outer = f(r, "outer_s")
+        top = max(ps, key=lambda p: p[1])
+        lines.append(f"| {label(r)} | {cache_state(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
+                     " | ".join(f"{v:.3f}" if v >= 0.0005 else "0" for _, v in ps) + " |")
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("png")
@@ -82,18 +96,9 @@ def main():
                  " (record them again with scripts/cold_start.py, which numbers runs after those in the file)")
 
     if args.md:
-        lines = ["| machine, engine, setting | shader cache | process wall s | dominant part | " +
-                 " | ".join(n for n, _ in parts_of(rows[0])) + " |",
-                 "|---|---|---|---|" + "---|" * len(parts_of(rows[0]))]
-        for r in rows:
-            ps = parts_of(r)
-            outer = f(r, "outer_s")
-            top = max(ps, key=lambda p: p[1])
-            lines.append(f"| {label(r)} | {cache_state(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
-                         " | ".join(f"{v:.3f}" if v >= 0.0005 else "0" for _, v in ps) + " |")
         tmp = args.md + ".partial"
         with open(tmp, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
+            fh.write("\n".join(markdown_table(rows)) + "\n")
         os.replace(tmp, args.md)
 
     import matplotlib

@@ -1,10 +1,19 @@
 """The README of an rtbench results folder (plot.py --readme): machine and build from manifest.json,
 the headline table and the fastest configuration per error level from rtbench.csv, and links to
 what the other scripts left in the folder (standard library only)."""
+import csv
+import glob
 import json
 import os
+import shlex
 
+import rtbench_predict as rp
+from plot_cold_start import markdown_table
 from rtbench_csv import engine_sort, fmt, fnum, time_s
+
+# What plot.py draws, in the order the README shows them (grid_ENGINE.png after these).
+PLOT_NAMES = ["time_vs_depth.png", "time_vs_spp.png", "speedup_vs_naive.png", "error_vs_time.png",
+              "mrays_vs_triangles.png"]
 
 def reference_seed_note(rows):
     """Whether the references drew their own samples (rows from before ref_seed shared the images' seed)."""
@@ -18,24 +27,61 @@ def reference_seed_note(rows):
             "against spp 256; see the top-level README).")
 
 
-def headline(rows, depth, spp):
-    naive = next((r for r in rows if r["engine"] == "naive" and r["max_depth"] == depth and r["spp"] == spp), None)
-    naive_t = time_s(naive) if naive else None
-    lines = ["| engine | status | time per render (s) | Mrays/s | speedup over naive | PSNR vs ref (dB) | FLIP vs ref | RMSE vs naive |",
-             "|---|---|---|---|---|---|---|---|"]
-    for e in engine_sort({r["engine"] for r in rows}):
-        r = next((r for r in rows if r["engine"] == e and r["max_depth"] == depth and r["spp"] == spp), None)
-        if r is None:
+def folder_renders(results):
+    """The folder's renders outside rtbench: rt-ENGINE --stats JSON and cold_start.py processes."""
+    machine = os.path.basename(os.path.abspath(results))
+    out = []
+    for path in sorted(glob.glob(os.path.join(results, "*.json"))):
+        if os.path.basename(path) != "manifest.json":
+            r = rp.stats_render(path, machine, os.path.basename(path))
+            if r:
+                out.append(r)
+    out.sort(key=lambda r: not r.get("rays"))
+    if os.path.exists(os.path.join(results, "cold_start.csv")):
+        out += rp.cold_start_renders(os.path.join(results, "cold_start.csv"), machine, "cold_start.csv")
+    return out
+
+
+def headline(predictor, tests, rows, cfg, depth, spp):
+    scene, w, h, off = cfg
+    point = (scene, w, h, spp, depth, off)
+    figs = {e: predictor.figure(e, point) for e in engine_sort({r["engine"] for r in rows})}
+    naive = figs.get("naive")
+    lines = ["| engine | how | time per render (wall, s) | GPU timestamps (s) | Mrays/s (wall) | "
+             "speedup over naive (wall / wall) | PSNR vs ref (dB) | FLIP vs ref | RMSE vs naive |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for e, f in figs.items():
+        if f is None:
             continue
-        t = time_s(r)
-        if t is None:
-            lines.append(f"| {e} | {r['status']} (predicted {fmt(fnum(r, 'predicted_s'))} s) | n/a | n/a | n/a | n/a | n/a | n/a |")
-            continue
-        speed = naive_t / t if naive_t else None
-        lines.append(f"| {e} | ok | {fmt(t)} | {fmt(fnum(r, 'mrays_per_s'))} | {fmt(speed)} | "
-                     f"{fmt(fnum(r, 'ref_psnr'))} | {fmt(fnum(r, 'ref_flip'))} | "
-                     f"{'(itself)' if e == 'naive' else fmt(fnum(r, 'naive_rmse'))} |")
+        band = f" ({rp.band_text(tests, e, f.method)})" if f.predicted else ""
+        r = next((r for r in predictor.rows if r["engine"] == e and rp.point_of(r) == point and r["status"] == "ok"),
+                 None)
+        gpu = rp.gpu_s(r) if r else None
+        speed = "n/a"
+        if naive and f.seconds:
+            speed = fmt(naive.seconds / f.seconds)
+            pred = [n + " by " + g.method for n, g in (("naive", naive), (e, f)) if g.predicted and g is not None]
+            if e != "naive" and pred:
+                speed += " (predicted: " + ", ".join(pred) + ")"
+        rate = fmt(f.rays / f.seconds / 1e6) if f.rays and f.seconds else "n/a"
+        err = (f"{fmt(fnum(r, 'ref_psnr'))} | {fmt(fnum(r, 'ref_flip'))} | "
+               f"{'(itself)' if e == 'naive' else fmt(fnum(r, 'naive_rmse'))}") if r else "n/a | n/a | n/a"
+        lines.append(f"| {e} | {f.how()} | {fmt(f.seconds)}{band} | {fmt(gpu)} | {rate} | {speed} | {err} |")
     return lines
+
+
+def backtest_section(tests, engines):
+    out = ["## Back-test of the predictions", "",
+           "Every point measured here, predicted without its own measurement by each method of "
+           "`scripts/rtbench_predict.py` that applies (*rays x s/ray*: the point's rays counted by another engine "
+           "times this engine's seconds per ray at the same depth at its largest smaller size; *pilot*: rtbench's "
+           "pilot prediction recorded in the row). Worst is the ratio farthest from 1.", ""]
+    if not tests:
+        return out + ["No measured point here can be predicted without itself.", ""]
+    out += rp.backtest_table(tests, engines)
+    out += ["", "<details><summary>Every point of the back-test</summary>", ""]
+    out += rp.backtest_points(tests)
+    return out + ["", "</details>", ""]
 
 
 def best_per_error(rows, metric="ref_flip", levels=(0.3, 0.2, 0.15, 0.1, 0.05, 0.02)):
@@ -57,13 +103,18 @@ def best_per_error(rows, metric="ref_flip", levels=(0.3, 0.2, 0.15, 0.1, 0.05, 0
 def other_results(results):
     """Sections for what the other scripts left in the folder (each generated by its own script)."""
     out = []
-    cold = os.path.join(results, "cold_start.md")
+    cold = os.path.join(results, "cold_start.csv")
     if os.path.exists(cold):
-        out += ["## Cold start: where one render process spends its time", "",
-                "One process per render (`scripts/cold_start.py`; run 1 of each setting, the first process; "
-                "`scripts/plot_cold_start.py` draws the bars):", "", open(cold).read().strip(), ""]
-        if os.path.exists(os.path.join(results, "plots", "cold_start.png")):
-            out += ["![cold_start.png](plots/cold_start.png)", ""]
+        with open(cold, newline="") as fh:
+            first = [r for r in csv.DictReader(fh) if r.get("status") == "ok" and r.get("run") == "1"]
+        if first:
+            out += ["## Cold start: where one render process spends its time", "",
+                    "One process per render (`scripts/cold_start.py`, run 1 of each setting: the process that "
+                    "started from an empty shader cache where the CSV records one, `shader cache` says; "
+                    "`scripts/plot_cold_start.py` draws the bars), from `cold_start.csv`:", "",
+                    *markdown_table(first), ""]
+            if os.path.exists(os.path.join(results, "plots", "cold_start.png")):
+                out += ["![cold_start.png](plots/cold_start.png)", ""]
     probe = os.path.join(results, "glsl_shading_probe.txt")
     if os.path.exists(probe):
         out += ["## GLSL shading tables on this device", "",
@@ -74,13 +125,6 @@ def other_results(results):
         table = [l for l in lines if l.startswith(("GLSL vs", "ior ", "transmittedCos2")) or l[:1].isdigit()]
         if table:
             out += ["```", *table, "```", ""]
-    if os.path.exists(os.path.join(results, "node_runs.md")):
-        out += ["## How this folder was measured", "",
-                "[node_runs.md](node_runs.md): the node calls, their commands, and what to know when reading "
-                "the tables.", ""]
-    if os.path.exists(os.path.join(results, "micro_benchmarks.md")):
-        out += ["## Micro-benchmarks", "", "[micro_benchmarks.md](micro_benchmarks.md): `vulkan_bench` and "
-                "`rtb_engines_bench` figures measured on this machine before the harness ran here.", ""]
     if os.path.exists(os.path.join(results, "stability", "README.md")):
         out += ["## Stability", "", "[stability/README.md](stability/README.md): `rtbench-stability` on this machine.", ""]
     if os.path.exists(os.path.join(results, "cost_images.md")):
@@ -89,32 +133,61 @@ def other_results(results):
     return out
 
 
+def reproduce_command(command, machine):
+    """scripts/reproduce.sh with the recorded run's sweep and flags (paths of the run's checkout dropped)."""
+    try:
+        argv = shlex.split(command)
+    except ValueError:
+        return None
+    sweep, flags, i = None, [], 1
+    while i < len(argv):
+        a = argv[i]
+        if a in ("--sweep", "--out", "--machine") and i + 1 < len(argv):
+            if a == "--sweep":
+                sweep = argv[i + 1]
+            i += 2
+            continue
+        flags.append(a)
+        i += 1
+    if sweep is None or "bench/sweeps/" not in sweep:
+        return None
+    sweep = "bench/sweeps/" + sweep.split("bench/sweeps/", 1)[1]
+    env = "" if sweep == "bench/sweeps/canonical.json" else f"RTBENCH_SWEEP={sweep} "
+    return f"{env}scripts/reproduce.sh {machine}" + "".join(" " + shlex.quote(f) for f in flags)
+
+
 def regenerate_note(results, manifest, machine):
-    """How to measure this folder again: scripts/reproduce.sh for the canonical sweep of a committed
-    results folder, otherwise the command its last run recorded, then this script."""
-    runs = [r for r in manifest.get("runs", []) if isinstance(r, dict) and r.get("command")]
-    command = runs[-1]["command"] if runs else ""
-    canonical = "sweeps/canonical.json" in command and \
-        os.path.basename(os.path.dirname(os.path.abspath(results))) == "results"
-    if canonical or not command:
+    """How to measure this folder again: scripts/reproduce.sh with the sweep and flags of each run that
+    wrote it (in order) for a committed results folder, otherwise the commands the runs recorded."""
+    commands = list(dict.fromkeys(r["command"] for r in manifest.get("runs", [])
+                                  if isinstance(r, dict) and r.get("command")))
+    if not commands:
         return "re-run `scripts/reproduce.sh " + machine + "`)."
-    return f"re-run `{command}`, then `scripts/plot.py {results} --readme`)."
+    committed = os.path.basename(os.path.dirname(os.path.abspath(results))) == "results"
+    repro = [reproduce_command(c, machine) for c in commands] if committed else [None]
+    if all(repro):
+        return "re-run " + ", then ".join(f"`{c}`" for c in repro) + ")."
+    return "re-run " + ", then ".join(f"`{c}`" for c in commands) + f", then `scripts/plot.py {results} --readme`)."
 
 
-def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
-    manifest = {}
-    mpath = os.path.join(results, "manifest.json")
-    if os.path.exists(mpath):
-        with open(mpath) as f:
-            manifest = json.load(f)
+def basis_notes(rows):
+    """What older rows recorded differently, and how they are read here (rtbench_predict.wall_s)."""
+    notes = []
+    if rows and "gpu_ms_median" not in rows[0]:
+        notes.append("These rows predate `gpu_ms_*`: a GPU engine's `time_ms_*` held its timestamps, so its wall "
+                     "time here is `wall_ms` (the render call, mean over renders) and its timestamps are shown apart.")
+    if rows and "commit" not in rows[0]:
+        notes.append("These rows predate per-row provenance, and their `wall_ms` included the build for the CPU "
+                     "engines (against the column dictionary); a CPU engine's time here is `time_ms_median`, the "
+                     "render call alone.")
+    return notes
+
+
+def machine_lines(results, manifest, rows):
     host = manifest.get("host", {})
-    machine = manifest.get("machine", os.path.basename(os.path.abspath(results)))
-    out = [f"# rtbench results: {machine}", "",
-           "Generated by `scripts/plot.py --readme` from `rtbench.csv` and `manifest.json` (do not edit by hand;",
-           regenerate_note(results, manifest, machine), ""]
-    out += ["## Machine and build", "",
-            f"- CPU: {host.get('cpu_model', '?')}, {host.get('logical_cores', '?')} logical cores, "
-            f"{fmt((host.get('memory_bytes') or 0) / 2**30)} GiB memory; {host.get('os', '')}"]
+    out = ["## Machine and build", "",
+           f"- CPU: {host.get('cpu_model', '?')}, {host.get('logical_cores', '?')} logical cores, "
+           f"{fmt((host.get('memory_bytes') or 0) / 2**30)} GiB memory; {host.get('os', '')}"]
     gpu = manifest.get("gpu")
     if gpu:
         devs = gpu.get("devices") or []
@@ -126,7 +199,7 @@ def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
     if commits:
         built = "; ".join(f"commit `{c}` (code version `{v}`)" for c, v in commits)
     else:  # folders from before per-row provenance: one commit for the folder
-        built = f"commit `{manifest.get('git_commit', b.get('commit', '?'))}`"
+        built = f"commit `{manifest.get('git_commit', b.get('commit', '?'))}` (the rows record none)"
     out.append(f"- Build: {b.get('compiler', '?')}, {b.get('build_type', '?')}; {built}")
     libs = manifest.get("libraries", {})
     if libs:
@@ -137,42 +210,73 @@ def write_readme(results, all_rows, rows, cfg, plots, depth, spp):
     notes = [f"{k}: {v['note']}" for k, v in sorted(manifest.get("engines", {}).items()) if v.get("note")]
     if notes:
         out += ["- Engines not measured here: " + "; ".join(notes)]
-    out.append("")
+    return out + [""]
+
+
+def plot_files(results):
+    """The plots plot.py draws that the folder holds, in a fixed order (so --check needs no drawing)."""
+    d = os.path.join(results, "plots")
+    names = [n for n in PLOT_NAMES if os.path.exists(os.path.join(d, n))]
+    names += sorted(os.path.basename(p) for p in glob.glob(os.path.join(d, "grid_*.png")))
+    return [os.path.join("plots", n) for n in names]
+
+
+def readme_text(results, all_rows, rows, cfg, depth, spp):
+    manifest = {}
+    mpath = os.path.join(results, "manifest.json")
+    if os.path.exists(mpath):
+        with open(mpath) as f:
+            manifest = json.load(f)
+    machine = manifest.get("machine", os.path.basename(os.path.abspath(results)))
+    predictor = rp.Predictor(all_rows, folder_renders(results))
+    tests = predictor.backtest()
+    out = [f"# rtbench results: {machine}", "",
+           "Generated by `scripts/plot.py --readme` from `rtbench.csv`, `manifest.json` and the other raw files "
+           "named below (do not edit by hand; `scripts/plot.py DIR --check` tells whether it is current;",
+           regenerate_note(results, manifest, machine), ""]
+    out += machine_lines(results, manifest, rows)
     if cfg:
         scene, w, h, off = cfg
         refs = sorted({(r["ref_engine"], r["ref_spp"], r["ref_depth"]) for r in rows if r.get("ref_hash")})
         ref_mw = {v.get("min_weight") for v in manifest.get("references", {}).values() if v.get("scene") == scene}
         out += [f"## Headline: {scene}, {w}x{h}, depth {depth}, spp {spp}, offset {off}", ""]
-        out += headline(rows, depth, spp)
-        out += ["", "Time is the mean over the repetitions of one render (build excluded, CPU: wall clock of the "
-                "render call, GPU: timestamp queries). Speedup is naive time / engine time at the same settings. "
-                "Error is against the reference image: " +
+        out += headline(predictor, tests, all_rows, cfg, depth, spp)
+        out += ["", "One time basis: the median over the repetitions of one render call's wall time, as its caller "
+                "waits for it (build excluded), for every engine; a GPU's timestamps are their own column and never "
+                "divided into a CPU time. Speedup is naive time / engine time at the same settings; a predicted "
+                "figure names its method and its back-test (below). Error is against the reference image: " +
                 "; ".join(f"{e} at spp {s}, depth {d}" for e, s, d in refs) +
                 (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".",
                 "", reference_seed_note(rows), ""]
-        out += ["## Fastest configuration per error level", ""]
+        out += [n + "\n" for n in basis_notes(all_rows)]
+        out += ["## Fastest configuration per error level", "",
+                "Measured points only, on the same wall-time basis.", ""]
         out += best_per_error(rows)
         n_ok = sum(1 for r in rows if r["status"] == "ok")
         n_skip = sum(1 for r in rows if r["status"] == "skipped")
         n_err = sum(1 for r in rows if r["status"] == "error")
         out += ["", f"{n_ok} points measured, {n_skip} skipped because a pilot render predicted they would exceed the "
                 f"per-point time budget (drawn hollow at the predicted time in the plots), {n_err} failed.", ""]
+    out += backtest_section(tests, engine_sort({r["engine"] for r in all_rows}))
     ladder = [r for r in all_rows if ":tess=" in r["scene"]]
     if ladder:
-        out += ["## Tessellation ladder", "", "| scene | triangles | engine | status | s per render | Mrays/s |",
+        out += ["## Tessellation ladder", "", "| scene | triangles | engine | status | s per render (wall) | Mrays/s (wall) |",
                 "|---|---|---|---|---|---|"]
         for r in sorted(ladder, key=lambda r: (r["triangles"] or 0, r["engine"])):
-            out.append(f"| {r['scene']} | {r['triangles']} | {r['engine']} | {r['status']} | {fmt(time_s(r))} | "
-                       f"{fmt(fnum(r, 'mrays_per_s'))} |")
+            t, rays = time_s(r), fnum(r, "rays_total")
+            out.append(f"| {r['scene']} | {r['triangles']} | {r['engine']} | {r['status']} | {fmt(t)} | "
+                       f"{fmt(rays / t / 1e6) if t and rays else 'n/a'} |")
         out.append("")
     out += other_results(results)
     out += ["## Plots", ""]
-    for p in plots:
-        if p:
-            rel = os.path.relpath(p, results)
-            out += [f"![{os.path.basename(p)}]({rel})", ""]
+    for rel in plot_files(results):
+        out += [f"![{os.path.basename(rel)}]({rel})", ""]
+    return "\n".join(out) + "\n"
+
+
+def write_readme(results, text):
     path = os.path.join(results, "README.md")
     with open(path + ".tmp", "w") as f:
-        f.write("\n".join(out) + "\n")
+        f.write(text)
     os.replace(path + ".tmp", path)
     print("plot.py: wrote", path)

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """plot.py as a user runs it: from an interpreter without matplotlib (it finds one that has it, or
-says what to install), and the README it writes names the command that measured the folder.
+says what to install), the README it writes names the command that measured the folder, and
+--check (no matplotlib needed) tells a current README from an edited one.
 
 usage: plot_test.py RTBENCH_EXE WORK_DIR   (standard library only)
 """
@@ -37,6 +38,19 @@ env.update({"RTB_PLOT_REEXEC": "1", "PYTHON": "/nonexistent/python3"})
 r = subprocess.run(bare, capture_output=True, text=True, env=env)
 if r.returncode != 1 or "install matplotlib and numpy" not in r.stderr or "Traceback" in r.stderr:
     failures.append(f"without matplotlib: exit {r.returncode}, stderr {r.stderr.strip()[-400:]}")
+
+# --check needs no matplotlib: it compares README.md with what --readme writes, and nothing else.
+if has_system:
+    check = [sys.executable, "-S", os.path.join(here, "plot.py"), out, "--check", "--default-depth", "0",
+             "--default-spp", "1"]
+    r = subprocess.run(check, capture_output=True, text=True, env=env)
+    if r.returncode != 0:
+        failures.append(f"--check of the README just written: exit {r.returncode}, {r.stderr.strip()[-300:]}")
+    with open(os.path.join(out, "README.md"), "a") as fh:
+        fh.write("edited by hand\n")
+    r = subprocess.run(check, capture_output=True, text=True, env=env)
+    if r.returncode != 1 or "out of date" not in r.stderr:
+        failures.append(f"--check of an edited README: exit {r.returncode}, {r.stderr.strip()[-300:]}")
 
 for f in failures:
     print("FAIL:", f)

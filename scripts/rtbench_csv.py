@@ -4,6 +4,8 @@ import csv
 import math
 import os
 
+from rtbench_predict import wall_s
+
 ENGINE_ORDER = ["naive", "naive-double", "embree", "vulkan", "vulkan:query", "vulkan:pipeline"]
 
 
@@ -57,9 +59,8 @@ def select(rows, cfg):
 
 
 def time_s(r):
-    """Measured seconds per render, or None."""
-    t = fnum(r, "time_ms_mean")
-    return t / 1e3 if (r["status"] == "ok" and t is not None) else None
+    """Measured seconds per render on the one basis (the render call's wall time, every engine), or None."""
+    return wall_s(r)
 
 
 def predicted_s(r):

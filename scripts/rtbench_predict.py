@@ -17,6 +17,8 @@ Methods, best first (a figure is the first that applies):
                        per ray at the same scene, depth and offset at its largest smaller size x spp
   pilot                rtbench's pilot prediction (extrapolation over depth by the ray-growth rule)
 """
+import csv
+import json
 import statistics
 
 MEASURED, CROPS, ONE_RENDER, RATE, PILOT = ("measured", "measured (N crops)", "measured (one render)",
@@ -55,7 +57,8 @@ def gpu_s(row):
     """A GPU engine's timestamp seconds per render (never a ratio's operand), or None."""
     if row.get("status") != "ok" or not is_gpu(row.get("engine", "")):
         return None
-    t = num(row.get("gpu_ms_median")) if "gpu_ms_median" in row else num(row.get("time_ms_median"))
+    # Older rows: render_ms, the timestamps' mean over renders, as their wall_ms is the wall's.
+    t = num(row.get("gpu_ms_median")) if "gpu_ms_median" in row else num(row.get("render_ms"))
     return t / 1e3 if t is not None else None
 
 
@@ -212,3 +215,44 @@ def backtest_points(tests):
 def point_name(p):
     scene, w, h, spp, depth, offset = p
     return f"{scene} {w}x{h} spp {spp} depth {depth}" + ("" if offset == "bias" else f" {offset}")
+
+
+def _family(engine):
+    return "vulkan" if is_gpu(engine) else str(engine)
+
+
+def stats_render(path, machine, source):
+    """An rt-ENGINE --stats JSON as one render of its point (wall time of the render call), or None."""
+    try:
+        with open(path) as fh:
+            j = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(j, dict) or "settings" not in j or "render_seconds" not in j:
+        return None  # not a --stats render (rt-compare output, a plan...)
+    s = j.get("settings", {})
+    return {"_machine": machine, "_source": source,
+            "engine": _family(j.get("engine", "")), "scene": j.get("scene", ""), "width": s.get("width"),
+            "height": s.get("height"), "spp": s.get("spp"), "max_depth": s.get("max_depth"),
+            "offset": s.get("offset", "bias"), "seconds": j.get("wall_seconds", j.get("render_seconds")),
+            "gpu_seconds": j.get("render_seconds") if is_gpu(j.get("engine", "")) else None,
+            "rays": (j.get("rays") or {}).get("total"),
+            "detail": f"(rt-{_family(j.get('engine', ''))} --stats: its process's first render call)"}
+
+
+def cold_start_renders(path, machine, source):
+    """scripts/cold_start.py's processes, one render per setting: the median render phase."""
+    groups = {}
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            if r.get("status") == "ok" and num(r.get("render_s")):
+                k = (r["engine"], r["scene"], r["width"], r["height"], r["spp"], r["depth"])
+                groups.setdefault(k, []).append(r)
+    out = []
+    for (engine, scene, w, h, spp, depth), rs in sorted(groups.items()):
+        secs = sorted(num(r["render_s"]) for r in rs)
+        out.append({"_machine": machine, "_source": source,
+                    "engine": engine, "scene": scene, "width": w, "height": h, "spp": spp, "max_depth": depth,
+                    "offset": "bias", "seconds": secs[len(secs) // 2], "rays": rs[0].get("rays_total"),
+                    "detail": f"(scripts/cold_start.py, median render phase of {len(rs)} processes)"})
+    return out

@@ -76,7 +76,7 @@ class Predict(unittest.TestCase):
         self.assertIsNone(rp.band(t, "vulkan", rp.RATE))
 
     def test_old_rows_read_a_gpus_wall_time_from_wall_ms(self):
-        old = {"status": "ok", "engine": "vulkan", "time_ms_median": "20", "wall_ms": "31"}
+        old = {"status": "ok", "engine": "vulkan", "time_ms_median": "21", "render_ms": "20", "wall_ms": "31"}
         self.assertEqual(rp.wall_s(old), 0.031)
         self.assertEqual(rp.gpu_s(old), 0.020)
         self.assertEqual(rp.wall_s({"status": "ok", "engine": "embree", "time_ms_median": "5", "wall_ms": "7"}), 0.005)
