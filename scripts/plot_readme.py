@@ -109,9 +109,12 @@ def other_results(results):
             first = [r for r in csv.DictReader(fh) if r.get("status") == "ok" and r.get("run") == "1"]
         if first:
             out += ["## Cold start: where one render process spends its time", "",
-                    "One process per render (`scripts/cold_start.py`, run 1 of each setting: the process that "
-                    "started from an empty shader cache where the CSV records one, `shader cache` says; "
-                    "`scripts/plot_cold_start.py` draws the bars), from `cold_start.csv`:", "",
+                    "One process per render (`scripts/cold_start.py`, run 1 of each setting; "
+                    "`scripts/plot_cold_start.py` draws the bars), from `cold_start.csv`. `shader cache` says "
+                    "whether the driver's on-disk shader cache was cold (run 1: `XDG_CACHE_HOME`, "
+                    "`__GL_SHADER_DISK_CACHE_PATH` and `MESA_SHADER_CACHE_DIR` pointed at a fresh empty folder) or "
+                    "warm (a later run, on the folder run 1 filled); 'not recorded' in CSVs from before the column, "
+                    "where an earlier setting's process may have warmed the system cache:", "",
                     *markdown_table(first), ""]
             if os.path.exists(os.path.join(results, "plots", "cold_start.png")):
                 out += ["![cold_start.png](plots/cold_start.png)", ""]

@@ -63,6 +63,8 @@ elif [ -n "$py" ]; then
 else
   echo "reproduce: no python3 with matplotlib and numpy here; plot later with: scripts/plot.py $out --readme" >&2
 fi
+# results/README.md reads every committed folder: written again with this one (CTest checks it).
+if [ "$(basename "$(dirname "$out")")" = results ]; then python3 "$here/cross_machine.py" "$(dirname "$out")"; fi
 if [ $status -ne 0 ]; then
   echo "reproduce: rtbench exited with status $status: a refused folder (its message above) or failed points (the 'error' rows of $out/rtbench.csv)" >&2
 fi
