@@ -126,6 +126,7 @@ if(RTB_WITH_TESTS)
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine.py --check)
     add_test(NAME Scripts.PredictorAndItsBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtbench_predict_test.py)
     add_test(NAME Scripts.ColdStartCacheAndRunNumbers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start_test.py)
+    add_test(NAME Scripts.FolderReadmeMethodsAndBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_readme_test.py)
     # Every committed folder's README is what plot.py writes from the folder's raw files.
     file(GLOB _rtb_result_csvs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/results/*/rtbench.csv)
     foreach(_csv IN LISTS _rtb_result_csvs)

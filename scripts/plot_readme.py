@@ -248,7 +248,7 @@ def readme_text(results, all_rows, rows, cfg, depth, spp):
                 "waits for it (build excluded), for every engine; a GPU's timestamps are their own column and never "
                 "divided into a CPU time. Speedup is naive time / engine time at the same settings; a predicted "
                 "figure names its method and its back-test (below). Error is against the reference image: " +
-                "; ".join(f"{e} at spp {s}, depth {d}" for e, s, d in refs) +
+                ("; ".join(f"{e} at spp {s}, depth {d}" for e, s, d in refs) or "none in these rows") +
                 (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".",
                 "", reference_seed_note(rows), ""]
         out += [n + "\n" for n in basis_notes(all_rows)]
