@@ -1,7 +1,8 @@
 """Seconds per render of a point, measured where anything measured it, predicted where nothing did,
 with the method named; and the back-test of the predictions on the points that were measured.
 The one predictor of results/README.md (cross_machine.py) and of every folder's README
-(plot_readme.py). Standard library only.
+(plot_readme.py), with the readers of the renders outside rtbench that both use (rt-ENGINE --stats
+JSON, scripts/cold_start.py's CSV). Standard library only.
 
 One time basis: the wall time of one Engine::render call, for every engine. rtbench rows record it in
 time_ms_* (GPU timestamps apart, in gpu_ms_*). Rows from before gpu_ms_* existed held a GPU engine's
