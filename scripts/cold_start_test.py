@@ -59,6 +59,9 @@ class ColdStart(unittest.TestCase):
         self.assertTrue(all(s["same"] for s in seen), "every cache variable points at the one folder")
         self.assertEqual(seen[0]["cache"], seen[1]["cache"])
         self.assertEqual(rows[0]["render_s"], "0.500000")
+        # What the bars and the README show: each cold process (runs 1 and 3 here), not "run 1".
+        self.assertEqual([r["run"] for r in plot_cold_start.first_processes(rows)], ["1", "3"])
+        self.assertEqual([r["run"] for r in plot_cold_start.first_processes(rows, 2)], ["2"])
 
     def test_two_rows_of_one_setting_and_run_are_refused_by_the_plot(self):
         row = {"machine": "m", "engine": "vulkan", "engine_name": "vulkan:fake", "scene": "s", "width": "8",

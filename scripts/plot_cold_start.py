@@ -2,8 +2,9 @@
 """Stacked bars of where a render process's wall time goes (the CSVs of scripts/cold_start.py).
 
 usage: scripts/plot_cold_start.py OUT.png IN.csv [IN.csv ...] [--md OUT.md] [--run N]
-One bar per machine, engine and setting (run 1, the process that started with an empty shader
-cache, by default), in seconds and as a share of the process's wall time; --md writes the same
+One bar per machine, engine and setting (by default each setting's cold process, the one that
+started with an empty shader cache; run 1 in CSVs from before the shader_cache column; --run N
+picks run N instead), in seconds and as a share of the process's wall time; --md writes the same
 figures as a Markdown table with the part that dominates each bar and the shader cache's state
 (cold: emptied by cold_start.py; warm: left by the run before; "not recorded" in CSVs from before
 the column). Two rows of one setting and run number are refused: they would be two processes.
@@ -52,6 +53,16 @@ def cache_state(row):
     return row.get("shader_cache") or "not recorded"
 
 
+def first_processes(rows, run=None):
+    """The ok rows to draw: run `run`, else every setting's cold run (run 1 where none is recorded)."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if run is not None:
+        return [r for r in ok if int(r["run"]) == run]
+    if any(r.get("shader_cache") for r in ok):
+        return [r for r in ok if r.get("shader_cache") == "cold"]
+    return [r for r in ok if int(r["run"]) == 1]
+
+
 def duplicates(rows):
     seen, dup = set(), []
     for r in rows:
@@ -82,14 +93,15 @@ def main():
     ap.add_argument("png")
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--md")
-    ap.add_argument("--run", type=int, default=1)
+    ap.add_argument("--run", type=int)
     args = ap.parse_args()
     rows = []
     for path in args.csv:
         with open(path, newline="") as fh:
-            rows += [r for r in csv.DictReader(fh) if r["status"] == "ok" and int(r["run"]) == args.run]
+            rows += first_processes(list(csv.DictReader(fh)), args.run)
+    which = "cold" if args.run is None else "run %d" % args.run
     if not rows:
-        sys.exit("plot_cold_start: no ok rows of run %d in %s" % (args.run, ", ".join(args.csv)))
+        sys.exit("plot_cold_start: no ok rows (%s) in %s" % (which, ", ".join(args.csv)))
     dup = duplicates(rows)
     if dup:
         sys.exit("plot_cold_start: two processes recorded as one run: " + "; ".join(dup) +
@@ -117,7 +129,7 @@ def main():
             ax.barh(ys, vals, left=left, color=COLORS[k % len(COLORS)], edgecolor="white", linewidth=0.4,
                     label=name if not share else None)
             left = [a + b for a, b in zip(left, vals)]
-        ax.set_xlabel("share of the process's wall time" if share else "seconds (one process, run %d)" % args.run)
+        ax.set_xlabel("share of the process's wall time" if share else "seconds (one process, %s)" % which)
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(ys)
     axes[0].set_yticklabels([f"{label(r)} ({cache_state(r)} cache)" for r in rows], fontsize=8)

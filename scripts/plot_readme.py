@@ -8,7 +8,7 @@ import os
 import shlex
 
 import rtbench_predict as rp
-from plot_cold_start import markdown_table
+from plot_cold_start import first_processes, markdown_table
 from rtbench_csv import engine_sort, fmt, fnum, time_s
 
 # What plot.py draws, in the order the README shows them (grid_ENGINE.png after these).
@@ -106,10 +106,11 @@ def other_results(results):
     cold = os.path.join(results, "cold_start.csv")
     if os.path.exists(cold):
         with open(cold, newline="") as fh:
-            first = [r for r in csv.DictReader(fh) if r.get("status") == "ok" and r.get("run") == "1"]
+            first = first_processes(list(csv.DictReader(fh)))
         if first:
             out += ["## Cold start: where one render process spends its time", "",
-                    "One process per render (`scripts/cold_start.py`, run 1 of each setting; "
+                    "One process per render (`scripts/cold_start.py`, each setting's cold process: run 1 where "
+                    "the CSV records no shader cache; "
                     "`scripts/plot_cold_start.py` draws the bars), from `cold_start.csv`. `shader cache` says "
                     "whether the driver's on-disk shader cache was cold (run 1: `XDG_CACHE_HOME`, "
                     "`__GL_SHADER_DISK_CACHE_PATH` and `MESA_SHADER_CACHE_DIR` pointed at a fresh empty folder) or "
