@@ -132,6 +132,15 @@ TEST(RtbenchResume, AKeyOfAnOlderVersionNamingTheReferenceEngineReadsAsTodays) {
   EXPECT_EQ(currentKey(old), p.key());
   EXPECT_EQ(currentKey(p.key()), p.key());
   EXPECT_EQ(currentKey(point(1).key()), point(1).key());
+  // A table read from disk is migrated: its row is found by today's key.
+  ResultTable t;
+  t.upsert({{"key", old}, {"status", "ok"}});
+  const fs::path dir = tempDir("oldkey");
+  writeFileAtomic((dir / "rtbench.csv").string(), t.toCsv());
+  const ResultTable read = readTable(dir);
+  ASSERT_NE(read.find(p.key()), nullptr);
+  EXPECT_EQ(read.find(old), nullptr);
+  fs::remove_all(dir);
 }
 
 TEST(RtbenchProvenance, EveryRowCarriesCommitCodeVersionAndMachineAndEveryRunHasItsEntry) {
