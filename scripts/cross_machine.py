@@ -151,6 +151,8 @@ def build(results):
                     continue
                 gpu = gpu_figure(rows, renders, m, e, spp)
                 rate = f"{c.rays / c.seconds / 1e6:.3g}" if c.rays and c.seconds else "—"
+                if c.predicted and rate != "—":
+                    rate += f" (predicted: {c.method})"
                 same = ratio(cells.get((m, spp, "naive")), c)
                 ref = ratio(cells.get((BASE_MACHINE, spp, "naive")), c)
                 out.append(f"| {m} | {spp} | {e} | {fmt_s(c.seconds)}{tag(c)} | {gpu} | {rate} | {same} | "

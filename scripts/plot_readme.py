@@ -64,6 +64,8 @@ def headline(predictor, tests, rows, cfg, depth, spp):
             if e != "naive" and pred:
                 speed += " (predicted: " + ", ".join(pred) + ")"
         rate = fmt(f.rays / f.seconds / 1e6) if f.rays and f.seconds else "n/a"
+        if f.predicted and rate != "n/a":
+            rate += f" (predicted: {f.method})"
         err = (f"{fmt(fnum(r, 'ref_psnr'))} | {fmt(fnum(r, 'ref_flip'))} | "
                f"{'(itself)' if e == 'naive' else fmt(fnum(r, 'naive_rmse'))}") if r else "n/a | n/a | n/a"
         lines.append(f"| {e} | {f.how()} | {fmt(f.seconds)}{band} | {fmt(gpu)} | {rate} | {speed} | {err} |")
