@@ -2,9 +2,12 @@
 """Stacked bars of where a render process's wall time goes (the CSVs of scripts/cold_start.py).
 
 usage: scripts/plot_cold_start.py OUT.png IN.csv [IN.csv ...] [--md OUT.md] [--run N]
-One bar per machine, engine and setting (run 1, the cold process, by default), in seconds and as a
-share of the process's wall time; --md writes the same figures as a Markdown table with the part
-that dominates each bar.
+One bar per machine, engine and setting (by default each setting's cold process, the one that
+started with an empty shader cache; run 1 in CSVs from before the shader_cache column; --run N
+picks run N instead), in seconds and as a share of the process's wall time; --md writes the same
+figures as a Markdown table with the part that dominates each bar and the shader cache's state
+(cold: emptied by cold_start.py; warm: left by the run before; "not recorded" in CSVs from before
+the column). Two rows of one setting and run number are refused: they would be two processes.
 """
 import argparse
 import csv
@@ -43,7 +46,46 @@ def parts_of(row):
 
 def label(row):
     eng = row.get("engine_name") or row["engine"]
-    return f"{row['machine']} {eng} {row['width']}x{row['height']} d{row['depth']} spp{row['spp']}"
+    return f"{row['machine']} {eng} {row['width']}x{row['height']} d{row['depth']} spp{row['spp']} run {row['run']}"
+
+
+def cache_state(row):
+    return row.get("shader_cache") or "not recorded"
+
+
+def first_processes(rows, run=None):
+    """The ok rows to draw: run `run`, else every setting's cold run (run 1 where none is recorded)."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if run is not None:
+        return [r for r in ok if int(r["run"]) == run]
+    if any(r.get("shader_cache") for r in ok):
+        return [r for r in ok if r.get("shader_cache") == "cold"]
+    return [r for r in ok if int(r["run"]) == 1]
+
+
+def duplicates(rows):
+    seen, dup = set(), []
+    for r in rows:
+        k = (r["machine"], r.get("engine_name") or r["engine"], r["scene"], r["width"], r["height"], r["spp"],
+             r["depth"], r["run"])
+        if k in seen:
+            dup.append(label(r))
+        seen.add(k)
+    return dup
+
+
+def markdown_table(rows):
+    """The bars as a Markdown table (standard library only: plot_readme.py writes it into READMEs)."""
+    lines = ["| machine, engine, setting | shader cache | process wall s | dominant part | " +
+             " | ".join(n for n, _ in parts_of(rows[0])) + " |",
+             "|---|---|---|---|" + "---|" * len(parts_of(rows[0]))]
+    for r in rows:
+        ps = parts_of(r)
+        outer = f(r, "outer_s")
+        top = max(ps, key=lambda p: p[1])
+        lines.append(f"| {label(r)} | {cache_state(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
+                     " | ".join(f"{v:.3f}" if v >= 0.0005 else "0" for _, v in ps) + " |")
+    return lines
 
 
 def main():
@@ -51,28 +93,24 @@ def main():
     ap.add_argument("png")
     ap.add_argument("csv", nargs="+")
     ap.add_argument("--md")
-    ap.add_argument("--run", type=int, default=1)
+    ap.add_argument("--run", type=int)
     args = ap.parse_args()
     rows = []
     for path in args.csv:
         with open(path, newline="") as fh:
-            rows += [r for r in csv.DictReader(fh) if r["status"] == "ok" and int(r["run"]) == args.run]
+            rows += first_processes(list(csv.DictReader(fh)), args.run)
+    which = "cold" if args.run is None else "run %d" % args.run
     if not rows:
-        sys.exit("plot_cold_start: no ok rows of run %d in %s" % (args.run, ", ".join(args.csv)))
+        sys.exit("plot_cold_start: no ok rows (%s) in %s" % (which, ", ".join(args.csv)))
+    dup = duplicates(rows)
+    if dup:
+        sys.exit("plot_cold_start: two processes recorded as one run: " + "; ".join(dup) +
+                 " (record them again with scripts/cold_start.py, which numbers runs after those in the file)")
 
     if args.md:
-        lines = ["| machine, engine, setting | process wall s | dominant part | " +
-                 " | ".join(n for n, _ in parts_of(rows[0])) + " |",
-                 "|---|---|---|" + "---|" * len(parts_of(rows[0]))]
-        for r in rows:
-            ps = parts_of(r)
-            outer = f(r, "outer_s")
-            top = max(ps, key=lambda p: p[1])
-            lines.append(f"| {label(r)} | {outer:.3f} | {top[0]} ({100 * top[1] / outer:.0f}%) | " +
-                         " | ".join(f"{v:.3f}" if v >= 0.0005 else "0" for _, v in ps) + " |")
         tmp = args.md + ".partial"
         with open(tmp, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
+            fh.write("\n".join(markdown_table(rows)) + "\n")
         os.replace(tmp, args.md)
 
     import matplotlib
@@ -91,10 +129,10 @@ def main():
             ax.barh(ys, vals, left=left, color=COLORS[k % len(COLORS)], edgecolor="white", linewidth=0.4,
                     label=name if not share else None)
             left = [a + b for a, b in zip(left, vals)]
-        ax.set_xlabel("share of the process's wall time" if share else "seconds (one process, run %d)" % args.run)
+        ax.set_xlabel("share of the process's wall time" if share else "seconds (one process, %s)" % which)
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(ys)
-    axes[0].set_yticklabels([label(r) for r in rows], fontsize=8)
+    axes[0].set_yticklabels([f"{label(r)} ({cache_state(r)} cache)" for r in rows], fontsize=8)
     axes[1].set_xlim(0, 1)
     fig.legend(loc="lower center", ncol=6, fontsize=8, frameon=False)
     fig.suptitle("Where a render process spends its time (scripts/cold_start.py)")
