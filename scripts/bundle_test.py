@@ -58,7 +58,7 @@ class Bundles(unittest.TestCase):
         elsewhere = os.path.join(self.tmp, "results")
         src = os.path.join(REPO, "results", "cpu-2core")
         shutil.copytree(src, os.path.join(elsewhere, "cpu-2core"), ignore=lambda d, names: [
-            n for n in names if not (n.endswith((".csv", ".json")) or n == "headline") or n == "cold_start.csv"])
+            n for n in names if not (n.endswith((".csv", ".json")) or n == "headline")])
         return elsewhere
 
     def test_contents_and_checksums(self):
@@ -79,7 +79,8 @@ class Bundles(unittest.TestCase):
                            capture_output=True, text=True)
         self.assertEqual(p.returncode, 0, p.stderr)
         self.assertEqual(len(machine_lines(elsewhere, "h100")), 6)
-        self.assertEqual(cross_machine.build(elsewhere), cross_machine.build(os.path.join(REPO, "results")))
+        # The h100 lines as the committed results give them (other machines' lines depend on their folders).
+        self.assertEqual(machine_lines(elsewhere, "h100"), machine_lines(os.path.join(REPO, "results"), "h100"))
 
     def test_round_trip_through_rtbench_merge(self):
         # As a receiver with rtbench would: unpack into a staging folder, then rtbench merge into the results.
