@@ -83,17 +83,28 @@ class Bundles(unittest.TestCase):
         self.assertEqual(machine_lines(elsewhere, "h100"), machine_lines(os.path.join(REPO, "results"), "h100"))
 
     def test_round_trip_through_rtbench_merge(self):
-        # As a receiver with rtbench would: unpack into a staging folder, then rtbench merge into the results.
+        # As a receiver with rtbench would: unpack into a staging folder, then rtbench merge into the
+        # results. The folder is made here by the rtbench under test (the committed ones may be of an
+        # older rtbench, whose rows merge refuses): two tiny points, one sweep file.
         if not RTBENCH:
             self.skipTest("no rtbench binary named (--rtbench PATH)")
-        staging, elsewhere = os.path.join(self.tmp, "staging"), self.other_checkout()
-        bundle.extract(self.out, staging)
-        p = subprocess.run([RTBENCH, "merge", os.path.join(elsewhere, "h100"), os.path.join(staging, "h100")],
-                           capture_output=True, text=True)
+        sweep = os.path.join(self.tmp, "tiny.json")
+        with open(sweep, "w") as fh:
+            json.dump({"engines": ["naive"], "repetitions": 1, "min_time": 0.0,
+                       "sweeps": [{"scenes": ["mirror-box"], "sizes": ["8x6"], "depths": [0, 1], "spp": [1],
+                                   "reference": False}]}, fh)
+        made = os.path.join(self.tmp, "made", "tiny")
+        p = subprocess.run([RTBENCH, "--sweep", sweep, "--out", made, "--machine", "tiny"], capture_output=True, text=True)
         self.assertEqual(p.returncode, 0, p.stderr)
-        self.assertIn("152 points from 1 folder(s)", p.stdout + p.stderr)
-        self.assertEqual(len(machine_lines(elsewhere, "h100")), 6)
-        self.assertEqual(machine_lines(elsewhere, "h100"), machine_lines(os.path.join(REPO, "results"), "h100"))
+        out = os.path.join(self.tmp, "tiny.tar.gz")
+        bundle.make(made, out, sweep, RTBENCH)
+        staging, receiver = os.path.join(self.tmp, "staging"), os.path.join(self.tmp, "receiver", "tiny")
+        bundle.extract(out, staging)
+        p = subprocess.run([RTBENCH, "merge", receiver, os.path.join(staging, "tiny")], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("2 points from 1 folder(s)", p.stdout + p.stderr)
+        with open(os.path.join(made, "rtbench.csv")) as a, open(os.path.join(receiver, "rtbench.csv")) as b:
+            self.assertEqual(sorted(a.read().splitlines()[1:]), sorted(b.read().splitlines()[1:]))
 
     def test_tampered_row_refused(self):
         bad = self.rewrite(lambda f: f.update({"rtbench.csv": f["rtbench.csv"].replace(b",ok,", b",ok,", 1)[:-40]}))
@@ -129,9 +140,16 @@ class Bundles(unittest.TestCase):
         self.assertIn("rtbench binary", str(cm.exception))
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "x.tar.gz")))
         # A folder from an rtbench that recorded no code version cannot be bundled.
+        old = os.path.join(self.tmp, "old")
+        shutil.copytree(H100, old, ignore=lambda d, names: [n for n in names if n not in ("rtbench.csv", "manifest.json")])
+        with open(os.path.join(old, "manifest.json")) as fh:
+            manifest = json.load(fh)
+        for run in manifest.get("runs", []):
+            run.pop("code_version", None)
+        with open(os.path.join(old, "manifest.json"), "w") as fh:
+            json.dump(manifest, fh)
         with self.assertRaisesRegex(bundle.Refused, "a run without a code version"):
-            bundle.make(os.path.join(REPO, "results", "cpu-2core"), os.path.join(self.tmp, "y.tar.gz"),
-                        os.path.join(REPO, "bench", "sweeps", "canonical.json"), self.binary)
+            bundle.make(old, os.path.join(self.tmp, "y.tar.gz"), SWEEP, self.binary)
 
     def test_extract_refuses_to_overwrite(self):
         root = os.path.join(self.tmp, "results")
