@@ -59,6 +59,16 @@ if(TARGET rtb_shading_probe_test)
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
 
+# The ceiling benchmark's shaders (bench/vulkan_ceiling.cpp): not part of the engine.
+set(_engine_spirv ${RTB_SPIRV_HEADERS})
+set(RTB_SPIRV_HEADERS "")
+rtb_compile_shader(ceiling.rgen ceiling_rgen)
+rtb_compile_shader(ceiling.rchit ceiling_rchit)
+rtb_compile_shader(ceiling.rmiss ceiling_rmiss)
+rtb_compile_shader(ceiling.comp ceiling_comp)
+add_custom_target(rtb_ceiling_shaders DEPENDS ${RTB_SPIRV_HEADERS})
+set(RTB_SPIRV_HEADERS ${_engine_spirv})
+
 # rt-vulkan without a loader, a driver or a device, with a driver that cannot start (failing_icd),
 # and with the device lost mid-render.
 rtb_add_test(rtb_rt_vulkan_test SOURCES rt_vulkan_test.cpp LIBS nlohmann_json::nlohmann_json)
