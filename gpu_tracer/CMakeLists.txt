@@ -31,7 +31,7 @@ rtb_compile_shader(shadow.rmiss shadow_rmiss)
 add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
 
 add_library(rtb_vulkan vk_loader.cpp vk_instance.cpp vk_device_info.cpp vk_context.cpp vk_descriptors.cpp accel.cpp
-                       debug_buffers.cpp vk_shader_binding_table.cpp vk_pipeline.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+                       debug_buffers.cpp vk_shader_binding_table.cpp vk_pipeline.cpp vk_pipeline_cache.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
 add_dependencies(rtb_vulkan rtb_vulkan_shaders)
 target_include_directories(rtb_vulkan
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..
@@ -44,10 +44,20 @@ target_compile_options(rtb_vulkan PRIVATE -Wno-missing-field-initializers)
 
 add_executable(rt-vulkan rt_vulkan.cpp)
 target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
+# The cold-start floor (scripts/gpu_cold_start.py): device, the render's pipeline, one pixel, exit.
+add_executable(rt-vulkan-probe rt_vulkan_probe.cpp)
+target_link_libraries(rt-vulkan-probe PRIVATE rtb_vulkan)
 
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
 rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
+
+# The pipeline cache's header check and file round trip.
+rtb_add_test(rtb_pipeline_cache_test SOURCES vk_pipeline_cache_test.cpp LIBS rtb_vulkan)
+if(TARGET rtb_pipeline_cache_test)
+  target_include_directories(rtb_pipeline_cache_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(rtb_pipeline_cache_test PRIVATE -Wno-missing-field-initializers)
+endif()
 
 # The GLSL contract math on the device, against the C++ tables (shading_probe.comp).
 rtb_compile_shader(shading_probe.comp shading_probe_comp)

@@ -1,10 +1,12 @@
 #include "vk_pipeline.h"
 
 #include <array>
+#include <iterator>
 #include <utility>
 #include <vector>
 
 #include "rtb/error.h"
+#include "vk_pipeline_cache.h"
 #include "spirv/closest_hit_rchit.h"
 #include "spirv/miss_rmiss.h"
 #include "spirv/shadow_rmiss.h"
@@ -41,7 +43,18 @@ VkPipelineShaderStageCreateInfo stageInfo(VkShaderStageFlagBits stage, VkShaderM
 
 }  // namespace
 
-TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues) {
+std::uint64_t engineShaderHash() {
+  std::uint64_t h = kSpirvHashSeed;
+  h = spirvHash(h, trace_query_comp, std::size(trace_query_comp));
+  h = spirvHash(h, trace_pipeline_rgen, std::size(trace_pipeline_rgen));
+  h = spirvHash(h, trace_pipeline_subgroup_rgen, std::size(trace_pipeline_subgroup_rgen));
+  h = spirvHash(h, miss_rmiss, std::size(miss_rmiss));
+  h = spirvHash(h, shadow_rmiss, std::size(shadow_rmiss));
+  return spirvHash(h, closest_hit_rchit, std::size(closest_hit_rchit));
+}
+
+TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues,
+                                  VkPipelineCache cache) {
   const VkDevice dev = ctx.device;
   const Specialization spec(specValues);
   ShaderModule module = shaderModule(dev, trace_query_comp);
@@ -49,14 +62,14 @@ TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::sp
   ci.stage = stageInfo(VK_SHADER_STAGE_COMPUTE_BIT, module, spec.info());
   ci.layout = layout;
   VkPipeline pl;
-  RTB_VK(vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
+  RTB_VK(vkCreateComputePipelines(dev, cache, 1, &ci, nullptr, &pl));
   TracePipeline p;
   p.pipeline = Pipeline(dev, pl);
   return p;
 }
 
-TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout,
-                                       std::span<const std::uint32_t> specValues) {
+TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues,
+                                       VkPipelineCache cache) {
   const VkDevice dev = ctx.device;
   const Specialization spec(specValues);
   ShaderModule rgen = ctx.subgroupArithmeticRaygen ? shaderModule(dev, trace_pipeline_subgroup_rgen)
@@ -88,7 +101,7 @@ TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout,
   ci.maxPipelineRayRecursionDepth = 1;  // raygen traces; hit and miss shaders never do
   ci.layout = layout;
   VkPipeline pl;
-  RTB_VK(vkCreateRayTracingPipelinesKHR(dev, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &ci, nullptr, &pl));
+  RTB_VK(vkCreateRayTracingPipelinesKHR(dev, VK_NULL_HANDLE, cache, 1, &ci, nullptr, &pl));
   TracePipeline p;
   p.pipeline = Pipeline(dev, pl);
   p.sbt = makeShaderBindingTable(ctx, p.pipeline, kMissGroups, kHitGroups);

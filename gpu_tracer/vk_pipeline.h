@@ -17,9 +17,14 @@ struct TracePipeline {
 };
 
 // `specValues`: one 32-bit value per specialization constant, by id (shaders/host_device.h kSpec*),
-// read by the compute shader or the raygen shader. Throw rtb::Error when Vulkan fails.
-TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues);
-TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout,
-                                       std::span<const std::uint32_t> specValues);
+// read by the compute shader or the raygen shader; `cache`: a VkPipelineCache or VK_NULL_HANDLE.
+// Throw rtb::Error when Vulkan fails.
+TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues,
+                                  VkPipelineCache cache = VK_NULL_HANDLE);
+TracePipeline createRayTracingPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues,
+                                       VkPipelineCache cache = VK_NULL_HANDLE);
+
+// A hash of every SPIR-V module the two functions above use (the pipeline cache's key).
+std::uint64_t engineShaderHash();
 
 }  // namespace rtb::vk

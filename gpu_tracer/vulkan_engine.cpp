@@ -4,8 +4,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <optional>
 
 #include "accel.h"
@@ -16,6 +18,7 @@
 #include "vk_context.h"
 #include "vk_descriptors.h"
 #include "vk_pipeline.h"
+#include "vk_pipeline_cache.h"
 
 namespace rtb {
 namespace {
@@ -70,6 +73,8 @@ class VulkanEngine final : public Engine {
     }
     m_stages = m_query ? VK_SHADER_STAGE_COMPUTE_BIT : VK_SHADER_STAGE_RAYGEN_BIT_KHR;
     createLayouts();
+    m_pipelineCache = std::make_unique<PipelineCacheFile>(m_ctx, engineShaderHash(), pipelineCacheDir());
+    warnOnce();
   }
 
   ~VulkanEngine() override {
@@ -275,11 +280,21 @@ class VulkanEngine final : public Engine {
       m_current = &it->second;
       return it->second.pipeline;
     }
-    TracePipeline p =
-        m_query ? createQueryPipeline(m_ctx, m_layout, key) : createRayTracingPipeline(m_ctx, m_layout, key);
+    const VkPipelineCache cache = m_pipelineCache->get();
+    TracePipeline p = m_query ? createQueryPipeline(m_ctx, m_layout, key, cache)
+                              : createRayTracingPipeline(m_ctx, m_layout, key, cache);
+    m_pipelineCache->save();  // the next process starts from these binaries
+    warnOnce();
     auto [it, _] = m_pipelines.emplace(std::move(key), std::move(p));
     m_current = &it->second;
     return it->second.pipeline;
+  }
+
+  // A pipeline cache that could not be used is worth one line, not an error.
+  void warnOnce() {
+    if (m_pipelineCache->warning().empty() || m_warned) return;
+    std::fprintf(stderr, "vulkan: warning: %s\n", m_pipelineCache->warning().c_str());
+    m_warned = true;
   }
 
   // Frame constants, accumulation and counter buffers, descriptor set.
@@ -398,6 +413,8 @@ class VulkanEngine final : public Engine {
   DescriptorSet m_descriptors;
   PipelineLayout m_layout;
   QueryPool m_timestamps;
+  std::unique_ptr<PipelineCacheFile> m_pipelineCache;
+  bool m_warned = false;
   std::map<std::vector<std::uint32_t>, TracePipeline> m_pipelines;
   TracePipeline* m_current = nullptr;
 
