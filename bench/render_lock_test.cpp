@@ -4,10 +4,14 @@
 // render_lock.txt: a refactor that changes one bit of one image, or one ray, fails here.
 //
 // The Vulkan lines hold lavapipe's images (CI's device). On another GPU the float rounding differs
-// (docs/DESIGN.md §5), so there the Vulkan cases are printed, not compared.
+// (docs/DESIGN.md §5), so there each Vulkan case must have exactly the naive engine's ray counts
+// (its locked line) and an image within kImageTolerance of the naive engine's image at the same
+// settings, rendered here; lavapipe passes the same check too.
 //
 // RTB_RENDER_LOCK_WRITE=FILE writes what this build renders to FILE instead of comparing (for a
 // change of the contract itself, reviewed line by line).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -68,9 +72,10 @@ std::unique_ptr<Engine> makeEngine(const std::string& spec, const Variant& v) {
 }
 
 // "scene engine variant depth offset" -> "hash primary reflection refraction shadow", for every
-// case of the given engines (an engine that cannot start is skipped with its reason in `skipped`).
+// case of the given engines (an engine that cannot start is skipped with its reason in `skipped`);
+// `images`, when given, keeps each case's image under the same key.
 std::map<std::string, std::string> renderAll(const std::vector<std::string>& engines, std::string& device,
-                                             std::string& skipped) {
+                                             std::string& skipped, std::map<std::string, Image>* images = nullptr) {
   std::map<std::string, std::string> out;
   for (const BuiltinSceneInfo& info : builtinScenes()) {
     const FlatScene scene = flatten(makeBuiltinScene(info.name));
@@ -98,6 +103,7 @@ std::map<std::string, std::string> renderAll(const std::vector<std::string>& eng
             value << hash << ' ' << r.rays.primary << ' ' << r.rays.reflection << ' ' << r.rays.refraction << ' '
                   << r.rays.shadow;
             out[key.str()] = value.str();
+            if (images) (*images)[key.str()] = r.image;
           }
       }
   }
@@ -151,15 +157,70 @@ TEST(RenderLock, CpuEnginesRenderTheLockedImagesAndRays) {
   checkGroup("cpu ", got, true);
 }
 
+// A GPU's image against naive's (docs/DESIGN.md §5 "render lock on other GPUs"): smooth rounding
+// differences stay far below kPixelThreshold; a rounding flip (a shadow or secondary ray deciding
+// differently on an edge) moves whole samples, so up to kFlipPixels pixels may exceed it.
+struct ImageTolerance {
+  float pixelThreshold;    // largest channel difference that is rounding, not a flip
+  std::size_t flipPixels;  // pixels allowed beyond it, per image
+};
+constexpr ImageTolerance kImageTolerance{1e-3f, 8};
+
+// Pixels whose largest channel differs by more than the threshold, and the largest difference.
+std::pair<std::size_t, float> pixelsOver(const Image& a, const Image& b, float threshold) {
+  std::size_t over = 0;
+  float worst = 0;
+  for (std::size_t p = 0; p < a.rgb.size() / 3; ++p) {
+    float d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, std::fabs(a.rgb[3 * p + c] - b.rgb[3 * p + c]));
+    over += d > threshold;
+    worst = std::max(worst, d);
+  }
+  return {over, worst};
+}
+
+// Every Vulkan case against naive: ray counts exactly as locked for naive, images within tolerance.
+void checkAgainstNaive(const std::map<std::string, std::string>& got, const std::map<std::string, Image>& images) {
+  std::map<std::string, Image> naiveImages;
+  std::string device, skipped;
+  renderAll({"naive"}, device, skipped, &naiveImages);
+  const std::map<std::string, std::string> naiveLock = readLock("cpu ");
+  std::size_t worstOver = 0;
+  float largest = 0;
+  for (const auto& [key, value] : got) {
+    // "scene vulkan:mode variant depth offset" -> the same case of naive
+    std::istringstream in(key);
+    std::string scene, engine, rest;
+    in >> scene >> engine;
+    std::getline(in, rest);
+    const std::string naiveKey = scene + " naive" + rest;
+    const auto lock = naiveLock.find(naiveKey);
+    ASSERT_NE(lock, naiveLock.end()) << "no naive line for " << key;
+    EXPECT_EQ(value.substr(17), lock->second.substr(17)) << key << ": ray counts differ from naive's";
+    const Image& a = images.at(key);
+    const Image& b = naiveImages.at(naiveKey);
+    ASSERT_EQ(a.rgb.size(), b.rgb.size());
+    const auto [over, worst] = pixelsOver(a, b, kImageTolerance.pixelThreshold);
+    worstOver = std::max(worstOver, over);
+    largest = std::max(largest, worst);
+    EXPECT_LE(over, kImageTolerance.flipPixels) << key << ": " << over << " pixels differ from naive's by more than "
+                                                << kImageTolerance.pixelThreshold << " (largest " << worst << ")";
+  }
+  std::printf("vulkan against naive: %zu cases, at most %zu pixels over %g in one image, largest difference %g\n",
+              got.size(), worstOver, double(kImageTolerance.pixelThreshold), double(largest));
+}
+
 TEST(RenderLock, VulkanOnLavapipeRendersTheLockedImagesAndRays) {
   if (!findEngine("vulkan")->built) GTEST_SKIP() << "Vulkan is not in this build";
   std::string device, skipped;
-  const auto got = renderAll({"vulkan:query", "vulkan:pipeline"}, device, skipped);
+  std::map<std::string, Image> images;
+  const auto got = renderAll({"vulkan:query", "vulkan:pipeline"}, device, skipped, &images);
   if (got.empty()) GTEST_SKIP() << "no Vulkan device: " << skipped;
-  EXPECT_EQ(skipped, "") << "lavapipe runs both modes";
   const bool lavapipe = device.find("llvmpipe") != std::string::npos;
-  if (!lavapipe) std::printf("device %s is not lavapipe: cases are printed, not compared\n", device.c_str());
+  if (lavapipe) EXPECT_EQ(skipped, "") << "lavapipe runs both modes";
+  if (!lavapipe) std::printf("device %s is not lavapipe: hashes printed, not compared\n", device.c_str());
   checkGroup("vulkan ", got, lavapipe);
+  checkAgainstNaive(got, images);
 }
 
 }  // namespace

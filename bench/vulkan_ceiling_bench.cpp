@@ -105,9 +105,15 @@ void ceiling(benchmark::State& state, const std::string& spec, bench::RayKind ki
     state.SetIterationTime(t);
     seconds += t;
   }
-  const AnswerCheck c = checkAnswers(*p.isect, p.rays.of(kind), isShadow(kind), p.gpu->answers(kind));
+  // Checked once per benchmark: repetitions trace the same rays.
+  const std::string name = ceilingName(spec, kind, path);
+  AnswerCheck c{n, 0};
+  if (auto d = g_differ.find(name); d != g_differ.end())
+    c.differ = d->second;
+  else
+    c = checkAnswers(*p.isect, p.rays.of(kind), isShadow(kind), p.gpu->answers(kind));
   state.counters["differ"] = double(c.differ);
-  g_differ[ceilingName(spec, kind, path)] = c.differ;
+  g_differ[name] = c.differ;
   state.counters["rays"] = double(n);
   state.counters["Rays/s"] = double(n) * double(state.iterations()) / seconds;
   // Without --check a difference is a finding to report (e.g. shadow answers at extreme scales).

@@ -2,7 +2,7 @@
 # Builds a self-contained rtbench folder for headless GPU nodes that have only the driver
 # (the H100 node: Ubuntu 24.04, NVIDIA driver, no OpenImageIO, no internet):
 #   bin/  rt-naive, rt-vulkan, and rt-embree, rtbench, rtbench-stability, vulkan_bench, rtb_ceiling_bench,
-#         rtb_vulkan_ceiling_bench, rt-vulkan-probe, the
+#         rtb_vulkan_ceiling_bench, rt-vulkan-probe, rt-compare, the
 #         GLSL shading probe test and the behaviour lock test when this build has them, with RPATH $ORIGIN/../lib
 #   lib/  the non-system shared libraries they need (Embree, TBB, Google Benchmark, ...); never a
 #         Vulkan driver (ICD) and no OpenImageIO (the bundle writes PFM/PPM)
@@ -24,7 +24,7 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_BUILD_WITH_INSTALL_RPATH=ON '-DCMAKE_INSTALL_RPATH=$ORIGIN/../lib' >/dev/null
 targets=$(ninja -C "$build" -t targets all | sed -n 's/^\([A-Za-z0-9_-]*\): phony$/\1/p;s/^\([A-Za-z0-9_-]*\): CXX_EXECUTABLE_LINKER.*/\1/p')
 wanted=()
-for t in rt-naive rt-vulkan rt-embree rtbench rtbench-stability vulkan_bench rtb_engines_bench micro_bench rtb_ceiling_bench rtb_vulkan_ceiling_bench rt-vulkan-probe \
+for t in rt-naive rt-vulkan rt-embree rtbench rtbench-stability vulkan_bench rtb_engines_bench micro_bench rtb_ceiling_bench rtb_vulkan_ceiling_bench rt-vulkan-probe rt-compare \
          rtb_shading_probe_test rtb_render_lock_test; do
   grep -qx "$t" <<<"$targets" && wanted+=("$t")
 done

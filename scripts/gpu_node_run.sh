@@ -11,8 +11,16 @@
 #   coldstart  scripts/cold_start.py: one process per render, phase by phase -> cold_start.csv
 #   stability  rtbench-stability's studies (RTB_STUDIES), each bounded by RTB_STUDY_SECONDS (default 120)
 #              -> stability/
-#   lock       the behaviour lock's Vulkan cases on this GPU (rtb_render_lock_test, printed, not
-#              compared: the locked hashes are lavapipe's) -> render_lock_gpu.txt
+#   lock       the behaviour lock's Vulkan cases on this GPU (rtb_render_lock_test: hashes printed,
+#              ray counts and images compared with naive's, failing outside the tolerance)
+#              -> render_lock_gpu.txt, render_lock_gpu_log.txt
+#   vceiling   rtb_vulkan_ceiling_bench: the GPU ceiling and the engine per depth (RTB_VCEILING_ARGS
+#              adds flags, e.g. "--benchmark_repetitions=3") -> ceiling/vulkan.txt, vulkan.json
+#   gpucold    scripts/gpu_cold_start.py: rt-vulkan exec-to-image at 1 spp against rt-vulkan-probe,
+#              cold and warm -> gpu_cold_start.csv, gpu_cold_start.md
+#   diagnose   scripts/gpu_diagnose.sh on the two NVIDIA image differences (robust offsets at scale
+#              1e4 against Embree; specialized against general pipelines on still-life), and the
+#              ceiling's answers on the 1e4 scene against Embree's -> diagnose/
 #   ceiling    scripts/ceiling.sh on this host's cores (Embree ceiling and thread scaling) -> ceiling/
 #   sweep      the rtbench sweep (RTB_SWEEP, default bench/sweeps/gpu.json), stopped with SIGINT after
 #              SWEEP_SECONDS (default 360); it resumes from results/MACHINE when run again (carry that
@@ -75,10 +83,42 @@ if [[ $stages == *" probe "* ]]; then
 fi
 if [[ $stages == *" lock "* ]]; then
   rm -f "$results/render_lock_gpu.txt"
-  RTB_VALIDATION=0 RTB_RENDER_LOCK_WRITE=$PWD/$results/render_lock_gpu.txt timeout "$(bounded 120)" \
-    "$bundle/run.sh" rtb_render_lock_test --gtest_filter='RenderLock.Vulkan*' 2>&1 | tail -5
-  say "lock exit ${PIPESTATUS[0]}"
+  # Hashes written, not compared (they are lavapipe's); counts and images against naive's compared.
+  RTB_VALIDATION=0 RTB_RENDER_LOCK_WRITE=$PWD/$results/render_lock_gpu.txt timeout "$(bounded "${RTB_LOCK_SECONDS:-150}")" \
+    "$bundle/run.sh" rtb_render_lock_test --gtest_filter='RenderLock.Vulkan*' >"$results/render_lock_gpu_log.txt" 2>&1
+  say "lock exit $? ($(grep -c 'pixels differ from naive' "$results/render_lock_gpu_log.txt") images outside the tolerance)"
+  tail -4 "$results/render_lock_gpu_log.txt"
   pack "lock"
+fi
+if [[ $stages == *" vceiling "* ]]; then
+  mkdir -p "$results/ceiling"
+  RTB_VALIDATION=0 timeout --signal=INT "$(bounded "${RTB_VCEILING_SECONDS:-200}")" "$bundle/run.sh" rtb_vulkan_ceiling_bench \
+    --benchmark_out="$results/ceiling/vulkan.json" --benchmark_out_format=json ${RTB_VCEILING_ARGS:-} 2>&1 |
+    tee "$results/ceiling/vulkan.txt" | tail -45
+  say "vceiling exit ${PIPESTATUS[0]}"
+  pack "vceiling"
+fi
+if [[ $stages == *" gpucold "* ]]; then
+  RTB_VALIDATION=0 timeout "$(bounded "${RTB_GPUCOLD_SECONDS:-90}")" python3 scripts/gpu_cold_start.py "$results/gpu_cold_start.csv" \
+    --runner "$bundle/run.sh" --runs "${RTB_GPUCOLD_RUNS:-3}" 2>&1 | tee "$results/gpu_cold_start.md" | tail -8
+  say "gpucold exit ${PIPESTATUS[0]}"
+  pack "gpucold"
+fi
+if [[ $stages == *" diagnose "* ]]; then
+  d=$results/diagnose
+  mkdir -p "$d"
+  offsets=(--scene pen-glass:scale=10000,shift=0 --offset robust --width 120 --height 88 --spp 1 --depth 10)
+  RTB_VALIDATION=0 timeout "$(bounded 60)" scripts/gpu_diagnose.sh "$bundle/run.sh" "$d" offsets-1e4 0.1 \
+    "rt-vulkan --mode pipeline" "rt-embree" "${offsets[@]}" 2>&1 | tee "$d/offsets-1e4.txt"
+  RTB_VALIDATION=0 timeout "$(bounded 60)" scripts/gpu_diagnose.sh "$bundle/run.sh" "$d" specialize 0 \
+    "rt-vulkan --mode pipeline" "rt-vulkan --mode pipeline --no-specialize" \
+    --scene still-life --width 320 --height 234 --spp 4 --depth 10 2>&1 | tee "$d/specialize.txt"
+  RTB_VALIDATION=0 timeout --signal=INT "$(bounded 60)" "$bundle/run.sh" rtb_vulkan_ceiling_bench --scene pen-glass:scale=10000,shift=0 \
+    --scene pen-glass --offset robust --width 120 --height 88 --spp 1 --depths 10 --benchmark_min_time=0.01 2>&1 |
+    tee "$d/ceiling-offsets-1e4.txt" | tail -30
+  rm -f "$d"/*.pfm
+  say "diagnose done"
+  pack "diagnose"
 fi
 if [[ $stages == *" ceiling "* ]]; then
   timeout --signal=INT "$(bounded 300)" env BENCH="$bundle/bin/rtb_ceiling_bench" NO_PERF=1 REPS="${RTB_CEILING_REPS:-3}" \
