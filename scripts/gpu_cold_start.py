@@ -96,17 +96,20 @@ def main():
         ["--width", str(w), "--height", str(h), "--spp", "1", "--quiet", "--no-estimate", "--out", image],
     }
     rows, failed = [], False
-    for run in range(1, args.runs + 1):
-        for name, cmd in cmds.items():
-            for state, (seconds, status) in one_run(cmd, scratch, args.timeout).items():
-                rows.append({"program": name, "state": state, "run": run, "seconds": f"{seconds:.4f}", "status": status})
-                failed |= status != "ok"
-                print(f"gpu_cold_start: {name} {state} run {run}: {seconds:.3f} s {status}", flush=True)
-    shutil.rmtree(scratch, ignore_errors=True)
+    # Rows are written as they come: a call cut off at its limit keeps the runs that finished.
     with open(args.out, "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=["program", "state", "run", "seconds", "status"])
         wr.writeheader()
-        wr.writerows(rows)
+        for run in range(1, args.runs + 1):
+            for name, cmd in cmds.items():
+                for state, (seconds, status) in one_run(cmd, scratch, args.timeout).items():
+                    row = {"program": name, "state": state, "run": run, "seconds": f"{seconds:.4f}", "status": status}
+                    rows.append(row)
+                    wr.writerow(row)
+                    f.flush()
+                    failed |= status != "ok"
+                    print(f"gpu_cold_start: {name} {state} run {run}: {seconds:.3f} s {status}", flush=True)
+    shutil.rmtree(scratch, ignore_errors=True)
     med = {}
     for name in cmds:
         for state in STATES:

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Where two renders that should agree differ, one pixel at a time: renders A and B to PFM, lists
 # the pixels whose largest channel differs by more than THRESHOLD, and for the first few traces
-# the pixel in both (--trace-pixel) and names the first ray that differs (rt-compare --rays).
+# the pixel in both (--trace-pixel) and names the first ray that differs (rt-compare --rays), exactly
+# and beyond a relative 1e-3.
 #   usage: scripts/gpu_diagnose.sh RUN OUT_DIR NAME THRESHOLD "A: prog args" "B: prog args" [COMMON ARGS...]
 # RUN: a program runner (a GPU bundle's run.sh, or "" for programs on PATH). Case studies of the
 # H100 (robust offsets at scale 1e4 against Embree; specialized against general pipelines):
@@ -48,5 +49,9 @@ for p in $pixels; do
   # shellcheck disable=SC2086
   $run $b "$@" --quiet --trace-pixel "$p" >"$out/$name.$p.b.jsonl"
   echo "gpu_diagnose: $name pixel $p: $(wc -l <"$out/$name.$p.a.jsonl") rays (A), $(wc -l <"$out/$name.$p.b.jsonl") (B)"
-  $run rt-compare --rays "$out/$name.$p.a.jsonl" "$out/$name.$p.b.jsonl" 2>&1 | head -20
+  # Exact: the first rounding difference; within 1e-3: the first one that matters.
+  for tol in 0 1e-3; do
+    echo "gpu_diagnose: rt-compare --rays --tolerance $tol"
+    $run rt-compare --rays "$out/$name.$p.a.jsonl" "$out/$name.$p.b.jsonl" --tolerance "$tol" 2>&1 | head -8
+  done
 done
