@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "rtb/error.h"
+#include "rtb/scene_loaders.h"
+#include "vulkan_engine.h"
 
 namespace rtb::vk {
 namespace {
@@ -93,6 +95,48 @@ TEST(PipelineCacheFile, RoundTripsAndIgnoresACorruptFile) {
     PipelineCacheFile again(*ctx, 42, dir.string());
     EXPECT_TRUE(again.loaded());
   }
+  fs::remove_all(dir);
+}
+
+// The engine writes its pipelines to RTB_PIPELINE_CACHE_DIR, and a corrupt file there costs one
+// warning, not the render.
+TEST(PipelineCacheFile, EngineUsesItAndSurvivesACorruptOne) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("rtb_engine_cache_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  ::setenv("RTB_PIPELINE_CACHE_DIR", dir.c_str(), 1);
+  const FlatScene scene = flatten(makeBuiltinScene("still-life"));
+  RenderSettings s;
+  s.width = 8, s.height = 6, s.spp = 1, s.maxDepth = 2;
+  auto render = [&] {
+    auto e = makeVulkanEngine(EngineOptions{});
+    e->build(scene);
+    return e->render(s, {});
+  };
+  RenderResult first;
+  try {
+    first = render();
+  } catch (const Error& e) {
+    ::unsetenv("RTB_PIPELINE_CACHE_DIR");
+    GTEST_SKIP() << "no Vulkan device: " << e.what();
+  }
+  std::vector<fs::path> files;
+  for (const auto& f : fs::recursive_directory_iterator(dir))
+    if (f.is_regular_file()) files.push_back(f.path());
+  ASSERT_EQ(files.size(), 1u) << "one cache file for one device and shader build";
+  std::ofstream(files[0], std::ios::binary | std::ios::trunc) << std::string(100, '\x7f');
+  ::testing::internal::CaptureStderr();
+  const RenderResult second = render();
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("ignoring pipeline cache"), std::string::npos) << err;
+  EXPECT_EQ(second.image.rgb, first.image.rgb);
+  // Rewritten from the driver's data: a version-one header again.
+  std::ifstream in(files[0], std::ios::binary);
+  std::uint32_t head[2] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  EXPECT_EQ(head[0], 32u);
+  EXPECT_EQ(head[1], std::uint32_t(VK_PIPELINE_CACHE_HEADER_VERSION_ONE));
+  ::unsetenv("RTB_PIPELINE_CACHE_DIR");
   fs::remove_all(dir);
 }
 
