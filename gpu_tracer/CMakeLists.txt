@@ -97,3 +97,11 @@ if(RTB_WITH_TESTS AND RTB_SPIRV_OPT AND RTB_SPIRV_DIS)
   add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_debug_paths.sh ${RTB_GLSLANG_VALIDATOR} ${RTB_SPIRV_OPT} ${RTB_SPIRV_DIS})
 endif()
+
+# scripts/gpu_cold_start.py against stand-in programs of known start-up cost.
+if(RTB_WITH_TESTS)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_FOUND)
+    add_test(NAME Scripts.GpuColdStartStates COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gpu_cold_start_test.py)
+  endif()
+endif()
