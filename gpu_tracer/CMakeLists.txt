@@ -31,7 +31,7 @@ rtb_compile_shader(shadow.rmiss shadow_rmiss)
 add_custom_target(rtb_vulkan_shaders DEPENDS ${RTB_SPIRV_HEADERS})
 
 add_library(rtb_vulkan vk_loader.cpp vk_instance.cpp vk_device_info.cpp vk_context.cpp vk_descriptors.cpp accel.cpp
-                       debug_buffers.cpp vk_shader_binding_table.cpp vk_pipeline.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
+                       debug_buffers.cpp vk_shader_binding_table.cpp vk_pipeline.cpp vk_pipeline_cache.cpp vulkan_engine.cpp ${RTB_SPIRV_HEADERS})
 add_dependencies(rtb_vulkan rtb_vulkan_shaders)
 target_include_directories(rtb_vulkan
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..
@@ -44,10 +44,20 @@ target_compile_options(rtb_vulkan PRIVATE -Wno-missing-field-initializers)
 
 add_executable(rt-vulkan rt_vulkan.cpp)
 target_link_libraries(rt-vulkan PRIVATE rtb_vulkan CLI11::CLI11)
+# The cold-start floor (scripts/gpu_cold_start.py): device, the render's pipeline, one pixel, exit.
+add_executable(rt-vulkan-probe rt_vulkan_probe.cpp)
+target_link_libraries(rt-vulkan-probe PRIVATE rtb_vulkan)
 
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
 rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
+
+# The pipeline cache's header check and file round trip.
+rtb_add_test(rtb_pipeline_cache_test SOURCES vk_pipeline_cache_test.cpp LIBS rtb_vulkan)
+if(TARGET rtb_pipeline_cache_test)
+  target_include_directories(rtb_pipeline_cache_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(rtb_pipeline_cache_test PRIVATE -Wno-missing-field-initializers)
+endif()
 
 # The GLSL contract math on the device, against the C++ tables (shading_probe.comp).
 rtb_compile_shader(shading_probe.comp shading_probe_comp)
@@ -58,6 +68,16 @@ if(TARGET rtb_shading_probe_test)
   target_include_directories(rtb_shading_probe_test PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
+
+# The ceiling benchmark's shaders (bench/vulkan_ceiling.cpp): not part of the engine.
+set(_engine_spirv ${RTB_SPIRV_HEADERS})
+set(RTB_SPIRV_HEADERS "")
+rtb_compile_shader(ceiling.rgen ceiling_rgen)
+rtb_compile_shader(ceiling.rchit ceiling_rchit)
+rtb_compile_shader(ceiling.rmiss ceiling_rmiss)
+rtb_compile_shader(ceiling.comp ceiling_comp)
+add_custom_target(rtb_ceiling_shaders DEPENDS ${RTB_SPIRV_HEADERS})
+set(RTB_SPIRV_HEADERS ${_engine_spirv})
 
 # rt-vulkan without a loader, a driver or a device, with a driver that cannot start (failing_icd),
 # and with the device lost mid-render.
@@ -76,4 +96,12 @@ find_program(RTB_SPIRV_DIS spirv-dis)
 if(RTB_WITH_TESTS AND RTB_SPIRV_OPT AND RTB_SPIRV_DIS)
   add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_debug_paths.sh ${RTB_GLSLANG_VALIDATOR} ${RTB_SPIRV_OPT} ${RTB_SPIRV_DIS})
+endif()
+
+# scripts/gpu_cold_start.py against stand-in programs of known start-up cost.
+if(RTB_WITH_TESTS)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_FOUND)
+    add_test(NAME Scripts.GpuColdStartStates COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gpu_cold_start_test.py)
+  endif()
 endif()
