@@ -145,15 +145,21 @@ class WhittedIntegrator {
   const RenderSettings& settings() const { return m_settings; }
   std::size_t lightCount() const { return m_scene.lights.size(); }
 
-  // Adds samples [k0, k1) of every pixel of the rectangle to sums (row-major, width wide); with a
-  // cost image (sized for the whole image), also adds each pixel's rays and time (--cost-image).
+  // Where pixel (i, j) of the render's window (the whole image, or its crop) sits in per-pixel
+  // buffers of the window's size (row-major).
+  std::size_t windowIndex(std::uint32_t i, std::uint32_t j) const {
+    const PixelBounds w = renderWindow(m_settings);
+    return std::size_t(j - w.y0) * w.width() + (i - w.x0);
+  }
+
+  // Adds samples [k0, k1) of every pixel of the rectangle to sums (the window's, windowIndex); with
+  // a cost image (the window's size), also adds each pixel's rays and time (--cost-image).
   void accumulateRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
                       std::uint32_t k0, std::uint32_t k1, vec3r* sums, RayCounts& rays,
                       CostImage* cost = nullptr) const {
     if (cost) return accumulateRectCosted(colBegin, colEnd, rowBegin, rowEnd, k0, k1, sums, rays, *cost);
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
-      for (std::uint32_t i = colBegin; i < colEnd; ++i)
-        accumulatePixel(i, j, k0, k1, sums[std::size_t(j) * m_settings.width + i], rays);
+      for (std::uint32_t i = colBegin; i < colEnd; ++i) accumulatePixel(i, j, k0, k1, sums[windowIndex(i, j)], rays);
   }
 
   // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image, one loop over all spp
@@ -191,7 +197,7 @@ class WhittedIntegrator {
     using Clock = std::chrono::steady_clock;
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i) {
-        const std::size_t p = std::size_t(j) * m_settings.width + i;
+        const std::size_t p = windowIndex(i, j);
         const std::uint64_t before = rays.total();
         const auto t0 = Clock::now();
         accumulatePixel(i, j, k0, k1, sums[p], rays);

@@ -32,7 +32,7 @@ template <class TracePass>
 std::uint32_t runSamplePasses(const RenderSettings& s, const ProgressFn& progress, RayCounts& rays,
                               TracePass&& tracePass) {
   const auto t0 = std::chrono::steady_clock::now();
-  const double pixels = double(s.width) * s.height, total = pixels * s.spp;
+  const double pixels = renderWindow(s).pixels(), total = pixels * s.spp;  // the window's
   std::uint32_t k = 0, batch = 1;
   bool stop = false;
   auto report = [&](double pixelSamplesDone) {

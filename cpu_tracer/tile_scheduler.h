@@ -25,24 +25,26 @@ struct Tile {
   double pixels() const { return double(x1 - x0) * (y1 - y0); }
 };
 
-// The image in tiles of width x height pixels, row-major; the last column and row clipped.
+// The render's window (the whole image, or its --crop) in tiles of width x height pixels,
+// row-major from the window's corner; the last column and row clipped. Tiles are in full-image
+// pixel coordinates, so a cropped pixel is traced as in the whole render.
 struct TileGrid {
   TileGrid(const RenderSettings& s, std::uint32_t tileWidth, std::uint32_t tileHeight)
-      : width(s.width),
-        height(s.height),
+      : window(renderWindow(s)),
         tileWidth(tileWidth),
         tileHeight(tileHeight),
-        tilesX((s.width + tileWidth - 1) / tileWidth),
-        count(tilesX * ((s.height + tileHeight - 1) / tileHeight)) {}
-  // One tile per row, as the naive engine and the reference schedule.
-  static TileGrid rows(const RenderSettings& s) { return TileGrid(s, s.width, 1); }
+        tilesX((window.width() + tileWidth - 1) / tileWidth),
+        count(tilesX * ((window.height() + tileHeight - 1) / tileHeight)) {}
+  // One tile per row of the window, as the naive engine and the reference schedule.
+  static TileGrid rows(const RenderSettings& s) { return TileGrid(s, renderWindow(s).width(), 1); }
 
   Tile operator[](std::uint32_t t) const {
-    const std::uint32_t x0 = (t % tilesX) * tileWidth, y0 = (t / tilesX) * tileHeight;
-    return {x0, std::min(x0 + tileWidth, width), y0, std::min(y0 + tileHeight, height)};
+    const std::uint32_t x0 = window.x0 + (t % tilesX) * tileWidth, y0 = window.y0 + (t / tilesX) * tileHeight;
+    return {x0, std::min(x0 + tileWidth, window.x1), y0, std::min(y0 + tileHeight, window.y1)};
   }
 
-  std::uint32_t width, height, tileWidth, tileHeight, tilesX, count;
+  PixelBounds window;
+  std::uint32_t tileWidth, tileHeight, tilesX, count;
 };
 
 // A parallel loop over std::threads: body(t) for every t in [0, n), each thread taking the next
@@ -63,11 +65,11 @@ struct ThreadLoop {
   }
 };
 
-// Renders settings.spp samples of every pixel in sample passes, or the complete passes before
+// Renders settings.spp samples of every pixel of the window in sample passes, or the complete passes before
 // `progress` asked to stop; fills r.image (the mean of the samples done), r.rays and
 // r.renderSeconds (the tracing, from the first pass to the finished image) and returns the samples
 // done. renderTile(tile, k0, k1, sums, rays) adds samples [k0, k1) of the tile's pixels to sums
-// (per-pixel, row-major, in precision Real) and counts its rays. With threads == 1 the tiles run
+// (per-pixel of the window, row-major, in precision Real) and counts its rays. With threads == 1 the tiles run
 // in order on the calling thread; otherwise parallelFor(n, body) calls body(t) for every tile t
 // of a pass, from any threads, and returns when all are done.
 template <class Real, class RenderTile, class ParallelFor>
@@ -76,7 +78,8 @@ std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::ui
                           const ParallelFor& parallelFor) {
   using Vec3 = glm::vec<3, Real>;
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Vec3> sums(std::size_t(s.width) * s.height, Vec3(0));
+  // The window's sums (the integrator's windowIndex): a crop costs memory and time for its pixels only.
+  std::vector<Vec3> sums(std::size_t(grid.window.width()) * grid.window.height(), Vec3(0));
   const std::uint32_t samples =
       runSamplePasses(s, progress, r.rays, [&](std::uint32_t k0, std::uint32_t k1, const PassPartFn& part) {
         RayCounts pass;
@@ -99,7 +102,7 @@ std::uint32_t renderTiles(const RenderSettings& s, const TileGrid& grid, std::ui
         });
         return pass;
       });
-  r.image = meanImage(sums, s.width, s.height, samples);
+  r.image = meanImage(sums, grid.window.width(), grid.window.height(), samples);
   r.renderSeconds = secondsSince(t0);
   return samples;
 }

@@ -28,12 +28,13 @@ std::vector<RayRecord> traceCpuPixel(const FlatScene& scene, const Intersector& 
   return std::move(rec.records);
 }
 
-// An empty cost image of the render's size, or none when not asked for.
+// An empty cost image of the render window's size, or none when not asked for.
 inline CostImage makeCostImage(const RenderSettings& s, bool wanted) {
   CostImage c;
   if (!wanted) return c;
-  c.width = s.width, c.height = s.height;
-  c.rays.assign(std::size_t(s.width) * s.height, 0);
+  const PixelBounds w = renderWindow(s);
+  c.width = w.width(), c.height = w.height();
+  c.rays.assign(std::size_t(c.width) * c.height, 0);
   c.seconds.assign(c.rays.size(), 0.0f);
   return c;
 }

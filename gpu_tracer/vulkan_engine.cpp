@@ -138,6 +138,10 @@ class VulkanEngine final : public Engine {
       throw Error("vulkan: width, height and spp must be at least 1");
     const FlatScene& scene = *m_scene;
     const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
+    // A --crop traces the window's pixels only, at their full-image pixel indices (the same seeds);
+    // the buffers stay full-size and Engine::render cuts the window out.
+    const PixelBounds w = renderWindow(settings);
+    const std::uint64_t windowPixels = std::uint64_t(w.width()) * w.height();
 
     const auto tPipeline = Clock::now();
     m_traceCapacity = 0;
@@ -148,31 +152,32 @@ class VulkanEngine final : public Engine {
     // Bounded submits: a band of rows of one sample, or whole frames of several samples. A frame
     // is complete (a sample pass, in the CPU engines' words) whenever `row` is back at 0: only
     // there may a stop asked for by `progress` end the render.
-    std::uint32_t k = 0, row = 0;
+    std::uint32_t k = 0, row = w.y0;
     std::uint64_t work = kFirstSubmitSamples, done = 0;
-    const std::uint64_t total = pixels * settings.spp;
+    const std::uint64_t total = windowPixels * settings.spp;
     bool first = true, stop = false;
     const bool liveRays = progress && m_options.countRays;
-    while (k < settings.spp && !(stop && row == 0)) {
+    while (k < settings.spp && !(stop && row == w.y0)) {
       gpu::BatchPush b{};
-      if (row == 0 && work >= pixels) {
-        b = {0, settings.height, k, k + std::uint32_t(std::min<std::uint64_t>(settings.spp - k, work / pixels))};
+      if (row == w.y0 && work >= windowPixels) {
+        b = {w.y0, w.y1, k, k + std::uint32_t(std::min<std::uint64_t>(settings.spp - k, work / windowPixels))};
       } else {
-        const std::uint64_t rows = std::max<std::uint64_t>(1, work / settings.width);
-        b = {row, std::uint32_t(std::min<std::uint64_t>(settings.height, row + rows)), k, k + 1};
+        const std::uint64_t rows = std::max<std::uint64_t>(1, work / w.width());
+        b = {row, std::uint32_t(std::min<std::uint64_t>(w.y1, row + rows)), k, k + 1};
       }
-      const double seconds = submitBatch(pipeline, b, settings, first, liveRays);
+      b.colBegin = w.x0, b.colEnd = w.x1;
+      const double seconds = submitBatch(pipeline, b, first, liveRays);
       first = false;
-      const std::uint64_t samples = std::uint64_t(b.rowEnd - b.rowBegin) * settings.width * (b.sppEnd - b.sppBegin);
+      const std::uint64_t samples = std::uint64_t(b.rowEnd - b.rowBegin) * w.width() * (b.sppEnd - b.sppBegin);
       r.renderSeconds += seconds;
       done += samples;
-      if (b.rowBegin == 0 && b.rowEnd == settings.height) {
+      if (b.rowBegin == w.y0 && b.rowEnd == w.y1) {
         k = b.sppEnd;
-      } else if ((row = b.rowEnd) == settings.height) {
-        row = 0, ++k;
+      } else if ((row = b.rowEnd) == w.y1) {
+        row = w.y0, ++k;
       }
       const double rate = double(samples) / std::max(seconds, 1e-6);
-      work = std::clamp<std::uint64_t>(std::uint64_t(rate * kSubmitTargetSeconds), settings.width, 4 * work);
+      work = std::clamp<std::uint64_t>(std::uint64_t(rate * kSubmitTargetSeconds), w.width(), 4 * work);
       if (progress &&
           !progress(RenderProgress{double(done) / double(total), k, liveRays ? countersTotal() : 0, r.renderSeconds}))
         stop = true;
@@ -219,13 +224,13 @@ class VulkanEngine final : public Engine {
                                     std::optional<std::uint32_t> sample) override {
     if (!m_built) throw Error("vulkan: no scene is built (tracePixel() needs a successful build() first)");
     const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
-    const gpu::BatchPush b{y, y + 1, sample.value_or(0), sample ? *sample + 1 : settings.spp};
+    const gpu::BatchPush b{y, y + 1, sample.value_or(0), sample ? *sample + 1 : settings.spp, 0, settings.width};
     m_traceX = x, m_traceY = y;
     for (std::uint32_t capacity = 4096;;) {
       m_traceCapacity = capacity;
       const VkPipeline pipeline = pipelineFor(settings);
       prepareFrame(settings, pixels);
-      submitBatch(pipeline, b, settings, true, false);
+      submitBatch(pipeline, b, true, false);
       const std::uint32_t n = m_debug.traceCount();
       if (n <= capacity) {
         m_traceCapacity = 0;
@@ -340,8 +345,7 @@ class VulkanEngine final : public Engine {
 
   // One bounded submit; returns its GPU time from the timestamp pair around the trace. With
   // copyCounters, the ray counters also land in host memory (countersTotal) for live progress.
-  double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, const RenderSettings& s, bool clear,
-                     bool copyCounters) {
+  double submitBatch(VkPipeline pipeline, const gpu::BatchPush& b, bool clear, bool copyCounters) {
     const VkPipelineBindPoint bind = m_query ? VK_PIPELINE_BIND_POINT_COMPUTE : VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR;
     const VkPipelineStageFlags trace =
         m_query ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
@@ -362,11 +366,11 @@ class VulkanEngine final : public Engine {
       const std::uint32_t rows = b.rowEnd - b.rowBegin;
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, m_timestamps, 0);
       if (m_query) {
-        vkCmdDispatch(cmd, (s.width + gpu::kWorkgroupX - 1) / gpu::kWorkgroupX,
+        vkCmdDispatch(cmd, (b.colEnd - b.colBegin + gpu::kWorkgroupX - 1) / gpu::kWorkgroupX,
                       (rows + gpu::kWorkgroupY - 1) / gpu::kWorkgroupY, 1);
       } else {
         const ShaderBindingTable& t = m_current->sbt;
-        vkCmdTraceRaysKHR(cmd, &t.raygen, &t.miss, &t.hit, &t.callable, s.width, rows, 1);
+        vkCmdTraceRaysKHR(cmd, &t.raygen, &t.miss, &t.hit, &t.callable, b.colEnd - b.colBegin, rows, 1);
       }
       vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, m_timestamps, 1);
       if (copyCounters) {

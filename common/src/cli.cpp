@@ -84,6 +84,29 @@ double shortestDouble(float v) {
 
 }  // namespace
 
+PixelBounds parseCrop(const std::string& text) {
+  std::uint32_t v[4];
+  const char* p = text.data();
+  const char* end = text.data() + text.size();
+  for (int n = 0; n < 4; ++n) {
+    const auto [next, ec] = std::from_chars(p, end, v[n]);
+    if (ec != std::errc() || next == p || (n < 3 && (next == end || *next != ',')) || (n == 3 && next != end))
+      throw Error("--crop " + text + ": expected X0,X1,Y0,Y1, four pixel bounds (non-negative integers)");
+    p = next + 1;
+  }
+  return {v[0], v[1], v[2], v[3]};
+}
+
+void checkCrop(const PixelBounds& c, std::uint32_t width, std::uint32_t height) {
+  const std::string text =
+      std::to_string(c.x0) + "," + std::to_string(c.x1) + "," + std::to_string(c.y0) + "," + std::to_string(c.y1);
+  if (c.x0 >= c.x1 || c.y0 >= c.y1)
+    throw Error("--crop " + text + ": the window is empty (it needs X0 < X1 and Y0 < Y1: pixels [X0,X1) x [Y0,Y1))");
+  if (c.x1 > width || c.y1 > height)
+    throw Error("--crop " + text + ": the window is not inside the " + std::to_string(width) + "x" +
+                std::to_string(height) + " image (X1 <= width, Y1 <= height)");
+}
+
 void checkRenderSettings(const RenderSettings& s) {
   if (s.width < 1 || s.width > 32768 || s.height < 1 || s.height > 32768)
     throw Error("resolution " + std::to_string(s.width) + "x" + std::to_string(s.height) +
@@ -123,6 +146,16 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
                    {"bias", shortestDouble(st.bias)},
                    {"seed", st.seed},
                    {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+  // A crop's image is the window of the settings' full size; its rays are the window's.
+  if (!st.crop.whole())
+    j["crop"] = {{"x0", st.crop.x0},
+                 {"x1", st.crop.x1},
+                 {"y0", st.crop.y0},
+                 {"y1", st.crop.y1},
+                 {"image_width", st.crop.width()},
+                 {"image_height", st.crop.height()},
+                 {"full_width", st.width},
+                 {"full_height", st.height}};
   // A render stopped early (Ctrl-C, SIGTERM) is the mean of the samples it reached.
   j["partial"] = r.samplesDone < st.spp;
   j["spp_reached"] = r.samplesDone;
@@ -212,7 +245,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   };
   CLI::App app(spec.description, spec.program);
   app.set_version_flag("--version", "rtbench 0.1.0");
-  std::string sceneSpec = "pen-glass", out, stats, offset, tracePixel, costImage;
+  std::string sceneSpec = "pen-glass", out, stats, offset, tracePixel, costImage, crop;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
   bool listScenes = false, quiet = false, srgb = false, noEstimate = false, estimateOnly = false;
@@ -245,6 +278,9 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   app.add_option("--min-weight", options.minWeight,
                  "Skip secondary branches whose path weight is below this (0: never)")
       ->check(CLI::Range(0.0f, 1.0f));
+  app.add_option("--crop", crop,
+                 "Render only pixels [X0,X1) x [Y0,Y1) of the image (X0,X1,Y0,Y1), with the rays they get in the "
+                 "whole render; the output is the window's size");
   app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
   app.add_option("--stats", stats, "Write render statistics as JSON to this file");
   app.add_option("--trace-pixel", tracePixel,
@@ -323,6 +359,16 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (seed) s.seed = *seed;
     if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
     checkRenderSettings(s);
+    if (app.count("--crop")) {
+      // A bad window is a bad command line (exit 2), found before the scene's engine is built.
+      try {
+        s.crop = parseCrop(crop);
+        checkCrop(s.crop, s.width, s.height);
+      } catch (const Error& e) {
+        std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
+        return 2;
+      }
+    }
     if (tracing) checkPixelSample(*tracing, s, "--trace-pixel");
     const SceneFeatures features = analyzeScene(scene);
     phase("scene");
@@ -349,9 +395,9 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     }
     // From here a signal stops the render after its pass in flight and keeps what is done.
     InterruptGuard interrupts(spec.program);
+    RenderEstimate estimate;
     if (!noEstimate) {
-      const RenderEstimate estimate =
-          estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
+      estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
       if ((estimate.ran && !quiet) || estimateOnly)
         std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
       if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
@@ -372,6 +418,12 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (r.wallSeconds == 0)
       r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     phase("render");
+    // What the estimate said, beside what the render did (the estimate's back-test reads them).
+    if (estimate.ran) {
+      r.extra.emplace_back("estimate_seconds", estimate.cost.seconds);
+      r.extra.emplace_back("estimate_rays", estimate.cost.rays);
+      r.extra.emplace_back("estimate_pilot_seconds", estimate.pilotSeconds);
+    }
     const std::size_t bad = r.image.nonFiniteCount();
     if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
     // Outputs are staged and committed together: a failure in any leaves every one untouched.
@@ -399,9 +451,9 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (!quiet) {
       std::fprintf(
           stderr,
-          "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
-          spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
-          r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
+          "%s: %s %ux%u%s spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
+          spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.crop.whole() ? "" : (" crop " + crop).c_str(),
+          s.spp, s.maxDepth, features.triangles, r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
           r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0, out.empty() ? "" : " -> ",
           out.c_str());
     }

@@ -1,14 +1,32 @@
 #include "rtb/cli_estimate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <vector>
 
 namespace rtb {
+
+std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s) {
+  const PixelBounds w = renderWindow(s);
+  // One segment of 1/16 of the window's width in every band of 16 rows, at a row and a column that
+  // move from band to band (by steps coprime to 16), so that the sample spreads over the picture.
+  constexpr std::uint32_t kSide = 16;
+  static_assert(kSide * kSide == kEstimatePixelShare);
+  const std::uint32_t segment = std::max<std::uint32_t>(1, w.width() / kSide);
+  std::vector<PixelBounds> crops;
+  for (std::uint32_t b = 0; w.y0 + b * kSide < w.y1; ++b) {
+    const std::uint32_t y = std::min(w.y1 - 1, w.y0 + b * kSide + b * 7 % kSide);
+    const std::uint32_t x = w.x0 + std::min(w.width() - segment, (b * 5 % kSide) * segment);
+    crops.push_back({x, x + segment, y, y + 1});
+  }
+  return crops;
+}
 
 RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const SceneFeatures& f, std::size_t lights,
                               float minWeight, bool gpu) {
   RenderEstimate e;
-  const double pixelSamples = double(s.width) * s.height * s.spp;
+  const double pixelSamples = renderWindow(s).pixels() * s.spp;
   const double bound = pixelSamples * maxRaysPerSample(f, lights, s.maxDepth);
   if (bound <= kEstimateSmallRays) {
     char buf[96];
@@ -20,10 +38,25 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   const auto t0 = std::chrono::steady_clock::now();
   PilotSeries series;
   // Only dielectrics make rays multiply with depth; elsewhere one pilot at the render's depth says it.
-  const PilotPolicy policy{kEstimatePilotSeconds, f.dielectric && !gpu, kEstimateMinExtrapolateSeconds, true};
+  PilotPolicy policy{kEstimatePilotSeconds, f.dielectric && !gpu, kEstimateMinExtrapolateSeconds, true};
+  const std::vector<PixelBounds> crops = gpu ? std::vector<PixelBounds>{} : estimatePilotCrops(s);
+  double cropPixels = 0;
+  for (const PixelBounds& c : crops) cropPixels += c.pixels();
+  if (!gpu) policy.fullSize = true, policy.pilotFraction = cropPixels / (double(s.width) * s.height);
   e.cost = predictCost(series, s, policy, [&](const RenderSettings& pilot) {
+    PilotRun run;
+    if (!gpu) {
+      // The render's own pixels, a sample of them at 1 spp: exactly the rays they get in the render.
+      for (const PixelBounds& c : crops) {
+        RenderSettings part = pilot;
+        part.crop = c;
+        const RenderResult r = engine.render(part, {});
+        run.seconds += r.renderSeconds, run.rays += r.rays.total();
+      }
+      return run;
+    }
     // A GPU driver may compile shaders at their first dispatch, inside the timestamps: a 4x3 render
-    // at the same depth (the same pipeline) takes that cost first; on a CPU it costs nothing.
+    // at the same depth (the same pipeline) takes that cost first.
     RenderSettings warm = pilot;
     warm.width = 4, warm.height = 3;
     engine.render(warm, {});
@@ -36,7 +69,10 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   char buf[160];
   std::string rays = "rays not counted";
   if (e.cost.rays > 0) std::snprintf(buf, sizeof buf, "%.3g rays", e.cost.rays), rays = buf;
-  std::snprintf(buf, sizeof buf, "%ux%u at 1 spp", pilot.width, pilot.height);
+  if (gpu)
+    std::snprintf(buf, sizeof buf, "%ux%u at 1 spp", pilot.width, pilot.height);
+  else
+    std::snprintf(buf, sizeof buf, "%.0f of its pixels at 1 spp", cropPixels);
   e.line = "estimate: about " + roughDuration(e.cost.seconds) + " of tracing, " + rays + " (pilots of " + buf + " in " +
            roughDuration(e.pilotSeconds) + (e.cost.how.empty() ? "" : "; " + e.cost.how) + ")";
   if (e.cost.seconds >= kEstimateWarnSeconds) {

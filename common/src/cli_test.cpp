@@ -3,10 +3,60 @@
 #include <nlohmann/json.hpp>
 
 #include "rtb/cli.h"
+#include "rtb/cli_estimate.h"
 #include "rtb/error.h"
 
 namespace rtb {
 namespace {
+
+TEST(Cli, ParsesCropWindows) {
+  EXPECT_EQ(parseCrop("0,16,8,24"), (PixelBounds{0, 16, 8, 24}));
+  for (const char* bad : {"", "1,2,3", "1,2,3,4,5", "a,2,3,4", "-1,2,3,4", "1,2,3,4,", " 1,2,3,4", "1;2;3;4"})
+    EXPECT_THROW(parseCrop(bad), Error) << bad;
+  EXPECT_NO_THROW(checkCrop({0, 32, 0, 24}, 32, 24));
+  EXPECT_THROW(checkCrop({4, 4, 0, 24}, 32, 24), Error);   // empty
+  EXPECT_THROW(checkCrop({5, 4, 0, 24}, 32, 24), Error);   // reversed
+  EXPECT_THROW(checkCrop({0, 33, 0, 24}, 32, 24), Error);  // outside
+  EXPECT_THROW(checkCrop({0, 32, 0, 25}, 32, 24), Error);
+}
+
+TEST(Cli, StatsSayWhichWindowOfWhichImage) {
+  RenderSettings s;
+  s.width = 32, s.height = 24, s.crop = {4, 20, 2, 10};
+  RenderResult r;
+  r.image = Image(16, 8);
+  const auto j = nlohmann::json::parse(statsJson("pen-glass", s, SceneFeatures{}, r));
+  EXPECT_EQ(j["settings"]["width"], 32);
+  EXPECT_EQ(j["crop"]["x0"], 4);
+  EXPECT_EQ(j["crop"]["y1"], 10);
+  EXPECT_EQ(j["crop"]["image_width"], 16);
+  EXPECT_EQ(j["crop"]["full_height"], 24);
+  s.crop = {};
+  EXPECT_FALSE(nlohmann::json::parse(statsJson("pen-glass", s, SceneFeatures{}, r)).contains("crop"));
+}
+
+// The estimate's CPU pilots: about 1 in 256 of the window's own pixels, inside it, spread over its
+// rows and columns.
+TEST(Cli, EstimatePilotsSampleTheRendersOwnPixels) {
+  RenderSettings s;
+  s.width = 1024, s.height = 747;
+  double pixels = 0;
+  std::uint32_t left = s.width, right = 0;
+  const std::vector<PixelBounds> crops = estimatePilotCrops(s);
+  for (const PixelBounds& c : crops) {
+    EXPECT_TRUE(c.x0 < c.x1 && c.x1 <= s.width && c.y0 + 1 == c.y1 && c.y1 <= s.height);
+    pixels += c.pixels(), left = std::min(left, c.x0), right = std::max(right, c.x1);
+  }
+  EXPECT_EQ(crops.size(), 47u);  // one per band of 16 rows
+  EXPECT_NEAR(pixels / (1024.0 * 747), 1.0 / 256, 0.2 / 256);
+  EXPECT_EQ(left, 0u);
+  EXPECT_EQ(right, 1024u);
+  s.crop = {100, 612, 200, 456};  // a crop's pilots sample the crop
+  for (const PixelBounds& c : estimatePilotCrops(s))
+    EXPECT_TRUE(c.x0 >= 100 && c.x1 <= 612 && c.y0 >= 200 && c.y1 <= 456);
+  s.width = 40, s.height = 30, s.crop = {};
+  EXPECT_EQ(estimatePilotCrops(s), (std::vector<PixelBounds>{{0, 2, 0, 1}, {10, 12, 23, 24}})) << "small, still 1/256";
+}
 
 TEST(Cli, RefusesAbsurdSettings) {
   RenderSettings s;

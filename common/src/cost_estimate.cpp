@@ -9,6 +9,7 @@ namespace rtb {
 
 RenderSettings pilotSettings(const RenderSettings& s, bool fullSize) {
   RenderSettings pilot = s;
+  pilot.crop = {};  // a crop is priced by the whole image's pilot, by its share of the pixels
   if (!fullSize) {
     pilot.width = std::max<std::uint32_t>(4, s.width / 4);
     pilot.height = std::max<std::uint32_t>(3, s.height / 4);
@@ -17,9 +18,44 @@ RenderSettings pilotSettings(const RenderSettings& s, bool fullSize) {
   return pilot;
 }
 
+namespace {
+
+// Rays of a render at `depth` from pilots at depths a < b < c, by R(d) = A + B*g^d: the rays a
+// level adds grow (or shrink) geometrically, while the rays of paths that have ended stay. A
+// geometric growth of the total instead (R(d) = R(b)*g^d) extrapolates a scene where only glass
+// pixels grow from the shallow levels' damped growth, many times too low (pen-glass at depth 10
+// from depths 0 and 1: 4.5x). Returns the effective growth per level from c to depth in `growth`.
+double extrapolateRays(std::uint32_t a, double ra, std::uint32_t b, double rb, std::uint32_t c, double rc,
+                       std::uint32_t depth, double& growth) {
+  const double d1 = rb - ra, d2 = rc - rb, l1 = b - a, l2 = c - b;
+  double r = rc;
+  if (d1 > 0 && d2 > 0) {
+    // The ratio of the two increments is g^l1 (g^l2 - 1) / (g^l1 - 1), increasing in g: bisect.
+    const double target = d2 / d1;
+    auto ratio = [&](double g) {
+      return std::abs(g - 1) < 1e-9 ? l2 / l1 : std::pow(g, l1) * (std::pow(g, l2) - 1) / (std::pow(g, l1) - 1);
+    };
+    double lo = 1e-3, hi = 64;
+    for (int i = 0; i < 200; ++i) (ratio(0.5 * (lo + hi)) < target ? lo : hi) = 0.5 * (lo + hi);
+    const double g = 0.5 * (lo + hi);
+    if (std::abs(g - 1) < 1e-6) {
+      r = rc + d2 / l2 * (depth - c);
+    } else {
+      const double bCoef = d2 / (std::pow(g, c) - std::pow(g, b));
+      r = rc + bCoef * (std::pow(g, depth) - std::pow(g, c));
+    }
+  }
+  r = std::max(r, rc);
+  growth = std::pow(r / std::max(rc, 1.0), 1.0 / std::max(1.0, double(depth - c)));
+  return r;
+}
+
+}  // namespace
+
 CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const PilotPolicy& policy, const PilotFn& run) {
   const RenderSettings pilot = pilotSettings(s, policy.fullSize);
-  const double scale = double(s.width) * s.height * s.spp / (double(pilot.width) * pilot.height * pilot.spp);
+  const double scale =
+      renderWindow(s).pixels() * s.spp / (double(pilot.width) * pilot.height * pilot.spp * policy.pilotFraction);
   auto scaled = [&](const PilotRun& p) { return CostEstimate{p.seconds * scale, double(p.rays) * scale, 0, ""}; };
   if (auto it = series.find(s.maxDepth); it != series.end()) return scaled(it->second);
   // A deep pilot can itself take hours: climb to it through shallower pilots, so that the two
@@ -42,13 +78,24 @@ CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const Pil
     const double growth = policy.growthFromRays && counted
                               ? rayGrowth
                               : std::max(1.0, std::pow(b->second.seconds / a->second.seconds, 1.0 / levels));
-    const double estimate = b->second.seconds * std::pow(growth, ahead);
+    double estimate = b->second.seconds * std::pow(growth, ahead);
+    double rays = counted ? double(b->second.rays) * std::pow(rayGrowth, ahead) : 0.0;
+    double effectiveGrowth = counted ? rayGrowth : growth;
+    std::string depths = std::to_string(a->first) + " and " + std::to_string(b->first);
+    // Three counted pilots: the increments' growth, and time in proportion to the rays.
+    if (counted && std::distance(series.begin(), below) >= 3 && std::prev(a)->second.rays > 0) {
+      const auto z = std::prev(a);
+      rays = extrapolateRays(z->first, double(z->second.rays), a->first, double(a->second.rays), b->first,
+                             double(b->second.rays), s.maxDepth, effectiveGrowth);
+      if (policy.growthFromRays) estimate = b->second.seconds * rays / double(b->second.rays);
+      depths = std::to_string(z->first) + ", " + depths;
+    }
     if (estimate > policy.limitSeconds && b->second.seconds >= policy.minExtrapolateSeconds) {
       CostEstimate e;
       e.seconds = estimate * scale;
-      e.growth = counted ? rayGrowth : growth;
-      if (counted) e.rays = double(b->second.rays) * std::pow(rayGrowth, ahead) * scale;
-      e.how = "extrapolated from pilots at depths " + std::to_string(a->first) + " and " + std::to_string(b->first);
+      e.growth = effectiveGrowth;
+      e.rays = rays * scale;
+      e.how = "extrapolated from pilots at depths " + depths;
       return e;
     }
   }

@@ -46,10 +46,32 @@ TEST(CostEstimate, ExtrapolatesADeepRenderInsteadOfRunningItsPilot) {
   // 1 ms x 1.5^depth passes 0.25 s near depth 14: the pilots climb 0..12, then extrapolate.
   const CostEstimate e = predictCost(series, settings(32), PilotPolicy{0.25, true}, std::ref(pilots));
   EXPECT_EQ(pilots.depths, (std::vector<std::uint32_t>{0, 1, 2, 3, 5, 8, 12}));
-  EXPECT_NE(e.how.find("extrapolated from pilots at depths 8 and 12"), std::string::npos) << e.how;
+  EXPECT_NE(e.how.find("extrapolated from pilots at depths 5, 8 and 12"), std::string::npos) << e.how;
   EXPECT_NEAR(e.growth, 1.5, 1e-2);
   EXPECT_NEAR(e.seconds / (1e-3 * std::pow(1.5, 32) * 32), 1.0, 0.02);
   EXPECT_NEAR(e.rays / (1000 * std::pow(1.5, 32) * 32), 1.0, 0.02);
+}
+
+// Rays of a scene whose diffuse pixels stop at depth 0 while its glass pixels' trees double per
+// level: R(d) = 50000 + 100 x 2^d. The total's growth between shallow depths is damped by the diffuse
+// rays; the three-pilot model (the increments grow geometrically) extrapolates it exactly.
+TEST(CostEstimate, ExtrapolatesTheGrowingPartOfTheRays) {
+  auto rays = [](std::uint32_t d) { return 50000.0 + 100.0 * std::pow(2.0, d); };
+  std::vector<std::uint32_t> depths;
+  auto pilot = [&](const RenderSettings& p) {
+    depths.push_back(p.maxDepth);
+    return PilotRun{rays(p.maxDepth) * 1e-6, std::uint64_t(rays(p.maxDepth))};
+  };
+  PilotSeries series;
+  // Depths 0, 1 and 2 run (about 0.05 s each); depth 3 is extrapolated past the limit from them.
+  PilotPolicy policy{0.0505, true, 0, true};
+  const CostEstimate e = predictCost(series, settings(10), policy, pilot);
+  EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2}));
+  EXPECT_NE(e.how.find("depths 0, 1 and 2"), std::string::npos) << e.how;
+  EXPECT_NEAR(e.rays / (rays(10) * 32), 1.0, 1e-6);
+  EXPECT_NEAR(e.seconds / (rays(10) * 1e-6 * 32), 1.0, 1e-6) << "time follows the rays";
+  // The total's own growth from depths 1 and 2 (1.004x per level) would say 3.1x too few.
+  EXPECT_LT(rays(2) * std::pow(rays(2) / rays(1), 8) / rays(10), 0.35);
 }
 
 TEST(CostEstimate, WithoutClimbingRunsOnePilotAtTheDepth) {

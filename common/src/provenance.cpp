@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <ctime>
+#include <utility>
 
 #include "rtb_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
 
@@ -41,6 +42,11 @@ std::vector<ImageAttribute> renderProvenance(const std::string& program, const s
       {"rtb:rays_total", I(r.rays.total())},
       {"rtb:commit", builtFromCommit()},
   };
+  // A crop's image is the window [x0,x1) x [y0,y1) of the width x height render.
+  if (!s.crop.whole())
+    for (const auto& [name, v] : {std::pair{"rtb:crop_x0", s.crop.x0}, std::pair{"rtb:crop_x1", s.crop.x1},
+                                  std::pair{"rtb:crop_y0", s.crop.y0}, std::pair{"rtb:crop_y1", s.crop.y1}})
+      a.push_back({name, I(v)});
   // An engine that names no device (the CPU engines) gets no empty entry.
   std::erase_if(a, [](const ImageAttribute& x) { return x.text().empty(); });
   return a;

@@ -43,7 +43,7 @@ struct PacketScratch {
   std::vector<glm::vec3> radiance;
 };
 
-// Adds samples [k0, k1) of every pixel of the tile to sums (row-major, the image's width wide), as
+// Adds samples [k0, k1) of every pixel of the tile to sums (the render window's, windowIndex), as
 // WhittedIntegrator::accumulateRect does.
 template <int W, class Integrator>
 void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, std::uint32_t colBegin,
@@ -186,7 +186,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
     }
     for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
       for (std::uint32_t i = colBegin; i < colEnd; ++i)
-        sums[std::size_t(j) * st.width + i] += sc.radiance[sc.pixelNode[(j - rowBegin) * tileW + (i - colBegin)]];
+        sums[integ.windowIndex(i, j)] += sc.radiance[sc.pixelNode[(j - rowBegin) * tileW + (i - colBegin)]];
   }
 }
 

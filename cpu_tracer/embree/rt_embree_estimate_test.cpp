@@ -39,7 +39,7 @@ TEST(RtEmbreeEstimate, DeepGlassIsEstimatedAndWarnedAbout) {
   EXPECT_TRUE(std::regex_search(
       r.output,
       std::regex(
-          R"(rt-embree: estimate: about \S+ (min|h|days) of tracing, [0-9.e+]+ rays \(pilots of 40x29 at 1 spp in \S+ m?s; extrapolated from pilots at depths \d+ and \d+\))")))
+          R"(rt-embree: estimate: about \S+ (min|h|days) of tracing, [0-9.e+]+ rays \(pilots of \d+ of its pixels at 1 spp in \S+ m?s; extrapolated from pilots at depths \d+, \d+ and \d+\))")))
       << r.output;
   EXPECT_TRUE(has(r.output, "rt-embree: warning: this render is estimated at about ")) << r.output;
   EXPECT_TRUE(

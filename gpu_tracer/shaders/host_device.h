@@ -114,12 +114,15 @@ struct FrameParams {
   uint traceCapacity;   // GpuRayRecords the trace buffer holds; rays beyond it are counted, not written
 };
 
-// Per-submit push constants: the rows and the sample range one submit traces.
+// Per-submit push constants: the rows and the sample range one submit traces, and the columns of
+// the render's window (the whole width, or a --crop's): invocation x traces column colBegin + x.
 struct BatchPush {
   uint rowBegin;
   uint rowEnd;
   uint sppBegin;
   uint sppEnd;
+  uint colBegin;
+  uint colEnd;
 };
 
 // What the pipeline path's closest-hit and miss shaders return (ray payload, location 0).
@@ -155,7 +158,7 @@ static_assert(sizeof(GpuMesh) == 8);
 static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);
 static_assert(sizeof(GpuLight) == 40 && offsetof(GpuLight, emission) == 28);
 static_assert(sizeof(FrameParams) == 116 && offsetof(FrameParams, width) == 76);
-static_assert(sizeof(BatchPush) == 16 && sizeof(BatchPush) % 4 == 0);
+static_assert(sizeof(BatchPush) == 24 && sizeof(BatchPush) % 4 == 0);
 static_assert(sizeof(HitRecord) == 20);
 }  // namespace rtb::gpu
 #endif

@@ -51,6 +51,11 @@ std::pair<std::uint32_t, std::uint32_t> resolveResolution(std::uint32_t sceneWid
                                                           std::optional<std::uint32_t> width,
                                                           std::optional<std::uint32_t> height);
 
+// --crop X0,X1,Y0,Y1: four non-negative integers, else one rtb::Error line naming the flag.
+PixelBounds parseCrop(const std::string& text);
+// Refuses a window that is empty or not inside the width x height image (rtb::Error).
+void checkCrop(const PixelBounds& crop, std::uint32_t width, std::uint32_t height);
+
 // Refuses absurd settings (size, spp, depth, bias) with one rtb::Error line.
 void checkRenderSettings(const RenderSettings& s);
 

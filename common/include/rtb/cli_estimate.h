@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "rtb/cost_estimate.h"
 #include "rtb/render.h"
@@ -19,6 +20,9 @@ inline constexpr double kEstimateSmallRays = 1e6;
 inline constexpr double kEstimatePilotSeconds = 0.25;
 // Pilots shorter than this are timing noise: the estimate extrapolates only from longer ones.
 inline constexpr double kEstimateMinExtrapolateSeconds = 0.02;
+// CPU pilots trace 1 in this many of the render's pixels (a square): with up to ~8 pilots climbing
+// to the depth, each at most the render's cost per pixel, the estimate stays within 3% of a render.
+inline constexpr std::uint32_t kEstimatePixelShare = 256;
 // Renders estimated beyond this get the warning.
 inline constexpr double kEstimateWarnSeconds = 300;
 
@@ -29,6 +33,10 @@ struct RenderEstimate {
   std::string line;         // "estimate: about 1.2e+09 rays, 14 min (...)"
   std::string warning;      // empty unless the estimate passes kEstimateWarnSeconds
 };
+
+// The render's pixels a CPU pilot traces: one short row segment per band of rows, about 1 in
+// kEstimatePixelShare of the window's pixels (at least one pixel per band), spread over it.
+std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s);
 
 // Estimates a render of `s` with `engine` (built for the scene). Pilot renders are the engine's
 // own, so their errors propagate (rtb::Error). `gpu`: every depth is a pipeline of its own to

@@ -39,6 +39,9 @@ struct PilotPolicy {
   // a few million rays (H100: 20 ms at 256x186, 22 ms at 1024x747, depth 10), so a quarter-size
   // pilot there predicts many times too long.
   bool fullSize = false;
+  // The share of the pilot settings' pixels a pilot traces (a sample of them, as crops: the CLI's
+  // estimate), by which its seconds and rays are scaled up.
+  double pilotFraction = 1;
 };
 
 struct CostEstimate {
@@ -53,10 +56,13 @@ struct CostEstimate {
 RenderSettings pilotSettings(const RenderSettings& s, bool fullSize = false);
 
 // One render's predicted time and rays, from the pilot of `s` scaled by pixels x samples (rays per
-// sample barely depend on where in the pixel it lands). A Whitted tree through glass grows
-// geometrically with depth, so a pilot can itself be too long: pilots are kept per depth in
-// `series`, and when the two nearest lower depths extrapolate to a pilot over the policy's limit,
-// the extrapolation is the prediction (`how` says so). `run` renders a pilot; its errors propagate.
+// sample barely depend on where in the pixel it lands; time is not exactly linear in spp either,
+// since each sample's ray tree differs). A Whitted tree through glass grows geometrically with
+// depth, so a pilot can itself be too long: pilots are kept per depth in `series`, and when the
+// nearest lower depths extrapolate to a pilot over the policy's limit, the extrapolation is the
+// prediction (`how` says so): from three counted pilots, the rays each level adds grow
+// geometrically (R(d) = A + B*g^d) and time follows the rays (growthFromRays); from two, the total
+// grows geometrically. `run` renders a pilot; its errors propagate.
 CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const PilotPolicy& policy, const PilotFn& run);
 
 // An upper bound on the rays one sample can trace, from the scene analysis: a path of 1 + max_depth

@@ -2,6 +2,7 @@
 // Engines are created by name (rtb/engines.h) so the CLIs and the harness drive them alike.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -117,11 +118,56 @@ class Engine {
   double m_buildSeconds = 0;  // the whole last build() call, set by build() (RenderResult::buildSeconds)
 };
 
+// The window's pixels of a full-size image (or cost image), as an image of the window's size.
+inline Image cropImage(const Image& full, const PixelBounds& w) {
+  Image out(w.width(), w.height());
+  for (std::uint32_t j = 0; j < out.height; ++j)
+    for (std::uint32_t i = 0; i < out.width; ++i) out.set(i, j, full.at(w.x0 + i, w.y0 + j));
+  return out;
+}
+inline CostImage cropCostImage(const CostImage& full, const PixelBounds& w) {
+  CostImage out;
+  out.width = w.width(), out.height = w.height();
+  for (std::uint32_t j = w.y0; j < w.y1; ++j)
+    for (std::uint32_t i = w.x0; i < w.x1; ++i) {
+      const std::size_t p = std::size_t(j) * full.width + i;
+      out.rays.push_back(full.rays[p]);
+      if (!full.seconds.empty()) out.seconds.push_back(full.seconds[p]);
+    }
+  return out;
+}
+// Copies a window's image (a crop render) into its place in the full image.
+inline void pasteImage(Image& full, const Image& crop, const PixelBounds& w) {
+  RTB_CHECK(crop.width == w.width() && crop.height == w.height() && w.x1 <= full.width && w.y1 <= full.height);
+  for (std::uint32_t j = 0; j < crop.height; ++j)
+    for (std::uint32_t i = 0; i < crop.width; ++i) full.set(w.x0 + i, w.y0 + j, crop.at(i, j));
+}
+// The image cut into n bands of whole rows (as equal as rows allow; fewer when it has fewer rows):
+// the crops of a render measured piecewise, which stitched give the whole render.
+inline std::vector<PixelBounds> rowBands(const RenderSettings& s, std::uint32_t n) {
+  n = std::max<std::uint32_t>(1, std::min(n, s.height));
+  std::vector<PixelBounds> bands;
+  for (std::uint32_t b = 0; b < n; ++b)
+    bands.push_back({0, s.width, std::uint32_t(std::uint64_t(s.height) * b / n),
+                     std::uint32_t(std::uint64_t(s.height) * (b + 1) / n)});
+  return bands;
+}
+
 inline RenderResult Engine::render(const RenderSettings& settings, const ProgressFn& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   RenderResult r;
+  const PixelBounds window = renderWindow(settings);
+  RTB_CHECK(window.x0 < window.x1 && window.x1 <= settings.width && window.y0 < window.y1 &&
+            window.y1 <= settings.height);
   r.samplesDone = renderSamples(settings, progress, r);
   RTB_CHECK(r.samplesDone <= settings.spp);
+  // Engines trace only the window's pixels (at the full image's pixel indices); one that keeps
+  // full-size buffers (the GPU's) is cut to the window here, so every result is the window alone.
+  if (r.image.width == settings.width && r.image.height == settings.height && !settings.crop.whole())
+    r.image = cropImage(r.image, window);
+  if (r.cost.width == settings.width && r.cost.height == settings.height && !settings.crop.whole())
+    r.cost = cropCostImage(r.cost, window);
+  RTB_CHECK(r.image.width == window.width() && r.image.height == window.height());
   r.engine = name();
   r.device = deviceName();
   r.threads = threadCount();

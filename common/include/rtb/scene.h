@@ -61,6 +61,16 @@ struct Camera {
 
 enum class OffsetMode : std::uint32_t { Bias = 0, Robust = 1 };
 
+// Pixels [x0, x1) x [y0, y1) of an image, as pbrt's --pixelbounds. All zero: the whole image.
+struct PixelBounds {
+  std::uint32_t x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  bool whole() const { return x1 == 0 && y1 == 0; }
+  std::uint32_t width() const { return x1 - x0; }
+  std::uint32_t height() const { return y1 - y0; }
+  double pixels() const { return double(x1 - x0) * (y1 - y0); }
+  bool operator==(const PixelBounds&) const = default;
+};
+
 struct RenderSettings {
   std::uint32_t width = 1024;
   std::uint32_t height = 747;
@@ -69,7 +79,16 @@ struct RenderSettings {
   float bias = 0.001f;
   std::uint32_t seed = 0;
   OffsetMode offset = OffsetMode::Bias;
+  // The window of the width x height image to render (--crop): its pixels get exactly the rays
+  // they get in the whole render (pixel index, seeds and jitter of the full image); the image
+  // returned is the window's size. Whole by default.
+  PixelBounds crop;
 };
+
+// The pixels a render of `s` traces: s.crop, or the whole image.
+inline PixelBounds renderWindow(const RenderSettings& s) {
+  return s.crop.whole() ? PixelBounds{0, s.width, 0, s.height} : s.crop;
+}
 
 struct Scene {
   std::string name;
