@@ -116,6 +116,13 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.PlotFindsItsPythonAndNamesTheCommand
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_test.py $<TARGET_FILE:rtbench>
                      ${CMAKE_CURRENT_BINARY_DIR}/plot_test)
+    # The crop and estimate benchmarks at a tiny size (their figures come from full-size runs).
+    add_test(NAME Scripts.CropCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/crop_check.py --build ${PROJECT_BINARY_DIR}
+                     --size 32x24 --depth 3 --repeat 1)
+    add_test(NAME Scripts.EstimateCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/estimate_check.py --build ${PROJECT_BINARY_DIR}
+                     --size 32x24 --depth 4 --runs 1 --tiny)
   endif()
 endif()
 

@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rtbench: time, rays and image error of each engine across depth and spp sweeps"};
   std::string shardText, planSource;
   std::string sweepFile, engines, scenes, sizes, depths, spp, threads, offsets, referenceEngine;
-  int repetitions = 0, referenceSpp = -1, referenceDepth = -1;
+  int repetitions = 0, referenceSpp = -1, referenceDepth = -1, crops = -1;
   double maxSeconds = -1, minTime = -1, referenceMinWeight = -1;
   RunOptions opt;
   std::optional<ShardSpec> shard;
@@ -56,6 +56,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-seconds-per-point", maxSeconds,
                  "Skip points predicted (by a pilot render) to take longer (default 30; 0 = no limit, no pilots)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--crops", crops,
+                 "Measure a naive point over the budget by N concurrent crops, its time their sum (default 0: the "
+                 "hardware threads; 1: never)")
+      ->check(CLI::Range(0, 4096));
+  app.add_flag("--force-crops-for-testing", opt.forceCrops, "Testing: measure every naive point by crops")->group("");
   app.add_option("--reference-engine", referenceEngine, "Engine for the reference images (default auto: the fastest)");
   app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")
       ->check(CLI::PositiveNumber);
@@ -106,6 +111,7 @@ int main(int argc, char** argv) {
       if (file.repetitions) opt.repetitions = *file.repetitions;
       if (file.maxSecondsPerPoint) opt.maxSecondsPerPoint = *file.maxSecondsPerPoint;
       if (file.minTime) opt.minTime = *file.minTime;
+      if (file.crops) opt.crops = *file.crops;
     } else {
       opt.sweeps = {Sweep{}};
     }
@@ -138,6 +144,7 @@ int main(int argc, char** argv) {
     if (repetitions > 0) opt.repetitions = repetitions;
     if (maxSeconds >= 0) opt.maxSecondsPerPoint = maxSeconds;
     if (minTime >= 0) opt.minTime = minTime;
+    if (crops >= 0) opt.crops = std::uint32_t(crops);
     opt.writeImages = !noImages;
     opt.benchmarkFlags = benchmarkFlags;
     opt.commandLine = commandLine;

@@ -130,17 +130,22 @@ void Harness::prepare(std::size_t index) {
 
   // Without a budget there is nothing to predict: every point runs, with a full warm-up.
   bool fullWarmUp = true;
+  const bool naive = p.engine.rfind("naive", 0) == 0;  // single-threaded: measurable by crops
   if (m_opt.maxSecondsPerPoint > 0) {
     std::string how;
     st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
-    const BudgetVerdict budget =
-        checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint);
-    fullWarmUp = budget.fullWarmUp;
-    if (!budget.skipped.empty()) {
+    const CropPlan plan = planCrops(
+        checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint), st.predictedSeconds,
+        how, m_opt.repetitions, naive, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
+    fullWarmUp = plan.budget.fullWarmUp;
+    st.crops = plan.crops;
+    if (!plan.budget.skipped.empty()) {
       st.skipped = true;
-      st.failure = budget.skipped;
+      st.failure = plan.budget.skipped;
       return;
     }
+  } else if (m_opt.forceCrops && naive) {
+    st.crops = cropCount(m_opt.crops);
   }
   // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
   // warm enough after its pilot.

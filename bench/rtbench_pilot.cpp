@@ -1,7 +1,12 @@
 #include "rtbench_pilot.h"
 
 #include <algorithm>
+#include <exception>
 #include <sstream>
+#include <thread>
+#include <vector>
+
+#include "rtb/error.h"
 
 #include "rtbench_table.h"
 
@@ -14,7 +19,8 @@ double Pilots::predict(const std::string& spec, std::uint32_t threads, bool gpu,
   std::ostringstream key;
   key << spec << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|" << s.bias
       << "|" << s.seed << "|" << minWeight;
-  PilotPolicy policy{std::max(2.0, maxSecondsPerPoint / 4.0), true};
+  // Extrapolated over depth by the CLIs' rule (rtb/cost_estimate.h): time follows the counted rays.
+  PilotPolicy policy{std::max(2.0, maxSecondsPerPoint / 4.0), true, 0, true};
   policy.fullSize = gpu;
   const CostEstimate e = predictCost(m_series[key.str()], s, policy, [&](const RenderSettings& ps) {
     Engine& eng = engine();
@@ -38,6 +44,69 @@ BudgetVerdict checkBudget(double predictedSeconds, const std::string& how, int r
                 (how.empty() ? "" : " (" + how + ")") + ", " + csvNumber(v.seconds, 3) + " s for the point > budget " +
                 csvNumber(maxSecondsPerPoint, 3) + " s";
   return v;
+}
+
+BudgetVerdict checkCropBudget(double predictedSeconds, const std::string& how, int repetitions, std::uint32_t crops,
+                              double maxSecondsPerPoint) {
+  BudgetVerdict v;
+  v.fullWarmUp = false;
+  v.seconds = predictedSeconds * repetitions / std::max<std::uint32_t>(crops, 1);
+  if (v.seconds > maxSecondsPerPoint)
+    v.skipped = "skipped: predicted " + csvNumber(predictedSeconds, 3) + " s per render" +
+                (how.empty() ? "" : " (" + how + ")") + ", " + csvNumber(v.seconds, 3) + " s for the point in " +
+                std::to_string(crops) + " concurrent crops > budget " + csvNumber(maxSecondsPerPoint, 3) + " s";
+  return v;
+}
+
+CropPlan planCrops(const BudgetVerdict& whole, double predictedSeconds, const std::string& how, int repetitions,
+                   bool naive, std::uint32_t crops, bool force, double maxSecondsPerPoint) {
+  CropPlan plan{whole, 1};
+  if (!naive || crops <= 1 || (whole.skipped.empty() && !force)) return plan;
+  const BudgetVerdict byCrops = checkCropBudget(predictedSeconds, how, repetitions, crops, maxSecondsPerPoint);
+  if (!byCrops.skipped.empty() && !force) {
+    plan.budget.skipped = byCrops.skipped;
+    return plan;
+  }
+  // A forced point that fits whole keeps its whole warm-up: the crops' rays are checked against it.
+  if (!whole.skipped.empty()) plan.budget = byCrops;
+  plan.budget.skipped.clear();
+  plan.crops = crops;
+  return plan;
+}
+
+RenderResult renderByCrops(Engine& engine, const RenderSettings& s, std::uint32_t crops) {
+  const std::vector<PixelBounds> bands = rowBands(s, crops);
+  std::vector<RenderResult> parts(bands.size());
+  std::vector<std::string> errors(bands.size());
+  std::vector<std::thread> threads;
+  for (std::size_t b = 0; b < bands.size(); ++b)
+    threads.emplace_back([&, b] {
+      RenderSettings part = s;
+      part.crop = bands[b];
+      try {
+        parts[b] = engine.render(part, {});
+      } catch (const std::exception& e) {
+        errors[b] = e.what();
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::string& e : errors)
+    if (!e.empty()) throw Error(e);
+  RenderResult r = parts.front();
+  r.image = Image(s.width, s.height);
+  r.rays = {};
+  r.renderSeconds = r.wallSeconds = 0;
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    pasteImage(r.image, parts[b].image, bands[b]);
+    r.rays += parts[b].rays;
+    r.renderSeconds += parts[b].renderSeconds, r.wallSeconds += parts[b].wallSeconds;
+    r.samplesDone = std::min(r.samplesDone, parts[b].samplesDone);
+  }
+  return r;
+}
+
+std::uint32_t cropCount(std::uint32_t option) {
+  return option ? option : std::max(1u, std::thread::hardware_concurrency());
 }
 
 }  // namespace rtb::bench

@@ -37,4 +37,30 @@ struct BudgetVerdict {
 BudgetVerdict checkBudget(double predictedSeconds, const std::string& how, int repetitions, bool gpu,
                           double maxSecondsPerPoint);
 
+// A naive point over the budget measured by `crops` crops instead: each timed render is the
+// crops rendered concurrently (no warm-up: a long render is warm after its pilot), so the point
+// waits about predicted x repetitions / crops; skipped only where that is still over the budget.
+BudgetVerdict checkCropBudget(double predictedSeconds, const std::string& how, int repetitions, std::uint32_t crops,
+                              double maxSecondsPerPoint);
+
+// The point's plan: whole renders (crops 1, `whole` as checkBudget gave it), or, for a naive point
+// over the budget whole (or every naive point, force), `crops` crops (checkCropBudget; skipped
+// only where that is still over the budget). crops <= 1: never by crops.
+struct CropPlan {
+  BudgetVerdict budget;
+  std::uint32_t crops = 1;
+};
+CropPlan planCrops(const BudgetVerdict& whole, double predictedSeconds, const std::string& how, int repetitions,
+                   bool naive, std::uint32_t crops, bool force, double maxSecondsPerPoint);
+
+// One render of `s` as `crops` bands of rows (rowBands), each on its own thread through the
+// engine's own (single-threaded) loop: the stitched image and the summed rays are the whole
+// render's exactly; renderSeconds and wallSeconds are the sums of the crops' (the CPU time a whole
+// render in one process takes, within the overhead of the crops' edges). The engine must allow
+// concurrent render() calls (the naive engine does: its render reads only what build() made).
+RenderResult renderByCrops(Engine& engine, const RenderSettings& s, std::uint32_t crops);
+
+// The crops of --crops N (0: the hardware threads).
+std::uint32_t cropCount(std::uint32_t option);
+
 }  // namespace rtb::bench

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "rtb/image.h"
+
 #include "rtbench_test_util.h"
 #include "rtbench_unit_test_util.h"
 
@@ -108,6 +110,67 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
   ASSERT_EQ(t.rows().size(), 2u);
   for (const Row& r : t.rows()) EXPECT_EQ(r.at("status"), "ok");
   fs::remove_all(out);
+}
+
+// A naive point measured by crops (forced here: a tiny point fits the budget whole) has exactly the
+// whole render's rays and image, its time the sum of its crops', and says so in the crops column.
+TEST(Rtbench, NaivePointsMeasuredByCropsAreTheWholeRender) {
+  const fs::path whole = tempDir("crops_whole"), cropped = tempDir("crops_3");
+  auto args = tinySweep(whole, "3");
+  auto set = [&](const std::string& flag, const std::string& value) {
+    *(std::find(args.begin(), args.end(), flag) + 1) = value;
+  };
+  set("--sizes", "32x24"), set("--spp", "2"), set("--repetitions", "2");
+  args.push_back("--no-reference");
+  ASSERT_EQ(runRtbench(args, whole / "log.txt"), 0) << readFile(whole / "log.txt");
+  set("--out", cropped.string());
+  for (const char* a : {"--crops", "3", "--force-crops-for-testing"}) args.push_back(a);
+  ASSERT_EQ(runRtbench(args, cropped / "log.txt"), 0) << readFile(cropped / "log.txt");
+  const ResultTable a = readTable(whole), b = readTable(cropped);
+  ASSERT_EQ(a.rows().size(), 1u);
+  ASSERT_EQ(b.rows().size(), 1u);
+  const Row &w = a.rows().front(), &c = b.rows().front();
+  EXPECT_EQ(w.at("status"), "ok");
+  EXPECT_EQ(c.at("status"), "ok") << c.at("note");
+  EXPECT_EQ(w.at("crops"), "1");
+  EXPECT_EQ(c.at("crops"), "3");
+  EXPECT_EQ(c.at("key"), w.at("key")) << "the same point however it is measured";
+  for (const char* k : {"rays_primary", "rays_reflection", "rays_refraction", "rays_shadow"})
+    EXPECT_EQ(c.at(k), w.at(k)) << k;
+  EXPECT_TRUE(c.at("note").empty()) << c.at("note");  // the crops' rays equal the whole warm-up's
+  EXPECT_GT(std::stod(c.at("time_ms_mean")), 0.0);
+  const Image iw = readImage((whole / w.at("image")).string()), ic = readImage((cropped / c.at("image")).string());
+  EXPECT_EQ(iw.rgb, ic.rgb) << "the stitched image is the whole render's";
+  fs::remove_all(whole);
+  fs::remove_all(cropped);
+}
+
+TEST(RtbenchPilot, CropBudgetCountsTheCropsConcurrent) {
+  BudgetVerdict v = checkCropBudget(10, "", 3, 2, 16);
+  EXPECT_DOUBLE_EQ(v.seconds, 15);  // 3 renders of 10 s, each in 2 crops at once
+  EXPECT_TRUE(v.skipped.empty());
+  EXPECT_FALSE(v.fullWarmUp);
+  v = checkCropBudget(10, "", 3, 2, 14);
+  EXPECT_EQ(v.skipped, "skipped: predicted 10 s per render, 15 s for the point in 2 concurrent crops > budget 14 s");
+  // Over the budget whole (3 x 10 s + warm-up > 16 s): by 2 crops, no warm-up.
+  const BudgetVerdict whole = checkBudget(10, "", 3, false, 16);
+  ASSERT_FALSE(whole.skipped.empty());
+  CropPlan plan = planCrops(whole, 10, "", 3, true, 2, false, 16);
+  EXPECT_EQ(plan.crops, 2u);
+  EXPECT_TRUE(plan.budget.skipped.empty());
+  EXPECT_FALSE(plan.budget.fullWarmUp);
+  EXPECT_EQ(planCrops(whole, 10, "", 3, false, 2, false, 16).crops, 1u) << "only the naive engine";
+  EXPECT_EQ(planCrops(whole, 10, "", 3, true, 1, false, 16).crops, 1u) << "--crops 1: never";
+  plan = planCrops(whole, 10, "", 3, true, 2, false, 14);  // still over the budget in crops
+  EXPECT_EQ(plan.crops, 1u);
+  EXPECT_NE(plan.budget.skipped.find("in 2 concurrent crops"), std::string::npos);
+  const BudgetVerdict fits = checkBudget(0.01, "", 3, false, 16);
+  EXPECT_EQ(planCrops(fits, 0.01, "", 3, true, 2, false, 16).crops, 1u) << "a point that fits runs whole";
+  plan = planCrops(fits, 0.01, "", 3, true, 2, true, 16);
+  EXPECT_EQ(plan.crops, 2u);
+  EXPECT_TRUE(plan.budget.fullWarmUp) << "forced: the whole warm-up stays";
+  EXPECT_EQ(cropCount(5), 5u);
+  EXPECT_GE(cropCount(0), 1u);
 }
 
 // A point deep enough that its own pilot would take long is predicted from shallower pilots even

@@ -7,6 +7,7 @@
 
 #include "flip.h"
 #include "rtb/error.h"
+#include "rtbench_pilot.h"
 
 namespace rtb::bench {
 
@@ -32,14 +33,15 @@ TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, Poin
     RenderResult r;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      r = engine.render(st.settings, {});
+      r = st.crops > 1 ? renderByCrops(engine, st.settings, st.crops) : engine.render(st.settings, {});
     } catch (const Error& e) {
       st.failure = e.what();
       state.SkipWithError(st.failure.c_str());
       break;
     }
     const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    state.SetIterationTime(std::max(gpu ? r.renderSeconds : callSeconds, 1e-9));
+    // By crops: the sum of the crops' render calls (they ran concurrently), not the wall time.
+    state.SetIterationTime(std::max(gpu ? r.renderSeconds : st.crops > 1 ? r.wallSeconds : callSeconds, 1e-9));
     sums.renderSeconds += r.renderSeconds, sums.wallSeconds += r.wallSeconds;
     if (!gpu) {
       if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;

@@ -36,6 +36,9 @@ struct PointState {
   bool raysStable = true;  // every render traced the same rays
   std::string engineName, device;
   std::uint32_t threadsUsed = 0;
+  // 1: timed as whole renders; N > 1: each timed render is N crops rendered concurrently, its
+  // time their sum and its image and rays the stitched ones (renderByCrops, rtbench_pilot.h).
+  std::uint32_t crops = 1;
   Image image;            // the latest render
   bool measured = false;  // errors computed and images written
   ErrorSet vsReference, vsNaive;

@@ -40,6 +40,8 @@ void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowC
   row["seed"] = std::to_string(p.seed);
   row["threads"] = std::to_string(p.threads);
   row["threads_used"] = st.engineName.empty() ? "" : std::to_string(st.threadsUsed);
+  // 1: a whole render per timed render; N: measured by N crops, its time their sum (rtbench_pilot.h).
+  row["crops"] = st.engineName.empty() ? "" : std::to_string(st.crops);
   row["predicted_s"] = st.predictedSeconds >= 0 ? csvNumber(st.predictedSeconds, 4) : "";
   if (p.reference) {
     row["ref_hash"] = st.referenceHash;

@@ -110,6 +110,7 @@ void Harness::loadManifest() {
               {"repetitions", m_opt.repetitions},
               {"min_time_s", m_opt.minTime},
               {"max_seconds_per_point", m_opt.maxSecondsPerPoint},
+              {"crops", cropCount(m_opt.crops)},
               {"complete", false}};
   if (const char* checkout = std::getenv("RTB_GIT_COMMIT"); checkout && *checkout && checkout != m_commit)
     run["checkout_commit"] = checkout;  // scripts/reproduce.sh's view of the tree, when it is not the build's

@@ -18,8 +18,12 @@ struct RunOptions {
   int repetitions = 3;
   double minTime = 0.1;            // Google Benchmark minimum time per repetition, seconds
   double maxSecondsPerPoint = 30;  // 0: no budget (and no pilot renders)
-  std::string machine;             // machine id in the CSV; empty: the host name
-  bool list = false;               // print the points and their state, run nothing
+  // Naive points over the budget are measured by this many concurrent crops (0: the hardware
+  // threads; 1: never); forceCrops measures every naive point so (testing).
+  std::uint32_t crops = 0;
+  bool forceCrops = false;
+  std::string machine;  // machine id in the CSV; empty: the host name
+  bool list = false;    // print the points and their state, run nothing
   // Rows of the folder that another code version, machine, scene content or reference settings
   // made refuse the run; with remeasure they are dropped and their points measured again.
   bool remeasure = false;

@@ -138,13 +138,14 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
     else if (k == "comment")
       continue;
     else if (allowRunOptions &&
-             (k == "sweeps" || k == "repetitions" || k == "max_seconds_per_point" || k == "min_time"))
+             (k == "sweeps" || k == "repetitions" || k == "max_seconds_per_point" || k == "min_time" || k == "crops"))
       continue;
     else
       throw Error(at +
                   ": unknown key (expected scenes, engines, sizes, depths, spp, threads, offsets, "
                   "bias, seed, reference" +
-                  std::string(allowRunOptions ? ", sweeps, repetitions, max_seconds_per_point, min_time" : "") + ")");
+                  std::string(allowRunOptions ? ", sweeps, repetitions, max_seconds_per_point, min_time, crops" : "") +
+                  ")");
   }
   for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()},
                                     {"sizes", s.sizes.empty()},
@@ -239,6 +240,11 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
         doc["repetitions"].get<std::uint64_t>() > 1000)
       throw Error(where + ": repetitions: expected an integer in [1, 1000]");
     file.repetitions = doc["repetitions"].get<int>();
+  }
+  if (doc.contains("crops")) {
+    if (!doc["crops"].is_number_unsigned() || doc["crops"].get<std::uint64_t>() > 4096)
+      throw Error(where + ": crops: expected an integer in [0, 4096] (0: the hardware threads)");
+    file.crops = doc["crops"].get<std::uint32_t>();
   }
   for (const char* k : {"max_seconds_per_point", "min_time"})
     if (doc.contains(k)) {

@@ -83,6 +83,7 @@ struct SweepFile {
   std::optional<int> repetitions;
   std::optional<double> maxSecondsPerPoint;
   std::optional<double> minTime;
+  std::optional<std::uint32_t> crops;  // naive points over the budget by N crops (0: hardware threads)
 };
 SweepFile parseSweepJson(const std::string& text, const std::string& where);
 // Relative scene file paths in it are resolved against the sweep file's folder.

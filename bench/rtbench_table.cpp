@@ -29,7 +29,7 @@ const std::vector<std::string>& tableColumns() {
       "commit", "code_version",
       // settings
       "scene", "scene_hash", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
-      "offset", "bias", "seed", "threads", "threads_used",
+      "offset", "bias", "seed", "threads", "threads_used", "crops",
       // timing statistics over the repetitions (per render, milliseconds)
       "repetitions", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev", "time_ms_min",
       "time_ms_max", "build_ms", "render_ms", "wall_ms",

@@ -82,8 +82,11 @@ CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const Pil
     double rays = counted ? double(b->second.rays) * std::pow(rayGrowth, ahead) : 0.0;
     double effectiveGrowth = counted ? rayGrowth : growth;
     std::string depths = std::to_string(a->first) + " and " + std::to_string(b->first);
-    // Three counted pilots: the increments' growth, and time in proportion to the rays.
-    if (counted && std::distance(series.begin(), below) >= 3 && std::prev(a)->second.rays > 0) {
+    // Three counted pilots from depth 2 on: the increments' growth, and time in proportion to the
+    // rays. The first levels' increments are no guide (pen-glass: depth 1 adds more rays than depth
+    // 2, diffuse hits' shadow rays, before the glass trees' growth of about 1.5x a level sets in).
+    if (counted && std::distance(series.begin(), below) >= 3 && std::prev(a)->first >= 2 &&
+        std::prev(a)->second.rays > 0) {
       const auto z = std::prev(a);
       rays = extrapolateRays(z->first, double(z->second.rays), a->first, double(a->second.rays), b->first,
                              double(b->second.rays), s.maxDepth, effectiveGrowth);

@@ -53,8 +53,9 @@ TEST(CostEstimate, ExtrapolatesADeepRenderInsteadOfRunningItsPilot) {
 }
 
 // Rays of a scene whose diffuse pixels stop at depth 0 while its glass pixels' trees double per
-// level: R(d) = 50000 + 100 x 2^d. The total's growth between shallow depths is damped by the diffuse
-// rays; the three-pilot model (the increments grow geometrically) extrapolates it exactly.
+// level: R(d) = 50000 + 100 x 2^d (pen-glass's levels add about 1.5x the rays of the level before). The total's growth
+// between shallow depths is damped by the diffuse rays; the three-pilot model (the increments grow geometrically)
+// extrapolates it exactly.
 TEST(CostEstimate, ExtrapolatesTheGrowingPartOfTheRays) {
   auto rays = [](std::uint32_t d) { return 50000.0 + 100.0 * std::pow(2.0, d); };
   std::vector<std::uint32_t> depths;
@@ -63,15 +64,16 @@ TEST(CostEstimate, ExtrapolatesTheGrowingPartOfTheRays) {
     return PilotRun{rays(p.maxDepth) * 1e-6, std::uint64_t(rays(p.maxDepth))};
   };
   PilotSeries series;
-  // Depths 0, 1 and 2 run (about 0.05 s each); depth 3 is extrapolated past the limit from them.
-  PilotPolicy policy{0.0505, true, 0, true};
+  // Depths 0 to 5 run (0.050-0.053 s); depth 8 (0.076 s) is extrapolated past the limit from 2, 3
+  // and 5 (the first levels' increments are no guide: the model starts at depth 2).
+  PilotPolicy policy{0.06, true, 0, true};
   const CostEstimate e = predictCost(series, settings(10), policy, pilot);
-  EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2}));
-  EXPECT_NE(e.how.find("depths 0, 1 and 2"), std::string::npos) << e.how;
+  EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2, 3, 5}));
+  EXPECT_NE(e.how.find("depths 2, 3 and 5"), std::string::npos) << e.how;
   EXPECT_NEAR(e.rays / (rays(10) * 32), 1.0, 1e-6);
   EXPECT_NEAR(e.seconds / (rays(10) * 1e-6 * 32), 1.0, 1e-6) << "time follows the rays";
-  // The total's own growth from depths 1 and 2 (1.004x per level) would say 3.1x too few.
-  EXPECT_LT(rays(2) * std::pow(rays(2) / rays(1), 8) / rays(10), 0.35);
+  // The total's own growth from depths 3 and 5 (1.023x per level) would say 2.6x too few.
+  EXPECT_LT(rays(5) * std::pow(std::sqrt(rays(5) / rays(3)), 5) / rays(10), 0.4);
 }
 
 TEST(CostEstimate, WithoutClimbingRunsOnePilotAtTheDepth) {

@@ -16,8 +16,10 @@ namespace rtb {
 // Renders whose rays the scene analysis bounds below this get no pilot: they are over in moments.
 inline constexpr double kEstimateSmallRays = 1e6;
 // No pilot predicted to take longer than this runs (the extrapolation stands in for it), so that
-// the estimate costs a fraction of a second however deep the render.
-inline constexpr double kEstimatePilotSeconds = 0.25;
+// the estimate costs seconds at most however deep the render. A pilot traces 1/256 of the render's
+// pixels at 1 spp, so it costs under 1/256 of the render (rays only grow with depth): the limit
+// bounds the wait for an estimate of a render of minutes or more, not the estimate's share.
+inline constexpr double kEstimatePilotSeconds = 1.0;
 // Pilots shorter than this are timing noise: the estimate extrapolates only from longer ones.
 inline constexpr double kEstimateMinExtrapolateSeconds = 0.02;
 // CPU pilots trace 1 in this many of the render's pixels (a square): with up to ~8 pilots climbing

@@ -60,9 +60,9 @@ RenderSettings pilotSettings(const RenderSettings& s, bool fullSize = false);
 // since each sample's ray tree differs). A Whitted tree through glass grows geometrically with
 // depth, so a pilot can itself be too long: pilots are kept per depth in `series`, and when the
 // nearest lower depths extrapolate to a pilot over the policy's limit, the extrapolation is the
-// prediction (`how` says so): from three counted pilots, the rays each level adds grow
-// geometrically (R(d) = A + B*g^d) and time follows the rays (growthFromRays); from two, the total
-// grows geometrically. `run` renders a pilot; its errors propagate.
+// prediction (`how` says so): from three counted pilots at depths 2 and deeper, the rays each
+// level adds grow geometrically (R(d) = A + B*g^d) and time follows the rays (growthFromRays);
+// otherwise the total grows geometrically, from the two nearest. `run` renders a pilot; its errors propagate.
 CostEstimate predictCost(PilotSeries& series, const RenderSettings& s, const PilotPolicy& policy, const PilotFn& run);
 
 // An upper bound on the rays one sample can trace, from the scene analysis: a path of 1 + max_depth
