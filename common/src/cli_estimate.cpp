@@ -9,17 +9,21 @@ namespace rtb {
 
 std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s) {
   const PixelBounds w = renderWindow(s);
-  // One segment of 1/16 of the window's width in every band of 16 rows, at a row and a column that
-  // move from band to band (by steps coprime to 16), so that the sample spreads over the picture.
+  // One pixel in every block of 16x16 (1 in 256), at a place in the block drawn from the block's
+  // position: a stratified sample of the picture. Single pixels, not runs of them: neighbours are
+  // alike (a run of 4 in every 16x64 block estimated pen-glass's rays 1.8x high at 256x187, single
+  // pixels within 2%); a crop costs a few microseconds.
   constexpr std::uint32_t kSide = 16;
   static_assert(kSide * kSide == kEstimatePixelShare);
-  const std::uint32_t segment = std::max<std::uint32_t>(1, w.width() / kSide);
   std::vector<PixelBounds> crops;
-  for (std::uint32_t b = 0; w.y0 + b * kSide < w.y1; ++b) {
-    const std::uint32_t y = std::min(w.y1 - 1, w.y0 + b * kSide + b * 7 % kSide);
-    const std::uint32_t x = w.x0 + std::min(w.width() - segment, (b * 5 % kSide) * segment);
-    crops.push_back({x, x + segment, y, y + 1});
-  }
+  for (std::uint32_t by = 0; w.y0 + by * kSide < w.y1; ++by)
+    for (std::uint32_t bx = 0; w.x0 + bx * kSide < w.x1; ++bx) {
+      std::uint32_t h = (by * 73856093u) ^ (bx * 19349663u);
+      h *= 2654435761u, h ^= h >> 15, h *= 2246822519u, h ^= h >> 13;
+      const std::uint32_t y = std::min(w.y1 - 1, w.y0 + by * kSide + h % kSide);
+      const std::uint32_t x = std::min(w.x1 - 1, w.x0 + bx * kSide + (h >> 8) % kSide);
+      crops.push_back({x, x + 1, y, y + 1});
+    }
   return crops;
 }
 

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "rtb/cli.h"
@@ -35,27 +37,29 @@ TEST(Cli, StatsSayWhichWindowOfWhichImage) {
   EXPECT_FALSE(nlohmann::json::parse(statsJson("pen-glass", s, SceneFeatures{}, r)).contains("crop"));
 }
 
-// The estimate's CPU pilots: about 1 in 256 of the window's own pixels, inside it, spread over its
-// rows and columns.
+// The estimate's CPU pilots: about 1 in 256 of the window's own pixels, inside it, one in every
+// 16x16 block.
 TEST(Cli, EstimatePilotsSampleTheRendersOwnPixels) {
   RenderSettings s;
   s.width = 1024, s.height = 747;
   double pixels = 0;
-  std::uint32_t left = s.width, right = 0;
+  std::vector<int> perBlock(47 * 64, 0);
   const std::vector<PixelBounds> crops = estimatePilotCrops(s);
   for (const PixelBounds& c : crops) {
-    EXPECT_TRUE(c.x0 < c.x1 && c.x1 <= s.width && c.y0 + 1 == c.y1 && c.y1 <= s.height);
-    pixels += c.pixels(), left = std::min(left, c.x0), right = std::max(right, c.x1);
+    EXPECT_TRUE(c.x0 + 1 == c.x1 && c.x1 <= s.width && c.y0 + 1 == c.y1 && c.y1 <= s.height);
+    pixels += c.pixels();
+    ++perBlock[c.y0 / 16 * 64 + c.x0 / 16];
   }
-  EXPECT_EQ(crops.size(), 47u);  // one per band of 16 rows
-  EXPECT_NEAR(pixels / (1024.0 * 747), 1.0 / 256, 0.2 / 256);
-  EXPECT_EQ(left, 0u);
-  EXPECT_EQ(right, 1024u);
+  EXPECT_EQ(crops.size(), 47u * 64);
+  EXPECT_EQ(std::count(perBlock.begin(), perBlock.end(), 1), 47 * 64) << "one pixel in every 16x16 block";
+  EXPECT_NEAR(pixels / (1024.0 * 747), 1.0 / 256, 0.02 / 256);
   s.crop = {100, 612, 200, 456};  // a crop's pilots sample the crop
   for (const PixelBounds& c : estimatePilotCrops(s))
     EXPECT_TRUE(c.x0 >= 100 && c.x1 <= 612 && c.y0 >= 200 && c.y1 <= 456);
   s.width = 40, s.height = 30, s.crop = {};
-  EXPECT_EQ(estimatePilotCrops(s), (std::vector<PixelBounds>{{0, 2, 0, 1}, {10, 12, 23, 24}})) << "small, still 1/256";
+  const std::vector<PixelBounds> small = estimatePilotCrops(s);
+  ASSERT_EQ(small.size(), 6u) << "small, still about 1/256: one pixel in each of 3x2 blocks";
+  for (const PixelBounds& c : small) EXPECT_TRUE(c.x1 <= 40 && c.y1 <= 30 && c.x0 < c.x1) << c.x0 << " " << c.y0;
 }
 
 TEST(Cli, RefusesAbsurdSettings) {

@@ -36,8 +36,8 @@ struct RenderEstimate {
   std::string warning;      // empty unless the estimate passes kEstimateWarnSeconds
 };
 
-// The render's pixels a CPU pilot traces: one short row segment per band of rows, about 1 in
-// kEstimatePixelShare of the window's pixels (at least one pixel per band), spread over it.
+// The render's pixels a CPU pilot traces: a stratified sample of about 1 in kEstimatePixelShare of
+// the window's pixels, one pixel (a 1x1 crop) in every block of 16x16.
 std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s);
 
 // Estimates a render of `s` with `engine` (built for the scene). Pilot renders are the engine's
