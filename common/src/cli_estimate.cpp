@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -12,16 +13,18 @@ std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s) {
   // One pixel in every block of 16x16 (1 in 256), at a place in the block drawn from the block's
   // position: a stratified sample of the picture. Single pixels, not runs of them: neighbours are
   // alike (a run of 4 in every 16x64 block estimated pen-glass's rays 1.8x high at 256x187, single
-  // pixels within 2%); a crop costs a few microseconds.
-  constexpr std::uint32_t kSide = 16;
-  static_assert(kSide * kSide == kEstimatePixelShare);
+  // pixels within 2%). Each crop is a render call (Embree: tens of microseconds of set-up), so
+  // larger images get larger blocks, at most kEstimateMaxCrops of them.
+  std::uint32_t side = 16;
+  static_assert(16 * 16 == kEstimatePixelShare);
+  while (std::ceil(w.width() / double(side)) * std::ceil(w.height() / double(side)) > kEstimateMaxCrops) side *= 2;
   std::vector<PixelBounds> crops;
-  for (std::uint32_t by = 0; w.y0 + by * kSide < w.y1; ++by)
-    for (std::uint32_t bx = 0; w.x0 + bx * kSide < w.x1; ++bx) {
+  for (std::uint32_t by = 0; w.y0 + by * side < w.y1; ++by)
+    for (std::uint32_t bx = 0; w.x0 + bx * side < w.x1; ++bx) {
       std::uint32_t h = (by * 73856093u) ^ (bx * 19349663u);
       h *= 2654435761u, h ^= h >> 15, h *= 2246822519u, h ^= h >> 13;
-      const std::uint32_t y = std::min(w.y1 - 1, w.y0 + by * kSide + h % kSide);
-      const std::uint32_t x = std::min(w.x1 - 1, w.x0 + bx * kSide + (h >> 8) % kSide);
+      const std::uint32_t y = std::min(w.y1 - 1, w.y0 + by * side + h % side);
+      const std::uint32_t x = std::min(w.x1 - 1, w.x0 + bx * side + (h >> 8) % side);
       crops.push_back({x, x + 1, y, y + 1});
     }
   return crops;

@@ -41,21 +41,25 @@ TEST(Cli, StatsSayWhichWindowOfWhichImage) {
 // 16x16 block.
 TEST(Cli, EstimatePilotsSampleTheRendersOwnPixels) {
   RenderSettings s;
-  s.width = 1024, s.height = 747;
+  s.width = 512, s.height = 373;
   double pixels = 0;
-  std::vector<int> perBlock(47 * 64, 0);
+  std::vector<int> perBlock(24 * 32, 0);
   const std::vector<PixelBounds> crops = estimatePilotCrops(s);
   for (const PixelBounds& c : crops) {
     EXPECT_TRUE(c.x0 + 1 == c.x1 && c.x1 <= s.width && c.y0 + 1 == c.y1 && c.y1 <= s.height);
     pixels += c.pixels();
-    ++perBlock[c.y0 / 16 * 64 + c.x0 / 16];
+    ++perBlock[c.y0 / 32 * 16 + c.x0 / 32];
   }
-  EXPECT_EQ(crops.size(), 47u * 64);
-  EXPECT_EQ(std::count(perBlock.begin(), perBlock.end(), 1), 47 * 64) << "one pixel in every 16x16 block";
-  EXPECT_NEAR(pixels / (1024.0 * 747), 1.0 / 256, 0.02 / 256);
-  s.crop = {100, 612, 200, 456};  // a crop's pilots sample the crop
-  for (const PixelBounds& c : estimatePilotCrops(s))
-    EXPECT_TRUE(c.x0 >= 100 && c.x1 <= 612 && c.y0 >= 200 && c.y1 <= 456);
+  // 32x24 blocks of 16x16 would be 768 > 512 render calls: 16x12 blocks of 32x32.
+  EXPECT_EQ(crops.size(), 16u * 12);
+  EXPECT_EQ(std::count(perBlock.begin(), perBlock.end(), 1), 16 * 12) << "one pixel in every 32x32 block";
+  EXPECT_EQ(pixels, 192);
+  s.width = 256, s.height = 187;
+  EXPECT_EQ(estimatePilotCrops(s).size(), 16u * 12) << "1 in 256 here";
+  s.width = 1024, s.height = 747, s.crop = {100, 612, 200, 456};  // a crop's pilots sample the crop
+  const std::vector<PixelBounds> inCrop = estimatePilotCrops(s);
+  EXPECT_EQ(inCrop.size(), 32u * 16);
+  for (const PixelBounds& c : inCrop) EXPECT_TRUE(c.x0 >= 100 && c.x1 <= 612 && c.y0 >= 200 && c.y1 <= 456);
   s.width = 40, s.height = 30, s.crop = {};
   const std::vector<PixelBounds> small = estimatePilotCrops(s);
   ASSERT_EQ(small.size(), 6u) << "small, still about 1/256: one pixel in each of 3x2 blocks";

@@ -25,6 +25,9 @@ inline constexpr double kEstimateMinExtrapolateSeconds = 0.02;
 // CPU pilots trace 1 in this many of the render's pixels (a square): with up to ~8 pilots climbing
 // to the depth, each at most the render's cost per pixel, the estimate stays within 3% of a render.
 inline constexpr std::uint32_t kEstimatePixelShare = 256;
+// At most this many pixels (each a render call of its own) per pilot: an image over 512x256 is
+// sampled more thinly than 1 in 256.
+inline constexpr double kEstimateMaxCrops = 512;
 // Renders estimated beyond this get the warning.
 inline constexpr double kEstimateWarnSeconds = 300;
 
@@ -37,7 +40,8 @@ struct RenderEstimate {
 };
 
 // The render's pixels a CPU pilot traces: a stratified sample of about 1 in kEstimatePixelShare of
-// the window's pixels, one pixel (a 1x1 crop) in every block of 16x16.
+// the window's pixels, one pixel (a 1x1 crop) in every block of 16x16 (32x32, 64x64, ... where
+// that would be over kEstimateMaxCrops pixels).
 std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s);
 
 // Estimates a render of `s` with `engine` (built for the scene). Pilot renders are the engine's
