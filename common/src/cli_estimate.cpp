@@ -30,6 +30,32 @@ std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s) {
   return crops;
 }
 
+namespace {
+
+// One pilot: on a CPU the render's own pixels `crops` at 1 spp (exactly the rays they get in the
+// render), on a GPU the quarter-size pilot render.
+PilotRun runPilot(Engine& engine, const RenderSettings& pilot, const std::vector<PixelBounds>& crops, bool gpu) {
+  PilotRun run;
+  if (!gpu) {
+    for (const PixelBounds& c : crops) {
+      RenderSettings part = pilot;
+      part.crop = c;
+      const RenderResult r = engine.render(part, {});
+      run.seconds += r.renderSeconds, run.rays += r.rays.total();
+    }
+    return run;
+  }
+  // A GPU driver may compile shaders at their first dispatch, inside the timestamps: a 4x3 render
+  // at the same depth (the same pipeline) takes that cost first.
+  RenderSettings warm = pilot;
+  warm.width = 4, warm.height = 3;
+  engine.render(warm, {});
+  const RenderResult r = engine.render(pilot, {});
+  return PilotRun{r.renderSeconds, r.rays.total()};
+}
+
+}  // namespace
+
 RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const SceneFeatures& f, std::size_t lights,
                               float minWeight, bool gpu) {
   RenderEstimate e;
@@ -50,26 +76,8 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   double cropPixels = 0;
   for (const PixelBounds& c : crops) cropPixels += c.pixels();
   if (!gpu) policy.fullSize = true, policy.pilotFraction = cropPixels / (double(s.width) * s.height);
-  e.cost = predictCost(series, s, policy, [&](const RenderSettings& pilot) {
-    PilotRun run;
-    if (!gpu) {
-      // The render's own pixels, a sample of them at 1 spp: exactly the rays they get in the render.
-      for (const PixelBounds& c : crops) {
-        RenderSettings part = pilot;
-        part.crop = c;
-        const RenderResult r = engine.render(part, {});
-        run.seconds += r.renderSeconds, run.rays += r.rays.total();
-      }
-      return run;
-    }
-    // A GPU driver may compile shaders at their first dispatch, inside the timestamps: a 4x3 render
-    // at the same depth (the same pipeline) takes that cost first.
-    RenderSettings warm = pilot;
-    warm.width = 4, warm.height = 3;
-    engine.render(warm, {});
-    const RenderResult r = engine.render(pilot, {});
-    return PilotRun{r.renderSeconds, r.rays.total()};
-  });
+  e.cost =
+      predictCost(series, s, policy, [&](const RenderSettings& pilot) { return runPilot(engine, pilot, crops, gpu); });
   e.pilotSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const RenderSettings pilot = pilotSettings(s);

@@ -20,6 +20,7 @@
 #include "engine_test_helpers.h"
 #include "naive/naive_engine.h"
 #include "rtb/error.h"
+#include "rtb/image.h"
 #include "rtb/scene_loaders.h"
 
 namespace rtb {
@@ -104,6 +105,27 @@ std::string scene(const std::string& mesh,
                   const std::string& extra = "") {
   return R"({"camera": {)" + camera + R"(}, "materials": {"m": )" + material + R"(}, "meshes": [{"file": ")" + mesh +
          R"(", "material": "m")" + meshExtra + "}]" + extra + "}";
+}
+
+// --crop: a bad window is one line and exit 2, before any output is touched; a good one writes the
+// window's image and names the window in --stats.
+TEST_F(Hostile, CropWindowsAreCheckedAndNamed) {
+  write("keep.pfm", "old");
+  for (const char* bad : {"0,9,0,6", "0,8,0,7", "3,3,0,6", "4,2,0,1", "1,2,3", "a,b,c,d", "0,1,0,1,"}) {
+    const Outcome r = naive(std::string(kSmall) + " --crop " + bad + " --out " + p("keep.pfm"));
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("--crop"), std::string::npos) << r.err;
+    EXPECT_EQ(read("keep.pfm"), "old") << bad;
+  }
+  const Outcome ok = naive(std::string(kSmall) + " --crop 2,7,1,4 --out " + p("c.pfm") + " --stats " + p("c.json"));
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(readImage(p("c.pfm")).width, 5u);
+  EXPECT_EQ(readImage(p("c.pfm")).height, 3u);
+  const std::string stats = read("c.json");
+  EXPECT_NE(stats.find("\"image_width\": 5"), std::string::npos) << stats;
+  EXPECT_NE(stats.find("\"full_width\": 8"), std::string::npos) << stats;
+  EXPECT_NE(stats.find("\"primary\": 15"), std::string::npos) << stats;  // 5x3 pixels, 1 spp
 }
 
 // Item 1: /dev/null, /dev/full and a FIFO as outputs are written through, never replaced.
