@@ -93,6 +93,7 @@ endif()
 
 # The behaviour lock (render_lock.txt): every built-in scene, engine and mode, hashed.
 rtb_add_test(rtb_render_lock_test SOURCES render_lock_test.cpp LIBS rtb_bench_core COST 40)
+rtb_add_test(rtb_crop_test SOURCES crop_test.cpp LIBS rtb_bench_core COST 5)
 if(TARGET rtb_render_lock_test)
   target_compile_definitions(rtb_render_lock_test PRIVATE RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
@@ -104,6 +105,13 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.PlotFindsItsPythonAndNamesTheCommand
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_test.py $<TARGET_FILE:rtbench>
                      ${CMAKE_CURRENT_BINARY_DIR}/plot_test)
+    # The crop and estimate benchmarks at a tiny size (their figures come from full-size runs).
+    add_test(NAME Scripts.CropCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/crop_check.py --build ${PROJECT_BINARY_DIR}
+                     --size 32x24 --depth 3 --repeat 1)
+    add_test(NAME Scripts.EstimateCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/estimate_check.py --build ${PROJECT_BINARY_DIR}
+                     --size 32x24 --depth 4 --runs 1 --tiny)
   endif()
 endif()
 

@@ -7,6 +7,7 @@
 
 #include "flip.h"
 #include "rtb/error.h"
+#include "rtbench_pilot.h"
 
 namespace rtb::bench {
 
@@ -32,7 +33,7 @@ TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, Poin
     RenderResult r;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      r = engine.render(st.settings, {});
+      r = st.crops > 1 ? renderByCrops(engine, st.settings, st.crops) : engine.render(st.settings, {});
     } catch (const Error& e) {
       st.failure = e.what();
       state.SkipWithError(st.failure.c_str());
@@ -40,8 +41,9 @@ TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, Poin
     }
     const double callSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // One basis for every engine: what a caller of render() waits for. A GPU's timestamps are
-    // published on their own (gpu_ms), never as the point's time.
-    state.SetIterationTime(std::max(callSeconds, 1e-9));
+    // published on their own (gpu_ms), never as the point's time. By crops: the sum of the crops'
+    // render calls (they ran concurrently), not the wall time of the whole.
+    state.SetIterationTime(std::max(st.crops > 1 ? r.wallSeconds : callSeconds, 1e-9));
     sums.renderSeconds += r.renderSeconds, sums.wallSeconds += r.wallSeconds, sums.gpu = gpu;
     if (!gpu) {
       if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
