@@ -118,6 +118,13 @@ if(RTB_WITH_TESTS)
   endif()
 endif()
 
+# submit.sh with a stand-in sbatch that runs the tasks at once: GPU requests, paths, keys.
+if(RTB_WITH_TESTS)
+  add_test(NAME Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/submit_test.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys PROPERTIES TIMEOUT 300 COST 10)
+endif()
+
 # The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.
 # One cluster at a time (RESOURCE_LOCK): each test starts and stops its own.
 if(RTB_WITH_TESTS)

@@ -20,6 +20,7 @@
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtb/output_paths.h"
 #include "rtb/provenance.h"
 #include "rtb/ray_record.h"
 
@@ -180,6 +181,9 @@ int main(int argc, char** argv) {
     // Outputs are checked before reading and written together at the end (rtb/files.h).
     if (app.count("--heatmap")) rtb::checkOutputPath(heatmap, "--heatmap " + heatmap);
     if (app.count("--json")) rtb::checkOutputPath(json, "--json " + json);
+    // Neither output may overwrite the other or an input.
+    for (const std::string& input : {a, b})
+      rtb::checkDistinctOutputs({{"input", input}, {"--heatmap", heatmap}, {"--json", json}});
     const rtb::Image ia = rtb::readImage(a), ib = rtb::readImage(b);
     if (ia.width != ib.width || ia.height != ib.height) {
       std::fprintf(stderr, "rt-compare: %s is %ux%u but %s is %ux%u: not compared\n", a.c_str(), ia.width, ia.height,

@@ -90,6 +90,23 @@ TEST_F(RtCompareCli, PrintsThePsnrConventionAndOffersIdiffs) {
   EXPECT_EQ(one["exit_code"], 2);
 }
 
+TEST_F(RtCompareCli, OutputsThatAreOneFileOrAnInputAreRefusedBeforeWriting) {
+  std::ofstream(p("same.json")) << "keep";
+  fs::create_symlink(p("same.json"), p("link.pfm"));
+  fs::create_hard_link(p("same.json"), p("hard.pfm"));
+  for (const std::string& heatmap : {"same.json", "link.pfm", "hard.pfm"}) {
+    EXPECT_EQ(compare(p("a.pfm") + " " + p("b.pfm") + " --heatmap " + p(heatmap) + " --json " + p("same.json")), 4)
+        << heatmap;
+    EXPECT_NE(m_err.find("are the same file"), std::string::npos) << m_err;
+  }
+  EXPECT_EQ(compare(p("a.pfm") + " " + p("b.pfm") + " --heatmap " + p("b.pfm")), 4);
+  EXPECT_NE(m_err.find("input " + p("b.pfm") + " and --heatmap"), std::string::npos) << m_err;
+  std::ifstream in(p("same.json"));
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "keep");
+  EXPECT_EQ(readImage(p("b.pfm")).rgb[0], 0.51f);
+  EXPECT_EQ(compare(p("a.pfm") + " " + p("a.pfm")), 0) << m_err;  // one image against itself is fine
+}
+
 TEST_F(RtCompareCli, HeatmapHasAFixedScaleAndAColourBar) {
   // a vs b differ by 0.01: on the default fixed scale (0.05) that pixel is far from red; with
   // --scale auto it is the pair's maximum, so red.

@@ -9,6 +9,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -52,6 +53,10 @@ nlohmann::json readManifest(const std::string& path) {
   }
   const std::string away = "; move it away to start a new manifest";
   if (!m.is_object()) throw Error(path + ": expected a JSON object, found " + m.type_name() + away);
+  // Earlier builds left a null entry for each reference that failed to render: nothing was stored.
+  if (m.contains("references") && m["references"].is_object())
+    for (auto it = m["references"].begin(); it != m["references"].end();)
+      it = it->is_null() ? m["references"].erase(it) : std::next(it);
   for (const auto& [field, array] : std::initializer_list<std::pair<const char*, bool>>{{"runs", true},
                                                                                         {"engines", false},
                                                                                         {"references", false},

@@ -93,16 +93,16 @@ const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
   const Row* row = m_table.find(key);
   if (!row || row->at("status") != "ok") return nullptr;
   const std::string rel = row->at("image");
-  const fs::path file = m_out / rel;
-  std::string problem;
+  // The CSV is untrusted: a path leading out of the folder is not read.
+  fs::path file;
+  std::error_code ec;
+  std::string problem =
+      rel.empty() ? "was not written (--no-images)" : pathInsideProblem(fs::canonical(m_out, ec), rel, file);
   Image stored;
-  if (rel.empty()) {
-    problem = "was not written (--no-images)";
-  } else if (!fs::exists(file)) {
+  if (problem.empty() && !fs::exists(file))
     problem = "is missing";
-  } else if (!readImageMatching(file, row->at("image_checksum"), stored)) {
+  else if (problem.empty() && !readImageMatching(file, row->at("image_checksum"), stored))
     problem = "does not match its recorded checksum (changed since it was recorded)";
-  }
   if (problem.empty()) return &(m_naiveImages[key] = std::move(stored));
 
   std::cerr << "rtbench: naive image " << (rel.empty() ? key : rel) << " " << problem << "; rendering it again\n";

@@ -15,6 +15,7 @@ struct MergeOptions {
   // Conflicts (a point measured with different settings or code versions; one reference hash with
   // different bytes) keep the newest measurement instead of refusing the merge.
   bool keepNewest = false;
+  std::string waitBeforePublish;  // testing: waitForPath(this) before OUT is replaced, the lock held
 };
 
 struct MergeReport {
@@ -26,10 +27,13 @@ struct MergeReport {
 };
 
 // Merges the inputs into OUT, written to a temporary folder beside it and moved into place, so
-// OUT is the previous merge or the new one, never a mix. OUT may be one of the inputs (a merge
-// folder is merged like any other; its sources are kept). Throws rtb::Error with one line: an
-// input that is not a results folder, OUT existing and not written by a merge, or conflicts
-// (named) without keepNewest.
+// OUT is the previous merge or the new one, never a mix; OUT's lock (.rtbench.lock) is held
+// throughout. The inputs are untrusted and never altered: every file they name must lie inside
+// them (symlinks followed); OUT may not be an input, inside one or hold one (an earlier merge is
+// merged like any other folder into a new OUT; its sources are kept). Throws rtb::Error with one
+// line: an input that is not a results folder, a path leading out of its folder, OUT existing and
+// not written by a merge or locked, shards of different partitions or rows outside their shard,
+// inputs of different code versions, or conflicts (named) without keepNewest.
 MergeReport mergeResults(const MergeOptions& options);
 
 // The subcommand; argv[0] is "merge". Returns the exit code (2: malformed command line, 1: error).

@@ -24,10 +24,14 @@ namespace fs = std::filesystem;
 namespace {
 
 // Every recorded point is already in the CSV (written by temp file and rename), so an interrupt
-// has nothing to flush, like SIGKILL: the handler only says so.
-char g_interruptMessage[512] = "rtbench: interrupted\n";
+// has nothing to flush, like SIGKILL: the handler only says so, and whether there is a CSV yet
+// (access() is async-signal-safe).
+char g_tablePath[4096] = "";
+char g_interruptMessage[4600] = "rtbench: interrupted\n";
+char g_nothingMessage[512] = "rtbench: interrupted\n";
 extern "C" void onInterrupt(int sig) {
-  const ssize_t n = ::write(2, g_interruptMessage, std::strlen(g_interruptMessage));
+  const char* m = ::access(g_tablePath, F_OK) == 0 ? g_interruptMessage : g_nothingMessage;
+  const ssize_t n = ::write(2, m, std::strlen(m));
   (void)n;
   ::_exit(128 + sig);
 }
@@ -72,15 +76,30 @@ int removeStaleTempFiles(const fs::path& out) {
   return removed;
 }
 
+std::string pathInsideProblem(const fs::path& root, const std::string& rel, fs::path& resolved) {
+  const fs::path p(rel);
+  if (p.is_absolute()) return "is an absolute path; a results folder names its files relative to itself";
+  for (const fs::path& part : p)
+    if (part == "..") return "climbs out of the folder with '..'";
+  std::error_code ec;
+  resolved = fs::weakly_canonical(root / p, ec);
+  if (ec || std::mismatch(root.begin(), root.end(), resolved.begin(), resolved.end()).first != root.end())
+    return "leads outside the folder (through a symlink)";
+  return "";
+}
+
 void waitForPath(const std::string& path) {
   writeFileAtomic(path + ".waiting", "");
   while (!fs::exists(path)) std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 
 void installInterruptHandlers(const fs::path& table) {
+  std::snprintf(g_tablePath, sizeof g_tablePath, "%s", table.c_str());
   std::snprintf(g_interruptMessage, sizeof g_interruptMessage,
                 "\nrtbench: interrupted; finished points are in %s; run the same command again to continue\n",
                 table.c_str());
+  std::snprintf(g_nothingMessage, sizeof g_nothingMessage,
+                "\nrtbench: interrupted before any point was recorded; run the same command again to start\n");
   struct sigaction sa {};
   sa.sa_handler = onInterrupt;
   sigemptyset(&sa.sa_mask);

@@ -27,6 +27,12 @@ int lockOutputFolder(const std::filesystem::path& out);
 // and its subfolders); returns how many. Only safe under the folder lock.
 int removeStaleTempFiles(const std::filesystem::path& out);
 
+// A path a results folder names (a CSV column: image, heatmap_ref, ...) is untrusted input: it must
+// be relative, without "..", and lead, every symlink followed, inside the folder `root` (given
+// canonical). Returns what is wrong with it ("" when nothing; then `resolved` is the real path).
+std::string pathInsideProblem(const std::filesystem::path& root, const std::string& rel,
+                              std::filesystem::path& resolved);
+
 // Testing: creates path + ".waiting", then waits until `path` exists (so that a test can let
 // another run go first at exactly that moment).
 void waitForPath(const std::string& path);

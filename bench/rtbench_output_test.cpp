@@ -85,6 +85,57 @@ TEST(RtbenchOutput, RemovesTheTempFilesOfCutWritesAndNothingElse) {
   fs::remove_all(out);
 }
 
+// The interrupt line of a child that installs the handlers for `table` and is sent SIGINT.
+std::string interruptLine(const fs::path& table) {
+  int fds[2];
+  if (::pipe(fds) != 0) return "pipe failed";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(fds[1], 2);
+    installInterruptHandlers(table);
+    ::raise(SIGINT);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string text;
+  char buf[512];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) text.append(buf, std::size_t(n));
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 128 + SIGINT ? text : "exit status " + std::to_string(status);
+}
+
+TEST(RtbenchOutput, AnInterruptNamesTheTableOnlyWhenThereIsOne) {
+  const fs::path d = freshDir("interrupt");
+  fs::create_directories(d);
+  const std::string none = interruptLine(d / "rtbench.csv");
+  EXPECT_EQ(none.find("finished points are in"), std::string::npos) << none;
+  EXPECT_NE(none.find("interrupted before any point was recorded"), std::string::npos) << none;
+  touch(d / "rtbench.csv");
+  const std::string some = interruptLine(d / "rtbench.csv");
+  EXPECT_NE(some.find("finished points are in " + (d / "rtbench.csv").string()), std::string::npos) << some;
+  fs::remove_all(d);
+}
+
+TEST(RtbenchOutput, APathFromTheFolderMustLeadInsideIt) {
+  const fs::path d = freshDir("inside");
+  fs::create_directories(d / "f" / "images");
+  fs::create_directories(d / "elsewhere");
+  fs::create_directory_symlink(d / "elsewhere", d / "f" / "out");
+  fs::create_directory_symlink("images", d / "f" / "in");
+  const fs::path root = fs::canonical(d / "f");
+  fs::path real;
+  EXPECT_EQ(pathInsideProblem(root, "images/a.pfm", real), "");
+  EXPECT_EQ(real, root / "images" / "a.pfm");
+  EXPECT_EQ(pathInsideProblem(root, "in/a.pfm", real), "");  // a symlink that stays inside
+  EXPECT_EQ(real, root / "images" / "a.pfm");
+  EXPECT_NE(pathInsideProblem(root, "../f/images/a.pfm", real).find("'..'"), std::string::npos);
+  EXPECT_NE(pathInsideProblem(root, "/etc/passwd", real).find("absolute"), std::string::npos);
+  EXPECT_NE(pathInsideProblem(root, "out/a.pfm", real).find("outside the folder"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(RtbenchOutput, AnImageIsReadBackOnlyWhenItsChecksumMatches) {
   const fs::path out = freshDir("checksum");
   fs::create_directories(out);

@@ -24,13 +24,16 @@ bool namesEngine(const json& r) {
 // after the image): it is trusted too, and copied into a sidecar. Either way the image must match
 // the checksum its record holds.
 const Image* ReferenceCache::find(const std::string& hash, const std::string& scene, std::string& engine) {
+  json& refs = m_manifest["references"];
   if (auto it = m_images.find(hash); it != m_images.end()) {
-    engine = m_manifest["references"].value(hash, json::object()).value("engine", "");
+    engine = refs.contains(hash) && refs[hash].is_object() ? refs[hash].value("engine", "") : "";
     return &it->second;
   }
   const fs::path file = imagePath(hash), sidecar = recordPath(hash);
-  json& entry = m_manifest["references"][hash];
+  // No entry for a reference that is absent: a run whose references all fail must leave the
+  // manifest as the next run can read it.
   if (!fs::exists(file)) return nullptr;
+  const json entry = refs.contains(hash) ? refs[hash] : json();
   json record;
   try {
     std::ifstream in(sidecar);
@@ -49,9 +52,9 @@ const Image* ReferenceCache::find(const std::string& hash, const std::string& sc
               << " does not match its recorded checksum (changed since it was rendered); rendering it again\n";
     return nullptr;
   }
-  entry = record;
-  entry["last_used"] = utcNow();
-  engine = entry.value("engine", "");
+  json& kept = refs[hash] = record;
+  kept["last_used"] = utcNow();
+  engine = kept.value("engine", "");
   std::cerr << "rtbench: reference " << hash << " for " << scene << " from the cache\n";
   return &(m_images[hash] = std::move(cached));
 }

@@ -22,6 +22,7 @@
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtbench_manifest.h"
 #include "rtbench_sweep.h"
 #include "rtbench_test_util.h"
 
@@ -68,6 +69,21 @@ TEST(RtbenchReference, AStoredReferenceIsFoundByTheNextRunFromItsFolder) {
   EXPECT_TRUE(next["references"]["h1"].contains("last_used"));
   std::string none;
   EXPECT_EQ(cache.find("h2", "mirror-box", none), nullptr);
+}
+
+TEST(RtbenchReference, AnAbsentReferenceLeavesNoEntryAndOldNullEntriesAreDropped) {
+  Folder f;
+  json manifest = {{"references", json::object()}};
+  ReferenceCache cache(f.out, manifest);
+  std::string engine;
+  EXPECT_EQ(cache.find("h2", "mirror-box", engine), nullptr);  // as before a render that then fails
+  EXPECT_FALSE(manifest["references"].contains("h2")) << manifest.dump();
+  // A folder an earlier build poisoned so: read, its null entry dropped, the others kept.
+  const fs::path p = f.out / "manifest.json";
+  std::ofstream(p) << R"({"references": {"h2": null, "h3": {"engine": "naive"}}, "runs": []})";
+  const json m = readManifest(p.string());
+  EXPECT_FALSE(m["references"].contains("h2"));
+  EXPECT_EQ(m["references"]["h3"]["engine"], "naive");
 }
 
 TEST(RtbenchReference, AnImageChangedSinceItsRecordIsRenderedAgain) {

@@ -241,6 +241,25 @@ int runPlanCommand(int argc, char** argv) {
   }
 }
 
+namespace {
+
+// The whole partition (every point's key and shard, sorted) as 64-bit FNV-1a hex: equal in the
+// shard.json of every shard of one partition, different for another sweep, plan or N.
+std::string partitionId(const Plan& plan) {
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < plan.points.size(); ++i)
+    lines.push_back(plan.points[i].settingsKey() + "\t" + std::to_string(plan.shard[i]) + "\n");
+  std::sort(lines.begin(), lines.end());
+  std::uint64_t h = 1469598103934665603ull;
+  for (const std::string& l : lines)
+    for (unsigned char c : l) h = (h ^ c) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)h);
+  return buf;
+}
+
+}  // namespace
+
 void recordShard(const std::string& outDir, const ShardSpec& shard, const Plan& plan, const std::string& planSource) {
   const fs::path file = fs::path(outDir) / kShardFile;
   json keys = json::array();
@@ -259,9 +278,13 @@ void recordShard(const std::string& outDir, const ShardSpec& shard, const Plan& 
     return;
   }
   fs::create_directories(outDir);
-  const json j = {{"shard", shard.label()}, {"index", shard.index},
-                  {"count", shard.count},   {"partition", plan.balanced ? "balanced" : "stable"},
-                  {"plan", planSource},     {"keys", keys}};
+  const json j = {{"shard", shard.label()},
+                  {"index", shard.index},
+                  {"count", shard.count},
+                  {"partition", plan.balanced ? "balanced" : "stable"},
+                  {"plan", planSource},
+                  {"partition_id", partitionId(plan)},
+                  {"keys", keys}};
   writeFileAtomic(file.string(), j.dump(2) + "\n");
 }
 

@@ -1,6 +1,7 @@
 #include "rtbench_shard.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -178,6 +179,31 @@ TEST(Shard, AFolderKeepsTheShardItWasStartedWith) {
   EXPECT_NO_THROW(recordShard(dir.string(), {1, 2}, plan, ""));  // a requeued task
   EXPECT_THROW(recordShard(dir.string(), {2, 2}, plan, ""), Error);
   EXPECT_THROW(recordShard(dir.string(), {1, 3}, partition(planPoints({s}), 3, {}), ""), Error);
+  fs::remove_all(dir);
+}
+
+TEST(Shard, TheShardRecordNamesItsPartitionSoAMergeCanTellPartitionsApart) {
+  const fs::path dir = fs::temp_directory_path() / ("rtbench_shard_id_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  Sweep s;
+  s.engines = {"naive"};
+  s.depths = {0, 1, 2, 3, 4, 5};
+  s.spp = {1};
+  const std::vector<SweepPoint> points = planPoints({s});
+  const Plan stable = partition(points, 2, {});
+  Predictions pred;
+  for (std::size_t i = 0; i < points.size(); ++i) pred[points[i].settingsKey()] = i == 0 ? 9.0 : 1.0;
+  const Plan balanced = partition(points, 2, pred);  // the 9 s point alone
+  ASSERT_NE(stable.shard, balanced.shard);
+  auto idOf = [&](const Plan& plan, std::uint32_t k, const std::string& name) {
+    recordShard((dir / name).string(), {k, 2}, plan, "");
+    std::ifstream in(dir / name / kShardFile);
+    return nlohmann::json::parse(in).value("partition_id", std::string());
+  };
+  const std::string s1 = idOf(stable, 1, "s1"), s2 = idOf(stable, 2, "s2"), b2 = idOf(balanced, 2, "b2");
+  EXPECT_EQ(s1.size(), 16u);
+  EXPECT_EQ(s1, s2);  // both shards of one partition
+  EXPECT_NE(s2, b2);  // shard 2/2 of another
   fs::remove_all(dir);
 }
 

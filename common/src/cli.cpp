@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -26,6 +27,7 @@
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/interrupt.h"
+#include "rtb/output_paths.h"
 #include "rtb/progress_report.h"
 #include "rtb/provenance.h"
 #include "rtb/ray_record.h"
@@ -80,6 +82,55 @@ double shortestDouble(float v) {
   char buf[32];
   const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
   return ec == std::errc() ? std::strtod(std::string(buf, end).c_str(), nullptr) : double(v);
+}
+
+// While the outputs are staged and committed, SIGINT and SIGTERM only set a flag: the second
+// signal of InterruptGuard quits at once, which here would leave some outputs new and others old
+// (or a temp file). A signal process-directed at any thread reaches this handler.
+volatile sig_atomic_t g_heldSignal = 0;
+extern "C" void holdSignal(int sig) {
+  if (g_heldSignal == 0) g_heldSignal = sig;
+}
+class HoldInterrupts {
+ public:
+  HoldInterrupts() {
+    struct sigaction sa {};
+    sa.sa_handler = holdSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    ::sigaction(SIGINT, &sa, &m_oldInt);
+    ::sigaction(SIGTERM, &sa, &m_oldTerm);
+  }
+  ~HoldInterrupts() {
+    ::sigaction(SIGINT, &m_oldInt, nullptr);
+    ::sigaction(SIGTERM, &m_oldTerm, nullptr);
+  }
+  HoldInterrupts(const HoldInterrupts&) = delete;
+  HoldInterrupts& operator=(const HoldInterrupts&) = delete;
+  static int held() { return g_heldSignal; }
+
+ private:
+  struct sigaction m_oldInt {
+  }, m_oldTerm{};
+};
+
+// Testing: RTB_TEST_SIGNAL_AT_COMMIT_STEP=K sends this process SIGINT twice at step K of staging
+// and committing the outputs (0: before the first is staged), as a user pressing Ctrl-C twice then.
+std::function<void()> signalAtCommitStep() {
+  const char* env = std::getenv("RTB_TEST_SIGNAL_AT_COMMIT_STEP");
+  if (!env || !*env) return {};
+  return [at = std::atoi(env), step = 0]() mutable {
+    if (step++ == at) ::raise(SIGINT), ::raise(SIGINT);
+  };
+}
+
+// The render's provenance, with how much of it the image holds (a Ctrl-C keeps a partial render).
+std::vector<ImageAttribute> outputProvenance(const std::string& program, const std::string& sceneSpec,
+                                             const RenderSettings& s, const RenderResult& r, float minWeight) {
+  std::vector<ImageAttribute> a = renderProvenance(program, sceneSpec, s, r, minWeight);
+  a.push_back({"rtb:spp_reached", std::int64_t(r.samplesDone)});
+  a.push_back({"rtb:partial", std::string(r.samplesDone < s.spp ? "true" : "false")});
+  return a;
 }
 
 }  // namespace
@@ -308,6 +359,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
                      spec.program.c_str(), out.c_str());
     }
     if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
+    checkDistinctOutputs({{"--out", out}, {"--stats", stats}, {"--cost-image", costImage}});
     // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
     const MemoryBudget budget{maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18))
                                            : 0};
@@ -374,20 +426,36 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     phase("render");
     const std::size_t bad = r.image.nonFiniteCount();
     if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
-    // Outputs are staged and committed together: a failure in any leaves every one untouched.
+    // Outputs are staged and committed together: a failure in any leaves every one untouched, and
+    // a signal meanwhile waits until all are in place.
+    const HoldInterrupts hold;
+    const std::function<void()> testSignal = signalAtCommitStep();
+    auto step = [&] {
+      if (testSignal) testSignal();
+    };
     std::vector<StagedFile> outputs;
+    const std::vector<ImageAttribute> provenance = outputProvenance(spec.program, sceneSpec, s, r, options.minWeight);
     if (!out.empty()) {
-      WriteOptions wo{srgb, renderProvenance(spec.program, sceneSpec, s, r, options.minWeight)};
-      outputs.emplace_back(out, encodeImage(r.image, out, wo));
+      step();
+      outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb, provenance}));
     }
     if (!costImage.empty()) {
       if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
-      outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage));
+      WriteOptions co{false, provenance};
+      co.attributes.push_back({"rtb:content", std::string("cost per pixel: R rays traced, G microseconds")});
+      step();
+      outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage, co));
     }
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
-    if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
-    commitAll(outputs);
-    if (const int sig = InterruptGuard::received()) {
+    if (!stats.empty()) {
+      step();
+      outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
+    }
+    // commitAll's order (direct targets, then the renames), one step at a time for the test hook.
+    for (StagedFile& f : outputs)
+      if (f.direct()) step(), f.commit();
+    for (StagedFile& f : outputs) step(), f.commit();
+    if (const int sig = InterruptGuard::received() ? InterruptGuard::received() : HoldInterrupts::held()) {
       std::string wrote;
       for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
       std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(),

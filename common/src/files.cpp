@@ -13,6 +13,7 @@
 #include <random>
 
 #include "rtb/error.h"
+#include "rtb/output_paths.h"
 
 namespace rtb {
 namespace {
@@ -139,6 +140,41 @@ void checkOutputPath(const std::string& path, const std::string& what) {
                 " this file system allows");
 }
 
+void checkDistinctOutputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  struct Target {
+    std::string what;
+    std::filesystem::path real;
+    bool exists = false;
+    struct stat st {};
+  };
+  std::vector<Target> seen;
+  for (const auto& [flag, path] : outputs) {
+    if (path.empty()) continue;
+    Target t{flag + " " + path, {}, false, {}};
+    t.exists = ::stat(path.c_str(), &t.st) == 0;
+    if (t.exists && !S_ISREG(t.st.st_mode)) continue;
+    std::error_code ec;
+    t.real = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+    for (const Target& o : seen)
+      if (t.real == o.real || (t.exists && o.exists && t.st.st_dev == o.st.st_dev && t.st.st_ino == o.st.st_ino))
+        throw Error(o.what + " and " + t.what + " are the same file; each output needs its own");
+    seen.push_back(t);
+  }
+}
+
+namespace {
+// Where an output's bytes go: through a symlink to the file it names (the link is kept), else the
+// path itself.
+std::string writeTarget(const std::string& path) {
+  struct stat lst {};
+  if (::lstat(path.c_str(), &lst) != 0 || !S_ISLNK(lst.st_mode)) return path;
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+  if (ec) throw Error(path + ": cannot resolve the symlink: " + ec.message());
+  return real.string();
+}
+}  // namespace
+
 StagedFile::StagedFile(std::string path, std::string bytes) : m_path(std::move(path)) {
   struct stat st {};
   if (::stat(m_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
@@ -147,7 +183,7 @@ StagedFile::StagedFile(std::string path, std::string bytes) : m_path(std::move(p
     m_bytes = std::move(bytes);
     return;
   }
-  const std::filesystem::path dir = std::filesystem::path(m_path).parent_path();
+  const std::filesystem::path dir = std::filesystem::path(writeTarget(m_path)).parent_path();
   const std::string tmp = tempNameIn(dir.empty() ? std::filesystem::path(".") : dir);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) throw Error(m_path + ": cannot create file: " + errnoText(errno));
@@ -199,7 +235,7 @@ void StagedFile::commit() {
     return;
   }
   if (m_tmp.empty()) return;  // committed already
-  if (::rename(m_tmp.c_str(), m_path.c_str()) != 0) {
+  if (::rename(m_tmp.c_str(), writeTarget(m_path).c_str()) != 0) {
     const int e = errno;
     ::unlink(m_tmp.c_str());
     m_tmp.clear();

@@ -3,7 +3,7 @@
 # its own results folder RTB_OUT/shard-K-of-N. A requeued task (node failure, scontrol requeue)
 # runs the same command again, and rtbench resumes the shard where it stopped.
 # Submitted by scripts/slurm/submit.sh, which sets:
-#   RTB_RTBENCH  the rtbench binary          RTB_SWEEP   the sweep file (a copy in RTB_OUT)
+#   RTB_RTBENCH  the rtbench binary          RTB_SWEEP   the sweep file (as submitted: RTB_OUT/sweep.json)
 #   RTB_OUT      the results folder          RTB_SHARDS  N
 #   RTB_PLAN     plan JSON (optional)        RTB_ARGS    more rtbench flags (optional, word-split)
 #   RTB_MACHINE  machine id of the rows (optional; default CLUSTER-PARTITION)
@@ -14,6 +14,10 @@ set -euo pipefail
 k=${SLURM_ARRAY_TASK_ID:?run as a job array task (scripts/slurm/submit.sh)}
 n=${RTB_SHARDS:?RTB_SHARDS not set}
 out=$RTB_OUT/shard-$k-of-$n
+# The sweep is read where it was submitted (its relative scene paths resolve beside it); one edited
+# since would partition other points than the other tasks did.
+cmp -s "$RTB_SWEEP" "$RTB_OUT/sweep.json" ||
+  { echo "rtbench shard $k/$n: $RTB_SWEEP changed since it was submitted (copy in $RTB_OUT/sweep.json); submit again" >&2; exit 1; }
 echo "rtbench shard $k/$n on $(hostname) at $(date -u +%FT%TZ): job ${SLURM_ARRAY_JOB_ID:-?}_$k," \
   "restart ${SLURM_RESTART_COUNT:-0}, GPUs ${SLURM_JOB_GPUS:-none} (CUDA_VISIBLE_DEVICES=${CUDA_VISIBLE_DEVICES:-unset})"
 # One machine id for every task of the array (the node type, not the node: nodes of a partition

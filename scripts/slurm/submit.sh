@@ -7,11 +7,13 @@
 #   --partition P     --account A     --time T (each task; e.g. 2:00:00)
 #   --plan DIR|JSON   balance the shards by predicted cost: an earlier results folder or a plan
 #   --per-core        one task per core (no --exclusive) for points whose timings are not the object
-#   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names a vulkan engine)
+#   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names vulkan or all)
 #   --rtbench PATH    the rtbench binary (default: build/bench/rtbench of this checkout)
 #   --rtbench-args "FLAGS"  more rtbench flags for every shard (e.g. "--repetitions 5")
 #   --machine ID      machine id of the rows (default: CLUSTER-PARTITION of the tasks)
-# Writes OUT/sweep.json (the sweep, frozen: a requeued task reruns the same partition),
+# Writes OUT/sweep.json (a copy of the sweep as submitted: every task checks that SWEEP still equals
+# it, so a requeued task reruns the same partition; the tasks read SWEEP itself, so that scene
+# paths relative to it and the point keys stay those of a run without Slurm),
 # OUT/plan.json and plan.txt, OUT/shard-K-of-N/ per task, OUT/logs/, and (merge job) OUT/merged/
 # with plots and README.md, and OUT/merge-report.txt.
 set -euo pipefail
@@ -41,33 +43,41 @@ done
 [ -x "$rtbench" ] || { echo "submit: $rtbench: no rtbench binary (build first, or pass --rtbench)" >&2; exit 1; }
 command -v sbatch >/dev/null || { echo "submit: sbatch not found (is this a Slurm login node?)" >&2; exit 1; }
 rtbench=$(realpath "$rtbench")
+sweep=$(realpath "$sweep")
 mkdir -p "$out/logs"
 out=$(realpath "$out")
 if [ "$gpu" = auto ]; then
+  # "engines" is a list or one name; "all" (also the default) includes vulkan.
   gpu=$(python3 -c '
 import json, sys
 s = json.load(open(sys.argv[1]))
-engines = list(s.get("engines", [])) + [e for x in s.get("sweeps", []) for e in x.get("engines", [])]
-print(1 if any(str(e).startswith("vulkan") for e in engines) else 0)' "$sweep")
+def names(v):
+    return [v] if isinstance(v, str) else [str(e) for e in v] if isinstance(v, list) else []
+engines = names(s.get("engines", ["all"])) + [e for x in s.get("sweeps", []) if isinstance(x, dict) for e in names(x.get("engines", []))]
+print(1 if any(e == "all" or e.startswith("vulkan") for e in engines) else 0)' "$sweep")
 fi
 
 # Freeze the sweep and the plan in OUT: every task, requeued or not, partitions the same points.
+# The plan is made from SWEEP itself, so a sweep whose scenes do not resolve fails here, not in
+# every task.
 cp "$sweep" "$out/sweep.json"
 plan_args=()
 [ -z "$plan" ] || plan_args=(--from "$plan")
-"$rtbench" plan "$out/sweep.json" --shards "$shards" "${plan_args[@]}" --json "$out/plan.json" >"$out/plan.txt"
+"$rtbench" plan "$sweep" --shards "$shards" "${plan_args[@]}" --json "$out/plan.json" >"$out/plan.txt"
 placement=(--exclusive)
 [ $percore = 0 ] || placement=(--cpus-per-task=1)
 gres=()
 [ "$gpu" = 0 ] || gres=(--gres=gpu:1)
 
-export RTB_RTBENCH=$rtbench RTB_SWEEP=$out/sweep.json RTB_OUT=$out RTB_SHARDS=$shards RTB_REPO=$repo
+export RTB_RTBENCH=$rtbench RTB_SWEEP=$sweep RTB_OUT=$out RTB_SHARDS=$shards RTB_REPO=$repo
 export RTB_ARGS=$rtargs RTB_PLAN=""
 [ -z "$plan" ] || RTB_PLAN=$out/plan.json
-array=$(sbatch --parsable --array=1-"$shards" --output="$out/logs/shard-%a.log" "${placement[@]}" \
+# sbatch expands %-patterns in --output: a % of OUT itself is written %%.
+logs=${out//%/%%}/logs
+array=$(sbatch --parsable --array=1-"$shards" --output="$logs/shard-%a.log" "${placement[@]}" \
   "${gres[@]}" "${common[@]}" --export=ALL "${extra[@]}" "$repo/scripts/slurm/rtbench_array.sbatch")
 array=${array%%;*}
-merge=$(sbatch --parsable --dependency=afterany:"$array" --output="$out/logs/merge.log" --cpus-per-task=1 \
+merge=$(sbatch --parsable --dependency=afterany:"$array" --output="$logs/merge.log" --cpus-per-task=1 \
   "${common[@]}" --export=ALL "${extra[@]}" "$repo/scripts/slurm/rtbench_merge.sbatch")
 merge=${merge%%;*}
 echo "array_job=$array"
