@@ -265,7 +265,7 @@ TEST(Merge, EveryFileAnInputNamesMustLieInsideIt) {
   fs::remove_all(d);
 }
 
-TEST(Merge, RefusesOutAmongInsideOrAroundItsInputsAndAlteresNoInput) {
+TEST(Merge, RefusesOutAmongInsideOrAroundItsInputsAndAltersNoInput) {
   const fs::path d = tempDir("around");
   writeFolder(d / "a", {point("0", "2026-01-01T00:00:00Z")}, "REF", "a");
   mergeResults({(d / "m3").string(), {(d / "a").string()}, false});

@@ -166,12 +166,17 @@ namespace {
 // Where an output's bytes go: through a symlink to the file it names (the link is kept), else the
 // path itself.
 std::string writeTarget(const std::string& path) {
-  struct stat lst {};
-  if (::lstat(path.c_str(), &lst) != 0 || !S_ISLNK(lst.st_mode)) return path;
-  std::error_code ec;
-  const std::filesystem::path real = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
-  if (ec) throw Error(path + ": cannot resolve the symlink: " + ec.message());
-  return real.string();
+  std::filesystem::path p = path;
+  // Link by link (a dangling one names the file to create); 40 is the kernel's own limit.
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat lst {};
+    if (::lstat(p.c_str(), &lst) != 0 || !S_ISLNK(lst.st_mode)) return p.string();
+    std::error_code ec;
+    const std::filesystem::path to = std::filesystem::read_symlink(p, ec);
+    if (ec) throw Error(path + ": cannot read the symlink: " + ec.message());
+    p = to.is_absolute() ? to : p.parent_path() / to;
+  }
+  throw Error(path + ": too many levels of symbolic links");
 }
 }  // namespace
 

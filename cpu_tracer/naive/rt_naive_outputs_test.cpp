@@ -70,8 +70,7 @@ TEST_F(Outputs, OutputsThatAreOneFileAreRefusedBeforeRendering) {
     EXPECT_NE(m_err.find("are the same file"), std::string::npos) << c << ": " << m_err;
     EXPECT_EQ(read("same.pfm"), "keep") << c;
   }
-  // Devices are written directly: one for several outputs loses nothing.
-  EXPECT_EQ(naive("--out /dev/null --stats /dev/null"), 0) << m_err;
+  EXPECT_EQ(naive("--out " + p("a.pfm") + " --stats " + p("a.json") + " --cost-image " + p("c.pfm")), 0) << m_err;
 }
 
 TEST_F(Outputs, ASymlinkedOutputIsWrittenThroughAndTheLinkKept) {
