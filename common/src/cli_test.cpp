@@ -4,6 +4,7 @@
 
 #include "rtb/cli.h"
 #include "rtb/error.h"
+#include "rtb/files.h"
 
 namespace rtb {
 namespace {
@@ -69,6 +70,24 @@ TEST(Cli, StatsJsonHasTheRecordedFields) {
   // No rays counted: no rate (null), not 0 Mrays/s.
   r.rays = RayCounts{};
   EXPECT_TRUE(nlohmann::json::parse(statsJson("pen-glass", s, f, r))["mrays_per_second"].is_null());
+}
+
+TEST(Cli, WhatIsLeftOfMaxMemoryIsNamedWithTheLimitGiven) {
+  // --max-memory 20 after an 8 MiB file was read: 12 MiB are left, of the 20 the user allowed.
+  const MemoryBudget left = MemoryBudget{20u << 20}.minus(8u << 20);
+  try {
+    left.check(13u << 20, "mesh.geo");
+    ADD_FAILURE() << "13 MiB fit in 12";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "mesh.geo needs about 13 MiB, more than the 12 MiB left of the 20 MiB allowed by --max-memory");
+  }
+  try {
+    MemoryBudget{20u << 20}.check(21u << 20, "scene");
+    ADD_FAILURE() << "21 MiB fit in 20";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "scene needs about 21 MiB, more than the 20 MiB allowed by --max-memory");
+  }
 }
 
 }  // namespace

@@ -107,14 +107,19 @@ std::string sizeText(std::uint64_t b, bool roundUp) {
 
 void MemoryBudget::check(std::uint64_t need, const std::string& what) const {
   const std::uint64_t lim = limit();
-  if (need > lim)
-    throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + sizeText(lim, false) + " " +
-                (bytes ? "allowed by --max-memory" : "available"));
+  if (need <= lim) return;
+  if (!bytes)
+    throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + sizeText(lim, false) +
+                " available");
+  // What is left of a limit is named with the limit the user gave, not as if it were that limit.
+  const std::string left = total && total != bytes ? sizeText(lim, false) + " left of the " : "";
+  throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + left +
+              sizeText(total ? total : bytes, false) + " allowed by --max-memory");
 }
 
 MemoryBudget MemoryBudget::minus(std::uint64_t used) const {
   if (!bytes) return {};
-  return {bytes > used ? bytes - used : 1};
+  return {bytes > used ? bytes - used : 1, total ? total : bytes};
 }
 
 void checkOutputPath(const std::string& path, const std::string& what) {

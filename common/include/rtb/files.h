@@ -16,6 +16,7 @@ namespace rtb {
 // header) before allocating.
 struct MemoryBudget {
   std::uint64_t bytes = 0;
+  std::uint64_t total = 0;  // the --max-memory this is what is left of (0: bytes itself), for messages
   std::uint64_t limit() const { return bytes ? bytes : availableMemoryBytes(); }
   // Throws rtb::Error "WHAT needs about N MiB, more than the M MiB allowed by --max-memory" (or
   // "available") when need exceeds the budget.
@@ -40,7 +41,8 @@ void checkOutputPath(const std::string& path, const std::string& what);
 // One output written in two steps. The constructor writes the bytes to a temporary file beside the
 // target (fsync'ed); commit() renames it over the target. A target that exists and is not a
 // regular file (/dev/null, a FIFO, /dev/full) is never replaced: commit() writes into it directly
-// and reports its write errors. Destroying an uncommitted StagedFile removes its temporary file.
+// and reports its write errors. A symlink is written through: the file it names is replaced, the
+// link kept. Destroying an uncommitted StagedFile removes its temporary file.
 class StagedFile {
  public:
   StagedFile(std::string path, std::string bytes);
