@@ -86,6 +86,21 @@ TEST(RtbenchReference, AnAbsentReferenceLeavesNoEntryAndOldNullEntriesAreDropped
   EXPECT_EQ(m["references"]["h3"]["engine"], "naive");
 }
 
+// Through rtbench: references that fail to be written (no OpenImageIO plugin for their PNG) leave
+// a manifest the next run reads, and a run that can write them then succeeds in the same folder.
+TEST(Rtbench, ARunWhoseReferencesAllFailedLeavesAFolderTheNextRunAccepts) {
+  const fs::path d = tempDir("reffail");
+  std::vector<std::string> args = tinySweep(d / "out", "0");
+  args.insert(args.end(), {"--scenes", "mirror-box"});
+  for (int run = 0; run < 2; ++run) runRtbench(args, d / "failing.log", {"RTB_OIIO_PLUGIN=/nonexistent.so"});
+  EXPECT_EQ(readFile(d / "failing.log").find("should be an object"), std::string::npos) << readFile(d / "failing.log");
+  const json m = json::parse(readFile(d / "out" / "manifest.json"));
+  for (const auto& [hash, entry] : m["references"].items()) EXPECT_TRUE(entry.is_object()) << hash;
+  EXPECT_EQ(runRtbench(args, d / "ok.log"), 0) << readFile(d / "ok.log");
+  EXPECT_EQ(readTable(d / "out").rows().at(0).at("status"), "ok");
+  fs::remove_all(d);
+}
+
 TEST(RtbenchReference, AnImageChangedSinceItsRecordIsRenderedAgain) {
   Folder f;
   json manifest = json::object();
