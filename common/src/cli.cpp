@@ -446,7 +446,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       step();
       outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage, co));
     }
-    phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
+    phase("image_write");  // the encoding; the bytes reach the disk with the stats, below
     if (!stats.empty()) {
       step();
       outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
