@@ -22,6 +22,7 @@
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
+#include "rtbench_manifest.h"
 #include "rtbench_sweep.h"
 #include "rtbench_test_util.h"
 
@@ -68,6 +69,36 @@ TEST(RtbenchReference, AStoredReferenceIsFoundByTheNextRunFromItsFolder) {
   EXPECT_TRUE(next["references"]["h1"].contains("last_used"));
   std::string none;
   EXPECT_EQ(cache.find("h2", "mirror-box", none), nullptr);
+}
+
+TEST(RtbenchReference, AnAbsentReferenceLeavesNoEntryAndOldNullEntriesAreDropped) {
+  Folder f;
+  json manifest = {{"references", json::object()}};
+  ReferenceCache cache(f.out, manifest);
+  std::string engine;
+  EXPECT_EQ(cache.find("h2", "mirror-box", engine), nullptr);  // as before a render that then fails
+  EXPECT_FALSE(manifest["references"].contains("h2")) << manifest.dump();
+  // A folder an earlier build poisoned so: read, its null entry dropped, the others kept.
+  const fs::path p = f.out / "manifest.json";
+  std::ofstream(p) << R"({"references": {"h2": null, "h3": {"engine": "naive"}}, "runs": []})";
+  const json m = readManifest(p.string());
+  EXPECT_FALSE(m["references"].contains("h2"));
+  EXPECT_EQ(m["references"]["h3"]["engine"], "naive");
+}
+
+// Through rtbench: references that fail to be written (no OpenImageIO plugin for their PNG) leave
+// a manifest the next run reads, and a run that can write them then succeeds in the same folder.
+TEST(Rtbench, ARunWhoseReferencesAllFailedLeavesAFolderTheNextRunAccepts) {
+  const fs::path d = tempDir("reffail");
+  std::vector<std::string> args = tinySweep(d / "out", "0");
+  args.insert(args.end(), {"--scenes", "mirror-box"});
+  for (int run = 0; run < 2; ++run) runRtbench(args, d / "failing.log", {"RTB_OIIO_PLUGIN=/nonexistent.so"});
+  EXPECT_EQ(readFile(d / "failing.log").find("should be an object"), std::string::npos) << readFile(d / "failing.log");
+  const json m = json::parse(readFile(d / "out" / "manifest.json"));
+  for (const auto& [hash, entry] : m["references"].items()) EXPECT_TRUE(entry.is_object()) << hash;
+  EXPECT_EQ(runRtbench(args, d / "ok.log"), 0) << readFile(d / "ok.log");
+  EXPECT_EQ(readTable(d / "out").rows().at(0).at("status"), "ok");
+  fs::remove_all(d);
 }
 
 TEST(RtbenchReference, AnImageChangedSinceItsRecordIsRenderedAgain) {

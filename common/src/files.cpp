@@ -13,6 +13,7 @@
 #include <random>
 
 #include "rtb/error.h"
+#include "rtb/output_paths.h"
 
 namespace rtb {
 namespace {
@@ -106,14 +107,19 @@ std::string sizeText(std::uint64_t b, bool roundUp) {
 
 void MemoryBudget::check(std::uint64_t need, const std::string& what) const {
   const std::uint64_t lim = limit();
-  if (need > lim)
-    throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + sizeText(lim, false) + " " +
-                (bytes ? "allowed by --max-memory" : "available"));
+  if (need <= lim) return;
+  if (!bytes)
+    throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + sizeText(lim, false) +
+                " available");
+  // What is left of a limit is named with the limit the user gave, not as if it were that limit.
+  const std::string left = total && total != bytes ? sizeText(lim, false) + " left of the " : "";
+  throw Error(what + " needs about " + sizeText(need, true) + ", more than the " + left +
+              sizeText(total ? total : bytes, false) + " allowed by --max-memory");
 }
 
 MemoryBudget MemoryBudget::minus(std::uint64_t used) const {
   if (!bytes) return {};
-  return {bytes > used ? bytes - used : 1};
+  return {bytes > used ? bytes - used : 1, total ? total : bytes};
 }
 
 void checkOutputPath(const std::string& path, const std::string& what) {
@@ -139,6 +145,46 @@ void checkOutputPath(const std::string& path, const std::string& what) {
                 " this file system allows");
 }
 
+void checkDistinctOutputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  struct Target {
+    std::string what;
+    std::filesystem::path real;
+    bool exists = false;
+    struct stat st {};
+  };
+  std::vector<Target> seen;
+  for (const auto& [flag, path] : outputs) {
+    if (path.empty()) continue;
+    Target t{flag + " " + path, {}, false, {}};
+    t.exists = ::stat(path.c_str(), &t.st) == 0;
+    if (t.exists && !S_ISREG(t.st.st_mode)) continue;
+    std::error_code ec;
+    t.real = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+    for (const Target& o : seen)
+      if (t.real == o.real || (t.exists && o.exists && t.st.st_dev == o.st.st_dev && t.st.st_ino == o.st.st_ino))
+        throw Error(o.what + " and " + t.what + " are the same file; each output needs its own");
+    seen.push_back(t);
+  }
+}
+
+namespace {
+// Where an output's bytes go: through a symlink to the file it names (the link is kept), else the
+// path itself.
+std::string writeTarget(const std::string& path) {
+  std::filesystem::path p = path;
+  // Link by link (a dangling one names the file to create); 40 is the kernel's own limit.
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat lst {};
+    if (::lstat(p.c_str(), &lst) != 0 || !S_ISLNK(lst.st_mode)) return p.string();
+    std::error_code ec;
+    const std::filesystem::path to = std::filesystem::read_symlink(p, ec);
+    if (ec) throw Error(path + ": cannot read the symlink: " + ec.message());
+    p = to.is_absolute() ? to : p.parent_path() / to;
+  }
+  throw Error(path + ": too many levels of symbolic links");
+}
+}  // namespace
+
 StagedFile::StagedFile(std::string path, std::string bytes) : m_path(std::move(path)) {
   struct stat st {};
   if (::stat(m_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
@@ -147,7 +193,7 @@ StagedFile::StagedFile(std::string path, std::string bytes) : m_path(std::move(p
     m_bytes = std::move(bytes);
     return;
   }
-  const std::filesystem::path dir = std::filesystem::path(m_path).parent_path();
+  const std::filesystem::path dir = std::filesystem::path(writeTarget(m_path)).parent_path();
   const std::string tmp = tempNameIn(dir.empty() ? std::filesystem::path(".") : dir);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) throw Error(m_path + ": cannot create file: " + errnoText(errno));
@@ -199,7 +245,7 @@ void StagedFile::commit() {
     return;
   }
   if (m_tmp.empty()) return;  // committed already
-  if (::rename(m_tmp.c_str(), m_path.c_str()) != 0) {
+  if (::rename(m_tmp.c_str(), writeTarget(m_path).c_str()) != 0) {
     const int e = errno;
     ::unlink(m_tmp.c_str());
     m_tmp.clear();
