@@ -86,6 +86,10 @@ string(JOIN "|" _rtb_code_list ${_rtb_code_sources})
 add_executable(rtbench rtbench.cpp)
 target_link_libraries(rtbench PRIVATE rtb_bench_core CLI11::CLI11)
 
+# Parse and plan time against input size (a sweep of n points, a scene of n materials).
+add_executable(rtb_parse_scaling_bench parse_scaling_bench.cpp)
+target_link_libraries(rtb_parse_scaling_bench PRIVATE rtb_bench_core benchmark::benchmark)
+
 # Micro-benchmarks of the shared contract math (engine-specific ones live with their engines).
 add_executable(micro_bench micro_bench.cpp)
 target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)

@@ -32,15 +32,13 @@ struct Limit {
   double threshold, percent, hard;  // pixel over `threshold`; more than `percent` % of them, or any over `hard`
 };
 
-// Pixels whose largest channel difference exceeds t (a non-finite difference exceeds every t).
+// Pixels whose largest channel difference exceeds t (a non-finite difference exceeds every t; the
+// same Inf or NaN in both is no difference).
 std::uint64_t pixelsOver(const rtb::Image& a, const rtb::Image& b, double t) {
   std::uint64_t n = 0;
   for (std::size_t p = 0; p < a.pixelCount(); ++p) {
     double m = 0;
-    for (int c = 0; c < 3; ++c) {
-      const double e = std::abs(double(a.rgb[3 * p + c]) - double(b.rgb[3 * p + c]));
-      m = std::isfinite(e) ? std::max(m, e) : std::numeric_limits<double>::infinity();
-    }
+    for (int c = 0; c < 3; ++c) m = std::max(m, rtb::channelDifference(a.rgb[3 * p + c], b.rgb[3 * p + c]));
     n += m > t;
   }
   return n;
@@ -76,7 +74,10 @@ std::string traceCommandFromStats(const std::string& path, std::uint32_t x, std:
     s.spp = st.at("spp").get<std::uint32_t>(), s.maxDepth = st.at("max_depth").get<std::uint32_t>();
     s.bias = st.at("bias").get<float>(), s.seed = st.at("seed").get<std::uint32_t>();
     s.offset = st.at("offset").get<std::string>() == "robust" ? rtb::OffsetMode::Robust : rtb::OffsetMode::Bias;
-    return rtb::tracePixelCommand(j.at("engine").get<std::string>(), j.at("scene").get<std::string>(), s, x, y, out);
+    // The pruning changes the rays traced: a trace without the render's --min-weight is another tree.
+    const float minWeight = st.value("min_weight", 0.0f);
+    return rtb::tracePixelCommand(j.at("engine").get<std::string>(), j.at("scene").get<std::string>(), s, x, y, out,
+                                  minWeight);
   } catch (const nlohmann::json::exception& e) {
     throw rtb::Error("--stats " + path + ": not an engine's --stats file (" + e.what() + ")");
   } catch (const rtb::Error& e) {
@@ -87,6 +88,10 @@ std::string traceCommandFromStats(const std::string& path, std::uint32_t x, std:
 int compareRays(const std::string& a, const std::string& b, double tolerance) {
   const std::vector<rtb::RayRecord> ra = rtb::parseRayTree(rtb::readTextFile(a, std::uint64_t(1) << 32), a);
   const std::vector<rtb::RayRecord> rb = rtb::parseRayTree(rtb::readTextFile(b, std::uint64_t(1) << 32), b);
+  // Every sample traces at least its primary ray: an empty file is a trace that failed, and two of
+  // them are not "the same ray tree".
+  for (const auto& [name, rays] : {std::pair{&a, &ra}, {&b, &rb}})
+    if (rays->empty()) throw rtb::Error(*name + ": no rays (an empty trace: did its --trace-pixel command fail?)");
   const rtb::RayTreeDiff d = rtb::compareRayTrees(ra, rb, tolerance);
   std::printf("%s vs %s: %s\n", a.c_str(), b.c_str(), rtb::describeRayTreeDiff(d, ra).c_str());
   if (!d.same && d.ray < ra.size()) std::printf("A: %s\n", rtb::rayRecordJson(ra[d.ray], false).c_str());

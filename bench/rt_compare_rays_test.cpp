@@ -7,11 +7,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -91,12 +95,15 @@ TEST_F(RtCompareRays, BadInputIsOneErrorLine) {
 }
 
 TEST_F(RtCompareRays, BadTracePixelAndCostImageFlagsAreOneErrorLine) {
+  // A malformed value, or flags that exclude each other, is a command-line error (2); a pixel outside
+  // this scene's image, or an unusable output, an error of the run (1).
   for (const std::string& flags :
        {std::string(" --trace-pixel 32,0"), std::string(" --trace-pixel 0,24"), std::string(" --trace-pixel 1,1,1"),
         std::string(" --trace-pixel 1"), " --trace-pixel 1,1 --out " + p("x.pfm"), " --cost-image " + p("c.png"),
         " --cost-image " + p("no/such/c.pfm")}) {
     const Outcome r = run(std::string(RTB_NAIVE_BIN) + kRender + flags);
-    EXPECT_EQ(r.code, 1) << flags << ": " << r.err;
+    const bool usage = flags == " --trace-pixel 1" || flags.find("--out") != std::string::npos;
+    EXPECT_EQ(r.code, usage ? 2 : 1) << flags << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << flags << ": " << r.err;
     EXPECT_EQ(r.out, "") << flags;
   }
@@ -127,6 +134,67 @@ TEST_F(RtCompareRays, ImagesGiveTheWorstPixelAndTheCommandsThatTraceIt) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("rt-compare --rays a.jsonl b.jsonl"), std::string::npos);
+}
+
+// Two empty traces (both --trace-pixel commands failed) are not "the same ray tree: 0 rays": every
+// sample traces its primary ray, so an empty file is an error.
+TEST_F(RtCompareRays, EmptyTracesAreAnErrorNotTheSameTree) {
+  write("a.jsonl", "");
+  write("b.jsonl", "");
+  const Outcome r = run(std::string(RT_COMPARE_EXE) + " --rays " + p("a.jsonl") + " " + p("b.jsonl"));
+  EXPECT_EQ(r.code, 4) << r.out << r.err;
+  EXPECT_NE(r.err.find(p("a.jsonl") + ": no rays (an empty trace"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.out.find("same"), std::string::npos) << r.out;
+}
+
+// The trace commands repeat the render's --min-weight (its --stats records it: without it the trace
+// followed 30 rays where the render traced 13) and quote paths the shell would split.
+TEST_F(RtCompareRays, TraceCommandsRepeatTheMinWeightAndQuotePaths) {
+  const std::string render = " -q --scene pen-glass --width 32 --height 24 --spp 1 --depth 6";
+  ASSERT_EQ(
+      run(std::string(RTB_NAIVE_BIN) + render + " --min-weight 0.25 --out " + p("a.pfm") + " --stats " + p("a.json"))
+          .code,
+      0);
+  ASSERT_EQ(run(std::string(RTB_NAIVE_BIN) + render + " --out " + p("b.pfm") + " --stats " + p("b.json")).code, 0);
+  const Outcome r = run(std::string(RT_COMPARE_EXE) + " " + p("a.pfm") + " " + p("b.pfm") + " --stats " + p("a.json") +
+                        " " + p("b.json"));
+  ASSERT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.out.find("--offset bias --min-weight 0.25 --trace-pixel "), std::string::npos) << r.out;
+  const std::size_t bEnd = r.out.find(" > b.jsonl"), bStart = r.out.rfind('\n', bEnd);
+  EXPECT_EQ(r.out.substr(bStart, bEnd - bStart).find("--min-weight"), std::string::npos) << r.out;
+  // The command, run as printed, traces what the pruned render traced: fewer rays than without it.
+  const std::size_t at = r.out.find("rt-naive ");
+  std::string cmd = r.out.substr(at, r.out.find(" > a.jsonl", at) - at);
+  ASSERT_EQ(run(std::string(RTB_NAIVE_BIN) + cmd.substr(8) + " -q").code, 0) << cmd;
+  const int pruned = lines(read(".out"));
+  const std::string plain = cmd.replace(cmd.find(" --min-weight 0.25"), 18, "");
+  ASSERT_EQ(run(std::string(RTB_NAIVE_BIN) + plain.substr(8) + " -q").code, 0) << plain;
+  EXPECT_LT(pruned, lines(read(".out"))) << cmd;
+  nlohmann::json stats = nlohmann::json::parse(read("a.json"));
+  EXPECT_EQ(stats["settings"]["min_weight"], 0.25);
+}
+
+// An image compared with itself passes, Inf and NaN included (they compared as FAILURE).
+TEST_F(RtCompareRays, IdenticalImagesHoldingInfAndNanPass) {
+  const float v[6] = {1.0f,          std::numeric_limits<float>::infinity(),
+                      std::nanf(""), -std::numeric_limits<float>::infinity(),
+                      0.5f,          0.25f};
+  std::string pfm = "PF\n2 1\n-1.0\n";
+  pfm.append(reinterpret_cast<const char*>(v), sizeof v);
+  write("x.pfm", pfm);
+  write("y.pfm", pfm);
+  const Outcome same = run(std::string(RT_COMPARE_EXE) + " " + p("x.pfm") + " " + p("y.pfm") + " --no-flip");
+  EXPECT_EQ(same.code, 0) << same.out << same.err;
+  EXPECT_NE(same.out.find("PASS"), std::string::npos) << same.out;
+  // Where they differ (an Inf against a finite value) it is still a failure.
+  float w[6];
+  std::copy(v, v + 6, w);
+  w[1] = 2.0f;
+  std::string other = "PF\n2 1\n-1.0\n";
+  other.append(reinterpret_cast<const char*>(w), sizeof w);
+  write("z.pfm", other);
+  EXPECT_EQ(run(std::string(RT_COMPARE_EXE) + " " + p("x.pfm") + " " + p("z.pfm") + " --no-flip").code, 2);
 }
 
 }  // namespace

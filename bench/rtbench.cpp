@@ -118,18 +118,16 @@ int main(int argc, char** argv) {
       if (!engines.empty()) s.engines = parseStringList(engines);
       if (!scenes.empty()) s.scenes = parseStringList(scenes);
       if (!sizes.empty()) s.sizes = parseSizes(sizes, "--sizes");
-      if (!depths.empty()) s.depths = parseUintList(depths, "--depths");
-      if (!spp.empty()) s.spp = parseUintList(spp, "--spp");
-      for (std::uint32_t v : s.spp)
-        if (v == 0) throw rtb::Error("--spp: samples per pixel must be >= 1");
-      if (!threads.empty()) s.threads = parseUintList(threads, "--threads");
+      if (!depths.empty()) checkDepths(s.depths = parseUintList(depths, "--depths"), "--depths");
+      if (!spp.empty()) checkSpps(s.spp = parseUintList(spp, "--spp"), "--spp");
+      if (!threads.empty()) checkThreadCounts(s.threads = parseUintList(threads, "--threads"), "--threads");
       if (!offsets.empty()) {
         s.offsets.clear();
         for (const std::string& o : parseStringList(offsets)) s.offsets.push_back(parseOffset(o, "--offsets"));
       }
       if (!referenceEngine.empty()) s.reference.engine = referenceEngine;
-      if (referenceSpp > 0) s.reference.spp = std::uint32_t(referenceSpp);
-      if (referenceDepth >= 0) s.reference.maxDepth = std::uint32_t(referenceDepth);
+      if (referenceSpp > 0) checkSpps({s.reference.spp = std::uint32_t(referenceSpp)}, "--reference-spp");
+      if (referenceDepth >= 0) checkDepths({s.reference.maxDepth = std::uint32_t(referenceDepth)}, "--reference-depth");
       if (referenceMinWeight >= 0) s.reference.minWeight = float(referenceMinWeight);
       if (noReference) s.reference.enabled = false;
       if (s.reference.engine != "auto" && !findEngine(s.reference.engine))
@@ -141,8 +139,10 @@ int main(int argc, char** argv) {
     opt.writeImages = !noImages;
     opt.benchmarkFlags = benchmarkFlags;
     opt.commandLine = commandLine;
-    if (!planSource.empty() && shardText.empty()) throw rtb::Error("--plan: only meaningful with --shard K/N");
-    if (!shardText.empty()) shard = parseShard(shardText);
+    // Given but empty is an error, not "no shard": `--shard "$K/$N"` with both unset must not run it all.
+    if (app.count("--plan") && planSource.empty()) throw rtb::Error("--plan: empty path");
+    if (app.count("--plan") && !app.count("--shard")) throw rtb::Error("--plan: only meaningful with --shard K/N");
+    if (app.count("--shard")) shard = parseShard(shardText);
   } catch (const rtb::Error& e) {
     std::cerr << "rtbench: " << e.what() << "\n";
     return 2;

@@ -72,6 +72,11 @@ bool initializeGbench(const std::vector<std::string>& flags,
   return true;
 }
 
+std::string gbenchFilter() {
+  const std::string f = benchmark::GetBenchmarkFilter();
+  return f.empty() || f == "all" || f == "." ? ".*" : f;
+}
+
 void registerPoint(const std::string& name, int repetitions, double minTime,
                    std::function<void(benchmark::State&)> body) {
   auto* b = benchmark::RegisterBenchmark(name.c_str(), std::move(body));

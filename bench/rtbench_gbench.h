@@ -34,6 +34,12 @@ bool consoleColour(const GbenchFlags& flags);
 bool initializeGbench(const std::vector<std::string>& flags,
                       const std::vector<std::pair<std::string, std::string>>& context);
 
+// The --benchmark_filter to run with: the user's, except that "all", "." and none become ".*".
+// Google Benchmark 1.7.1 reserves room for exactly one more instance per benchmark found when the
+// filter is "." (its own spelling of "all"), reallocating and copying every instance so far:
+// quadratic in the points (10^5 points: no first point after 11 minutes). ".*" matches the same.
+std::string gbenchFilter();
+
 // Registers one sweep point: `repetitions` of manual time, in microseconds, for at least minTime
 // seconds each (0: one iteration), with min and max beside Google Benchmark's own statistics.
 void registerPoint(const std::string& name, int repetitions, double minTime,

@@ -17,6 +17,7 @@
 
 #include "rtb/error.h"
 #include "rtb/files.h"
+#include "rtb/strict_json.h"
 #include "rtb/host.h"
 #include "rtbench_engines.h"
 #include "rtbench_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
@@ -46,8 +47,8 @@ nlohmann::json readManifest(const std::string& path) {
   if (!std::filesystem::exists(path, ec)) return json::object();
   json m;
   try {
-    m = json::parse(readRegularFile(path, std::uint64_t(1) << 30));
-  } catch (const json::parse_error&) {
+    m = parseJsonStrict(readRegularFile(path, std::uint64_t(1) << 30), path);  // depth-limited, no duplicates
+  } catch (const json::exception&) {  // a syntax error, or a number a double cannot hold
     throw Error(path + ": not valid JSON; move it away to start a new manifest");
   }
   const std::string away = "; move it away to start a new manifest";

@@ -34,7 +34,7 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
   return m_pilots.predict(
-      engine, threads, isGpu(engine), s, minWeight, m_opt.maxSecondsPerPoint,
+      engine, threads, isGpu(engine), m_scene.features().dielectric, s, minWeight, m_opt.maxSecondsPerPoint,
       [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
 }
 

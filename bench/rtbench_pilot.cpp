@@ -7,15 +7,18 @@
 
 namespace rtb::bench {
 
-double Pilots::predict(const std::string& spec, std::uint32_t threads, bool gpu, const RenderSettings& s,
-                       float minWeight, double maxSecondsPerPoint, const std::function<Engine&()>& engine,
-                       std::string& how) {
+double Pilots::predict(const std::string& spec, std::uint32_t threads, bool gpu, bool raysMultiply,
+                       const RenderSettings& s, float minWeight, double maxSecondsPerPoint,
+                       const std::function<Engine&()>& engine, std::string& how) {
   const RenderSettings pilot = pilotSettings(s, gpu);
   std::ostringstream key;
   key << spec << "|" << threads << "|" << pilot.width << "x" << pilot.height << "|" << int(s.offset) << "|" << s.bias
       << "|" << s.seed << "|" << minWeight;
-  PilotPolicy policy{std::max(2.0, maxSecondsPerPoint / 4.0), true};
+  PilotPolicy policy{std::max(2.0, maxSecondsPerPoint / 4.0), raysMultiply};
   policy.fullSize = gpu;
+  // The growth of the rays counted (exact) rather than of the seconds (noisy for short pilots); GPU
+  // pilots count none and fall back to the seconds.
+  policy.growthFromRays = true;
   const CostEstimate e = predictCost(m_series[key.str()], s, policy, [&](const RenderSettings& ps) {
     Engine& eng = engine();
     // A GPU driver may compile the pipeline's shaders lazily, at their first dispatch (lavapipe

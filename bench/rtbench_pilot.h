@@ -18,9 +18,12 @@ class Pilots {
   // One render's predicted seconds (how: the extrapolation, if any). CPU pilots are a quarter of
   // the width and height; GPU pilots keep the full size (a quarter-size pilot predicts a GPU many
   // times too slow: rtb/cost_estimate.h). `engine` gives the engine to render pilots with, asked
-  // for only when a pilot runs. Render errors propagate.
-  double predict(const std::string& spec, std::uint32_t threads, bool gpu, const RenderSettings& s, float minWeight,
-                 double maxSecondsPerPoint, const std::function<Engine&()>& engine, std::string& how);
+  // for only when a pilot runs. Render errors propagate. `raysMultiply` (the scene has dielectrics,
+  // whose rays split in two at every hit) is when a deep point climbs through shallower pilots and
+  // may be extrapolated geometrically, as the engine CLIs' estimate does (rtb/cli_estimate.h);
+  // elsewhere rays grow at most linearly with depth and one pilot at the point's depth says it.
+  double predict(const std::string& spec, std::uint32_t threads, bool gpu, bool raysMultiply, const RenderSettings& s,
+                 float minWeight, double maxSecondsPerPoint, const std::function<Engine&()>& engine, std::string& how);
   void forget() { m_series.clear(); }
 
  private:

@@ -2,6 +2,7 @@
 #include "rtbench_pilot.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <gtest/gtest.h>
 
@@ -23,7 +24,7 @@ TEST(RtbenchPilot, CpuPilotsAreAQuarterSizeAndScaleByPixelsAndSamples) {
   int asked = 0;
   auto get = [&]() -> Engine& { return ++asked, engine; };
   std::string how;
-  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how), 0.01 * 64);
+  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, true, settings(0), 0.0f, 30, get, how), 0.01 * 64);
   ASSERT_EQ(engine.renders.size(), 1u);
   EXPECT_EQ(engine.renders[0].width, 20u);
   EXPECT_EQ(engine.renders[0].height, 15u);
@@ -31,14 +32,14 @@ TEST(RtbenchPilot, CpuPilotsAreAQuarterSizeAndScaleByPixelsAndSamples) {
   EXPECT_EQ(how, "");
   // The same configuration again: the pilot is reused, no engine is asked for.
   asked = 0;
-  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how), 0.01 * 64);
+  EXPECT_DOUBLE_EQ(pilots.predict("naive", 1, false, true, settings(0), 0.0f, 30, get, how), 0.01 * 64);
   EXPECT_EQ(asked, 0);
   EXPECT_EQ(engine.renders.size(), 1u);
   // Another thread count is another configuration.
-  pilots.predict("naive", 2, false, settings(0), 0.0f, 30, get, how);
+  pilots.predict("naive", 2, false, true, settings(0), 0.0f, 30, get, how);
   EXPECT_EQ(engine.renders.size(), 2u);
   pilots.forget();
-  pilots.predict("naive", 1, false, settings(0), 0.0f, 30, get, how);
+  pilots.predict("naive", 1, false, true, settings(0), 0.0f, 30, get, how);
   EXPECT_EQ(engine.renders.size(), 3u);
 }
 
@@ -47,7 +48,7 @@ TEST(RtbenchPilot, GpuPilotsKeepTheFullSizeAndWarmUpFirst) {
   FakeEngine engine;
   std::string how;
   EXPECT_DOUBLE_EQ(pilots.predict(
-                       "vulkan", 0, true, settings(0), 0.0f, 30, [&]() -> Engine& { return engine; }, how),
+                       "vulkan", 0, true, true, settings(0), 0.0f, 30, [&]() -> Engine& { return engine; }, how),
                    0.01 * 4);
   ASSERT_EQ(engine.renders.size(), 2u);
   EXPECT_EQ(engine.renders[1].width, 80u);
@@ -59,10 +60,56 @@ TEST(RtbenchPilot, DeepPointsClimbThroughShallowerPilots) {
   FakeEngine engine;
   std::string how;
   pilots.predict(
-      "naive", 1, false, settings(3), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
+      "naive", 1, false, true, settings(3), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
   std::vector<std::uint32_t> depths;
   for (const RenderSettings& s : engine.renders) depths.push_back(s.maxDepth);
   EXPECT_EQ(depths, (std::vector<std::uint32_t>{0, 1, 2, 3}));
+}
+
+// Mirrors alone make one ray per depth level: cost grows linearly. Extrapolating the pilots at depths
+// 16 and 24 geometrically predicted mirror-box at depth 1000 at 32 s (it renders in 14 ms); one pilot
+// at the point's own depth is the prediction.
+TEST(RtbenchPilot, LinearGrowthIsPilotedAtItsDepthNotExtrapolated) {
+  Pilots pilots;
+  FakeEngine engine;
+  auto depthOf = [&](int n) { return engine.renders[std::size_t(n)].maxDepth; };
+  engine.seconds = [&](int n) { return 1e-3 * (1 + depthOf(n)); };
+  engine.rays = [&](int n) { return RayCounts{100, 100 * std::uint64_t(depthOf(n)), 0, 0}; };
+  std::string how;
+  const double t = pilots.predict(
+      "naive", 1, false, false, settings(1000), 0.0f, 30, [&]() -> Engine& { return engine; }, how);
+  ASSERT_EQ(engine.renders.size(), 1u);
+  EXPECT_EQ(engine.renders[0].maxDepth, 1000u);
+  EXPECT_EQ(how, "");
+  EXPECT_DOUBLE_EQ(t, 1e-3 * 1001 * 64);
+  // With dielectrics the same point climbs (and is extrapolated by the counted rays' growth).
+  Pilots glass;
+  FakeEngine split;
+  split.seconds = [&](int n) { return 1e-3 * std::exp2(double(split.renders[std::size_t(n)].maxDepth)); };
+  split.rays = [&](int n) {
+    return RayCounts{100, 100 * (std::uint64_t(1) << split.renders[std::size_t(n)].maxDepth), 0, 0};
+  };
+  glass.predict(
+      "naive", 1, false, true, settings(1000), 0.0f, 30, [&]() -> Engine& { return split; }, how);
+  EXPECT_GT(split.renders.size(), 2u);
+  EXPECT_LT(split.renders.back().maxDepth, 1000u);
+  EXPECT_EQ(how.rfind("extrapolated from pilots at depths", 0), 0u) << how;
+}
+
+// The same through rtbench: mirror-box at depth 1000 fits a 1 s budget and is measured.
+TEST(Rtbench, MirrorsAtDepth1000AreMeasuredNotSkippedByAnExponentialGuess) {
+  const fs::path out = tempDir("mirror-deep");
+  // clang-format off
+  const std::vector<std::string> args = {"--engines", "naive", "--scenes", "mirror-box", "--sizes", "16x12",
+                                         "--depths", "1000", "--spp", "1", "--repetitions", "1", "--min-time", "0",
+                                         "--max-seconds-per-point", "1", "--no-reference", "--no-images",
+                                         "--out", out.string(), "--machine", "m"};
+  // clang-format on
+  ASSERT_EQ(runRtbench(args, out / "log.txt"), 0) << readFile(out / "log.txt");
+  const ResultTable t = readTable(out);
+  ASSERT_EQ(t.rows().size(), 1u);
+  EXPECT_EQ(t.rows().front().at("status"), "ok") << t.rows().front().at("note");
+  fs::remove_all(out);
 }
 
 TEST(RtbenchPilot, TheBudgetCountsRepetitionsWarmUpAndTheGpuCountingRender) {

@@ -208,7 +208,7 @@ int Harness::run() {
                              [this](const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
                                finishPoint(runs.front().run_name.function_name, runs);
                              });
-    benchmark::RunSpecifiedBenchmarks(&reporter);
+    benchmark::RunSpecifiedBenchmarks(&reporter, gbenchFilter());
     benchmark::Shutdown();
     std::error_code ec;
     if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec))

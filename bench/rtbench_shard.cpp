@@ -6,13 +6,16 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <queue>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "rtb/image.h"
+#include "rtb/strict_json.h"
 #include "rtbench_engines.h"
 #include "rtbench_run.h"
 #include "rtbench_table.h"
@@ -58,13 +61,16 @@ ShardSpec parseShard(const std::string& text) {
   };
   const long k = slash == std::string::npos ? -1 : positive(text.substr(0, slash));
   const long n = slash == std::string::npos ? -1 : positive(text.substr(slash + 1));
-  if (k < 1 || n < 1 || k > n) throw Error("--shard " + text + ": expected K/N with 1 <= K <= N (e.g. 2/4)");
+  if (k < 1 || n < 1 || k > n) throw Error("--shard '" + text + "': expected K/N with 1 <= K <= N (e.g. 2/4)");
+  if (n > long(kMaxShards))
+    throw Error("--shard " + text + ": at most " + std::to_string(kMaxShards) + " shards (as `rtbench plan --shards`)");
   return {std::uint32_t(k), std::uint32_t(n)};
 }
 
 Predictions loadPredictions(const std::string& path) {
   Predictions out;
-  if (fs::is_directory(path)) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
     const fs::path table = fs::path(path) / kTableFile;
     if (!fs::exists(table)) throw Error(path + ": no " + std::string(kTableFile) + " to predict point costs from");
     ResultTable t;
@@ -82,11 +88,16 @@ Predictions loadPredictions(const std::string& path) {
     }
     return out;
   }
-  std::ifstream in(path);
-  if (!in) throw Error(path + ": cannot read the plan (expected a plan JSON or a results folder)");
+  // A plan may come from another machine: a regular file of bounded size, opened without blocking
+  // (a FIFO would wait for a writer forever).
+  return parsePlanJson(readTextFile(path, std::uint64_t(1) << 30), path);
+}
+
+Predictions parsePlanJson(const std::string& text, const std::string& path) {
+  Predictions out;
   json j;
   try {
-    j = json::parse(in);
+    j = parseJsonStrict(text, path);
   } catch (const json::exception&) {
     throw Error(path + ": not valid JSON (expected a plan written by `rtbench plan --json`)");
   }
@@ -154,12 +165,16 @@ Plan partition(const std::vector<SweepPoint>& points, std::uint32_t shards, cons
       if (unitCost[a] != unitCost[b]) return unitCost[a] > unitCost[b];
       return unitKeys[a] < unitKeys[b];
     });
-    std::vector<double> load(shards, 0.0);
+    // The least-loaded shard from a heap (log N a unit, not N: 10^6 units on 10^5 shards), the lower
+    // shard among equal loads, so the result is unique.
+    using Load = std::pair<double, std::uint32_t>;
+    std::priority_queue<Load, std::vector<Load>, std::greater<Load>> load;
+    for (std::uint32_t s = 0; s < shards; ++s) load.push({0.0, s});
     for (std::size_t u : order) {
-      // min_element keeps the first of equal loads: the lower shard, so the result is unique.
-      const std::size_t s = std::size_t(std::min_element(load.begin(), load.end()) - load.begin());
-      load[s] += unitCost[u];
-      unitShard[u] = std::uint32_t(s + 1);
+      const Load least = load.top();
+      load.pop();
+      load.push({least.first + unitCost[u], least.second});
+      unitShard[u] = least.second + 1;
     }
   } else {
     for (std::size_t u = 0; u < unitKeys.size(); ++u) unitShard[u] = std::uint32_t(u % shards + 1);
@@ -220,7 +235,7 @@ int runPlanCommand(int argc, char** argv) {
   std::string sweepFile, from, jsonOut;
   int shards = 0;
   app.add_option("sweep", sweepFile, "JSON sweep file")->required()->check(CLI::ExistingFile);
-  app.add_option("--shards", shards, "Number of shards")->required()->check(CLI::Range(1, 100000));
+  app.add_option("--shards", shards, "Number of shards")->required()->check(CLI::Range(1, int(kMaxShards)));
   app.add_option("--from", from, "Predicted costs: an earlier results folder or a plan JSON");
   app.add_option("--json", jsonOut, "Also write the plan as JSON (input of --plan)");
   try {
@@ -248,8 +263,7 @@ void recordShard(const std::string& outDir, const ShardSpec& shard, const Plan& 
   if (fs::exists(file)) {
     json old;
     try {
-      std::ifstream in(file);
-      old = json::parse(in);
+      old = parseJsonStrict(readTextFile(file.string(), std::uint64_t(1) << 30), file.string());
     } catch (const json::exception&) {
       throw Error(file.string() + ": not valid JSON; move it away to start the shard again");
     }

@@ -19,6 +19,8 @@ struct ShardSpec {
   std::string label() const { return std::to_string(index) + "/" + std::to_string(count); }
 };
 ShardSpec parseShard(const std::string& text);
+// The most shards of a partition, for --shard and `rtbench plan --shards` alike.
+inline constexpr std::uint32_t kMaxShards = 100000;
 
 // Predicted seconds per point, by its settingsKey() (a shard is the same set of points on every
 // machine: the row key's machine and reference parts are left out), the whole point: warm-up plus
@@ -30,6 +32,8 @@ using Predictions = std::map<std::string, double>;
 // predicted_s x (repetitions + 1) (3 repetitions when the row has none); other rows predict
 // nothing. Throws rtb::Error naming the path when it is neither.
 Predictions loadPredictions(const std::string& path);
+// The plan JSON part of it, from text (`path` names it in errors; the plan_file fuzzer's entry).
+Predictions parsePlanJson(const std::string& text, const std::string& path);
 
 // The sweep's points as every machine sees them: "all" is every engine rtbench knows, whether or
 // not this build or node has it, so that the partition does not depend on where it is computed.

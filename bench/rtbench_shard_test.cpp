@@ -130,6 +130,49 @@ TEST(Shard, ParsesKOfNAndRefusesTheRest) {
     EXPECT_THROW(parseShard(bad), Error) << bad;
 }
 
+TEST(Shard, AtMostKMaxShardsAsPlanAllows) {
+  EXPECT_EQ(parseShard("100000/100000").count, 100000u);
+  EXPECT_THROW(parseShard("1/100001"), Error);
+  EXPECT_THROW(parseShard("1/999999"), Error);
+}
+
+// The least-loaded shard comes from a heap (n log N, not n N): the partition is the one a scan of
+// every shard's load gives, the lower shard among equal loads.
+TEST(Shard, HeapPartitionEqualsTheScanOfEveryShard) {
+  Sweep s;
+  s.engines = {"naive", "embree"};
+  s.depths = {0, 1, 2, 3, 4, 5, 6, 7};
+  s.spp = {1, 2, 3, 4, 5};
+  const auto points = planPoints({s});
+  std::mt19937 rng(7);
+  Predictions pred;
+  for (std::size_t i = 0; i < points.size(); i += 2) pred[points[i].settingsKey()] = double(rng() % 5);
+  for (std::uint32_t n : {1u, 2u, 3u, 7u, 64u}) {
+    const Plan plan = partition(points, n, pred);
+    // The reference: units (a naive point and the points it grades) longest first, each onto the
+    // first shard of least load.
+    std::map<std::string, double> unitCost;
+    std::map<std::string, std::string> unitOfPoint;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      SweepPoint b = points[i];
+      b.engine = "naive", b.threads = 1;
+      unitOfPoint[points[i].settingsKey()] = b.settingsKey();
+      unitCost[b.settingsKey()] += plan.predicted[i] >= 0 ? plan.predicted[i] : plan.fallbackSeconds;
+    }
+    std::vector<std::pair<std::string, double>> units(unitCost.begin(), unitCost.end());
+    std::stable_sort(units.begin(), units.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    std::vector<double> load(n, 0.0);
+    std::map<std::string, std::uint32_t> shardOf;
+    for (const auto& [key, cost] : units) {
+      const std::size_t k = std::size_t(std::min_element(load.begin(), load.end()) - load.begin());
+      load[k] += cost;
+      shardOf[key] = std::uint32_t(k + 1);
+    }
+    for (std::size_t i = 0; i < points.size(); ++i)
+      EXPECT_EQ(plan.shard[i], shardOf[unitOfPoint[points[i].settingsKey()]]) << "N=" << n << " point " << i;
+  }
+}
+
 TEST(Shard, PredictionsFromAResultsFolderAndFromAPlan) {
   const fs::path dir = fs::temp_directory_path() / ("rtbench_shard_pred_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -164,6 +207,24 @@ TEST(Shard, PredictionsFromAResultsFolderAndFromAPlan) {
   EXPECT_THROW(loadPredictions((dir / "bad.json").string()), Error);
   EXPECT_THROW(loadPredictions((dir / "nothing").string()), Error);
   fs::remove_all(dir);
+}
+
+// The plan_file fuzzer's and the hostile trials' finds (bench/fuzz_regressions/plan_file-*): each is
+// one rtb::Error naming the file.
+TEST(Shard, PlanFileRegressionsAreRejectedCleanly) {
+  const fs::path dir = fs::path(RTB_SOURCE_DIR) / "bench" / "fuzz_regressions";
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().filename().string().rfind("plan_file-", 0) != 0) continue;
+    try {
+      loadPredictions(e.path().string());
+      ADD_FAILURE() << e.path() << " accepted";
+    } catch (const Error& err) {
+      EXPECT_EQ(std::string(err.what()).rfind(e.path().string() + ": ", 0), 0u) << err.what();
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 2);
 }
 
 TEST(Shard, AFolderKeepsTheShardItWasStartedWith) {

@@ -1,6 +1,7 @@
 #include "rtbench_sweep.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -32,6 +33,16 @@ std::string sanitize(const std::string& s) {
   return out;
 }
 
+// The engine CLIs' own check (rtb/cli.h) of one value, set into otherwise valid settings, so that a
+// sweep refuses exactly what rt-naive refuses, in its words.
+void checked(const RenderSettings& s, const std::string& where) {
+  try {
+    checkRenderSettings(s);
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
+}
+
 std::uint32_t parseUint(const std::string& text, const std::string& flag) {
   std::size_t used = 0;
   unsigned long v = 0;
@@ -49,8 +60,9 @@ std::pair<std::uint32_t, std::uint32_t> parseSize(const std::string& text, const
   const auto x = text.find('x');
   if (x == std::string::npos) throw Error(flag + ": expected WIDTHxHEIGHT (e.g. 320x240), got '" + text + "'");
   const std::uint32_t w = parseUint(text.substr(0, x), flag), h = parseUint(text.substr(x + 1), flag);
-  if (w == 0 || h == 0 || w > 16384 || h > 16384)
-    throw Error(flag + ": image size must be in [1, 16384] each way, got '" + text + "'");
+  RenderSettings s;
+  s.width = w, s.height = h;
+  checked(s, flag);
   return {w, h};
 }
 
@@ -66,14 +78,26 @@ std::vector<std::string> strings(const json& v, const std::string& where) {
   return out;
 }
 
+// A JSON integer that fits 32 bits unsigned: nlohmann's get<std::uint32_t>() would wrap 2^32 to 0.
+std::uint32_t uintValue(const json& e, const std::string& where) {
+  if (!e.is_number_unsigned()) throw Error(where + ": expected a non-negative integer or a list of them");
+  const std::uint64_t v = e.get<std::uint64_t>();
+  if (v > 0xffffffffULL) throw Error(where + ": " + std::to_string(v) + " does not fit in 32 bits");
+  return std::uint32_t(v);
+}
+
 std::vector<std::uint32_t> uints(const json& v, const std::string& where) {
   std::vector<std::uint32_t> out;
-  const json list = v.is_array() ? v : json::array({v});
-  for (const json& e : list) {
-    if (!e.is_number_unsigned()) throw Error(where + ": expected a non-negative integer or a list of them");
-    out.push_back(e.get<std::uint32_t>());
-  }
+  if (!v.is_array()) return {uintValue(v, where)};
+  for (const json& e : v) out.push_back(uintValue(e, where));  // elements read in place: no deep copy
   return out;
+}
+
+// One integer, or a list of exactly one.
+std::uint32_t oneUint(const json& v, const std::string& where) {
+  if (v.is_array() && v.size() != 1)
+    throw Error(where + ": expected one non-negative integer, got a list of " + std::to_string(v.size()));
+  return uintValue(v.is_array() ? v[0] : v, where);
 }
 
 void applyReference(const json& v, ReferenceSpec& ref, const std::string& where) {
@@ -91,9 +115,9 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
       if (!e.is_string()) throw Error(at + ": expected an engine name");
       ref.engine = e.get<std::string>();
     } else if (k == "spp") {
-      ref.spp = uints(e, at).at(0);
+      ref.spp = oneUint(e, at);
     } else if (k == "depth") {
-      ref.maxDepth = uints(e, at).at(0);
+      ref.maxDepth = oneUint(e, at);
     } else if (k == "offset") {
       if (!e.is_string()) throw Error(at + ": expected \"bias\" or \"robust\"");
       ref.offset = parseOffset(e.get<std::string>(), at);
@@ -102,7 +126,7 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
         throw Error(at + ": expected a number in [0, 1]");
       ref.minWeight = e.get<float>();
     } else if (k == "seed") {
-      ref.seed = uints(e, at).at(0);
+      ref.seed = oneUint(e, at);
     } else {
       throw Error(at + ": unknown key (expected enabled, engine, spp, depth, offset, min_weight, seed)");
     }
@@ -129,10 +153,11 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
       s.offsets.clear();
       for (const std::string& t : strings(v, at)) s.offsets.push_back(parseOffset(t, at));
     } else if (k == "bias") {
-      if (!v.is_number() || !(v.get<double>() >= 0)) throw Error(at + ": expected a number >= 0");
+      if (!v.is_number()) throw Error(at + ": expected a number >= 0");
+      checkBias(v.get<double>(), at);
       s.bias = v.get<float>();
     } else if (k == "seed")
-      s.seed = uints(v, at).at(0);
+      s.seed = oneUint(v, at);
     else if (k == "reference")
       applyReference(v, s.reference, at);
     else if (k == "comment")
@@ -153,8 +178,7 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
                                     {"threads", s.threads.empty()},
                                     {"offsets", s.offsets.empty()}})
     if (empty) throw Error(where + ": " + name + " must not be empty");
-  for (std::uint32_t v : s.spp)
-    if (v == 0) throw Error(where + ": spp must be >= 1");
+  checkSweepValues(s, where + ": ");
 }
 
 }  // namespace
@@ -324,6 +348,45 @@ OffsetMode parseOffset(const std::string& text, const std::string& flag) {
 }
 
 const char* offsetName(OffsetMode mode) { return mode == OffsetMode::Robust ? "robust" : "bias"; }
+
+void checkDepths(const std::vector<std::uint32_t>& depths, const std::string& where) {
+  for (std::uint32_t d : depths) {
+    RenderSettings s;
+    s.maxDepth = d;
+    checked(s, where);
+  }
+}
+
+void checkSpps(const std::vector<std::uint32_t>& spps, const std::string& where) {
+  for (std::uint32_t v : spps) {
+    RenderSettings s;
+    s.spp = v;
+    checked(s, where);
+  }
+}
+
+void checkThreadCounts(const std::vector<std::uint32_t>& threads, const std::string& where) {
+  for (std::uint32_t t : threads)
+    if (t > kMaxThreads)
+      throw Error(where + ": thread count " + std::to_string(t) + " out of range [0, " + std::to_string(kMaxThreads) +
+                  "] (0: all cores)");
+}
+
+void checkBias(double bias, const std::string& where) {
+  // Checked as a double: 1e39 would become float infinity before the CLIs' check saw it.
+  if (!(std::isfinite(bias) && bias >= 0 && bias < 1e6))
+    throw Error(where + ": bias must be a finite non-negative number below 1e6");
+}
+
+void checkSweepValues(const Sweep& s, const std::string& prefix) {
+  checkDepths(s.depths, prefix + "depths");
+  checkSpps(s.spp, prefix + "spp");
+  checkThreadCounts(s.threads, prefix + "threads");
+  checkBias(s.bias, prefix + "bias");
+  // 0 is "derived from the sweep" for both.
+  if (s.reference.spp) checkSpps({s.reference.spp}, prefix + "reference.spp");
+  checkDepths({s.reference.maxDepth}, prefix + "reference.depth");
+}
 
 RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::uint32_t height) {
   RenderSettings s;

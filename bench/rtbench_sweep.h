@@ -96,6 +96,16 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> parseSizes(const std::strin
 std::vector<std::uint32_t> parseUintList(const std::string& text, const std::string& flag);
 std::vector<std::string> parseStringList(const std::string& text);
 OffsetMode parseOffset(const std::string& text, const std::string& flag);
+
+// The ranges of the engine CLIs (rtb/cli.h, checkRenderSettings), for sweep files and flags alike:
+// depth [0, 1024], spp [1, 1048576], sizes [1, 32768] and 2^28 pixels, bias finite in [0, 1e6),
+// threads [0, kMaxThreads]. Each throws rtb::Error "WHERE: ..." naming the value.
+void checkDepths(const std::vector<std::uint32_t>& depths, const std::string& where);
+void checkSpps(const std::vector<std::uint32_t>& spps, const std::string& where);
+void checkThreadCounts(const std::vector<std::uint32_t>& threads, const std::string& where);
+void checkBias(double bias, const std::string& where);
+// All of a sweep's values; `prefix` goes before each key's name ("sweep.json: depths: ...").
+void checkSweepValues(const Sweep& s, const std::string& prefix);
 const char* offsetName(OffsetMode mode);
 
 // Turns engine specs into concrete ones ("all" -> the build's engines) and fixes the thread count

@@ -230,7 +230,7 @@ TEST(Sweep, RejectsMistakesWithTheirLocation) {
   };
   EXPECT_NE(message(R"({"depth": [1]})").find("s.json: depth: unknown key"), std::string::npos);
   EXPECT_NE(message(R"({"sizes": ["32by24"]})").find("WIDTHxHEIGHT"), std::string::npos);
-  EXPECT_NE(message(R"({"spp": [0]})").find("spp must be >= 1"), std::string::npos);
+  EXPECT_NE(message(R"({"spp": [0]})").find("s.json: spp: spp 0 out of range [1, 1048576]"), std::string::npos);
   EXPECT_NE(message(R"({"depths": [-1]})").find("non-negative integer"), std::string::npos);
   EXPECT_NE(message(R"({"offsets": ["fuzzy"]})").find("'bias' or 'robust'"), std::string::npos);
   EXPECT_NE(message(R"({"sweeps": [{"repetitions": 2}]})").find("sweeps[0]: repetitions: unknown key"),
@@ -243,6 +243,61 @@ TEST(Sweep, RejectsMistakesWithTheirLocation) {
   EXPECT_THROW(parseSizes("0x10", "--sizes"), Error);
   EXPECT_THROW(parseUintList("1,x", "--depths"), Error);
   EXPECT_EQ(parseUintList("0,1,32", "--depths"), (std::vector<std::uint32_t>{0, 1, 32}));
+}
+
+std::string sweepError(const std::string& text) {
+  try {
+    parseSweepJson(text, "s.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Sweep values are range-checked as the engine CLIs check them (checkRenderSettings), in the CLIs'
+// words: a sweep once ran depth 100000 into a stack overflow, recorded bias 1e39 as inf, and asked
+// for 4294967295 threads.
+TEST(Sweep, ValuesTheClisRefuseAreRefusedInASweep) {
+  EXPECT_EQ(sweepError(R"({"depths": [100000]})"), "s.json: depths: max depth 100000 out of range [0, 1024]");
+  EXPECT_EQ(sweepError(R"({"depths": [1025]})"), "s.json: depths: max depth 1025 out of range [0, 1024]");
+  EXPECT_EQ(sweepError(R"({"spp": [1048577]})"), "s.json: spp: spp 1048577 out of range [1, 1048576]");
+  EXPECT_EQ(sweepError(R"({"bias": 1e39})"), "s.json: bias: bias must be a finite non-negative number below 1e6");
+  EXPECT_EQ(sweepError(R"({"threads": [4294967295]})"),
+            "s.json: threads: thread count 4294967295 out of range [0, 4096] (0: all cores)");
+  EXPECT_EQ(sweepError(R"({"sizes": ["40000x10"]})").rfind("s.json: sizes: resolution 40000x10 out of range", 0), 0u);
+  EXPECT_EQ(sweepError(R"({"sizes": ["20000x20000"]})"),
+            "s.json: sizes: resolution 20000x20000 is over 2^28 pixels; render tiles of it instead");
+  EXPECT_EQ(sweepError(R"({"reference": {"depth": 5000}})"),
+            "s.json: reference.depth: max depth 5000 out of range [0, 1024]");
+  EXPECT_EQ(sweepError(R"({"sweeps": [{"depths": [2000]}]})"),
+            "s.json: sweeps[0]: depths: max depth 2000 out of range [0, 1024]");
+  // The limits themselves are accepted.
+  EXPECT_EQ(sweepError(R"({"depths": [0, 1024], "spp": [1, 1048576], "threads": [4096], "sizes": ["32768x8"]})"),
+            "no error");
+}
+
+// Integers beyond 32 bits were wrapped (4294967296 ran as depth 0); empty lists where one value is
+// meant threw std::out_of_range out of the parser (an abort).
+TEST(Sweep, IntegersThatDoNotFitAndEmptyScalarListsAreErrors) {
+  EXPECT_EQ(sweepError(R"({"depths": [4294967296]})"), "s.json: depths: 4294967296 does not fit in 32 bits");
+  EXPECT_EQ(sweepError(R"({"seed": 18446744073709551615})"),
+            "s.json: seed: 18446744073709551615 does not fit in 32 bits");
+  EXPECT_EQ(sweepError(R"({"seed": []})"), "s.json: seed: expected one non-negative integer, got a list of 0");
+  EXPECT_EQ(sweepError(R"({"seed": [1, 2]})"), "s.json: seed: expected one non-negative integer, got a list of 2");
+  for (const char* k : {"spp", "depth", "seed"})
+    EXPECT_EQ(sweepError(std::string(R"({"reference": {")") + k + R"(": []}})"),
+              std::string("s.json: reference.") + k + ": expected one non-negative integer, got a list of 0");
+  EXPECT_EQ(parseSweepJson(R"({"seed": [7]})", "s.json").sweeps.at(0).seed, 7u);
+  EXPECT_EQ(parseSweepJson(R"({"seed": 4294967295})", "s.json").sweeps.at(0).seed, 4294967295u);
+}
+
+// A 400 KB sweep of lists nested 200000 deep overflowed the stack in the recursive JSON copy; any
+// nesting beyond kMaxJsonDepth is refused in the first, iterative pass.
+TEST(Sweep, DeepNestingIsRefusedBeforeAnyRecursion) {
+  const std::string deep = R"({"depths": )" + std::string(200000, '[') + "1" + std::string(200000, ']') + "}";
+  EXPECT_EQ(sweepError(deep), "s.json: nested deeper than 128 levels");
+  const std::string ok = R"({"depths": )" + std::string(100, '[') + "1" + std::string(100, ']') + "}";
+  EXPECT_EQ(sweepError(ok), "s.json: depths: expected a non-negative integer or a list of them");
 }
 
 // Every input the sweep_file fuzzer crashed on, committed in bench/fuzz_regressions/: each must now

@@ -109,6 +109,71 @@ TEST(Rtbench, FifoSweepFileIsRefusedWithoutWaiting) {
   fs::remove_all(d);
 }
 
+// The exit status of rtbench `args` if it ends within 20 s; -1 (and killed) if it blocks.
+int exitWithin(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = start(args, log);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -1;
+}
+
+// Plans are read as untrusted files too: `--plan FIFO` and `plan --from FIFO` blocked in open().
+TEST(Rtbench, FifoPlansAreRefusedWithoutWaiting) {
+  const fs::path d = tempDir("fifoplan");
+  ASSERT_EQ(::mkfifo((d / "plan.json").c_str(), 0644), 0);
+  writeFileAtomic((d / "sweep.json").string(), R"({"engines": "naive", "depths": [0], "spp": [1]})");
+  EXPECT_EQ(exitWithin({"--shard", "1/2", "--plan", (d / "plan.json").string(), "--no-reference", "--out",
+                        (d / "out").string(), "--list"},
+                       d / "log1.txt"),
+            1);
+  EXPECT_NE(readFile(d / "log1.txt").find("plan.json: is a FIFO, not a regular file"), std::string::npos)
+      << readFile(d / "log1.txt");
+  EXPECT_EQ(exitWithin({"plan", (d / "sweep.json").string(), "--shards", "2", "--from", (d / "plan.json").string()},
+                       d / "log2.txt"),
+            1);
+  EXPECT_NE(readFile(d / "log2.txt").find("plan.json: is a FIFO, not a regular file"), std::string::npos)
+      << readFile(d / "log2.txt");
+  fs::remove_all(d);
+}
+
+// Flag values are range-checked as the engine CLIs check them (exit 2, nothing run): depth 100000
+// overflowed the stack of the recursive integrator; --shard "" ran the whole sweep; --shard took N up
+// to 999999 where plan stops at 100000.
+TEST(Rtbench, FlagValuesOutOfTheClisRangesAreCommandLineErrors) {
+  const fs::path out = tempDir("flagranges");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--depths", "100000"}, "rtbench: --depths: max depth 100000 out of range [0, 1024]"},
+      {{"--spp", "1048577"}, "rtbench: --spp: spp 1048577 out of range [1, 1048576]"},
+      {{"--threads", "4294967295"}, "rtbench: --threads: thread count 4294967295 out of range [0, 4096]"},
+      {{"--depths", "4294967296"}, "rtbench: --depths: expected a non-negative integer, got '4294967296'"},
+      {{"--reference-depth", "2000"}, "rtbench: --reference-depth: max depth 2000 out of range [0, 1024]"},
+      {{"--sizes", "40000x2"}, "rtbench: --sizes: resolution 40000x2 out of range"},
+      {{"--shard", ""}, "rtbench: --shard '': expected K/N with 1 <= K <= N"},
+      {{"--shard", "1/100001"}, "rtbench: --shard 1/100001: at most 100000 shards"},
+      {{"--shard", "1/2", "--plan", ""}, "rtbench: --plan: empty path"},
+  };
+  int i = 0;
+  for (const auto& [flags, message] : cases) {
+    std::vector<std::string> args = {"--engines",  "naive",          "--scenes",
+                                     "mirror-box", "--no-reference", "--max-seconds-per-point",
+                                     "0",          "--out",          (out / "o").string()};
+    for (const char* f : {"--sizes", "--spp"})
+      if (flags[0] != f) args.insert(args.end(), {f, f == std::string("--sizes") ? "8x6" : "1"});
+    args.insert(args.end(), flags.begin(), flags.end());
+    const fs::path log = out / ("log" + std::to_string(i++) + ".txt");
+    EXPECT_EQ(runRtbench(args, log), 2) << flags[0] << "\n" << readFile(log);
+    EXPECT_EQ(lastLine(log).rfind(message, 0), 0u) << readFile(log);
+    EXPECT_FALSE(fs::exists(out / "o" / "rtbench.csv")) << flags[0];
+  }
+  fs::remove_all(out);
+}
+
 // The manifest names the Google Benchmark JSON that exists: rtbench's own, or the user's
 // --benchmark_out (which used to leave it naming a file never written).
 TEST(Rtbench, ManifestNamesTheBenchmarkJsonThatWasWritten) {

@@ -12,10 +12,12 @@ add_executable(rtbench-stability ${CMAKE_CURRENT_LIST_DIR}/stability.cpp)
 target_link_libraries(rtbench-stability PRIVATE rtb_bench_core CLI11::CLI11)
 
 if(RTB_FUZZ)
-  add_executable(sweep_file_fuzz ${CMAKE_CURRENT_LIST_DIR}/sweep_file_fuzz.cpp)
-  target_link_libraries(sweep_file_fuzz PRIVATE rtb_bench_core)
-  target_compile_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
-  target_link_options(sweep_file_fuzz PRIVATE -fsanitize=fuzzer)
+  foreach(t sweep_file plan_file merge_inputs)
+    add_executable(${t}_fuzz ${CMAKE_CURRENT_LIST_DIR}/${t}_fuzz.cpp)
+    target_link_libraries(${t}_fuzz PRIVATE rtb_bench_core)
+    target_compile_options(${t}_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_options(${t}_fuzz PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 # rt-compare --rays and the trace commands it prints, against rt-naive --trace-pixel.

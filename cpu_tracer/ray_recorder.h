@@ -19,6 +19,8 @@ class RayTreeRecorder {
  public:
   std::vector<RayRecord> records;
 
+  RayTreeRecorder() : m_limit(rayRecordLimit()) {}
+
   void startSample(std::uint32_t k) {
     RTB_CHECK(m_open.empty());
     m_sample = k;
@@ -30,6 +32,7 @@ class RayTreeRecorder {
 
   // Opens the record of a ray about to be traced; returns its position.
   std::size_t begin(RayKind kind, std::uint32_t depth, const glm::dvec3& o, const glm::dvec3& d) {
+    room();
     RayRecord r;
     r.sample = m_sample, r.kind = kind, r.depth = depth, r.origin = o, r.direction = d;
     r.weight = (m_open.empty() ? glm::dvec3(1) : records[m_open.back()].weight) * m_factor;
@@ -56,6 +59,7 @@ class RayTreeRecorder {
   // A shadow query of the open ray; `radiance` is what it lets through (0 when occluded).
   void shadow(const glm::dvec3& o, const glm::dvec3& d, std::optional<double> tMax, bool occluded,
               const glm::dvec3& radiance) {
+    room();
     const RayRecord& parent = records[m_open.back()];
     RayRecord r;
     r.sample = m_sample, r.kind = RayKind::Shadow, r.depth = parent.depth, r.origin = o, r.direction = d;
@@ -64,6 +68,11 @@ class RayTreeRecorder {
   }
 
  private:
+  // The unwinding this throw starts ends every open RecordScope, as a normal return would.
+  void room() const {
+    if (m_limit && records.size() >= m_limit) rayRecordLimitExceeded(m_limit);
+  }
+  std::uint64_t m_limit = 0;        // rayRecordLimit() when recording started; 0: none
   std::vector<std::size_t> m_open;  // the rays whose trace() is running, innermost last
   glm::dvec3 m_factor{1};
   std::uint32_t m_sample = 0;

@@ -149,6 +149,46 @@ TEST(RtVulkan, ListDevicesSkipsAndNamesADriverThatCannotStart) {
   fs::remove(out), fs::remove(bad);
 }
 
+// The loader answers a driver list holding a manifest that is not JSON with "out of host memory" for
+// the whole list; the manifest is named and left out, and the working drivers render.
+TEST(RtVulkan, AGarbageDriverManifestIsSkippedAndTheWorkingDriverRenders) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const fs::path garbage = outFile("garbage_icd.json");
+  std::ofstream(garbage) << "this is not a driver manifest {";
+  const std::string env = "unset VK_ICD_FILENAMES; RTB_VALIDATION=0 VK_DRIVER_FILES=" + driversWith(garbage);
+  const fs::path out = outFile("garbage.pfm");
+  const ProcessResult r = rtVulkan(env, "--width 8 --height 6 --spp 1 -q --out " + out.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("skipped a driver that cannot start: " + garbage.string() +
+                          ": not a driver manifest (not valid JSON)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(out));
+  fs::remove(out), fs::remove(garbage);
+}
+
+// Without ray counters the summary says so, rather than "0 rays (0.00 Mrays/s)".
+TEST(RtVulkan, NoCountRaysSaysRaysWereNotCounted) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const ProcessResult r = rtVulkan("RTB_VALIDATION=0", "--width 8 --height 6 --spp 1 --no-estimate --no-count-rays");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("rays not counted (--no-count-rays)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(" 0 rays"), std::string::npos) << r.output;
+}
+
+// A fault-injection value that means nothing is refused, not ignored (or read as a prefix).
+TEST(RtVulkan, MalformedFaultInjectionIsRefused) {
+  const fs::path out = outFile("fault.pfm");
+  for (const std::string fault : {"bogus", "device-lost:1x", "device-lost:0", "device-lost:"}) {
+    SCOPED_TRACE(fault);
+    const ProcessResult r =
+        rtVulkan("RTB_VALIDATION=0 RTB_VK_FAULT=" + fault, "--width 8 --height 6 -q --out " + out.string());
+    EXPECT_TRUE(failsInOneLine(r, "RTB_VK_FAULT=" + fault + ": expected device-lost:N (N >= 1", out));
+  }
+}
+
 TEST(RtVulkan, OnlyDriversThatCannotStartIsOneLineNamingThem) {
   const fs::path bad = failingDriver();
   const fs::path out = outFile("nodrivers.pfm");

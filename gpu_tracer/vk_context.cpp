@@ -50,8 +50,7 @@ std::vector<DeviceInfo> Context::listDevices(std::vector<std::string>* skipped) 
 }
 
 Context::Context(int deviceIndex) {
-  if (const char* fault = std::getenv("RTB_VK_FAULT"); fault && std::strncmp(fault, "device-lost:", 12) == 0)
-    m_faultAtSubmit = std::strtoull(fault + 12, nullptr, 10);
+  m_faultAtSubmit = deviceLostFault();
   std::vector<VkPhysicalDevice> pds;
   std::vector<std::string> skipped;
   Instance inst = openInstance(validationRequested(), pds, skipped);

@@ -3,6 +3,7 @@
 #include "vk_instance.h"
 
 #include <algorithm>
+#include <charconv>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -12,7 +13,10 @@
 #include <system_error>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "rtb/error.h"
+#include "rtb/files.h"
 #include "vk_context.h"
 
 namespace rtb::vk {
@@ -178,8 +182,26 @@ std::vector<std::string> driverManifests() {
   return out;
 }
 
+// Why a file is not a driver manifest the loader can use ("" when it looks like one): the loader
+// 1.3.239 answers a list holding a garbage manifest with VK_ERROR_OUT_OF_HOST_MEMORY for them all.
+std::string manifestProblem(const std::string& manifest) {
+  std::string text;
+  try {
+    text = readTextFile(manifest, std::uint64_t(1) << 20);
+  } catch (const Error& e) {
+    return std::string("not a readable driver manifest: ") + e.what();
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) return "not a driver manifest (not valid JSON)";
+  if (!j.is_object() || !j.contains("ICD") || !j["ICD"].is_object() || !j["ICD"].contains("library_path") ||
+      !j["ICD"]["library_path"].is_string())
+    return "not a driver manifest (no \"ICD\": {\"library_path\": ...})";
+  return "";
+}
+
 // Whether one manifest's driver starts and lists its devices; the reason when it does not.
 std::string probeDriver(const std::string& manifest) {
+  if (std::string why = manifestProblem(manifest); !why.empty()) return why;
   DriverFilesOverride only(manifest);
   Instance inst{};
   try {
@@ -196,14 +218,22 @@ std::string probeDriver(const std::string& manifest) {
 // An instance and its physical devices, drivers that cannot start left out (vk_context.h); the
 // manifests left out and why go to `skipped`. A machine with no driver at all keeps kNoDriver.
 Instance openInstance(bool validation, std::vector<VkPhysicalDevice>& devices, std::vector<std::string>& skipped) {
-  // No loader, no driver at all, a missing validation layer: nothing to skip, the error stands.
-  Instance inst = createInstance(validation);
+  // No loader, no driver at all, a missing validation layer: nothing to skip, the error stands. A
+  // vkCreateInstance that fails otherwise, or finds no driver among several manifests, may be one bad
+  // manifest spoiling the list: the drivers are tried one by one.
+  loadLoader();
+  Instance inst{};
   try {
+    inst = createInstance(validation);
     devices = physicalDevices(inst.instance);
     return inst;
-  } catch (const Error&) {
+  } catch (const Error& e) {
+    const bool created = inst.instance != VK_NULL_HANDLE;
     destroyInstance(inst);
-    if (driverManifests().empty()) throw;
+    const std::size_t manifests = driverManifests().size();
+    const bool noDriver = std::strcmp(e.what(), kNoDriver) == 0;
+    const bool inCreate = std::strstr(e.what(), "vkCreateInstance") != nullptr;
+    if (manifests == 0 || (!created && !inCreate) || (noDriver && manifests < 2)) throw;
   }
   std::vector<std::string> working;
   for (const std::string& m : driverManifests()) {
@@ -229,6 +259,19 @@ Instance openInstance(bool validation, std::vector<VkPhysicalDevice>& devices, s
     throw;
   }
   return inst;
+}
+
+std::uint64_t deviceLostFault() {
+  const char* fault = std::getenv("RTB_VK_FAULT");
+  if (!fault || !*fault || std::strcmp(fault, "no-subgroup-arithmetic") == 0) return 0;
+  const std::string v = fault;
+  if (v.rfind("device-lost:", 0) == 0) {
+    std::uint64_t n = 0;
+    const char* end = v.data() + v.size();
+    const auto r = std::from_chars(v.data() + 12, end, n);
+    if (r.ec == std::errc() && r.ptr == end && n >= 1) return n;
+  }
+  throw Error("RTB_VK_FAULT=" + v + ": expected device-lost:N (N >= 1: the submit to lose) or no-subgroup-arithmetic");
 }
 
 std::uint64_t validationMessageCount() { return g_validationMessages.load(); }

@@ -4,6 +4,7 @@
 // loader's standard folders) is tried alone and the ones that work are used together.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,5 +29,9 @@ std::vector<std::string> driverManifests();
 
 // Why the driver of one manifest cannot start and list its devices; empty when it can.
 std::string probeDriver(const std::string& manifest);
+
+// Fault injection for the tests (RTB_VK_FAULT): the submit that device-lost:N loses (0: none). Any
+// other value than device-lost:N (N >= 1) and no-subgroup-arithmetic throws rtb::Error naming it.
+std::uint64_t deviceLostFault();
 
 }  // namespace rtb::vk

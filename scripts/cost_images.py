@@ -139,7 +139,7 @@ def main():
             cost, stats = render(args.bin_dir, "rt-embree", ["--scene", "pen-glass", "--width", str(SIZE[0]), "--height",
                                                              str(SIZE[1]), "--spp", "1", "--depth", str(depth),
                                                              "--threads", "1"], tmp, f"d{depth}")
-            assert int(cost[..., 0].sum()) == stats["rays"]["total"], "cost image does not sum to the ray total"
+            assert int(cost[..., 0].astype("float64").sum() + cost[..., 2].astype("float64").sum()) == stats["rays"]["total"], "cost image does not sum to the ray total"
             png = os.path.join(figures, f"pen-glass_d{depth}.png")
             heatmap(cost, stats, depth, png)
             md.append(f"| {depth} | {stats['rays']['total']:,} | {stats['render_seconds'] * 1e3:.0f} | "

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "rtb/image.h"
+#include "rtb/ray_record.h"
 #include "rtb/scene_loaders.h"
 
 int main(int argc, char** argv) {
@@ -46,6 +47,14 @@ int main(int argc, char** argv) {
     std::ofstream(out / "image" / (std::to_string(f) + fs::path(names[f]).extension().string()), std::ios::binary)
         << char(f) << rtb::encodeImage(img, names[f]);
   }
-  std::printf("seeds: %d meshes, 2 scenes in %s\n", n, out.string().c_str());
+  // The ray-trace parser's seed: a primary ray that hits, its shadow ray and a reflection that misses.
+  fs::create_directories(out / "rays");
+  std::vector<rtb::RayRecord> rays(3);
+  rays[0].direction = {0, 0, -1}, rays[0].t = 2.5, rays[0].triangle = 1, rays[0].b1 = 0.25, rays[0].b2 = 0.5;
+  rays[1].kind = rtb::RayKind::Shadow, rays[1].direction = {0, 1, 0}, rays[1].contribution = {0.1, 0.2, 0.3};
+  rays[2].kind = rtb::RayKind::Reflection, rays[2].depth = 1, rays[2].weight = {0.5, 0.5, 0.5};
+  rtb::linkRayTree(rays);
+  std::ofstream(out / "rays" / "tree.jsonl") << rtb::rayTreeJsonLines(rays, true);
+  std::printf("seeds: %d meshes, 2 scenes, 1 ray tree in %s\n", n, out.string().c_str());
   return 0;
 }

@@ -110,7 +110,8 @@ void checkMemory(std::uint64_t bytes, std::uint64_t limit, const std::string& wh
 }
 
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, const SceneFeatures& f,
-                      const RenderResult& r, const std::vector<std::pair<std::string, double>>& phases) {
+                      const RenderResult& r, const std::vector<std::pair<std::string, double>>& phases,
+                      float minWeight) {
   nlohmann::ordered_json j;
   j["scene"] = sceneSpec;
   j["engine"] = r.engine;
@@ -122,7 +123,8 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
                    {"max_depth", st.maxDepth},
                    {"bias", shortestDouble(st.bias)},
                    {"seed", st.seed},
-                   {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"}};
+                   {"offset", st.offset == OffsetMode::Robust ? "robust" : "bias"},
+                   {"min_weight", shortestDouble(minWeight)}};  // the trace commands repeat it
   // A render stopped early (Ctrl-C, SIGTERM) is the mean of the samples it reached.
   j["partial"] = r.samplesDone < st.spp;
   j["spp_reached"] = r.samplesDone;
@@ -201,6 +203,28 @@ std::pair<std::uint32_t, std::uint32_t> resolveResolution(std::uint32_t sceneWid
   return {sceneWidth, sceneHeight};
 }
 
+namespace {
+// A malformed flag value found after parsing (--trace-pixel 1,2,): a command-line error, exit 2.
+struct UsageError : Error {
+  using Error::Error;
+};
+
+// Bounds the ray tree --trace-pixel may record by the memory allowed, and says beforehand when
+// the scene's bound on its rays is above that (a glass scene at depth 64: 2^65 rays a sample).
+void limitRayTrace(const CliSpec& spec, const MemoryBudget& budget, const SceneFeatures& f, std::size_t lights,
+                   const RenderSettings& s, const PixelSample& p) {
+  const std::uint64_t limit = std::max<std::uint64_t>(1, std::min(kMaxRayRecords, budget.limit() / kRayRecordBytes));
+  setRayRecordLimit(limit);
+  const double bound = maxRaysPerSample(f, lights, s.maxDepth) * (p.sample ? 1.0 : double(s.spp));
+  if (bound > double(limit))
+    std::fprintf(stderr,
+                 "%s: warning: --trace-pixel: the scene allows up to %.3g rays for this pixel at depth %u; the "
+                 "trace stops with an error past %llu rays (%s)\n",
+                 spec.program.c_str(), bound, s.maxDepth, (unsigned long long)limit,
+                 budget.bytes ? "--max-memory" : "the memory available");
+}
+}  // namespace
+
 int runCli(int argc, char** argv, const CliSpec& spec) {
   // Wall time of each step of the process, for cold-start breakdowns (scripts/cold_start.py).
   std::vector<std::pair<std::string, double>> phases{{"startup", secondsSinceProcessStart()}};
@@ -252,7 +276,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
                  "standard output, one ray per line, instead of rendering");
   app.add_option("--cost-image", costImage,
                  "Also write the render's cost per pixel as a float image (.pfm, .exr): R rays traced, "
-                 "G microseconds (CPU engines; 0 on the GPU)");
+                 "G microseconds (CPU engines; 0 on the GPU), B what R rounds away above 2^24 rays (R + B exact)");
   app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
   app.add_option("--max-memory", maxMemoryMiB,
                  "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
@@ -283,9 +307,14 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     if (spec.preRun && spec.preRun()) return 0;
     std::optional<PixelSample> tracing;
     if (app.count("--trace-pixel")) {
-      tracing = parsePixelSample(tracePixel, "--trace-pixel");
+      try {
+        tracing = parsePixelSample(tracePixel, "--trace-pixel");
+      } catch (const Error& e) {
+        throw UsageError(e.what());
+      }
       if (app.count("--out") || app.count("--stats") || app.count("--cost-image"))
-        throw Error("--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
+        throw UsageError(
+            "--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
     }
     if (app.count("--cost-image")) {
       checkOutputPath(costImage, "--cost-image " + costImage);
@@ -337,6 +366,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     engine->build(flat);
     phase("build");
     if (tracing) {
+      limitRayTrace(spec, budget, features, scene.lights.size(), s, *tracing);
       const std::vector<RayRecord> rays = engine->tracePixel(s, tracing->x, tracing->y, tracing->sample);
       const std::string text = rayTreeJsonLines(rays, engine->name().find("double") == std::string::npos);
       if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
@@ -357,6 +387,12 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
       if (estimateOnly) return 0;
       phase("estimate");
+      // A signal during the pilots: the user saw enough; do not start the render's first pass.
+      if (const int sig = InterruptGuard::received()) {
+        std::fprintf(stderr, "%s: %s during the estimate: nothing rendered, nothing written\n", spec.program.c_str(),
+                     sig == SIGINT ? "SIGINT" : "SIGTERM");
+        return 128 + sig;
+      }
     }
     const bool terminal = ::isatty(2);
     ProgressReport report(spec.program, s.spp, terminal, [](const std::string& text) {
@@ -385,7 +421,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage));
     }
     phase("image_write");  // the encoding; the bytes reach the disk with the stats, in commitAll
-    if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases));
+    if (!stats.empty()) outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases, options.minWeight));
     commitAll(outputs);
     if (const int sig = InterruptGuard::received()) {
       std::string wrote;
@@ -397,15 +433,18 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
       return 128 + sig;
     }
     if (!quiet) {
-      std::fprintf(
-          stderr,
-          "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %llu rays (%.2f Mrays/s)%s%s\n",
-          spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
-          r.buildSeconds, r.renderSeconds, (unsigned long long)r.rays.total(),
-          r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0, out.empty() ? "" : " -> ",
-          out.c_str());
+      char rays[96] = "rays not counted (--no-count-rays)";
+      if (options.countRays)
+        std::snprintf(rays, sizeof rays, "%llu rays (%.2f Mrays/s)", (unsigned long long)r.rays.total(),
+                      r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0);
+      std::fprintf(stderr, "%s: %s %ux%u spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %s%s%s\n",
+                   spec.program.c_str(), scene.name.c_str(), s.width, s.height, s.spp, s.maxDepth, features.triangles,
+                   r.buildSeconds, r.renderSeconds, rays, out.empty() ? "" : " -> ", out.c_str());
     }
     return 0;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
+    return 2;
   } catch (const Error& e) {
     std::fprintf(stderr, "%s: error: %s\n", spec.program.c_str(), e.what());
     return 1;

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include "rtb/interrupt.h"
+
 namespace rtb {
 
 RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const SceneFeatures& f, std::size_t lights,
@@ -24,6 +26,7 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   e.cost = predictCost(series, s, policy, [&](const RenderSettings& pilot) {
     // A GPU driver may compile shaders at their first dispatch, inside the timestamps: a 4x3 render
     // at the same depth (the same pipeline) takes that cost first; on a CPU it costs nothing.
+    if (InterruptGuard::received()) return PilotRun{};  // Ctrl-C: the remaining pilots are not worth running
     RenderSettings warm = pilot;
     warm.width = 4, warm.height = 3;
     engine.render(warm, {});

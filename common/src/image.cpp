@@ -219,8 +219,9 @@ const oiio_plugin::Api* loadPlugin(std::string& failure) {
   }
   std::string tried;
   for (const std::string& c : candidates) {
-    if (!std::filesystem::exists(c)) {
-      tried += (tried.empty() ? "" : ", ") + c + " (missing)";
+    std::error_code ec;  // a symlink loop or an unreadable folder: named like a missing file, not thrown
+    if (!std::filesystem::exists(c, ec)) {
+      tried += (tried.empty() ? "" : ", ") + c + " (" + (ec ? ec.message() : std::string("missing")) + ")";
       continue;
     }
     void* handle = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);

@@ -257,6 +257,27 @@ TEST(SceneJson, RefusesDuplicateKeysAndNulInMeshPaths) {
   }
 }
 
+// Nesting is bounded before anything recursive walks the document, and the duplicate-key check is
+// one linear pass (the callback parser it replaced rescanned the enclosing object at every object's
+// end: 10^5 materials took over 120 s); meshes find their material by name in a map.
+TEST(SceneJson, DeepNestingIsRefusedAndManyMaterialsResolveByName) {
+  const fs::path d = tempDir();
+  std::ofstream(d / "quad.geo") << kQuadGeo;
+  const std::string cam = R"("camera": {"eye": [0, 1, 5], "target": [0, 0, 0]})";
+  const std::string deep = "{" + cam + R"(, "materials": )" + std::string(100000, '[') + std::string(100000, ']') + "}";
+  EXPECT_EQ(errorOf([&] { parseSceneJson(deep, "s.json", d.string()); }), "s.json: nested deeper than 128 levels");
+  std::string many = "{" + cam + R"(, "materials": {)";
+  for (int k = 0; k < 3000; ++k) many += (k ? ", " : "") + std::string("\"m") + std::to_string(k) + "\": {}";
+  many += R"(}, "meshes": [{"file": "quad.geo", "material": "m2777"}, {"file": "quad.geo", "material": "m0"}]})";
+  const Scene s = parseSceneJson(many, "s.json", d.string());
+  ASSERT_EQ(s.materials.size(), 3000u);
+  EXPECT_EQ(s.materials[s.meshes[0].material].name, "m2777");
+  EXPECT_EQ(s.materials[s.meshes[1].material].name, "m0");
+  // A duplicate among them is still found, however far apart.
+  const std::string dup = many.substr(0, many.find("}, \"meshes\"")) + R"(, "m5": {}}, "meshes": [])" + "}";
+  EXPECT_EQ(errorOf([&] { parseSceneJson(dup, "s.json", d.string()); }), "s.json: duplicate key 'm5' in an object");
+}
+
 TEST(LoadScene, RefusesFoldersAndFifosAsMeshes) {
   const fs::path d = tempDir();
   fs::create_directories(d / "folder.geo");

@@ -8,6 +8,12 @@
 
 namespace rtb {
 
+double channelDifference(float a, float b) {
+  if (a == b || (std::isnan(a) && std::isnan(b))) return 0;
+  const double e = std::abs(double(a) - double(b));
+  return std::isfinite(e) ? e : std::numeric_limits<double>::infinity();
+}
+
 ImageDiff compareImages(const Image& a, const Image& b, double threshold) {
   if (a.width != b.width || a.height != b.height)
     throw Error("cannot compare images of different sizes (" + std::to_string(a.width) + "x" +
@@ -20,8 +26,7 @@ ImageDiff compareImages(const Image& a, const Image& b, double threshold) {
       double pixMax = 0;
       for (int c = 0; c < 3; ++c) {
         const std::size_t k = (std::size_t(j) * a.width + i) * 3 + c;
-        double e = std::abs(double(a.rgb[k]) - double(b.rgb[k]));
-        if (!std::isfinite(e)) e = std::numeric_limits<double>::infinity();
+        const double e = channelDifference(a.rgb[k], b.rgb[k]);
         sq += e * e, abs += e;
         pixMax = std::max(pixMax, e);
       }

@@ -1,6 +1,7 @@
 #include "rtb/ray_record.h"
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -233,12 +234,30 @@ std::uint64_t CostImage::totalRays() const {
   return sum;
 }
 
+namespace {
+std::atomic<std::uint64_t> g_rayRecordLimit{0};
+}  // namespace
+
+void setRayRecordLimit(std::uint64_t records) { g_rayRecordLimit = records; }
+std::uint64_t rayRecordLimit() { return g_rayRecordLimit; }
+
+void rayRecordLimitExceeded(std::uint64_t limit) {
+  throw Error("--trace-pixel: the ray tree passed " + std::to_string(limit) + " rays (about " +
+              std::to_string((limit * kRayRecordBytes) >> 20) +
+              " MiB with its JSON), more than the memory allowed (--max-memory, or the memory available) lets it "
+              "hold; trace one sample (X,Y,SAMPLE), or lower --depth, or raise --min-weight");
+}
+
 Image costImageToImage(const CostImage& cost) {
   RTB_CHECK(cost.rays.size() == std::size_t(cost.width) * cost.height);
   Image img(cost.width, cost.height);
   for (std::size_t p = 0; p < cost.rays.size(); ++p) {
-    img.rgb[3 * p] = float(cost.rays[p]);
+    // float holds integers exactly only to 2^24: B keeps what R rounded away (an integer below 2^24,
+    // exact), so R + B is the count up to 2^48, and B is 0 wherever R alone is exact.
+    const float r = float(cost.rays[p]);
+    img.rgb[3 * p] = r;
     img.rgb[3 * p + 1] = cost.seconds.empty() ? 0.0f : cost.seconds[p] * 1e6f;
+    img.rgb[3 * p + 2] = float(double(cost.rays[p]) - double(r));
   }
   return img;
 }
@@ -247,16 +266,19 @@ PixelSample parsePixelSample(const std::string& text, const std::string& flag) {
   std::vector<std::uint32_t> v;
   const char* p = text.data();
   const char* end = text.data() + text.size();
+  bool dangling = false;  // a comma with no number after it ("1,2,")
   while (true) {
     std::uint32_t n = 0;
     const auto r = std::from_chars(p, end, n);
     if (r.ec != std::errc() || v.size() == 3) break;
     v.push_back(n);
+    dangling = false;
     p = r.ptr;
     if (p == end || *p != ',') break;
     ++p;
+    dangling = true;
   }
-  if (p != end || v.size() < 2 || v.size() > 3)
+  if (p != end || dangling || v.size() < 2 || v.size() > 3)
     throw Error(flag + " " + text + ": expected X,Y or X,Y,SAMPLE (unsigned integers, e.g. 80,58 or 80,58,0)");
   PixelSample ps{v[0], v[1], std::nullopt};
   if (v.size() == 3) ps.sample = v[2];
@@ -271,6 +293,19 @@ void checkPixelSample(const PixelSample& p, const RenderSettings& s, const std::
     throw Error(flag + ": sample " + std::to_string(*p.sample) + " out of range: the render has spp " +
                 std::to_string(s.spp) + " (samples 0 to " + std::to_string(s.spp - 1) + ")");
 }
+
+namespace {
+// A word as the shell reads it back: as is when it holds only safe characters, else in single quotes.
+std::string shellWord(const std::string& w) {
+  const bool safe = !w.empty() && w.find_first_not_of(
+                                      "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+                                      "_@%+=:,./-") == std::string::npos;
+  if (safe) return w;
+  std::string q = "'";
+  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+}  // namespace
 
 std::string tracePixelCommand(const std::string& engine, const std::string& sceneSpec, const RenderSettings& s,
                               std::uint32_t x, std::uint32_t y, const std::string& out, float minWeight) {
@@ -289,11 +324,11 @@ std::string tracePixelCommand(const std::string& engine, const std::string& scen
   std::string bias, weight;
   appendNumber(bias, s.bias, true);
   appendNumber(weight, minWeight, true);
-  return program + " --scene " + sceneSpec + " --width " + std::to_string(s.width) + " --height " +
+  return program + " --scene " + shellWord(sceneSpec) + " --width " + std::to_string(s.width) + " --height " +
          std::to_string(s.height) + " --spp " + std::to_string(s.spp) + " --depth " + std::to_string(s.maxDepth) +
          " --bias " + bias + " --seed " + std::to_string(s.seed) + " --offset " +
          (s.offset == OffsetMode::Robust ? "robust" : "bias") + (minWeight > 0 ? " --min-weight " + weight : "") +
-         " --trace-pixel " + std::to_string(x) + "," + std::to_string(y) + " > " + out;
+         " --trace-pixel " + std::to_string(x) + "," + std::to_string(y) + " > " + shellWord(out);
 }
 
 }  // namespace rtb

@@ -121,7 +121,7 @@ TEST(TracePixel, PixelFlagParsesAndRefusesWithOneLine) {
   EXPECT_FALSE(p.sample);
   p = parsePixelSample("0,1,3", "--trace-pixel");
   EXPECT_EQ(p.sample, 3u);
-  for (const char* bad : {"80", "80,", "a,b", "1,2,3,4", "-1,2", "1,,2", "1, 2", "4294967296,0", ""})
+  for (const char* bad : {"80", "80,", "a,b", "1,2,3,4", "-1,2", "1,,2", "1, 2", "4294967296,0", "", "1,2,", "1,2,3,"})
     EXPECT_THROW(parsePixelSample(bad, "--trace-pixel"), Error) << bad;
   RenderSettings s;
   s.width = 160, s.height = 117, s.spp = 4;
@@ -147,6 +147,25 @@ TEST(TracePixel, CommandNamesTheEngineAndEverySetting) {
             "rt-vulkan --mode pipeline --scene glasses --width 160 --height 117 --spp 4 --depth 10 --bias 0.001 "
             "--seed 3 --offset robust --min-weight 0.25 --trace-pixel 1,2 > b.jsonl");
   EXPECT_EQ(tracePixelCommand("naive-double", "x", s, 0, 0, "c").substr(0, 23), "rt-naive --real double ");
+  // Paths as the shell reads them back: with spaces or quotes, in single quotes.
+  s.offset = OffsetMode::Bias;
+  EXPECT_EQ(tracePixelCommand("naive", "my scenes/it's.json", s, 1, 2, "out dir/a.jsonl"),
+            "rt-naive --scene 'my scenes/it'\\''s.json' --width 160 --height 117 --spp 4 --depth 10 --bias 0.001 "
+            "--seed 3 --offset bias --trace-pixel 1,2 > 'out dir/a.jsonl'");
+}
+
+// The recorder stops at the limit the CLI sets from --max-memory (an rtb::Error, the records so
+// far dropped), and records freely without one.
+TEST(TracePixel, RecordingStopsAtTheRecordLimit) {
+  setRayRecordLimit(5);
+  try {
+    rayRecordLimitExceeded(rayRecordLimit());
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--trace-pixel: the ray tree passed 5 rays", 0), 0u) << e.what();
+  }
+  setRayRecordLimit(0);
+  EXPECT_EQ(rayRecordLimit(), 0u);
 }
 
 TEST(CostImage, ChannelsAreRaysAndMicroseconds) {
@@ -158,6 +177,22 @@ TEST(CostImage, ChannelsAreRaysAndMicroseconds) {
   EXPECT_EQ(img.at(1, 0), glm::vec3(40000000.0f, 250000.0f, 0.0f));
   c.seconds.clear();  // a GPU cost image: rays only
   EXPECT_EQ(costImageToImage(c).at(0, 0), glm::vec3(3.0f, 0.0f, 0.0f));
+}
+
+// Above 2^24 float rounds counts (19500019 was written as 19500020): B holds what R rounded away,
+// so R + B is exact (to 2^48), and B is 0 wherever R is.
+TEST(CostImage, CountsAbove2To24StayExactInRPlusB) {
+  CostImage c;
+  c.width = 3, c.height = 1, c.rays = {19500019, (std::uint64_t(1) << 24) + 1, (std::uint64_t(1) << 47) + 12345};
+  const Image img = costImageToImage(c);
+  for (std::size_t p = 0; p < 3; ++p) {
+    const glm::vec3 v = img.at(std::uint32_t(p), 0);
+    EXPECT_EQ(std::uint64_t(double(v.x) + double(v.z)), c.rays[p]) << p;
+  }
+  EXPECT_EQ(img.at(0, 0).x, 19500020.0f);
+  EXPECT_EQ(img.at(0, 0).z, -1.0f);
+  c.rays = {16777216, 3, 0};
+  EXPECT_EQ(costImageToImage(c).at(0, 0).z, 0.0f);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -142,8 +143,11 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
   if (!doc.contains("materials")) r.fail("materials", "missing (an object of named materials)");
   const json& mats = doc["materials"];
   if (!mats.is_object() || mats.empty()) r.fail("materials", "expected a non-empty object of named materials");
-  for (auto it = mats.begin(); it != mats.end(); ++it)
+  std::map<std::string, std::uint32_t> materialIndex;  // by name: a scene may hold 10^5 materials
+  for (auto it = mats.begin(); it != mats.end(); ++it) {
+    materialIndex.emplace(it.key(), std::uint32_t(s.materials.size()));
     s.materials.push_back(readMaterial(r, it.key(), it.value(), "materials." + it.key()));
+  }
 
   if (!doc.contains("meshes")) r.fail("meshes", "missing (an array of meshes)");
   const json& meshes = doc["meshes"];
@@ -169,10 +173,9 @@ Scene parseSceneJson(const std::string& text, const std::string& where, const st
       r.fail(path + ".file", "expected a .geo or .obj file, got '" + file.string() + "'");
     if (!jm.contains("material")) r.fail(path + ".material", "missing (a name from materials)");
     const std::string mname = r.string(jm["material"], path + ".material");
-    bool found = false;
-    for (std::uint32_t mi = 0; mi < s.materials.size(); ++mi)
-      if (s.materials[mi].name == mname) mesh.material = mi, found = true;
-    if (!found) r.fail(path + ".material", "unknown material '" + mname + "'");
+    const auto found = materialIndex.find(mname);
+    if (found == materialIndex.end()) r.fail(path + ".material", "unknown material '" + mname + "'");
+    mesh.material = found->second;
     if (jm.contains("transform")) mesh.objectToWorld = r.matrix(jm["transform"], path + ".transform");
     if (jm.contains("smooth")) mesh.smooth = r.boolean(jm["smooth"], path + ".smooth");
     const Material& mat = s.materials[mesh.material];

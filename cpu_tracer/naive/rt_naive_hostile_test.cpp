@@ -328,3 +328,44 @@ TEST(CoordinateLimit, FloatNaiveDrawsWhatDoubleDrawsAtTheLimit) {
 
 }  // namespace
 }  // namespace rtb
+
+namespace rtb {
+namespace {
+
+// Third round. --trace-pixel keeps one record per ray, and a tree through mirrors or glass grows
+// with depth and spp (mirror-box at depth 64 and 20000 spp: 772 MB under --max-memory 100): the
+// trace warns when the scene's bound exceeds what the budget holds, and stops with one error there.
+TEST_F(Hostile, TracePixelIsBoundedByTheMemoryBudget) {
+  const Outcome r = naive(
+      "--scene mirror-box --width 8 --height 6 --depth 64 --spp 20000 --max-memory 100 "
+      "--trace-pixel 4,3 > " +
+      p("tree.jsonl"));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("warning: --trace-pixel: the scene allows up to"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: --trace-pixel: the ray tree passed 163840 rays"), std::string::npos) << r.err;
+  EXPECT_LT(r.maxRssKb, 250 * 1024) << "peak memory";
+  EXPECT_EQ(read("tree.jsonl"), "");  // nothing half-written
+  // One sample of it fits, with no warning.
+  const Outcome one = naive(
+      "--scene mirror-box --width 8 --height 6 --depth 64 --spp 20000 --max-memory 100 "
+      "--trace-pixel 4,3,7 > " +
+      p("one.jsonl"));
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(one.err, "");
+  EXPECT_GT(lines(read("one.jsonl")), 64);
+}
+
+// A malformed flag value is a command-line error (2), like CLI11's own: "1,2," was accepted as 1,2.
+TEST_F(Hostile, MalformedTracePixelValuesAreCommandLineErrors) {
+  for (const char* v : {"1,2,", "1,2,3,", "1;2", "x"}) {
+    const Outcome r = naive("--scene mirror-box --width 8 --height 6 --trace-pixel '" + std::string(v) + "'");
+    EXPECT_EQ(r.code, 2) << v << ": " << r.err;
+    EXPECT_NE(r.err.find("expected X,Y or X,Y,SAMPLE"), std::string::npos) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+  }
+  const Outcome both = naive("--scene mirror-box --trace-pixel 1,2 --out " + p("x.pfm"));
+  EXPECT_EQ(both.code, 2) << both.err;
+}
+
+}  // namespace
+}  // namespace rtb

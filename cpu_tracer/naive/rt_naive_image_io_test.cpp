@@ -111,6 +111,21 @@ TEST_F(CliImages, MissingPluginIsNamedAndPfmStillWorks) {
   const Outcome pfm = naive("--quiet --out " + p("a.pfm"), env);
   EXPECT_EQ(pfm.code, 0) << pfm.err;
 }
+
+// A plugin path that is a symlink loop is named with the reason, not a raw filesystem exception.
+TEST_F(CliImages, PluginPathInASymlinkLoopIsNamedWithTheReason) {
+#ifdef RTB_OIIO_LINKED
+  GTEST_SKIP() << "this sanitizer build links OpenImageIO in (common/CMakeLists.txt)";
+#endif
+  fs::create_symlink(p("loop.so"), p("loop.so"));
+  const Outcome exr = naive("--quiet --out " + p("a.exr"), "RTB_OIIO_PLUGIN=" + p("loop.so"));
+  EXPECT_EQ(exr.code, 1);
+  EXPECT_NE(exr.err.find("librtb_oiio.so did not load: tried " + p("loop.so") + " (Too many levels of symbolic links)"),
+            std::string::npos)
+      << exr.err;
+  EXPECT_EQ(exr.err.find("filesystem error"), std::string::npos) << exr.err;
+  EXPECT_FALSE(fs::exists(p("a.exr")));
+}
 #endif
 
 }  // namespace

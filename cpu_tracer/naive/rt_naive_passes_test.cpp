@@ -14,6 +14,7 @@
 #include <functional>
 #include <regex>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -65,6 +66,13 @@ class PtyRun {
     return m_status;
   }
   void signal(int sig) const { ::kill(m_pid, sig); }
+  // Whether the process has a handler for `sig` installed (SigCgt in /proc/PID/status).
+  bool catches(int sig) const {
+    std::ifstream status("/proc/" + std::to_string(m_pid) + "/status");
+    for (std::string line; std::getline(status, line);)
+      if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1;
+    return false;
+  }
   std::string output;
 
  private:
@@ -105,6 +113,24 @@ TEST(RtNaivePasses, ProgressMovesBySamplePassOnATerminal) {
   EXPECT_EQ(run.output.find('\n'), std::string::npos) << "a terminal gets one line, rewritten:\n" << run.output;
   run.signal(SIGINT);
   EXPECT_EQ(run.wait(), 130) << run.output;
+}
+
+// Ctrl-C while the estimate's pilots run stops there: the render's first pass (a minute here) is
+// not started, nothing is written. The signal is sent once the handler is in place, while the one
+// pilot (mirror-box at depth 300: a 128x93 render of 600 rays a pixel) runs.
+TEST(RtNaivePasses, SigintDuringTheEstimateStartsNoRender) {
+  const fs::path out = tempPath("never.pfm");
+  PtyRun run("--scene mirror-box --width 512 --height 374 --spp 4 --depth 300 --out " + out.string());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!run.catches(SIGINT) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(run.catches(SIGINT));
+  run.signal(SIGINT);
+  EXPECT_EQ(run.wait(), 130) << run.output;
+  EXPECT_NE(run.output.find("SIGINT during the estimate: nothing rendered, nothing written"), std::string::npos)
+      << run.output;
+  EXPECT_EQ(run.output.find("spp ("), std::string::npos) << "a render pass started:\n" << run.output;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(RtNaivePasses, SigintWritesThePartialImageAndStats) {

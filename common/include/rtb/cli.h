@@ -39,7 +39,8 @@ int runCli(int argc, char** argv, const CliSpec& spec);
 // rays by kind, build and render seconds, Mrays/s; `phases` (name, wall seconds) become
 // "phases_seconds", the CLI's cold-start breakdown (startup = exec to main).
 std::string statsJson(const std::string& sceneSpec, const RenderSettings& settings, const SceneFeatures& features,
-                      const RenderResult& result, const std::vector<std::pair<std::string, double>>& phases = {});
+                      const RenderResult& result, const std::vector<std::pair<std::string, double>>& phases = {},
+                      float minWeight = 0.0f);
 
 // The option of `known` (long names with their dashes) that an unknown `flag` most likely meant:
 // a common synonym (--samples: --spp) or a typo within two edits; empty when none is close.
@@ -50,6 +51,9 @@ std::string closestFlag(const std::string& flag, const std::vector<std::string>&
 std::pair<std::uint32_t, std::uint32_t> resolveResolution(std::uint32_t sceneWidth, std::uint32_t sceneHeight,
                                                           std::optional<std::uint32_t> width,
                                                           std::optional<std::uint32_t> height);
+
+// Worker threads of a multi-threaded engine (rt-embree --threads, rtbench's threads): 0 is all cores.
+inline constexpr std::uint32_t kMaxThreads = 4096;
 
 // Refuses absurd settings (size, spp, depth, bias) with one rtb::Error line.
 void checkRenderSettings(const RenderSettings& s);

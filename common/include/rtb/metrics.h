@@ -18,6 +18,11 @@ struct ImageDiff {
   double threshold = 0;
 };
 
+// One channel's absolute difference: 0 where the two values are the same (equal infinities and two
+// NaNs included: an image compared with itself differs nowhere), infinity where either is
+// non-finite otherwise.
+double channelDifference(float a, float b);
+
 // Throws rtb::Error when the sizes differ. Non-finite values count as the largest error.
 ImageDiff compareImages(const Image& a, const Image& b, double threshold = 1.0 / 255.0);
 

@@ -43,6 +43,16 @@ struct RayRecord {
 // a mirror or dielectric hit the background of its children beyond max depth (never traced); the rest
 // add 0. The sum over a sample's rays is the sample's radiance (up to the order of the float sums).
 
+// The most records a --trace-pixel tree may hold: a Whitted tree through glass doubles with every
+// depth level (pen-glass at depth 25: 405 MB), so the CLI sets this from --max-memory (or the memory
+// available) and recording stops with an rtb::Error past it. Process-wide; 0 (the default): none.
+inline constexpr std::uint64_t kRayRecordBytes = 640;                     // one record in memory plus its JSON line
+inline constexpr std::uint64_t kMaxRayRecords = std::uint64_t(50) << 20;  // whatever the memory
+void setRayRecordLimit(std::uint64_t records);
+std::uint64_t rayRecordLimit();
+// Throws rtb::Error naming the limit and what to change (one sample, --depth, --min-weight).
+[[noreturn]] void rayRecordLimitExceeded(std::uint64_t limit);
+
 // Fills index and parent of every record from the order and the depths: the parent of a ray at depth d
 // is the last earlier non-shadow ray of its sample at depth d - 1 (a shadow ray: at depth d).
 void linkRayTree(std::vector<RayRecord>& rays);
@@ -76,8 +86,9 @@ struct CostImage {
   bool empty() const { return rays.empty(); }
   std::uint64_t totalRays() const;
 };
-// The cost image as a float RGB image: R rays per pixel, G microseconds per pixel (0 where not
-// measured), B 0. Written as .pfm or .exr (32-bit float: counts stay exact up to 2^24).
+// The cost image as a float RGB image: R rays per pixel (rounded to float), G microseconds per pixel
+// (0 where not measured), B what R rounded away: R + B is the exact count up to 2^48 (B is 0 up to
+// 2^24). Written as .pfm or .exr (32-bit float).
 Image costImageToImage(const CostImage& cost);
 
 // --trace-pixel X,Y[,SAMPLE]: throws rtb::Error naming the flag unless it is two or three unsigned
