@@ -52,10 +52,10 @@ int main(int argc, char** argv) {
   app.add_option("--offsets", offsets, "Comma-separated offset modes: bias, robust");
   app.add_option("--repetitions", repetitions, "Timed repetitions per point (default 3)")->check(CLI::PositiveNumber);
   app.add_option("--min-time", minTime, "Minimum seconds per repetition (Google Benchmark; default 0.1)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 86400.0));
   app.add_option("--max-seconds-per-point", maxSeconds,
                  "Skip points predicted (by a pilot render) to take longer (default 30; 0 = no limit, no pilots)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 86400.0));
   app.add_option("--reference-engine", referenceEngine, "Engine for the reference images (default auto: the fastest)");
   app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")
       ->check(CLI::PositiveNumber);
@@ -115,8 +115,10 @@ int main(int argc, char** argv) {
   }
   try {
     for (Sweep& s : opt.sweeps) {
-      if (!engines.empty()) s.engines = parseStringList(engines);
-      if (!scenes.empty()) s.scenes = parseStringList(scenes);
+      if (!engines.empty() && (s.engines = parseStringList(engines)).empty())
+        throw rtb::Error("--engines: expected a comma-separated list of engines (or all)");
+      if (!scenes.empty() && (s.scenes = parseStringList(scenes)).empty())
+        throw rtb::Error("--scenes: expected a comma-separated list of scenes");
       if (!sizes.empty()) s.sizes = parseSizes(sizes, "--sizes");
       if (!depths.empty()) checkDepths(s.depths = parseUintList(depths, "--depths"), "--depths");
       if (!spp.empty()) checkSpps(s.spp = parseUintList(spp, "--spp"), "--spp");

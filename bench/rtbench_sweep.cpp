@@ -21,6 +21,10 @@ namespace {
 
 using nlohmann::json;
 
+// --min-time and --max-seconds-per-point, in a sweep file and as flags.
+constexpr double kMaxSecondsOption = 86400;
+std::string csvSeconds(double v) { return std::to_string(std::int64_t(v)); }
+
 std::string formatFloat(float v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", double(v));
@@ -136,9 +140,12 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
 void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool allowRunOptions) {
   for (const auto& [k, v] : obj.items()) {
     const std::string at = where + ": " + k;
-    if (k == "scenes")
+    if (k == "scenes") {
       s.scenes = strings(v, at);
-    else if (k == "engines")
+      // A NUL would end the name a file is opened by, and breaks every line that prints it.
+      for (const std::string& scene : s.scenes)
+        if (scene.find('\0') != std::string::npos) throw Error(at + ": a scene name contains a NUL character");
+    } else if (k == "engines")
       s.engines = strings(v, at);
     else if (k == "sizes") {
       s.sizes.clear();
@@ -155,7 +162,7 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
     } else if (k == "bias") {
       if (!v.is_number()) throw Error(at + ": expected a number >= 0");
       checkBias(v.get<double>(), at);
-      s.bias = v.get<float>();
+      s.bias = v.get<float>() + 0.0f;  // -0 is 0: one point, one key
     } else if (k == "seed")
       s.seed = oneUint(v, at);
     else if (k == "reference")
@@ -172,6 +179,7 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
                   std::string(allowRunOptions ? ", sweeps, repetitions, max_seconds_per_point, min_time" : "") + ")");
   }
   for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()},
+                                    {"engines", s.engines.empty()},
                                     {"sizes", s.sizes.empty()},
                                     {"depths", s.depths.empty()},
                                     {"spp", s.spp.empty()},
@@ -266,7 +274,9 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
   }
   for (const char* k : {"max_seconds_per_point", "min_time"})
     if (doc.contains(k)) {
-      if (!doc[k].is_number() || doc[k].get<double>() < 0) throw Error(where + ": " + k + ": expected a number >= 0");
+      // An hour a repetition is far beyond any benchmark; 1e308 would never end.
+      if (!doc[k].is_number() || !(doc[k].get<double>() >= 0 && doc[k].get<double>() <= kMaxSecondsOption))
+        throw Error(where + ": " + k + ": expected a number in [0, " + csvSeconds(kMaxSecondsOption) + "]");
       (std::string(k) == "min_time" ? file.minTime : file.maxSecondsPerPoint) = doc[k].get<double>();
     }
   if (doc.contains("sweeps")) {

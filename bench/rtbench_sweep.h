@@ -61,7 +61,7 @@ struct ReferenceSpec {
   std::optional<std::uint32_t> seed;
 };
 
-// A cross product of settings. An empty engine list, or "all", means every engine in the build.
+// A cross product of settings. The engine "all" means every engine in the build; no list may be empty.
 struct Sweep {
   std::vector<std::string> scenes{"pen-glass"};
   std::vector<std::string> engines{"all"};

@@ -276,6 +276,19 @@ TEST(Sweep, ValuesTheClisRefuseAreRefusedInASweep) {
             "no error");
 }
 
+// The extra round's finds: an empty engine list ran nothing and exited 0 (its doc said "all"); a NUL
+// in a scene name broke the error line; bias -0 made a second key for bias 0; min_time 1e308 would
+// never end.
+TEST(Sweep, EmptyEnginesNulScenesNegativeZeroAndEndlessTimesAreRefused) {
+  EXPECT_EQ(sweepError(R"({"engines": []})"), "s.json: engines must not be empty");
+  EXPECT_EQ(sweepError(R"({"scenes": ["a\u0000b"]})"), "s.json: scenes: a scene name contains a NUL character");
+  EXPECT_EQ(sweepError(R"({"min_time": 1e308})"), "s.json: min_time: expected a number in [0, 86400]");
+  EXPECT_EQ(sweepError(R"({"max_seconds_per_point": -1})"),
+            "s.json: max_seconds_per_point: expected a number in [0, 86400]");
+  const SweepFile f = parseSweepJson(R"({"bias": -0.0})", "s.json");
+  EXPECT_FALSE(std::signbit(f.sweeps.at(0).bias));
+}
+
 // Integers beyond 32 bits were wrapped (4294967296 ran as depth 0); empty lists where one value is
 // meant threw std::out_of_range out of the parser (an abort).
 TEST(Sweep, IntegersThatDoNotFitAndEmptyScalarListsAreErrors) {

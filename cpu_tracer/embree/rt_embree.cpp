@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeEmbreeEngine(o); };
   spec.addOptions = [](void* app, rtb::EngineOptions& o) {
     auto* cli = static_cast<CLI::App*>(app);
-    cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, 4096u));
+    cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, rtb::kMaxThreads));
     cli->add_option("--trace", o.trace,
                     "packet: primary and shadow rays in packets of the widest native width, the rest one at a time; "
                     "wavefront: secondary rays in packets too, depth by depth; single: every ray one at a time")
