@@ -158,7 +158,8 @@ int main(int argc, char** argv) {
                                   {"--failpercent", fail.percent},
                                   {"--warnpercent", warn.percent},
                                   {"--hardfail", fail.hard},
-                                  {"--hardwarn", warn.hard}})
+                                  {"--hardwarn", warn.hard},
+                                  {"--tolerance", tolerance}})
       if (!(v >= 0)) throw CLI::ValidationError(name, "must be a number >= 0");
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);

@@ -146,6 +146,11 @@ TEST_F(RtCompareRays, EmptyTracesAreAnErrorNotTheSameTree) {
   EXPECT_NE(r.err.find(p("a.jsonl") + ": no rays (an empty trace"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_EQ(r.out.find("same"), std::string::npos) << r.out;
+  // A NaN tolerance would make every float differ: refused like a negative one.
+  const Outcome nan =
+      run(std::string(RT_COMPARE_EXE) + " --rays " + p("a.jsonl") + " " + p("b.jsonl") + " --tolerance nan");
+  EXPECT_EQ(nan.code, 4) << nan.err;
+  EXPECT_NE(nan.err.find("--tolerance"), std::string::npos) << nan.err;
 }
 
 // The trace commands repeat the render's --min-weight (its --stats records it: without it the trace

@@ -95,6 +95,7 @@ Predictions loadPredictions(const std::string& path) {
 
 Predictions parsePlanJson(const std::string& text, const std::string& path) {
   Predictions out;
+  std::set<std::string> seen;
   json j;
   try {
     j = parseJsonStrict(text, path);
@@ -106,8 +107,11 @@ Predictions parsePlanJson(const std::string& text, const std::string& path) {
   for (const json& p : j["points"]) {
     if (!p.is_object() || !p.contains("key") || !p["key"].is_string())
       throw Error(path + ": a point of the plan has no \"key\"");
+    // A point twice is a plan edited or spliced by hand: which prediction holds would be a guess.
+    const std::string key = settingsKeyOf(p["key"].get<std::string>());
+    if (!seen.insert(key).second) throw Error(path + ": point " + key.substr(0, 200) + " appears twice in the plan");
     if (p.contains("predicted_s") && p["predicted_s"].is_number() && p["predicted_s"].get<double>() >= 0)
-      out[settingsKeyOf(p["key"].get<std::string>())] = p["predicted_s"].get<double>();
+      out[key] = p["predicted_s"].get<double>();
   }
   return out;
 }

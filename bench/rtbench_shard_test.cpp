@@ -203,6 +203,8 @@ TEST(Shard, PredictionsFromAResultsFolderAndFromAPlan) {
   EXPECT_NE(table.find("\t-\t"), std::string::npos) << table;
   EXPECT_NE(table.find("# shard 2/2: 1 points"), std::string::npos) << table;
 
+  { std::ofstream(dir / "twice.json") << R"({"points": [{"key": "a", "predicted_s": 1}, {"key": "a"}]})"; }
+  EXPECT_THROW(loadPredictions((dir / "twice.json").string()), Error);
   { std::ofstream(dir / "bad.json") << "{\"x\": 1}"; }
   EXPECT_THROW(loadPredictions((dir / "bad.json").string()), Error);
   EXPECT_THROW(loadPredictions((dir / "nothing").string()), Error);
