@@ -61,7 +61,8 @@ ShardSpec parseShard(const std::string& text) {
   };
   const long k = slash == std::string::npos ? -1 : positive(text.substr(0, slash));
   const long n = slash == std::string::npos ? -1 : positive(text.substr(slash + 1));
-  if (k < 1 || n < 1 || k > n) throw Error("--shard '" + text + "': expected K/N with 1 <= K <= N (e.g. 2/4)");
+  if (k < 1 || n < 1 || k > n)
+    throw Error("--shard " + (text.empty() ? std::string("''") : text) + ": expected K/N with 1 <= K <= N (e.g. 2/4)");
   if (n > long(kMaxShards))
     throw Error("--shard " + text + ": at most " + std::to_string(kMaxShards) + " shards (as `rtbench plan --shards`)");
   return {std::uint32_t(k), std::uint32_t(n)};
