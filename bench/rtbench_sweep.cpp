@@ -1,6 +1,7 @@
 #include "rtbench_sweep.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,10 @@ namespace {
 
 using nlohmann::json;
 
+// --min-time and --max-seconds-per-point, in a sweep file and as flags.
+constexpr double kMaxSecondsOption = 86400;
+std::string csvSeconds(double v) { return std::to_string(std::int64_t(v)); }
+
 std::string formatFloat(float v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", double(v));
@@ -30,6 +35,16 @@ std::string sanitize(const std::string& s) {
   std::string out;
   for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.') ? c : '_';
   return out;
+}
+
+// The engine CLIs' own check (rtb/cli.h) of one value, set into otherwise valid settings, so that a
+// sweep refuses exactly what rt-naive refuses, in its words.
+void checked(const RenderSettings& s, const std::string& where) {
+  try {
+    checkRenderSettings(s);
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
 }
 
 std::uint32_t parseUint(const std::string& text, const std::string& flag) {
@@ -49,8 +64,9 @@ std::pair<std::uint32_t, std::uint32_t> parseSize(const std::string& text, const
   const auto x = text.find('x');
   if (x == std::string::npos) throw Error(flag + ": expected WIDTHxHEIGHT (e.g. 320x240), got '" + text + "'");
   const std::uint32_t w = parseUint(text.substr(0, x), flag), h = parseUint(text.substr(x + 1), flag);
-  if (w == 0 || h == 0 || w > 16384 || h > 16384)
-    throw Error(flag + ": image size must be in [1, 16384] each way, got '" + text + "'");
+  RenderSettings s;
+  s.width = w, s.height = h;
+  checked(s, flag);
   return {w, h};
 }
 
@@ -66,14 +82,26 @@ std::vector<std::string> strings(const json& v, const std::string& where) {
   return out;
 }
 
+// A JSON integer that fits 32 bits unsigned: nlohmann's get<std::uint32_t>() would wrap 2^32 to 0.
+std::uint32_t uintValue(const json& e, const std::string& where) {
+  if (!e.is_number_unsigned()) throw Error(where + ": expected a non-negative integer or a list of them");
+  const std::uint64_t v = e.get<std::uint64_t>();
+  if (v > 0xffffffffULL) throw Error(where + ": " + std::to_string(v) + " does not fit in 32 bits");
+  return std::uint32_t(v);
+}
+
 std::vector<std::uint32_t> uints(const json& v, const std::string& where) {
   std::vector<std::uint32_t> out;
-  const json list = v.is_array() ? v : json::array({v});
-  for (const json& e : list) {
-    if (!e.is_number_unsigned()) throw Error(where + ": expected a non-negative integer or a list of them");
-    out.push_back(e.get<std::uint32_t>());
-  }
+  if (!v.is_array()) return {uintValue(v, where)};
+  for (const json& e : v) out.push_back(uintValue(e, where));  // elements read in place: no deep copy
   return out;
+}
+
+// One integer, or a list of exactly one.
+std::uint32_t oneUint(const json& v, const std::string& where) {
+  if (v.is_array() && v.size() != 1)
+    throw Error(where + ": expected one non-negative integer, got a list of " + std::to_string(v.size()));
+  return uintValue(v.is_array() ? v[0] : v, where);
 }
 
 void applyReference(const json& v, ReferenceSpec& ref, const std::string& where) {
@@ -91,9 +119,9 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
       if (!e.is_string()) throw Error(at + ": expected an engine name");
       ref.engine = e.get<std::string>();
     } else if (k == "spp") {
-      ref.spp = uints(e, at).at(0);
+      ref.spp = oneUint(e, at);
     } else if (k == "depth") {
-      ref.maxDepth = uints(e, at).at(0);
+      ref.maxDepth = oneUint(e, at);
     } else if (k == "offset") {
       if (!e.is_string()) throw Error(at + ": expected \"bias\" or \"robust\"");
       ref.offset = parseOffset(e.get<std::string>(), at);
@@ -102,7 +130,7 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
         throw Error(at + ": expected a number in [0, 1]");
       ref.minWeight = e.get<float>();
     } else if (k == "seed") {
-      ref.seed = uints(e, at).at(0);
+      ref.seed = oneUint(e, at);
     } else {
       throw Error(at + ": unknown key (expected enabled, engine, spp, depth, offset, min_weight, seed)");
     }
@@ -112,9 +140,12 @@ void applyReference(const json& v, ReferenceSpec& ref, const std::string& where)
 void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool allowRunOptions) {
   for (const auto& [k, v] : obj.items()) {
     const std::string at = where + ": " + k;
-    if (k == "scenes")
+    if (k == "scenes") {
       s.scenes = strings(v, at);
-    else if (k == "engines")
+      // A NUL would end the name a file is opened by, and breaks every line that prints it.
+      for (const std::string& scene : s.scenes)
+        if (scene.find('\0') != std::string::npos) throw Error(at + ": a scene name contains a NUL character");
+    } else if (k == "engines")
       s.engines = strings(v, at);
     else if (k == "sizes") {
       s.sizes.clear();
@@ -129,10 +160,11 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
       s.offsets.clear();
       for (const std::string& t : strings(v, at)) s.offsets.push_back(parseOffset(t, at));
     } else if (k == "bias") {
-      if (!v.is_number() || !(v.get<double>() >= 0)) throw Error(at + ": expected a number >= 0");
-      s.bias = v.get<float>();
+      if (!v.is_number()) throw Error(at + ": expected a number >= 0");
+      checkBias(v.get<double>(), at);
+      s.bias = v.get<float>() + 0.0f;  // -0 is 0: one point, one key
     } else if (k == "seed")
-      s.seed = uints(v, at).at(0);
+      s.seed = oneUint(v, at);
     else if (k == "reference")
       applyReference(v, s.reference, at);
     else if (k == "comment")
@@ -148,14 +180,14 @@ void applySweepFields(const json& obj, Sweep& s, const std::string& where, bool 
                   ")");
   }
   for (const auto& [name, empty] : {std::pair{"scenes", s.scenes.empty()},
+                                    {"engines", s.engines.empty()},
                                     {"sizes", s.sizes.empty()},
                                     {"depths", s.depths.empty()},
                                     {"spp", s.spp.empty()},
                                     {"threads", s.threads.empty()},
                                     {"offsets", s.offsets.empty()}})
     if (empty) throw Error(where + ": " + name + " must not be empty");
-  for (std::uint32_t v : s.spp)
-    if (v == 0) throw Error(where + ": spp must be >= 1");
+  checkSweepValues(s, where + ": ");
 }
 
 }  // namespace
@@ -258,7 +290,9 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where) 
   }
   for (const char* k : {"max_seconds_per_point", "min_time"})
     if (doc.contains(k)) {
-      if (!doc[k].is_number() || doc[k].get<double>() < 0) throw Error(where + ": " + k + ": expected a number >= 0");
+      // An hour a repetition is far beyond any benchmark; 1e308 would never end.
+      if (!doc[k].is_number() || !(doc[k].get<double>() >= 0 && doc[k].get<double>() <= kMaxSecondsOption))
+        throw Error(where + ": " + k + ": expected a number in [0, " + csvSeconds(kMaxSecondsOption) + "]");
       (std::string(k) == "min_time" ? file.minTime : file.maxSecondsPerPoint) = doc[k].get<double>();
     }
   if (doc.contains("sweeps")) {
@@ -340,6 +374,45 @@ OffsetMode parseOffset(const std::string& text, const std::string& flag) {
 }
 
 const char* offsetName(OffsetMode mode) { return mode == OffsetMode::Robust ? "robust" : "bias"; }
+
+void checkDepths(const std::vector<std::uint32_t>& depths, const std::string& where) {
+  for (std::uint32_t d : depths) {
+    RenderSettings s;
+    s.maxDepth = d;
+    checked(s, where);
+  }
+}
+
+void checkSpps(const std::vector<std::uint32_t>& spps, const std::string& where) {
+  for (std::uint32_t v : spps) {
+    RenderSettings s;
+    s.spp = v;
+    checked(s, where);
+  }
+}
+
+void checkThreadCounts(const std::vector<std::uint32_t>& threads, const std::string& where) {
+  for (std::uint32_t t : threads)
+    if (t > kMaxThreads)
+      throw Error(where + ": thread count " + std::to_string(t) + " out of range [0, " + std::to_string(kMaxThreads) +
+                  "] (0: all cores)");
+}
+
+void checkBias(double bias, const std::string& where) {
+  // Checked as a double: 1e39 would become float infinity before the CLIs' check saw it.
+  if (!(std::isfinite(bias) && bias >= 0 && bias < 1e6))
+    throw Error(where + ": bias must be a finite non-negative number below 1e6");
+}
+
+void checkSweepValues(const Sweep& s, const std::string& prefix) {
+  checkDepths(s.depths, prefix + "depths");
+  checkSpps(s.spp, prefix + "spp");
+  checkThreadCounts(s.threads, prefix + "threads");
+  checkBias(s.bias, prefix + "bias");
+  // 0 is "derived from the sweep" for both.
+  if (s.reference.spp) checkSpps({s.reference.spp}, prefix + "reference.spp");
+  checkDepths({s.reference.maxDepth}, prefix + "reference.depth");
+}
 
 RenderSettings referenceSettings(const Sweep& sweep, std::uint32_t width, std::uint32_t height) {
   RenderSettings s;

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "rtb/interrupt.h"
+
 namespace rtb {
 
 std::vector<PixelBounds> estimatePilotCrops(const RenderSettings& s) {
@@ -38,6 +40,7 @@ PilotRun runPilot(Engine& engine, const RenderSettings& pilot, const std::vector
   PilotRun run;
   if (!gpu) {
     for (const PixelBounds& c : crops) {
+      if (InterruptGuard::received()) break;
       RenderSettings part = pilot;
       part.crop = c;
       const RenderResult r = engine.render(part, {});
@@ -76,8 +79,10 @@ RenderEstimate estimateRender(Engine& engine, const RenderSettings& s, const Sce
   double cropPixels = 0;
   for (const PixelBounds& c : crops) cropPixels += c.pixels();
   if (!gpu) policy.fullSize = true, policy.pilotFraction = cropPixels / (double(s.width) * s.height);
-  e.cost =
-      predictCost(series, s, policy, [&](const RenderSettings& pilot) { return runPilot(engine, pilot, crops, gpu); });
+  e.cost = predictCost(series, s, policy, [&](const RenderSettings& pilot) {
+    if (InterruptGuard::received()) return PilotRun{};  // Ctrl-C: the remaining pilots are not worth running
+    return runPilot(engine, pilot, crops, gpu);
+  });
   e.pilotSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const RenderSettings pilot = pilotSettings(s);
