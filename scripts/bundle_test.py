@@ -82,6 +82,24 @@ class Bundles(unittest.TestCase):
         # The h100 lines as the committed results give them (other machines' lines depend on their folders).
         self.assertEqual(machine_lines(elsewhere, "h100"), machine_lines(os.path.join(REPO, "results"), "h100"))
 
+    def test_cross_machine_takes_bundles_and_refuses_a_tampered_one(self):
+        elsewhere = self.other_checkout()
+        cm = [sys.executable, os.path.join(HERE, "cross_machine.py"), elsewhere]
+        p = subprocess.run(cm + ["--bundle", self.out], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        lines = [ln for ln in p.stdout.splitlines() if ln.startswith("| h100 |")]
+        self.assertEqual(lines, machine_lines(os.path.join(REPO, "results"), "h100"))
+        self.assertFalse(os.path.exists(os.path.join(elsewhere, "h100")))  # the receiver's folder is untouched
+        bad = self.rewrite(lambda f: f.update({"rtbench.csv": f["rtbench.csv"][:-40]}))
+        p = subprocess.run(cm + ["--bundle", bad], capture_output=True, text=True)
+        self.assertEqual((p.returncode, p.stderr.count("\n"), p.stdout), (1, 1, ""))
+        self.assertIn("checksum differs from bundle.json", p.stderr)
+        # A bundle of a machine the folder already has is refused, not mixed in.
+        p = subprocess.run([sys.executable, os.path.join(HERE, "cross_machine.py"), os.path.join(REPO, "results"),
+                            "--bundle", self.out], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("exists already", p.stderr)
+
     def test_round_trip_through_rtbench_merge(self):
         # As a receiver with rtbench would: unpack into a staging folder, then rtbench merge into the
         # results. The folder is made here by the rtbench under test (the committed ones may be of an

@@ -185,12 +185,46 @@ def gpu_figure(rows, renders, machine, engine, spp):
     return "—"
 
 
+def with_bundles(args):
+    """The table over the results folder plus each bundle's machine (refused in one line: a damaged,
+    tampered or incomplete bundle, or one of a machine the folder already has)."""
+    import shutil
+    import tempfile
+    import bundle
+    tmp = tempfile.mkdtemp(prefix="rtb-cross-")
+    try:
+        root = os.path.join(tmp, "results")
+        shutil.copytree(args.results, root, ignore=shutil.ignore_patterns("*.exr", "*.pfm", "*.png", "*.html"))
+        for b in args.bundle:
+            try:
+                bundle.extract(b, root)
+            except bundle.Refused as e:
+                print(f"cross_machine: {b}: refused: {e}", file=sys.stderr)
+                return 1
+        text = build(root)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if args.out:
+        with open(args.out + ".partial", "w") as fh:
+            fh.write(text)
+        os.replace(args.out + ".partial", args.out)
+        print(f"cross_machine: wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", nargs="?", default=os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results"))
     ap.add_argument("--out")
     ap.add_argument("--check", action="store_true")
+    ap.add_argument("--bundle", action="append", default=[],
+                    help="a result bundle from another machine (scripts/bundle.py), validated and added to the "
+                         "table; the table then goes to --out, or to standard output")
     args = ap.parse_args()
+    if args.bundle:
+        return with_bundles(args)
     out = args.out or os.path.join(args.results, "README.md")
     text = build(args.results)
     if args.check:
