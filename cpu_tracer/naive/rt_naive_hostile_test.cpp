@@ -365,7 +365,11 @@ TEST_F(Hostile, TracePixelIsBoundedByTheMemoryBudget) {
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("warning: --trace-pixel: the scene allows up to"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("error: --trace-pixel: the ray tree passed 163840 rays"), std::string::npos) << r.err;
+#if !defined(__SANITIZE_ADDRESS__)
+  // Under AddressSanitizer the child's RSS holds the shadow memory and the quarantine of freed blocks
+  // (256 MiB by default), so peak memory says nothing of the budget there.
   EXPECT_LT(r.maxRssKb, 250 * 1024) << "peak memory";
+#endif
   EXPECT_EQ(read("tree.jsonl"), "");  // nothing half-written
   // One sample of it fits, with no warning.
   const Outcome one = naive(
