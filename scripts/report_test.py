@@ -11,6 +11,7 @@ screenshot of each page there.
 """
 import argparse
 import csv
+import glob
 import os
 import re
 import shutil
@@ -68,7 +69,9 @@ def paeth(a, b, c):
 class Generator(unittest.TestCase):
     def test_pfm_becomes_the_png_rtbench_writes(self):
         # rtbench wrote both files of the committed reference from one float image: sRGB at exposure 1.
-        ref = os.path.join(RESULTS, "cpu-2core", "reference", "542d4052dc87188e")
+        refs = sorted(glob.glob(os.path.join(RESULTS, "cpu-2core", "reference", "*.pfm")))
+        self.assertTrue(refs, "no committed reference image in results/cpu-2core/reference")
+        ref = refs[0][: -len(".pfm")]
         with tempfile.TemporaryDirectory() as tmp:
             report_images.convert(ref + ".pfm", os.path.join(tmp, "r.png"))
             mine, theirs = decode_png(os.path.join(tmp, "r.png")), decode_png(ref + ".png")
