@@ -202,7 +202,15 @@ def machine_lines(results, manifest, rows):
         out.append(f"- GPU: {desc}")
     b = manifest.get("build", {})
     commits = sorted({(r.get("commit"), r.get("code_version")) for r in rows if r.get("commit")})
-    if commits:
+    if len(commits) > 1:
+        # A folder resumed or merged across commits: say so, and whether its rows measured one code
+        # version (the sources that change numbers) or several.
+        versions = {v for _, v in commits}
+        built = "rows of " + str(len(commits)) + " commits: " + "; ".join(
+            f"commit `{c}` (code version `{v}`)" for c, v in commits) + (
+            " — one code version, so the same measured code" if len(versions) == 1
+            else f" — {len(versions)} code versions: rows of different code, re-measure before comparing them")
+    elif commits:
         built = "; ".join(f"commit `{c}` (code version `{v}`)" for c, v in commits)
     else:  # folders from before per-row provenance: one commit for the folder
         built = f"commit `{manifest.get('git_commit', b.get('commit', '?'))}` (the rows record none)"
