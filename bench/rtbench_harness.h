@@ -47,6 +47,8 @@ class Harness {
   void hashScenes();
   void checkResume();
   void listPoints() const;
+  // Whether a skipped row's point is still over this run's budget (then it is not run again).
+  bool stillSkipped(const Row& row, const SweepPoint& p) const;
   void loadManifest();
   void saveManifest();
   void benchmarkPoint(benchmark::State& state, std::size_t index);

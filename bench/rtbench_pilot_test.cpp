@@ -151,6 +151,26 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
   }
   EXPECT_TRUE(fs::is_empty(out / "images"));
 
+  // Run again under the same budget: the points are settled (it would skip them again), so
+  // nothing is piloted or rewritten, and --list says so.
+  const std::string before = readFile(out / "rtbench.csv");
+  ASSERT_EQ(runRtbench(tight, out / "log_again.txt"), 0) << readFile(out / "log_again.txt");
+  EXPECT_NE(readFile(out / "log_again.txt").find("2 points, 2 already recorded"), std::string::npos)
+      << readFile(out / "log_again.txt");
+  EXPECT_EQ(readFile(out / "rtbench.csv"), before);
+  auto list = tight;
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list_tight.txt"), 0);
+  EXPECT_NE(readFile(out / "list_tight.txt").find("2 points, 0 done, 2 skipped by this budget, 0 to run"),
+            std::string::npos)
+      << readFile(out / "list_tight.txt");
+  list = args;
+  list.push_back("--list");
+  ASSERT_EQ(runRtbench(list, out / "list_lifted.txt"), 0);
+  EXPECT_NE(readFile(out / "list_lifted.txt").find("2 points, 0 done, 0 skipped by this budget, 2 to run"),
+            std::string::npos)
+      << readFile(out / "list_lifted.txt");
+
   // With the budget lifted the same points run, replacing their skipped rows.
   ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
   t = readTable(out);

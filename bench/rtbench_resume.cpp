@@ -39,11 +39,14 @@ StaleRows findStaleRows(const ResultTable& table, const std::vector<SweepPoint>&
   return stale;
 }
 
-std::vector<std::size_t> pointsToRun(const ResultTable& table, const std::vector<SweepPoint>& points) {
+std::vector<std::size_t> pointsToRun(const ResultTable& table, const std::vector<SweepPoint>& points,
+                                     const StillSkipped& stillSkipped) {
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Row* row = table.find(points[i].key());
-    if (!row || row->at("status") != "ok") todo.push_back(i);
+    if (row && row->at("status") == "ok") continue;
+    if (row && row->at("status") == "skipped" && stillSkipped && stillSkipped(*row, points[i])) continue;
+    todo.push_back(i);
   }
   return todo;
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -25,8 +26,13 @@ StaleRows findStaleRows(const ResultTable& table, const std::vector<SweepPoint>&
                         const std::map<std::string, std::string>& sceneHashes, const std::string& codeVersion,
                         const std::string& machine);
 
-// The indices of the points without an "ok" row.
-std::vector<std::size_t> pointsToRun(const ResultTable& table, const std::vector<SweepPoint>& points);
+// A "skipped" row's point is not run again while the budget still skips it: the row's prediction
+// checked against this run's budget (repetitions, crops and seconds). A larger budget runs it.
+using StillSkipped = std::function<bool(const Row& row, const SweepPoint& point)>;
+
+// The indices of the points without an "ok" row, less those `stillSkipped` keeps (when given).
+std::vector<std::size_t> pointsToRun(const ResultTable& table, const std::vector<SweepPoint>& points,
+                                     const StillSkipped& stillSkipped = {});
 
 // A point's state for --list: "todo" (no row), "stale" (a row of another code version: no result of
 // this build), else the row's status.

@@ -79,6 +79,16 @@ TEST(RtbenchResume, PointsWithoutAnOkRowAreToRun) {
   EXPECT_EQ(pointsToRun(t, points), (std::vector<std::size_t>{1, 2}));
 }
 
+TEST(RtbenchResume, SkippedPointsTheBudgetStillSkipsAreNotRunAgain) {
+  const std::vector<SweepPoint> points = {point(0), point(1), point(2)};
+  ResultTable t;
+  t.upsert(rowOf(points[0], "skipped"));
+  t.upsert(rowOf(points[1], "skipped"));
+  const auto onlyFirst = [&](const Row& row, const SweepPoint&) { return row.at("key") == points[0].key(); };
+  EXPECT_EQ(pointsToRun(t, points, onlyFirst), (std::vector<std::size_t>{1, 2}));
+  EXPECT_EQ(pointsToRun(t, points), (std::vector<std::size_t>{0, 1, 2}));  // no predicate: all rerun
+}
+
 TEST(RtbenchResume, ListedStatusTellsTodoStaleAndTheRowsOwn) {
   const Row ok = rowOf(point(0)), skipped = rowOf(point(0), "skipped"), old = rowOf(point(0), "ok", "v0");
   EXPECT_EQ(listedStatus(nullptr, "v1"), "todo");
@@ -107,14 +117,14 @@ TEST(RtbenchResume, AMergedShardFolderResumesUnshardedAndTheOtherWayRound) {
   auto list = sweep(out / "merged", "");
   list.push_back("--list");
   ASSERT_EQ(runRtbench(list, out / "list1.txt"), 0) << readFile(out / "list1.txt");
-  EXPECT_NE(readFile(out / "list1.txt").find("2 points, 2 done, 0 to run"), std::string::npos)
+  EXPECT_NE(readFile(out / "list1.txt").find("2 points, 2 done, 0 skipped by this budget, 0 to run"), std::string::npos)
       << readFile(out / "list1.txt");
 
   ASSERT_EQ(runRtbench(sweep(out / "single", ""), out / "log.txt"), 0) << readFile(out / "log.txt");
   list = sweep(out / "single", "1/1");
   list.push_back("--list");
   ASSERT_EQ(runRtbench(list, out / "list2.txt"), 0) << readFile(out / "list2.txt");
-  EXPECT_NE(readFile(out / "list2.txt").find("2 points, 2 done, 0 to run"), std::string::npos)
+  EXPECT_NE(readFile(out / "list2.txt").find("2 points, 2 done, 0 skipped by this budget, 0 to run"), std::string::npos)
       << readFile(out / "list2.txt");
   for (const char* folder : {"single", "merged"}) {
     const std::string engine = readTable(out / folder).rows().front().at("ref_engine");

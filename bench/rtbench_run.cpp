@@ -83,18 +83,38 @@ void Harness::checkResume() {
             << "; this sweep's points among them are measured again\n";
 }
 
+bool Harness::stillSkipped(const Row& row, const SweepPoint& p) const {
+  if (m_opt.maxSecondsPerPoint <= 0 || m_opt.forceCrops) return false;  // no budget: every point runs
+  double predicted = 0.0;
+  try {
+    predicted = std::stod(row.at("predicted_s"));
+  } catch (const std::exception&) {
+    return false;  // no prediction recorded: measure it
+  }
+  const bool naive = p.engine.rfind("naive", 0) == 0;
+  const BudgetVerdict whole = checkBudget(predicted, "", m_opt.repetitions, isGpu(p.engine), m_opt.maxSecondsPerPoint);
+  return !planCrops(whole, predicted, "", m_opt.repetitions, naive, cropCount(m_opt.crops), false,
+                    m_opt.maxSecondsPerPoint)
+              .budget.skipped.empty();
+}
+
 void Harness::listPoints() const {
   for (const auto& [spec, n] : m_notes) std::cout << "note: " << spec << ": " << n << "\n";
-  std::size_t done = 0;
+  std::size_t done = 0, skipped = 0;
   for (const SweepPoint& p : m_points) {
-    const std::string status = listedStatus(m_table.find(p.key()), m_codeVersion);
+    const Row* row = m_table.find(p.key());
+    std::string status = listedStatus(row, m_codeVersion);
+    // A skipped point this budget would skip again is settled; one it now affords is to run.
+    if (status == "skipped" && !stillSkipped(*row, p)) status = "todo";
     done += status == "ok";
+    skipped += status == "skipped";
     const std::string label = status == "ok"                                                  ? "done"
                               : status == "skipped" || status == "error" || status == "stale" ? status
                                                                                               : "todo";
     std::cout << label << std::string(8 - label.size(), ' ') << p.benchmarkName() << "\n";
   }
-  std::cout << m_points.size() << " points, " << done << " done, " << m_points.size() - done << " to run\n";
+  std::cout << m_points.size() << " points, " << done << " done, " << skipped << " skipped by this budget, "
+            << m_points.size() - done - skipped << " to run\n";
 }
 
 void Harness::loadManifest() {
@@ -183,14 +203,16 @@ int Harness::run() {
   resolvePoints();
   hashScenes();
   checkResume();
-  m_todo = pointsToRun(m_table, m_points);
+  m_todo = pointsToRun(m_table, m_points, [this](const Row& row, const SweepPoint& p) { return stillSkipped(row, p); });
   for (const auto& [spec, n] : m_notes) std::cerr << "rtbench: " << spec << ": " << n << "\n";
   if (const int stale = removeStaleTempFiles(m_out))
     std::cerr << "rtbench: removed " << stale << " temp file(s) of an interrupted run\n";
   installInterruptHandlers(m_out / kTableFile);
   loadManifest();
   std::cerr << "rtbench: " << m_points.size() << " points, " << m_points.size() - m_todo.size()
-            << " already recorded in " << (m_out / kTableFile).string() << ", " << m_todo.size() << " to run\n";
+            << " already recorded in " << (m_out / kTableFile).string()
+            << " (skipped points count as recorded while this budget would skip them again), " << m_todo.size()
+            << " to run\n";
 
   if (!m_todo.empty()) {
     const std::string rel = "gbench/" + gbenchJsonName(utcNow(), m_runIndex);
