@@ -32,7 +32,9 @@ double Pilots::predict(const std::string& spec, std::uint32_t threads, bool gpu,
     // does, inside the timestamps): that render warms up, the second is timed.
     if (gpu) eng.render(ps, {});
     const RenderResult r = eng.render(ps, {});
-    return PilotRun{r.renderSeconds, r.rays.total()};
+    // Points are timed by the render call's wall time (GPU timestamps are a column of their own),
+    // so their prediction is too; an engine that reports no wall time falls back to its render time.
+    return PilotRun{r.wallSeconds > 0 ? r.wallSeconds : r.renderSeconds, r.rays.total()};
   });
   how = e.how;
   return e.seconds;

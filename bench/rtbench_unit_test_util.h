@@ -16,7 +16,8 @@
 namespace rtb::bench {
 
 // Engine::render is the fixed wrapper, so the fake reports through it as every engine does: its
-// device, threads and build time; its wall time is real (the render sleeps `wallSleep`).
+// device, threads and build time; its wall time is real when the render sleeps `wallSleep`, else
+// the modelled `seconds`.
 struct FakeEngine : Engine {
   std::function<double(int render)> seconds = [](int) { return 0.01; };  // renderSeconds
   std::function<RayCounts(int render)> rays = [](int) { return RayCounts{100, 10, 5, 20}; };
@@ -39,6 +40,8 @@ struct FakeEngine : Engine {
     if (n == failAt) throw Error("fake device lost");
     if (wallSleep > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wallSleep));
     r.renderSeconds = seconds(n);
+    // Without a sleep the modelled time is the wall time too (what the harness times and predicts).
+    if (wallSleep == 0) r.wallSeconds = seconds(n);
     r.rays = rays(n);
     r.image = Image(s.width, s.height);
     return s.spp;

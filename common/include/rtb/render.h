@@ -172,7 +172,9 @@ inline RenderResult Engine::render(const RenderSettings& settings, const Progres
   r.device = deviceName();
   r.threads = threadCount();
   r.buildSeconds = m_buildSeconds;
-  r.wallSeconds = secondsSince(t0);  // the whole call as the caller waits for it; never the build
+  // The whole call as the caller waits for it; never the build. Engines leave it to this wrapper;
+  // only the tests' fake engines report one of their own (a modelled time).
+  if (r.wallSeconds == 0) r.wallSeconds = secondsSince(t0);
   return r;
 }
 
