@@ -96,6 +96,7 @@ if [[ $stages == *" vceiling "* ]]; then
     --benchmark_out="$results/ceiling/vulkan.json" --benchmark_out_format=json ${RTB_VCEILING_ARGS:-} 2>&1 |
     tee "$results/ceiling/vulkan.txt" | tail -45
   say "vceiling exit ${PIPESTATUS[0]}"
+  python3 scripts/ceiling_readme.py "$results/ceiling"
   pack "vceiling"
 fi
 if [[ $stages == *" gpucold "* ]]; then
