@@ -163,8 +163,10 @@ if(RTB_WITH_TESTS)
   set_tests_properties(Scripts.ReportInABrowser PROPERTIES TIMEOUT 180)
 endif()
 
-# C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format.
+# C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format,
+# failed under CI=true (scripts/tool_missing.sh).
 if(RTB_WITH_TESTS)
   add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
   set_tests_properties(Style.ClangFormat PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME Scripts.MissingToolFailsUnderCI COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/tool_missing_test.sh)
 endif()

@@ -55,18 +55,6 @@ if(RTB_GLSLANG_VALIDATOR)
     target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GLSLANG_VERSION="${_rtb_glslang}")
   endif()
 endif()
-# The commit the binary is built from, with "-dirty" when tracked files (results/ aside) differ
-# from it: regenerated at every build (a commit or an edit needs no configure), rewritten only when
-# it changes.
-set(_rtb_generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
-add_custom_target(rtbench_git_commit
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${_rtb_generated}/rtbench_git_commit.h
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
-  BYPRODUCTS ${_rtb_generated}/rtbench_git_commit.h
-  VERBATIM)
-add_dependencies(rtb_bench_core rtbench_git_commit)
-target_include_directories(rtb_bench_core PRIVATE ${_rtb_generated})
-
 # The code version every row and reference is keyed on (code_version.cmake: one for the whole tree).
 target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_CODE_VERSION="${RTB_CODE_VERSION}"
                                                   RTBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
@@ -109,6 +97,9 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.PlotFindsItsPythonAndNamesTheCommand
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_test.py $<TARGET_FILE:rtbench>
                      ${CMAKE_CURRENT_BINARY_DIR}/plot_test)
+    # scripts/engines.json (the scripts' engine list) is what this rtbench's registry lists.
+    add_test(NAME Scripts.EngineListMatchesRtbench
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtb_engines.py --check $<TARGET_FILE:rtbench>)
     # The crop and estimate benchmarks at a tiny size (their figures come from full-size runs).
     add_test(NAME Scripts.CropCheckTiny
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/crop_check.py --build ${PROJECT_BINARY_DIR}
@@ -126,7 +117,8 @@ if(RTB_WITH_TESTS)
   set_tests_properties(Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys PROPERTIES TIMEOUT 300 COST 10)
 endif()
 
-# The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.
+# The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge
+# (failed under CI=true: scripts/tool_missing.sh).
 # One cluster at a time (RESOURCE_LOCK): each test starts and stops its own.
 if(RTB_WITH_TESTS)
   foreach(_case array-merge requeue)

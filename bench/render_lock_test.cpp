@@ -100,8 +100,8 @@ std::map<std::string, std::string> renderAll(const std::vector<std::string>& eng
                 << (offset == OffsetMode::Robust ? "robust" : "bias");
             char hash[17];
             std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(imageHash(r.image)));
-            value << hash << ' ' << r.rays.primary << ' ' << r.rays.reflection << ' ' << r.rays.refraction << ' '
-                  << r.rays.shadow;
+            value << hash;
+            for (const RayKindInfo& k : kRayKinds) value << ' ' << r.rays.*k.count;
             out[key.str()] = value.str();
             if (images) (*images)[key.str()] = r.image;
           }
@@ -147,10 +147,18 @@ void checkGroup(const std::string& prefix, const std::map<std::string, std::stri
   std::printf("%s%zu cases, %zu differ from render_lock.txt\n", prefix.c_str(), lock.size(), differ);
 }
 
+// The built variants of the registry on the CPU (gpu false) or GPU side, each once: a variant that
+// picks another at run time ("vulkan") is covered by the ones it picks.
+std::vector<std::string> lockedEngines(bool gpu) {
+  std::vector<std::string> out;
+  for (const EngineInfo& e : knownEngines())
+    if (e.built && e.gpu == gpu && !e.variant->picksAnother) out.push_back(e.spec);
+  return out;
+}
+
 TEST(RenderLock, CpuEnginesRenderTheLockedImagesAndRays) {
-  std::vector<std::string> engines = {"naive", "naive-double", "naive:watertight"};
-  if (findEngine("embree")->built)
-    for (const char* e : {"embree", "embree:single", "embree:wavefront"}) engines.push_back(e);
+  std::vector<std::string> engines = lockedEngines(false);
+  engines.push_back("naive:watertight");
   std::string device, skipped;
   const auto got = renderAll(engines, device, skipped);
   EXPECT_EQ(skipped, "");
@@ -214,7 +222,7 @@ TEST(RenderLock, VulkanOnLavapipeRendersTheLockedImagesAndRays) {
   if (!findEngine("vulkan")->built) GTEST_SKIP() << "Vulkan is not in this build";
   std::string device, skipped;
   std::map<std::string, Image> images;
-  const auto got = renderAll({"vulkan:query", "vulkan:pipeline"}, device, skipped, &images);
+  const auto got = renderAll(lockedEngines(true), device, skipped, &images);
   if (got.empty()) GTEST_SKIP() << "no Vulkan device: " << skipped;
   const bool lavapipe = device.find("llvmpipe") != std::string::npos;
   if (lavapipe) EXPECT_EQ(skipped, "") << "lavapipe runs both modes";

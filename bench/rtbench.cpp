@@ -42,8 +42,8 @@ int main(int argc, char** argv) {
   bool noImages = false, noReference = false, listEngines = false;
   app.add_option("--sweep", sweepFile, "JSON sweep file (see bench/sweeps/)")->check(CLI::ExistingFile);
   app.add_option("--engines", engines,
-                 "Comma-separated engines: all (= naive, embree and vulkan, those this build has), naive, "
-                 "naive-double, embree, embree:single, embree:wavefront, vulkan, vulkan:query, vulkan:pipeline");
+                 "Comma-separated engines: all (= " + rtb::bench::engineNames(true) + ", those this build has), " +
+                     rtb::bench::engineNames());
   app.add_option("--scenes", scenes, "Comma-separated scene specs (e.g. pen-glass,pen-glass:tess=4)");
   app.add_option("--sizes", sizes, "Comma-separated image sizes WxH");
   app.add_option("--depths", depths, "Comma-separated max depths");
@@ -82,7 +82,9 @@ int main(int argc, char** argv) {
                "settings made (without it such a folder is refused)");
   app.add_option("--code-version-for-testing", opt.codeVersion, "Testing: stand in for the build's code version")
       ->group("");
-  app.add_flag("--list-engines", listEngines, "Print the engines of this build");
+  bool listJson = false;
+  CLI::Option* listOpt = app.add_flag("--list-engines", listEngines, "Print the engines of this build");
+  app.add_flag("--json", listJson, "With --list-engines: every engine's registry row as JSON")->needs(listOpt);
   app.add_option("--shard", shardText,
                  "Run only shard K of N of the sweep's points (K/N, 1 <= K <= N; see `rtbench plan`)");
   app.add_option("--plan", planSource,
@@ -97,6 +99,10 @@ int main(int argc, char** argv) {
     app.parse(n, args.data());
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (listEngines && listJson) {
+    std::cout << engineListJson();
+    return 0;
   }
   if (listEngines) {
     for (const EngineInfo& e : knownEngines()) std::cout << e.spec << (e.built ? "" : "  (" + e.note + ")") << "\n";

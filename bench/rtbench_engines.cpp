@@ -7,17 +7,15 @@
 #include "naive/naive_engine.h"
 #include "rtb/error.h"
 
+#include <nlohmann/json.hpp>
+
 #ifdef RTBENCH_HAVE_EMBREE
 #include <embree3/rtcore_config.h>
 
 #include "embree/embree_engine.h"
 #endif
 #ifdef RTBENCH_HAVE_VULKAN
-#if __has_include("vulkan_engine.h")
-#include "vulkan_engine.h"
-#else
 #include "gpu_tracer/vulkan_engine.h"
-#endif
 #endif
 #ifdef RTBENCH_HAVE_OIIO
 #include <OpenImageIO/oiioversion.h>
@@ -28,29 +26,45 @@
 
 namespace rtb::bench {
 
-const std::vector<EngineInfo>& knownEngines() {
+namespace {
+// One factory per backend, with whether this binary has it: the rows of rtb/engine_registry.h say
+// which backend renders each spec and which options the spec sets.
+struct Backend {
+  bool built;
+  const char* note;  // why not, when !built
+  std::unique_ptr<Engine> (*make)(const EngineOptions&);
+};
+
+Backend backendOf(EngineBackend b) {
+  switch (b) {
+    case EngineBackend::Naive:
+      return {true, "", [](const EngineOptions& o) { return makeNaiveEngine(o); }};
+    case EngineBackend::Embree:
 #ifdef RTBENCH_HAVE_EMBREE
-  constexpr bool kEmbree = true;
+      return {true, "", [](const EngineOptions& o) { return makeEmbreeEngine(o); }};
 #else
-  constexpr bool kEmbree = false;
+      return {false, "not in this build (configure with -DRTB_WITH_EMBREE=ON)", nullptr};
 #endif
+    case EngineBackend::Vulkan:
 #ifdef RTBENCH_HAVE_VULKAN
-  constexpr bool kVulkan = true;
+      return {true, "", [](const EngineOptions& o) { return makeVulkanEngine(o); }};
 #else
-  constexpr bool kVulkan = false;
+      return {false, "not in this build (configure with -DRTB_WITH_VULKAN=ON)", nullptr};
 #endif
-  const std::string noEmbree = kEmbree ? "" : "not in this build (configure with -DRTB_WITH_EMBREE=ON)";
-  const std::string noVulkan = kVulkan ? "" : "not in this build (configure with -DRTB_WITH_VULKAN=ON)";
-  static const std::vector<EngineInfo> kEngines = {
-      {"naive", true, "", false, false},
-      {"naive-double", true, "", false, false},
-      {"embree", kEmbree, noEmbree, true, false},
-      {"embree:single", kEmbree, noEmbree, true, false},
-      {"embree:wavefront", kEmbree, noEmbree, true, false},
-      {"vulkan", kVulkan, noVulkan, false, true},
-      {"vulkan:query", kVulkan, noVulkan, false, true},
-      {"vulkan:pipeline", kVulkan, noVulkan, false, true},
-  };
+  }
+  return {false, "unknown backend", nullptr};
+}
+}  // namespace
+
+const std::vector<EngineInfo>& knownEngines() {
+  static const std::vector<EngineInfo> kEngines = [] {
+    std::vector<EngineInfo> out;
+    for (const EngineVariant& v : kEngineVariants) {
+      const Backend b = backendOf(v.backend);
+      out.push_back({std::string(v.spec), b.built, b.note, v.usesThreads, v.gpu, &v});
+    }
+    return out;
+  }();
   return kEngines;
 }
 
@@ -63,16 +77,36 @@ const EngineInfo* findEngine(const std::string& spec) {
 std::vector<std::string> expandEngineSpec(const std::string& spec) {
   if (spec == "all") {
     std::vector<std::string> out;
-    for (const char* name : {"naive", "embree", "vulkan"})
+    for (const std::string& name : defaultEngineSet())
       if (findEngine(name)->built) out.push_back(name);
     return out;
   }
-  if (!findEngine(spec)) {
-    std::string names;
-    for (const EngineInfo& e : knownEngines()) names += (names.empty() ? "" : ", ") + e.spec;
-    throw Error("--engines: unknown engine '" + spec + "' (expected all, " + names + ")");
-  }
+  if (!findEngine(spec)) throw Error("--engines: unknown engine '" + spec + "' (expected all, " + engineNames() + ")");
   return {spec};
+}
+
+std::string engineNames(bool allSetOnly) {
+  std::string names;
+  for (const EngineInfo& e : knownEngines())
+    if (!allSetOnly || e.variant->inAll) names += (names.empty() ? "" : ", ") + e.spec;
+  return names;
+}
+
+std::string engineListJson() {
+  nlohmann::json list = nlohmann::json::array();
+  for (const EngineInfo& e : knownEngines()) {
+    const EngineVariant& v = *e.variant;
+    list.push_back({{"name", e.spec},
+                    {"binary", std::string(v.binary)},
+                    {"binary_args", std::string(v.binaryArgs)},
+                    {"gpu", v.gpu},
+                    {"uses_threads", v.usesThreads},
+                    {"in_all", v.inAll},
+                    {"picks_another", v.picksAnother},
+                    {"built", e.built},
+                    {"note", e.note}});
+  }
+  return list.dump(2) + "\n";
 }
 
 std::uint32_t normalizeThreads(const std::string& spec, std::uint32_t threads) {
@@ -86,24 +120,8 @@ std::unique_ptr<Engine> createEngine(const std::string& spec, EngineOptions o) {
   const EngineInfo* info = findEngine(spec);
   if (!info) throw Error("unknown engine '" + spec + "'");
   if (!info->built) throw Error(spec + ": " + info->note);
-  if (spec == "naive" || spec == "naive-double") {
-    o.doublePrecision = spec == "naive-double";
-    return makeNaiveEngine(o);
-  }
-#ifdef RTBENCH_HAVE_EMBREE
-  if (spec.rfind("embree", 0) == 0) {  // embree is its packet path, embree:single its single rays
-    o.trace = spec == "embree" ? "packet" : spec.substr(spec.find(':') + 1);
-    return makeEmbreeEngine(o);
-  }
-#endif
-#ifdef RTBENCH_HAVE_VULKAN
-  if (spec.rfind("vulkan", 0) == 0) {
-    o.mode = spec == "vulkan" ? "auto" : spec.substr(spec.find(':') + 1);
-    return makeVulkanEngine(o);
-  }
-#endif
-  RTB_CHECK(false && "engine marked built without a factory");
-  return nullptr;
+  info->variant->setOptions(o);
+  return backendOf(info->variant->backend).make(o);
 }
 
 std::unique_ptr<Engine> createEngine(const std::string& spec, std::uint32_t threads, bool countRays, float minWeight) {

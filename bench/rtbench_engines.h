@@ -1,6 +1,6 @@
-// The engines this rtbench binary was built with, created by spec ("naive", "naive-double",
-// "embree", "embree:single", "embree:wavefront", "vulkan", "vulkan:query", "vulkan:pipeline").
-// Engines left out of the build are listed with a note and never stood in for by another engine.
+// The engines of rtb/engine_registry.h as this rtbench binary has them, created by spec ("naive",
+// "embree:single", "vulkan:query", ...). Engines left out of the build are listed with a note and
+// never stood in for by another engine.
 #pragma once
 
 #include <cstdint>
@@ -9,20 +9,27 @@
 #include <string>
 #include <vector>
 
+#include "rtb/engine_registry.h"
 #include "rtb/render.h"
 
 namespace rtb::bench {
 
 struct EngineInfo {
   std::string spec;
-  bool built = false;        // compiled into this binary
-  std::string note;          // why not, when !built
-  bool usesThreads = false;  // the thread count changes how it runs
-  bool gpu = false;          // timed from GPU timestamps (manual time); ray counters cost time
+  bool built = false;                      // compiled into this binary
+  std::string note;                        // why not, when !built
+  bool usesThreads = false;                // the thread count changes how it runs
+  bool gpu = false;                        // timed from GPU timestamps (manual time); ray counters cost time
+  const EngineVariant* variant = nullptr;  // its row of kEngineVariants
 };
 
 const std::vector<EngineInfo>& knownEngines();
 const EngineInfo* findEngine(const std::string& spec);
+
+// Every spec (or those of --engines all), comma-separated, for help texts and errors.
+std::string engineNames(bool allSetOnly = false);
+// `rtbench --list-engines --json`: every variant's row of the registry, with built and note.
+std::string engineListJson();
 
 // "all" -> the built engines of the default set (naive, embree, vulkan); a known engine -> itself.
 // Throws rtb::Error for a name that is not an engine.

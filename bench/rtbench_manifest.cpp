@@ -20,8 +20,8 @@
 #include "rtb/files.h"
 #include "rtb/strict_json.h"
 #include "rtb/host.h"
+#include "rtb/provenance.h"
 #include "rtbench_engines.h"
-#include "rtbench_git_commit.h"  // generated at every build: RTBENCH_GIT_COMMIT
 
 namespace rtb::bench {
 namespace {
@@ -155,7 +155,7 @@ std::string hostAndBuildJson() {
 }
 
 std::string buildCommit() {
-  const std::string built = RTBENCH_GIT_COMMIT;
+  const std::string built = builtFromCommit();
   if (built != "unknown") return built;
   const char* env = std::getenv("RTB_GIT_COMMIT");
   return env && *env ? std::string(env) : built;

@@ -58,7 +58,7 @@ const Image* Harness::renderReference(const SweepPoint& p, PointState& st) {
   if (engine == "auto") {
     double best = 0;
     engine.clear();
-    for (const char* e : {"vulkan", "embree", "naive"}) {
+    for (const std::string& e : defaultEngineSet()) {
       if (!findEngine(e)->built) continue;
       try {
         std::string how;

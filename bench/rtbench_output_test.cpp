@@ -348,7 +348,7 @@ TEST(Rtbench, TwoRunsOnOneFolderLoseNoRows) {
   fs::remove_all(out);
 }
 
-// README.md "Hostile input", second round: an unusable --out is one error line (it used to be an
+// docs/robustness.md, second round: an unusable --out is one error line (it used to be an
 // uncaught std::filesystem::error, i.e. an abort).
 TEST(Rtbench, UnusableOutputFoldersAreOneLineErrors) {
   const fs::path d = tempDir("outdir");

@@ -63,18 +63,11 @@ void publishCounters(benchmark::State& state, const PointState& st, const TimedR
   state.counters["render_ms"] = sums.renderSeconds / n * 1e3;
   state.counters["wall_ms"] = sums.wallSeconds / n * 1e3;
   if (sums.gpu) state.counters["gpu_ms"] = sums.renderSeconds / n * 1e3;
-  state.counters["rays_primary"] = double(st.rays.primary);
-  state.counters["rays_reflection"] = double(st.rays.reflection);
-  state.counters["rays_refraction"] = double(st.rays.refraction);
-  state.counters["rays_shadow"] = double(st.rays.shadow);
+  for (const RayKindInfo& k : kRayKinds) state.counters[std::string("rays_") + k.name] = double(st.rays.*k.count);
   state.counters["Mrays"] = benchmark::Counter(double(st.rays.total()) * n / 1e6, benchmark::Counter::kIsRate);
   for (const auto& [prefix, e] : {std::pair{"ref_", &st.vsReference}, {"naive_", &st.vsNaive}}) {
     if (!e->valid) continue;
-    putCounter(state, std::string(prefix) + "rmse", e->diff.rmse);
-    putCounter(state, std::string(prefix) + "psnr", e->diff.psnr);
-    putCounter(state, std::string(prefix) + "max_abs", e->diff.maxAbs);
-    putCounter(state, std::string(prefix) + "mean_abs", e->diff.meanAbs);
-    putCounter(state, std::string(prefix) + "flip", e->flip);
+    for (const ErrorMetric& m : kErrorMetrics) putCounter(state, std::string(prefix) + m.name, m.of(*e));
   }
 }
 

@@ -23,6 +23,20 @@ struct ErrorSet {
 };
 ErrorSet measureError(const Image& reference, const Image& test);
 
+// The one list of image-error metrics: each is a column ref_NAME and naive_NAME of rtbench.csv
+// (rtbench_table.cpp), a field of the row (rtbench_row.cpp) and a benchmark counter (rtbench_point.cpp).
+struct ErrorMetric {
+  const char* name;
+  double (*of)(const ErrorSet&);
+};
+inline constexpr ErrorMetric kErrorMetrics[] = {
+    {"rmse", [](const ErrorSet& e) { return e.diff.rmse; }},
+    {"psnr", [](const ErrorSet& e) { return e.diff.psnr; }},
+    {"max_abs", [](const ErrorSet& e) { return e.diff.maxAbs; }},
+    {"mean_abs", [](const ErrorSet& e) { return e.diff.meanAbs; }},
+    {"flip", [](const ErrorSet& e) { return e.flip; }},
+};
+
 struct PointState {
   bool prepared = false;
   bool skipped = false;  // by the time budget

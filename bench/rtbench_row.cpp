@@ -11,11 +11,7 @@ namespace {
 
 void putErrors(Row& row, const std::string& prefix, const ErrorSet& e) {
   if (!e.valid) return;
-  row[prefix + "_rmse"] = csvNumber(e.diff.rmse, 8);
-  row[prefix + "_psnr"] = csvNumber(e.diff.psnr, 8);
-  row[prefix + "_max_abs"] = csvNumber(e.diff.maxAbs, 8);
-  row[prefix + "_mean_abs"] = csvNumber(e.diff.meanAbs, 8);
-  row[prefix + "_flip"] = csvNumber(e.flip, 8);
+  for (const ErrorMetric& m : kErrorMetrics) row[prefix + "_" + m.name] = csvNumber(m.of(e), 8);
 }
 
 void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowContext& c) {
@@ -78,10 +74,9 @@ TimeStats timeStatistics(const std::vector<benchmark::BenchmarkReporter::Run>& r
 }
 
 bool sameRays(const Row& row, const RayCounts& rays) {
-  return row.at("rays_primary") == std::to_string(rays.primary) &&
-         row.at("rays_reflection") == std::to_string(rays.reflection) &&
-         row.at("rays_refraction") == std::to_string(rays.refraction) &&
-         row.at("rays_shadow") == std::to_string(rays.shadow);
+  for (const RayKindInfo& k : kRayKinds)
+    if (row.at(std::string("rays_") + k.name) != std::to_string(rays.*k.count)) return false;
+  return true;
 }
 
 Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
@@ -123,10 +118,7 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
     row["gpu_ms_mean"] = csvNumber(counterMean("gpu_ms"), 8);
     row["gpu_ms_median"] = csvNumber(double(aggregate(runs, "median").counters.at("gpu_ms")), 8);
   }
-  row["rays_primary"] = std::to_string(st.rays.primary);
-  row["rays_reflection"] = std::to_string(st.rays.reflection);
-  row["rays_refraction"] = std::to_string(st.rays.refraction);
-  row["rays_shadow"] = std::to_string(st.rays.shadow);
+  for (const RayKindInfo& k : kRayKinds) row[std::string("rays_") + k.name] = std::to_string(st.rays.*k.count);
   row["rays_total"] = std::to_string(st.rays.total());
   row["mrays_per_s"] = csvNumber(double(st.rays.total()) / (t.mean * 1e-3) / 1e6, 8);
   putErrors(row, "ref", st.vsReference);

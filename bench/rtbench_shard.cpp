@@ -120,8 +120,8 @@ Predictions parsePlanJson(const std::string& text, const std::string& path) {
 std::vector<SweepPoint> planPoints(const std::vector<Sweep>& sweeps) {
   EngineResolver resolver;
   resolver.expand = [](const std::string& spec) {
-    if (spec == "all") return std::vector<std::string>{"naive", "embree", "vulkan"};
-    return expandEngineSpec(spec);  // validates the name; a known engine is kept even if not built
+    if (spec == "all") return defaultEngineSet();  // built or not: every shard plans the same points
+    return expandEngineSpec(spec);                 // validates the name; a known engine is kept even if not built
   };
   resolver.normalizeThreads = normalizeThreads;
   return expandSweeps(sweeps, resolver);

@@ -22,6 +22,15 @@ fs::path tempDir(const std::string& name) {
   return d;
 }
 
+// The columns built from the ray-kind and metric lists are the header the committed results carry.
+TEST(ResultTable, ColumnsAreTheCommittedResultsHeader) {
+  std::ifstream in(fs::path(RTB_SOURCE_DIR) / "results" / "cpu-2core" / "rtbench.csv");
+  std::string header, columns;
+  ASSERT_TRUE(std::getline(in, header));
+  for (const std::string& c : tableColumns()) columns += (columns.empty() ? "" : ",") + c;
+  EXPECT_EQ(columns, header);
+}
+
 TEST(ResultTable, SchemaHasSettingsStatisticsCountersAndErrors) {
   const auto& c = tableColumns();
   // clang-format off

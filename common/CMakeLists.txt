@@ -17,13 +17,14 @@ add_library(rtb_common
   src/progress_report.cpp
   src/interrupt.cpp
   src/provenance.cpp
+  src/engine_registry.cpp
 )
 # The commit written into images (rtb/provenance.h): regenerated at every build, rewritten only when
-# it changes (bench/git_commit.cmake).
+# it changes (git_commit.cmake). The one such header: rtbench's manifest reads builtFromCommit() too.
 set(_rtb_common_generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_custom_target(rtb_common_git_commit
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${_rtb_common_generated}/rtb_git_commit.h
-          -P ${PROJECT_SOURCE_DIR}/bench/git_commit.cmake
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
   BYPRODUCTS ${_rtb_common_generated}/rtb_git_commit.h
   VERBATIM)
 add_dependencies(rtb_common rtb_common_git_commit)

@@ -93,9 +93,14 @@ endif()
 # The debug paths (--trace-pixel, --cost-image) fold away when their specialization constants are off.
 find_program(RTB_SPIRV_OPT spirv-opt)
 find_program(RTB_SPIRV_DIS spirv-dis)
+# Without the SPIR-V tools it is registered still: skipped, or failed under CI=true (tool_missing.sh).
 if(RTB_WITH_TESTS AND RTB_SPIRV_OPT AND RTB_SPIRV_DIS)
   add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_debug_paths.sh ${RTB_GLSLANG_VALIDATOR} ${RTB_SPIRV_OPT} ${RTB_SPIRV_DIS})
+elseif(RTB_WITH_TESTS)
+  add_test(NAME Shaders.DebugPathsFoldAwayWhenOff
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/tool_missing.sh "spirv-opt or spirv-dis not found (scripts/setup.sh installs spirv-tools)")
+  set_tests_properties(Shaders.DebugPathsFoldAwayWhenOff PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # scripts/gpu_cold_start.py against stand-in programs of known start-up cost.

@@ -15,8 +15,8 @@ int main(int argc, char** argv) {
   spec.description = "rtbench Vulkan GPU engine: BLAS per mesh, TLAS, ray query or ray-tracing pipeline";
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeVulkanEngine(o); };
   spec.gpu = true;
-  spec.addOptions = [](void* app, rtb::EngineOptions& o) {
-    auto* cli = static_cast<CLI::App*>(app);
+  spec.addOptions = [](CLI::App& app, rtb::EngineOptions& o) {
+    CLI::App* cli = &app;
     cli->add_option("--mode", o.mode, "auto (ray query where the device has it), query or pipeline")
         ->check(CLI::IsMember({"auto", "query", "pipeline"}));
     cli->add_option("--device", o.device, "Vulkan device index (see --list-devices); default: first with ray tracing");

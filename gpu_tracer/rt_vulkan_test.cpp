@@ -1,4 +1,4 @@
-// rt-vulkan's hostile-environment rows (README, "Hostile input"): no Vulkan loader, no driver, a
+// rt-vulkan's hostile-environment rows (docs/robustness.md): no Vulkan loader, no driver, a
 // device index that does not exist, and a device lost mid-render (injected with RTB_VK_FAULT). Each
 // must be one line on stderr, exit code 1 and no output file.
 #include <gtest/gtest.h>

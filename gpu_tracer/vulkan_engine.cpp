@@ -39,6 +39,12 @@ static_assert(std::uint32_t(OffsetMode::Robust) == gpu::kOffsetRobust);
 constexpr double kSubmitTargetSeconds = 0.2;
 constexpr std::uint64_t kFirstSubmitSamples = 16384;  // pixel-samples
 
+// The shaders count rays by RayKind id (host_device.h's kRay*).
+static_assert(gpu::kRayKinds == std::size(kRayKinds) && gpu::kRayPrimary == std::uint32_t(RayKind::Primary) &&
+              gpu::kRayReflection == std::uint32_t(RayKind::Reflection) &&
+              gpu::kRayRefraction == std::uint32_t(RayKind::Refraction) &&
+              gpu::kRayShadow == std::uint32_t(RayKind::Shadow));
+
 // The ray-counter buffer (kBindingCounters): a 64-bit counter per ray kind as (low, high) words.
 constexpr VkDeviceSize kCounterBytes = 2 * gpu::kRayKinds * sizeof(std::uint32_t);
 std::array<std::uint64_t, gpu::kRayKinds> rayCounters(const void* buffer) {
@@ -204,10 +210,7 @@ class VulkanEngine final : public Engine {
     const float spp = float(k);
     for (std::size_t i = 0; i < pixels * 3; ++i) r.image.rgb[i] = sums[i] / spp;
     const auto counter = rayCounters(static_cast<const char*>(readback.mapped) + accumBytes);
-    r.rays.primary = counter[gpu::kRayPrimary];
-    r.rays.reflection = counter[gpu::kRayReflection];
-    r.rays.refraction = counter[gpu::kRayRefraction];
-    r.rays.shadow = counter[gpu::kRayShadow];
+    for (const RayKindInfo& k : kRayKinds) r.rays.*k.count = counter[std::uint32_t(k.kind)];
     if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
     (void)scene;
     const double readbackSeconds = secondsSince(tReadback);

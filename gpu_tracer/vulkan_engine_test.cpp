@@ -254,7 +254,7 @@ TEST(VulkanEngine, BackgroundOnlyIsExact) {
 }
 
 // At the coordinate limit both paths hit exactly the pixels the float naive engine hits: the limit
-// (kMaxCoordinate, README "The coordinate limit") holds in float for every engine. The square is
+// (kMaxCoordinate, docs/robustness.md "The coordinate limit") holds in float for every engine. The square is
 // a unit one scaled to the limit, so the object-to-world transform is taken there too.
 TEST(VulkanEngine, DrawsWhatNaiveDrawsAtTheCoordinateLimit) {
   const float L = kMaxCoordinate;

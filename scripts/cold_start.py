@@ -29,16 +29,15 @@ import sys
 import tempfile
 import time
 
+import rtb_engines
+
 # The variables that point the drivers' on-disk shader caches somewhere (NVIDIA, Mesa, and the XDG
 # base both fall back to).
 CACHE_VARS = ("XDG_CACHE_HOME", "__GL_SHADER_DISK_CACHE_PATH", "MESA_SHADER_CACHE_DIR")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BUILD_PATHS = {
-    "naive": "cpu_tracer/naive/rt-naive",
-    "embree": "cpu_tracer/embree/rt-embree",
-    "vulkan": "gpu_tracer/rt-vulkan",
-}
+# Where CMake puts each backend's binary in a build folder (its CMakeLists.txt's folder).
+BUILD_DIRS = {"rt-naive": "cpu_tracer/naive", "rt-embree": "cpu_tracer/embree", "rt-vulkan": "gpu_tracer"}
 CLI_PHASES = ["startup", "parse", "scene", "engine_create", "flatten", "build", "render", "image_write"]
 ENGINE_PHASES = ["device", "upload", "blas", "compact", "tlas", "pipeline", "readback"]
 COLUMNS = (["machine", "engine", "engine_name", "device", "scene", "width", "height", "spp", "depth", "run",
@@ -47,11 +46,11 @@ COLUMNS = (["machine", "engine", "engine_name", "device", "scene", "width", "hei
 
 
 def command_for(engine, args):
-    prog = "rt-" + engine
+    prog = rtb_engines.binary(engine)
     if args.runner:
         return [args.runner, prog]
     for base in ([args.bin_dir] if args.bin_dir else []) + [os.path.join(ROOT, "build")]:
-        for cand in (os.path.join(base, BUILD_PATHS[engine]), os.path.join(base, prog)):
+        for cand in (os.path.join(base, BUILD_DIRS.get(prog, ""), prog), os.path.join(base, prog)):
             if os.access(cand, os.X_OK):
                 return [cand]
     return None
@@ -120,8 +119,8 @@ def main():
     tmp = tempfile.mkdtemp(prefix="rtb_cold_")
     last_run = next_runs(rows)
     for engine in [e for e in args.engines.split(",") if e]:
-        if engine not in BUILD_PATHS:
-            sys.exit(f"cold_start: unknown engine {engine} (expected naive, embree, vulkan)")
+        if engine not in rtb_engines.DEFAULT_SET:
+            sys.exit(f"cold_start: unknown engine {engine} (expected {', '.join(rtb_engines.DEFAULT_SET)})")
         cmd = command_for(engine, args)
         if cmd is None:
             print(f"cold_start: {engine}: no rt-{engine} binary; skipped", file=sys.stderr)

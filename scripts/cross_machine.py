@@ -20,11 +20,12 @@ import json
 import os
 import sys
 
+import rtb_engines
 import rtbench_predict as rp
 
 SCENE, WIDTH, HEIGHT, DEPTH = "pen-glass", 1024, 747, 10
 SPPS = (1, 64)
-ENGINES = ("naive", "embree", "vulkan")
+ENGINES = tuple(rtb_engines.DEFAULT_SET)
 BASE_MACHINE = "cpu-2core"
 # The seed report's figures (the anecdote rtbench grew from), quoted, not measured here.
 REPORT = "Scratchapixel's single-threaded CPU program 1537 s, a Vulkan ray-query compute shader on a Tesla T4 3.11 s"
@@ -47,7 +48,7 @@ def read_rows(results):
 
 
 def engine_family(engine):
-    return "vulkan" if str(engine).startswith("vulkan") else str(engine)
+    return rtb_engines.family(engine)
 
 
 def read_renders(results):

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 git rev-parse --is-inside-work-tree >/dev/null 2>&1 || { echo "format: not a git checkout (it formats the tracked files)" >&2; exit 77; }
-command -v clang-format >/dev/null || { echo "format: clang-format is not installed (scripts/setup.sh)" >&2; exit 77; }
+command -v clang-format >/dev/null || exec bash scripts/tool_missing.sh "format: clang-format is not installed (scripts/setup.sh)"
 mapfile -t files < <(git ls-files '*.cpp' '*.h' | grep -vE '^(gpu_tracer/shaders|common/shading)/|\.glsl\.h$')
 if [ "${1:-}" = --check ]; then
   bad=()

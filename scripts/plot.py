@@ -59,7 +59,10 @@ def load_plotting():
 from plot_readme import readme_text, write_readme  # noqa: E402
 from rtbench_csv import engine_sort, fnum, load, main_config, predicted_s, select, time_s  # noqa: E402
 
-MARKERS = {"naive": "o", "naive-double": "D", "embree": "s", "vulkan": "^", "vulkan:query": "^", "vulkan:pipeline": "v"}
+import rtb_engines  # noqa: E402
+
+# One marker per engine, in the registry's order.
+MARKERS = dict(zip(rtb_engines.NAMES, "oDsPX^<v>phH*"))
 
 
 def colors(engines):

@@ -4,9 +4,8 @@ import csv
 import math
 import os
 
+import rtb_engines
 from rtbench_predict import wall_s
-
-ENGINE_ORDER = ["naive", "naive-double", "embree", "vulkan", "vulkan:query", "vulkan:pipeline"]
 
 
 def fnum(row, key):
@@ -20,7 +19,7 @@ def fnum(row, key):
 
 
 def engine_sort(engines):
-    return sorted(engines, key=lambda e: (ENGINE_ORDER.index(e) if e in ENGINE_ORDER else 99, e))
+    return sorted(engines, key=rtb_engines.order_key)
 
 
 def load(results):

@@ -22,6 +22,8 @@ import csv
 import json
 import statistics
 
+import rtb_engines
+
 MEASURED, CROPS, ONE_RENDER, RATE, PILOT = ("measured", "measured (N crops)", "measured (one render)",
                                             "rays x s/ray", "pilot")
 PREDICTED = (RATE, PILOT)
@@ -37,7 +39,7 @@ def num(v):
 
 
 def is_gpu(engine):
-    return str(engine).startswith("vulkan")
+    return rtb_engines.is_gpu(engine)
 
 
 def wall_s(row):
@@ -219,7 +221,7 @@ def point_name(p):
 
 
 def _family(engine):
-    return "vulkan" if is_gpu(engine) else str(engine)
+    return rtb_engines.family(engine)
 
 
 def stats_render(path, machine, source):

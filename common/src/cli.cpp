@@ -214,11 +214,8 @@ std::string statsJson(const std::string& sceneSpec, const RenderSettings& st, co
   j["spp_reached"] = r.samplesDone;
   j["triangles"] = f.triangles;
   j["features"] = f.describe();
-  j["rays"] = {{"primary", r.rays.primary},
-               {"reflection", r.rays.reflection},
-               {"refraction", r.rays.refraction},
-               {"shadow", r.rays.shadow},
-               {"total", r.rays.total()}};
+  for (const RayKindInfo& k : kRayKinds) j["rays"][k.name] = r.rays.*k.count;
+  j["rays"]["total"] = r.rays.total();
   j["build_seconds"] = r.buildSeconds;
   j["render_seconds"] = r.renderSeconds;
   j["wall_seconds"] = r.wallSeconds;
@@ -374,7 +371,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
                                       "Start rendering at once: no pilot renders, no estimate of rays and time");
   app.add_flag("--estimate-only", estimateOnly, "Print the estimate of rays and time, then exit without rendering")
       ->excludes(noEstimateFlag);
-  if (spec.addOptions) spec.addOptions(&app, options);
+  if (spec.addOptions) spec.addOptions(app, options);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -71,7 +71,7 @@ TEST(Image, TruncatedPfmIsRejected) {
   EXPECT_THROW(readImage(p), Error);
 }
 
-// README.md "Hostile input": a PFM whose scale token runs to the end of the file has no raster;
+// docs/robustness.md: a PFM whose scale token runs to the end of the file has no raster;
 // the old reader's offset became -1 and the size check wrapped (a heap-buffer-overflow).
 TEST(Image, PfmWhoseHeaderRunsToTheEndIsRejected) {
   for (const std::string& text : {std::string("PF\n1 1\n-1") + std::string(45, '0'), std::string("PF\n1 1\n-1"),

@@ -143,7 +143,7 @@ TEST(SceneJson, LoadsTheDocumentedExample) {
   EXPECT_EQ(s.materials[s.meshes[0].material].pattern, Pattern::Stripes);
 }
 
-// README.md "Errors and defaults": a syntax error is placed by line and column.
+// docs/cli.md "Errors and defaults": a syntax error is placed by line and column.
 TEST(SceneJson, SyntaxErrorGivesLineAndColumn) {
   const fs::path d = tempDir();
   const std::string path = (d / "syntax.json").string();
@@ -157,7 +157,7 @@ TEST(SceneJson, SyntaxErrorGivesLineAndColumn) {
             path + ": invalid JSON at line 1, column 2: ");
 }
 
-// README.md "Hostile input": a file that cannot be opened says why (the errno text).
+// docs/robustness.md: a file that cannot be opened says why (the errno text).
 TEST(SceneJson, MissingFileGivesTheReason) {
   const std::string path = (tempDir() / "absent.json").string();
   EXPECT_EQ(errorOf([&] { loadScene(path); }), path + ": cannot open file: No such file or directory");
@@ -192,7 +192,7 @@ TEST(SceneJson, RejectsBadDocumentsNamingTheField) {
   }
 }
 
-// README.md "Hostile input", second round: what the OBJ reader used to accept, wrap or misreport.
+// docs/robustness.md, second round: what the OBJ reader used to accept, wrap or misreport.
 TEST(ObjLoader, RefusesNonFiniteValuesAndIndicesThatDoNotFit) {
   const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
   const struct {

@@ -8,12 +8,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rtb/engine_registry.h"
 #include "rtb/error.h"
+#include "rtb/render.h"
 
 namespace rtb {
 namespace {
-
-constexpr const char* kKindNames[] = {"primary", "reflection", "refraction", "shadow"};
 
 // Shortest text that reads back as the same value; JSON has no NaN or infinity, so those are null.
 void appendNumber(std::string& s, double v, bool asFloat) {
@@ -43,7 +43,7 @@ std::string numberText(double v) {
 
 }  // namespace
 
-const char* rayKindName(RayKind kind) { return kKindNames[std::uint32_t(kind) & 3u]; }
+const char* rayKindName(RayKind kind) { return kRayKinds[std::uint32_t(kind) & 3u].name; }
 
 void linkRayTree(std::vector<RayRecord>& rays) {
   std::vector<std::uint32_t> lastAtDepth;  // index of the latest non-shadow ray at each depth
@@ -137,10 +137,11 @@ std::vector<RayRecord> parseRayTree(const std::string& text, const std::string& 
     r.index = uint("ray");
     if (!field("parent").is_null()) r.parent = uint("parent");
     const nlohmann::json& kind = field("kind");
-    const auto k = kind.is_string() ? std::find(std::begin(kKindNames), std::end(kKindNames), kind.get<std::string>())
-                                    : std::end(kKindNames);
-    if (k == std::end(kKindNames)) throw Error(where + "\"kind\" must be primary, reflection, refraction or shadow");
-    r.kind = RayKind(k - std::begin(kKindNames));
+    const auto k = std::find_if(std::begin(kRayKinds), std::end(kRayKinds), [&](const RayKindInfo& i) {
+      return kind.is_string() && kind.get<std::string>() == i.name;
+    });
+    if (k == std::end(kRayKinds)) throw Error(where + "\"kind\" must be primary, reflection, refraction or shadow");
+    r.kind = k->kind;
     r.depth = uint("depth");
     r.origin = vec("origin");
     r.direction = vec("direction");
@@ -309,18 +310,7 @@ std::string shellWord(const std::string& w) {
 
 std::string tracePixelCommand(const std::string& engine, const std::string& sceneSpec, const RenderSettings& s,
                               std::uint32_t x, std::uint32_t y, const std::string& out, float minWeight) {
-  std::string program;
-  if (engine.rfind("naive", 0) == 0) {
-    program = "rt-naive";
-    if (engine.find("double") != std::string::npos) program += " --real double";
-    if (engine.find("watertight") != std::string::npos) program += " --watertight";
-  } else if (engine.rfind("vulkan", 0) == 0) {
-    program = "rt-vulkan";
-    if (const auto colon = engine.find(':'); colon != std::string::npos)
-      program += " --mode " + engine.substr(colon + 1);
-  } else {
-    program = "rt-" + engine;
-  }
+  const std::string program = engineCommand(engine);
   std::string bias, weight;
   appendNumber(bias, s.bias, true);
   appendNumber(weight, minWeight, true);

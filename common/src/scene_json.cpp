@@ -1,4 +1,4 @@
-// The JSON scene format (schema in README.md, "Scene files") and loadScene().
+// The JSON scene format (schema in docs/cli.md, "Scene files") and loadScene().
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

@@ -237,7 +237,7 @@ TEST(EmbreeEngine, MemoryMonitorStopsBuild) {
   }
 }
 
-// README.md "Hostile input": a camera beyond the coordinate limit is one error line from rt-embree,
+// docs/robustness.md: a camera beyond the coordinate limit is one error line from rt-embree,
 // not Embree's ray-validity assertion killing the process (and with it a whole rtbench sweep).
 TEST(RtEmbree, FarCameraIsAnErrorNotAnAbort) {
   const std::string d = std::filesystem::temp_directory_path() / ("rtb_embree_far_" + std::to_string(::getpid()));

@@ -9,8 +9,8 @@ int main(int argc, char** argv) {
   spec.program = "rt-embree";
   spec.description = "rtbench Embree CPU engine: Embree 3 BVH traversal, 16x16 tiles in parallel (TBB)";
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeEmbreeEngine(o); };
-  spec.addOptions = [](void* app, rtb::EngineOptions& o) {
-    auto* cli = static_cast<CLI::App*>(app);
+  spec.addOptions = [](CLI::App& app, rtb::EngineOptions& o) {
+    CLI::App* cli = &app;
     cli->add_option("--threads", o.threads, "Worker threads (0 = all cores)")->check(CLI::Range(0u, rtb::kMaxThreads));
     cli->add_option("--trace", o.trace,
                     "packet: primary and shadow rays in packets of the widest native width, the rest one at a time; "

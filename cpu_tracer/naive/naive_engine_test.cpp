@@ -154,7 +154,7 @@ TEST(NaiveEngine, RobustOffsetRendersTheSameScene) {
 }
 
 // The CLI: bad input gets one line naming the problem and a non-zero exit, and no output file;
-// good input writes the image and the stats. One row per line of README.md's hostile-input table.
+// good input writes the image and the stats. One row per line of docs/robustness.md's table.
 struct CliRun {
   int code;
   std::string err;
@@ -288,7 +288,7 @@ TEST(RtNaive, WritesImageAndStats) {
   EXPECT_EQ(runNaive("--list-scenes").code, 0);
 }
 
-// README.md "Errors and defaults" (issue 15): a flag rt-naive lacks or a near miss says what to use.
+// docs/cli.md "Errors and defaults": a flag rt-naive lacks or a near miss says what to use.
 TEST(RtNaive, ThreadsIsRefusedWithTheReason) {
   const std::string line =
       "rt-naive: error: --threads: rt-naive is single-threaded by design; use rt-embree --threads N for a "

@@ -50,7 +50,7 @@ RenderResult naiveReference(const FlatScene& scene, const RenderSettings& s, flo
     RenderResult r;
     r.engine = "naive";
     std::ifstream f(base + ".rays");
-    f >> r.rays.primary >> r.rays.reflection >> r.rays.refraction >> r.rays.shadow;
+    for (const RayKindInfo& k : kRayKinds) f >> r.rays.*k.count;
     if (f) {
       r.image = readImage(base + ".pfm");
       if (r.image.width == s.width && r.image.height == s.height) return r;
@@ -59,7 +59,7 @@ RenderResult naiveReference(const FlatScene& scene, const RenderSettings& s, flo
   RenderResult r = render(scene, s, minWeight);
   writeImage(r.image, base + ".pfm");  // image first: the counts file marks the entry complete
   std::ostringstream rays;
-  rays << r.rays.primary << " " << r.rays.reflection << " " << r.rays.refraction << " " << r.rays.shadow << "\n";
+  for (const RayKindInfo& k : kRayKinds) rays << r.rays.*k.count << (k.kind == RayKind::Shadow ? "\n" : " ");
   writeFileAtomic(base + ".rays", rays.str());
   return r;
 }

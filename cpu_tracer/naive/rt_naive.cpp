@@ -9,8 +9,8 @@ int main(int argc, char** argv) {
   spec.program = "rt-naive";
   spec.description = "rtbench naive CPU engine: one thread, every ray against every triangle";
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeNaiveEngine(o); };
-  spec.addOptions = [](void* app, rtb::EngineOptions& o) {
-    auto* cli = static_cast<CLI::App*>(app);
+  spec.addOptions = [](CLI::App& app, rtb::EngineOptions& o) {
+    CLI::App* cli = &app;
     static std::string real = "float";
     cli->add_option("--real", real, "Arithmetic precision: float or double")
         ->check(CLI::IsMember({"float", "double"}))

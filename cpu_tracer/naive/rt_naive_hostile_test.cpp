@@ -1,4 +1,4 @@
-// rt-naive against hostile files and faults, second round (README.md "Hostile input", the rows
+// rt-naive against hostile files and faults, second round (docs/robustness.md, the rows
 // after the first table): special files as outputs, FIFOs as inputs, failed runs that must leave
 // every output untouched, memory while parsing, the coordinate limit. Each test runs the CLI as a
 // subprocess and checks its exit code, its one error line and what it left on disk.

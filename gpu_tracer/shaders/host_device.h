@@ -41,11 +41,12 @@ RTB_CONST(kBindingCount, 12);
 #define RTB_SPEC_FEATURE(name, id, test) RTB_CONST(kSpec##name, id);
 RTB_SCENE_FEATURES(RTB_SPEC_FEATURE)
 #undef RTB_SPEC_FEATURE
-RTB_CONST(kSpecCountRays, 5);   // bool: ray counters
-RTB_CONST(kSpecStackSize, 6);   // uint: pending-branch stack entries (>= 1; max_depth with dielectrics)
-RTB_CONST(kSpecTracePixel, 7);  // bool: record the rays of pixel (traceX, traceY) (--trace-pixel)
-RTB_CONST(kSpecCostImage, 8);   // bool: add each pixel's rays to the cost buffer (--cost-image)
-RTB_CONST(kSpecCount, 9);
+// Numbered from the feature count, so that a new feature moves them without an edit here.
+RTB_CONST(kSpecCountRays, 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE));  // bool: ray counters
+RTB_CONST(kSpecStackSize, kSpecCountRays + 1u);   // uint: pending-branch stack entries (>= 1; depth with dielectrics)
+RTB_CONST(kSpecTracePixel, kSpecCountRays + 2u);  // bool: record the rays of pixel (traceX, traceY) (--trace-pixel)
+RTB_CONST(kSpecCostImage, kSpecCountRays + 3u);   // bool: add each pixel's rays to the cost buffer (--cost-image)
+RTB_CONST(kSpecCount, kSpecCountRays + 4u);
 
 // TLAS instance masks: shadow rays see only casters; closest-hit queries see everything.
 RTB_CONST(kMaskShadowCaster, 0x01);
@@ -152,7 +153,6 @@ struct GpuRayRecord {
 RTB_CONST(kTraceHeaderBytes, 4);
 
 #ifdef __cplusplus
-static_assert(kSpecCountRays == 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE), "feature ids come first");
 static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
 static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);

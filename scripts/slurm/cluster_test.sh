@@ -5,13 +5,14 @@
 #   array-merge  a tiny sweep as a 4-task array plus the merge job gives the rows of a
 #                single-process run, apart from timing and node columns; plots are drawn
 #   requeue      a task requeued mid-run (scontrol requeue) resumes: no point lost or duplicated
-# Exit 77 (CTest: skipped) when the Slurm or munge binaries are absent, or not root.
+# Exit 77 (CTest: skipped) when not root, or when the Slurm or munge binaries are absent (a failure
+# under CI=true: scripts/tool_missing.sh).
 set -euo pipefail
 case_=${1:?usage: cluster_test.sh array-merge|requeue BUILD_DIR}
 build=$(realpath "${2:?usage: cluster_test.sh array-merge|requeue BUILD_DIR}")
 here=$(cd "$(dirname "$0")" && pwd)
 for b in munged slurmctld slurmd sbatch squeue scontrol; do
-  command -v "$b" >/dev/null || { echo "SKIP: $b not found (scripts/setup.sh installs munge and Slurm)"; exit 77; }
+  command -v "$b" >/dev/null || exec bash "$here/../tool_missing.sh" "$b not found (scripts/setup.sh installs munge and Slurm)"
 done
 [ "$(id -u)" = 0 ] || { echo "SKIP: the local cluster needs root"; exit 77; }
 rtbench=$build/bench/rtbench

@@ -11,6 +11,10 @@
 
 #include "rtb/render.h"
 
+namespace CLI {
+class App;  // CLI11's, declared only: the engine binaries include CLI11, this header's users need not
+}  // namespace CLI
+
 namespace rtb {
 
 using EngineFactory = std::function<std::unique_ptr<Engine>(const EngineOptions&)>;
@@ -20,8 +24,7 @@ struct CliSpec {
   std::string description;  // one line for --help
   EngineFactory factory;
   // Engine-specific flags: called with the CLI11 app to add options bound into EngineOptions.
-  // (Declared as void* to keep CLI11 out of this header; cast to CLI::App*.)
-  std::function<void(void* cliApp, EngineOptions& options)> addOptions;
+  std::function<void(CLI::App& app, EngineOptions& options)> addOptions;
   // Extra action flags such as --list-devices: return true when handled (the program then exits 0).
   std::function<bool()> preRun;
   // Flags this engine refuses on purpose, with the reason shown instead of CLI11's "not expected"

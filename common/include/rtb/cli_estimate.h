@@ -1,4 +1,4 @@
-// The estimate the engine CLIs print before a render (README, "Cost estimate"): rays and time from
+// The estimate the engine CLIs print before a render (docs/cli.md, "Cost estimate"): rays and time from
 // the scene analysis and cheap pilot renders (rtb/cost_estimate.h), and a warning, naming the
 // cheaper settings, when the render is far beyond a minute.
 #pragma once

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,18 +24,38 @@ namespace rtb {
 // Queries traced, by kind (DESIGN §2 "Ray accounting").
 struct RayCounts {
   std::uint64_t primary = 0, reflection = 0, refraction = 0, shadow = 0;
-  std::uint64_t total() const { return primary + reflection + refraction + shadow; }
-  RayCounts& operator+=(const RayCounts& o) {
-    primary += o.primary, reflection += o.reflection, refraction += o.refraction, shadow += o.shadow;
-    return *this;
-  }
+  std::uint64_t total() const;
+  RayCounts& operator+=(const RayCounts& o);
   bool operator==(const RayCounts&) const = default;
 };
+
+// The one list of ray kinds, in RayKind order: the name of each (ray records, the stats JSON's
+// "rays", rtbench's rays_NAME columns and counters, the lock file's order) and its count.
+struct RayKindInfo {
+  RayKind kind;
+  const char* name;
+  std::uint64_t RayCounts::*count;
+};
+inline constexpr RayKindInfo kRayKinds[] = {{RayKind::Primary, "primary", &RayCounts::primary},
+                                            {RayKind::Reflection, "reflection", &RayCounts::reflection},
+                                            {RayKind::Refraction, "refraction", &RayCounts::refraction},
+                                            {RayKind::Shadow, "shadow", &RayCounts::shadow}};
+static_assert(std::size(kRayKinds) == 4 && kRayKinds[3].kind == RayKind::Shadow, "kRayKinds in RayKind order");
+
+inline std::uint64_t RayCounts::total() const {
+  std::uint64_t t = 0;
+  for (const RayKindInfo& k : kRayKinds) t += this->*k.count;
+  return t;
+}
+inline RayCounts& RayCounts::operator+=(const RayCounts& o) {
+  for (const RayKindInfo& k : kRayKinds) this->*k.count += o.*k.count;
+  return *this;
+}
 
 struct RenderResult {
   Image image;
   RayCounts rays;
-  // The same intervals in every engine (README "rtbench.csv column dictionary"):
+  // The same intervals in every engine (docs/harness.md "rtbench.csv column dictionary"):
   double buildSeconds = 0;   // the whole build() call: acceleration structures (GPU: and the buffer uploads)
   double renderSeconds = 0;  // tracing only (CPU: the render call to the finished image; GPU: timestamp queries)
   double wallSeconds = 0;    // the whole render() call as its caller waits for it; never the build

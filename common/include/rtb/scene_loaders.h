@@ -29,7 +29,7 @@ Mesh parseObj(const std::string& text, const std::string& where, const MemoryBud
 std::string geoText(const Mesh& mesh);
 std::string objText(const Mesh& mesh);
 
-// The JSON scene format documented in README.md. Mesh paths are relative to the scene file.
+// The JSON scene format documented in docs/cli.md. Mesh paths are relative to the scene file.
 // Duplicate keys are refused (JSON leaves them undefined; last-wins would hide a typo).
 Scene loadSceneJson(const std::string& path, const MemoryBudget& budget = {});
 Scene parseSceneJson(const std::string& text, const std::string& where, const std::string& baseDir,
