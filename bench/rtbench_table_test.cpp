@@ -109,9 +109,9 @@ TEST(ResultTable, EraseRemovesOneRow) {
   EXPECT_EQ(t.rows()[0].at("key"), "b");
 }
 
-// README.md's column dictionary names every column of the table, with its unit, once.
-TEST(ResultTable, TheReadmeDocumentsEveryColumn) {
-  std::ifstream in(std::string(RTB_SOURCE_DIR) + "/README.md");
+// docs/harness.md's column dictionary names every column of the table, with its unit, once.
+TEST(ResultTable, TheHarnessPageDocumentsEveryColumn) {
+  std::ifstream in(std::string(RTB_SOURCE_DIR) + "/docs/harness.md");
   ASSERT_TRUE(in);
   std::set<std::string> documented;
   bool inDictionary = false;
@@ -124,7 +124,7 @@ TEST(ResultTable, TheReadmeDocumentsEveryColumn) {
     }
   }
   for (const std::string& c : tableColumns())
-    EXPECT_TRUE(documented.count(c)) << c << " is not in README.md's column dictionary";
+    EXPECT_TRUE(documented.count(c)) << c << " is not in docs/harness.md's column dictionary";
   for (const std::string& d : documented)
     EXPECT_NE(std::find(tableColumns().begin(), tableColumns().end(), d), tableColumns().end()) << d << " is no column";
 }

@@ -54,7 +54,7 @@ endif()
 rtb_add_test(rtb_common_test
   SOURCES src/shading_test.cpp src/shading_stability_test.cpp src/scene_test.cpp src/loaders_test.cpp src/image_test.cpp
           src/metrics_test.cpp src/cli_test.cpp src/ray_record_test.cpp src/cost_estimate_test.cpp
-          src/progress_report_test.cpp src/image_metadata_test.cpp
+          src/progress_report_test.cpp src/image_metadata_test.cpp src/engine_registry_test.cpp
   LIBS rtb_common nlohmann_json::nlohmann_json $<$<BOOL:${RTB_WITH_OIIO}>:OpenImageIO::OpenImageIO>)
 if(RTB_WITH_TESTS AND RTB_WITH_OIIO)
   target_compile_definitions(rtb_common_test PRIVATE RTB_WITH_OIIO=1)

@@ -14,7 +14,6 @@ int main(int argc, char** argv) {
   spec.program = "rt-vulkan";
   spec.description = "rtbench Vulkan GPU engine: BLAS per mesh, TLAS, ray query or ray-tracing pipeline";
   spec.factory = [](const rtb::EngineOptions& o) { return rtb::makeVulkanEngine(o); };
-  spec.gpu = true;
   spec.addOptions = [](CLI::App& app, rtb::EngineOptions& o) {
     CLI::App* cli = &app;
     cli->add_option("--mode", o.mode, "auto (ray query where the device has it), query or pipeline")

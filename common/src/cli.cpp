@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rtb/cli_estimate.h"
+#include "rtb/engine_registry.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/interrupt.h"
@@ -476,7 +477,8 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
     InterruptGuard interrupts(spec.program);
     RenderEstimate estimate;
     if (!noEstimate) {
-      estimate = estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, spec.gpu);
+      estimate =
+          estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, engineBinaryIsGpu(spec.program));
       if ((estimate.ran && !quiet) || estimateOnly)
         std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
       if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());

@@ -17,6 +17,12 @@ std::vector<std::string> defaultEngineSet() {
   return out;
 }
 
+bool engineBinaryIsGpu(std::string_view binary) {
+  for (const EngineVariant& v : kEngineVariants)
+    if (v.binary == binary) return v.gpu;
+  return false;
+}
+
 std::string engineCommand(std::string_view engineName) {
   // The naive engine names its watertight build by a suffix (naive_engine.cpp), not a spec of its own.
   constexpr std::string_view kWatertight = "-watertight";
@@ -27,7 +33,7 @@ std::string engineCommand(std::string_view engineName) {
   const EngineVariant* v = findEngineVariant(spec);
   std::string out(v ? v->binary : std::string_view("rt-"));
   if (!v) out.append(spec);
-  if (v && !v->binaryArgs.empty()) out += " " + std::string(v->binaryArgs);
+  if (v && !v->binaryArgs.empty()) out.append(" ").append(v->binaryArgs);
   if (watertight) out += " --watertight";
   return out;
 }

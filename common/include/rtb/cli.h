@@ -30,8 +30,6 @@ struct CliSpec {
   // Flags this engine refuses on purpose, with the reason shown instead of CLI11's "not expected"
   // (rt-naive: --threads, since it is single-threaded by design).
   std::vector<std::pair<std::string, std::string>> refusedFlags;
-  // A GPU engine: a pipeline per recursion depth, so the cost estimate pilots the render's depth only.
-  bool gpu = false;
 };
 
 // Parses argv, loads the scene, renders, writes --out and --stats. Returns the process exit code:

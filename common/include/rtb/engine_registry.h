@@ -49,6 +49,9 @@ inline constexpr std::array<EngineVariant, 8> kEngineVariants = {{
 const EngineVariant* findEngineVariant(std::string_view spec);
 // The specs of --engines all, in order (whether built or not).
 std::vector<std::string> defaultEngineSet();
+// Whether `binary` ("rt-vulkan") renders on a GPU: a pipeline per recursion depth, so its cost
+// estimate pilots the render's depth only.
+bool engineBinaryIsGpu(std::string_view binary);
 // The program and flags that render like the engine an Engine::name() or spec names ("naive",
 // "vulkan:query", "naive-double-watertight": a "-watertight" suffix adds --watertight).
 std::string engineCommand(std::string_view engineName);
