@@ -32,6 +32,7 @@ sys.path.insert(0, HERE)
 # report_index imports this module by name: one copy of its state (CHECK_ONLY) when run as a script.
 sys.modules.setdefault("report", sys.modules[__name__])
 import report_images  # noqa: E402
+import rtb_engines  # noqa: E402
 import rtbench_csv  # noqa: E402
 try:
     import rtbench_predict  # noqa: E402  (the README's time basis, where this checkout has it)
@@ -122,7 +123,7 @@ def seconds_of(row):
     time of one render call for every engine, GPU timestamps apart); before it, the CSV's time_ms_median
     (tracing for the CPU engines, GPU timestamps for Vulkan)."""
     reps = row.get("repetitions") or "?"
-    gpu = row.get("engine", "").startswith("vulkan")
+    gpu = rtb_engines.is_gpu(row.get("engine", ""))
     if rtbench_predict is None:
         t = fnum(row.get("time_ms_median"))
         what = "GPU timestamps" if gpu else "the render call's wall time"

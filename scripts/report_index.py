@@ -37,7 +37,7 @@ def source_of(how):
 
 
 def family(engine):
-    return "vulkan" if engine.startswith("vulkan") else engine
+    return cm.engine_family(engine)
 
 
 def threads(row):
