@@ -63,13 +63,12 @@ const benchmark::BenchmarkReporter::Run& aggregate(const std::vector<benchmark::
 
 TimeStats timeStatistics(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   TimeStats t;
-  t.mean = runMilliseconds(aggregate(runs, "mean"));
-  t.median = runMilliseconds(aggregate(runs, "median"));
-  t.min = runMilliseconds(aggregate(runs, "min"));
-  t.max = runMilliseconds(aggregate(runs, "max"));
-  // The stddev of one repetition is 0 (its time is the only one).
-  const auto& sd = aggregate(runs, "stddev");
-  t.stddev = sd.run_type == benchmark::BenchmarkReporter::Run::RT_Aggregate ? runMilliseconds(sd) : 0.0;
+  for (const TimeStatInfo& s : kTimeStats) {
+    const auto& run = aggregate(runs, s.name);
+    // The stddev of one repetition is 0 (its time is the only one).
+    const bool single = run.run_type != benchmark::BenchmarkReporter::Run::RT_Aggregate;
+    t.*s.value = single && std::string(s.name) == "stddev" ? 0.0 : runMilliseconds(run);
+  }
   return t;
 }
 
@@ -105,11 +104,7 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   row["note"] = note;
   row["repetitions"] = std::to_string(repetitions);
   row["iterations"] = csvNumber(iterations, 12);
-  row["time_ms_mean"] = csvNumber(t.mean, 8);
-  row["time_ms_median"] = csvNumber(t.median, 8);
-  row["time_ms_stddev"] = csvNumber(t.stddev, 8);
-  row["time_ms_min"] = csvNumber(t.min, 8);
-  row["time_ms_max"] = csvNumber(t.max, 8);
+  for (const TimeStatInfo& s : kTimeStats) row[std::string("time_ms_") + s.name] = csvNumber(t.*s.value, 8);
   row["build_ms"] = csvNumber(counterMean("build_ms"), 8);
   row["render_ms"] = csvNumber(counterMean("render_ms"), 8);
   row["wall_ms"] = csvNumber(counterMean("wall_ms"), 8);

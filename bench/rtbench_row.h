@@ -26,6 +26,16 @@ struct RowContext {
 struct TimeStats {
   double mean = 0, median = 0, stddev = 0, min = 0, max = 0;
 };
+// The one list of them, in column order: aggregate NAME is column time_ms_NAME of rtbench.csv.
+struct TimeStatInfo {
+  const char* name;
+  double TimeStats::*value;
+};
+inline constexpr TimeStatInfo kTimeStats[] = {{"mean", &TimeStats::mean},
+                                              {"median", &TimeStats::median},
+                                              {"stddev", &TimeStats::stddev},
+                                              {"min", &TimeStats::min},
+                                              {"max", &TimeStats::max}};
 TimeStats timeStatistics(const std::vector<benchmark::BenchmarkReporter::Run>& runs);
 
 // The row of `p`. runs: the repetitions Google Benchmark reported for it (iterations, then its

@@ -12,6 +12,7 @@
 #include "rtb/files.h"
 #include "rtb/image.h"
 #include "rtbench_point.h"
+#include "rtbench_row.h"
 #include "rtbench_sweep.h"
 
 namespace rtb::bench {
@@ -24,78 +25,39 @@ std::string csvNumber(double v, int digits) {
   return buf;
 }
 
-namespace {
-// Columns PREFIX_NAME, one per entry of a list (ray kinds, error metrics).
-template <class List>
-std::vector<std::string> prefixed(const std::string& prefix, const List& list) {
-  std::vector<std::string> out;
-  for (const auto& entry : list) out.push_back(prefix + entry.name);
-  return out;
-}
-
-std::vector<std::string> joined(std::initializer_list<std::vector<std::string>> parts) {
-  std::vector<std::string> out;
-  for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
-  return out;
-}
-}  // namespace
-
-// The columns in their committed order (results/ reads them by this header, byte for byte).
+// The columns in their committed order (results/ reads them by this header, byte for byte); the
+// rays, time statistics and error metrics from their one list each.
 const std::vector<std::string>& tableColumns() {
-  static const std::vector<std::string> kColumns =
-      joined({{
-                  // identity and outcome
-                  "key",
-                  "status",
-                  "note",
-                  "machine",
-                  "timestamp",
-                  // provenance: the build that measured the row
-                  "commit",
-                  "code_version",
-                  // settings
-                  "scene",
-                  "scene_hash",
-                  "triangles",
-                  "engine",
-                  "engine_name",
-                  "device",
-                  "width",
-                  "height",
-                  "spp",
-                  "max_depth",
-                  "offset",
-                  "bias",
-                  "seed",
-                  "threads",
-                  "threads_used",
-                  "crops",
-                  // timing statistics over the repetitions (per render, milliseconds)
-                  "repetitions",
-                  "iterations",
-                  "predicted_s",
-                  "time_ms_mean",
-                  "time_ms_median",
-                  "time_ms_stddev",
-                  "time_ms_min",
-                  "time_ms_max",
-                  "build_ms",
-                  "render_ms",
-                  "wall_ms",
-                  "gpu_ms_mean",
-                  "gpu_ms_median",
-              },
-              // rays
-              prefixed("rays_", kRayKinds),
-              {"rays_total", "mrays_per_s",
-               // error against the reference
-               "ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_seed", "ref_offset", "ref_min_weight"},
-              prefixed("ref_", kErrorMetrics),
-              // agreement with the naive engine at the same settings
-              prefixed("naive_", kErrorMetrics),
-              {"naive_rays_match",
-               // files
-               "nonfinite_pixels", "image", "image_checksum", "heatmap_ref", "heatmap_naive"}});
+  static const std::vector<std::string> kColumns = [] {
+    std::vector<std::string> c;
+    auto add = [&c](std::initializer_list<const char*> names) { c.insert(c.end(), names.begin(), names.end()); };
+    auto addEach = [&c](const std::string& prefix, const auto& list) {
+      for (const auto& entry : list) c.push_back(prefix + entry.name);
+    };
+    // identity and outcome
+    add({"key", "status", "note", "machine", "timestamp"});
+    // provenance: the build that measured the row
+    add({"commit", "code_version"});
+    // settings
+    add({"scene", "scene_hash", "triangles", "engine", "engine_name", "device", "width", "height", "spp", "max_depth",
+         "offset", "bias", "seed", "threads", "threads_used", "crops"});
+    // timing statistics over the repetitions (per render, milliseconds)
+    add({"repetitions", "iterations", "predicted_s"});
+    addEach("time_ms_", kTimeStats);
+    add({"build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median"});
+    // rays
+    addEach("rays_", kRayKinds);
+    add({"rays_total", "mrays_per_s"});
+    // error against the reference
+    add({"ref_hash", "ref_engine", "ref_spp", "ref_depth", "ref_seed", "ref_offset", "ref_min_weight"});
+    addEach("ref_", kErrorMetrics);
+    // agreement with the naive engine at the same settings
+    addEach("naive_", kErrorMetrics);
+    add({"naive_rays_match"});
+    // files
+    add({"nonfinite_pixels", "image", "image_checksum", "heatmap_ref", "heatmap_naive"});
+    return c;
+  }();
   return kColumns;
 }
 
