@@ -124,6 +124,7 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.CrossMachineTable COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine_test.py)
     add_test(NAME Results.ReadmeMatchesTheCommittedResults
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine.py --check)
+    add_test(NAME Scripts.EngineListNamesAndOrder COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtb_engines_test.py)
     add_test(NAME Scripts.PredictorAndItsBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtbench_predict_test.py)
     add_test(NAME Scripts.ColdStartCacheAndRunNumbers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start_test.py)
     add_test(NAME Scripts.FolderReadmeMethodsAndBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_readme_test.py)
@@ -163,8 +164,10 @@ if(RTB_WITH_TESTS)
   set_tests_properties(Scripts.ReportInABrowser PROPERTIES TIMEOUT 180)
 endif()
 
-# C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format.
+# C++ sources follow .clang-format (scripts/format.sh applies it); skipped (77) without clang-format,
+# failed under CI=true (scripts/tool_missing.sh).
 if(RTB_WITH_TESTS)
   add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
   set_tests_properties(Style.ClangFormat PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME Scripts.MissingToolFailsUnderCI COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/tool_missing_test.sh)
 endif()
