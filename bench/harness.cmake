@@ -20,7 +20,9 @@ add_library(rtb_bench_core STATIC
   rtbench_scene.cpp
   rtbench_gbench.cpp
   rtbench_shard.cpp
-  rtbench_merge.cpp)
+  rtbench_merge.cpp
+  rtbench_target.cpp
+  rtbench_target_command.cpp)
 target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rtb_bench_core
   PUBLIC rtb_common rtb_naive benchmark::benchmark
@@ -94,6 +96,9 @@ if(TARGET rtb_bench_test)
   target_compile_definitions(rtb_bench_test PRIVATE RTBENCH_EXE="$<TARGET_FILE:rtbench>" RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
 endif()
+
+# The target search on a synthetic error surface (no rendering).
+rtb_add_test(rtb_target_test SOURCES rtbench_target_test.cpp LIBS rtb_bench_core)
 
 # The behaviour lock (render_lock.txt): every built-in scene, engine and mode, hashed.
 rtb_add_test(rtb_render_lock_test SOURCES render_lock_test.cpp LIBS rtb_bench_core COST 40)

@@ -1,6 +1,7 @@
 // rtbench: sweeps scenes x engines x settings under Google Benchmark and records time, rays and
 // image error per point (see rtbench_run.h). Flags override the sweep file, which overrides the
 // defaults (depth {0,1,2,3,5,10,16,32} x spp {1,4,16,64} on pen-glass).
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -14,12 +15,19 @@
 #include "rtbench_run.h"
 #include "rtbench_shard.h"
 #include "rtbench_sweep.h"
+#include "rtbench_target.h"
 
 int main(int argc, char** argv) {
   using namespace rtb::bench;
   // Subcommands: `rtbench plan ...` and `rtbench merge ...` (see rtbench_shard.h, rtbench_merge.h).
   if (argc > 1 && std::string(argv[1]) == "plan") return runPlanCommand(argc - 1, argv + 1);
   if (argc > 1 && std::string(argv[1]) == "merge") return runMergeCommand(argc - 1, argv + 1);
+  // `rtbench target ...` or `rtbench --target-error E ...` (rtbench_target.h) runs sweeps by this binary.
+  std::error_code ec;
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (argc > 1 && std::string(argv[1]) == "target") return runTargetCommand(argc - 1, argv + 1, ec ? argv[0] : self);
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]).rfind("--target-error", 0) == 0) return runTargetCommand(argc, argv, ec ? argv[0] : self);
   // Google Benchmark's own flags pass through untouched.
   std::vector<std::string> benchmarkFlags;
   std::vector<char*> args;

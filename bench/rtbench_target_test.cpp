@@ -1,0 +1,109 @@
+// The target search on a synthetic error surface with the structure of a render's error: a bias
+// that falls with depth and stops (flat from depth 7), noise falling as 1/sqrt(spp), time linear in
+// spp and 1.5x a depth level. The exact answers were found by scanning the whole grid.
+#include "rtbench_target.h"
+
+#include <cmath>
+#include <set>
+
+#include <gtest/gtest.h>
+
+namespace rtb::bench {
+namespace {
+
+double surfaceError(TargetSetting s) {
+  const double bias = 0.004 + 0.3 * std::pow(0.55, std::min<std::uint32_t>(s.depth, 7));
+  return std::sqrt(bias * bias + 0.0025 / s.spp);
+}
+double surfaceSeconds(TargetSetting s) { return (0.01 + 0.02 * s.spp) * std::pow(1.5, s.depth); }
+
+struct Surface {
+  std::set<TargetSetting> asked;
+  std::size_t repeats = 0;
+  TargetMeasurer measurer() {
+    return [this](const std::vector<TargetSetting>& batch) {
+      std::vector<TargetSample> out;
+      for (const TargetSetting& s : batch) {
+        repeats += !asked.insert(s).second;
+        out.push_back({true, surfaceError(s), surfaceSeconds(s)});
+      }
+      return out;
+    };
+  }
+};
+
+// The grid's own answer, to show the hard-coded ones are the surface's.
+std::optional<TargetSetting> gridAnswer(const TargetSpace& space, double target) {
+  std::optional<TargetSetting> best;
+  for (std::uint32_t d = 0; d <= space.maxDepth; ++d)
+    for (std::uint32_t s = 1; s <= space.maxSpp; ++s)
+      if (surfaceError({d, s}) <= target && (!best || surfaceSeconds({d, s}) < surfaceSeconds(*best)))
+        best = TargetSetting{d, s};
+  return best;
+}
+
+TEST(TargetSearch, FindsTheGridsCheapestSettingAtAFractionOfItsRenders) {
+  const TargetSpace space{16, 64};
+  const struct {
+    double target;
+    TargetSetting answer;
+  } cases[] = {{0.02, {6, 11}}, {0.03, {5, 5}}, {0.015, {7, 17}}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.target);
+    ASSERT_EQ(gridAnswer(space, c.target), std::optional<TargetSetting>(c.answer));
+    Surface surface;
+    const TargetResult r = searchTarget(space, c.target, surface.measurer());
+    ASSERT_TRUE(r.answer);
+    EXPECT_EQ(*r.answer, c.answer);
+    EXPECT_DOUBLE_EQ(r.answerSample.error, surfaceError(c.answer));
+    EXPECT_TRUE(r.certified) << r.note;
+    EXPECT_EQ(surface.repeats, 0u);  // no setting measured twice
+    EXPECT_LT(r.measured.size(), 17u * 64u / 20u);
+    // The certificate next to the answer: one spp less fails, one depth less fails.
+    ASSERT_TRUE(r.failingSpp);
+    ASSERT_TRUE(r.failingDepth);
+    EXPECT_GT(surfaceError(*r.failingSpp), c.target);
+    EXPECT_GE(r.failingSpp->spp, c.answer.spp - 1);
+    EXPECT_GT(surfaceError(*r.failingDepth), c.target);
+    EXPECT_GE(r.failingDepth->spp, c.answer.spp);
+  }
+}
+
+TEST(TargetSearch, FitFindsWhereTheBiasStopsFalling) {
+  Surface surface;
+  const TargetResult r = searchTarget({16, 64}, 0.02, surface.measurer());
+  ASSERT_TRUE(r.flatFrom);
+  // Depths 7, 8 and 9 have the same error at spp 4: flat from the last of them.
+  EXPECT_EQ(*r.flatFrom, 9u);
+  for (const auto& [s, m] : r.measured) EXPECT_LE(s.depth, 9u);  // nothing deeper is rendered
+}
+
+TEST(TargetSearch, AnUnreachableTargetHasNoAnswer) {
+  Surface surface;
+  const TargetResult r = searchTarget({16, 64}, 0.01, surface.measurer());
+  EXPECT_FALSE(r.answer);
+  EXPECT_FALSE(r.failingSpp);
+  EXPECT_LT(r.measured.size(), 40u);
+}
+
+TEST(TargetSearch, SkippedSettingsNeitherPassNorFail) {
+  // Every setting of spp above 5 is skipped (over a budget): the answer is the cheapest of the rest.
+  const TargetSpace space{16, 64};
+  std::optional<TargetSetting> expected;
+  for (std::uint32_t d = 0; d <= 16; ++d)
+    for (std::uint32_t s = 1; s <= 5; ++s)
+      if (surfaceError({d, s}) <= 0.025 && (!expected || surfaceSeconds({d, s}) < surfaceSeconds(*expected)))
+        expected = TargetSetting{d, s};
+  ASSERT_EQ(expected, std::optional<TargetSetting>(TargetSetting{7, 5}));
+  const TargetResult r = searchTarget(space, 0.025, [](const std::vector<TargetSetting>& batch) {
+    std::vector<TargetSample> out;
+    for (const TargetSetting& s : batch)
+      out.push_back(s.spp > 5 ? TargetSample{} : TargetSample{true, surfaceError(s), surfaceSeconds(s)});
+    return out;
+  });
+  ASSERT_TRUE(r.answer);
+  EXPECT_EQ(*r.answer, *expected);
+}
+
+}  // namespace
+}  // namespace rtb::bench
