@@ -128,7 +128,15 @@ bool RtbenchReporter::ReportContext(const Context& context) {
 }
 
 void RtbenchReporter::ReportRuns(const std::vector<Run>& runs) {
-  m_display->ReportRuns(runs);
+  // A point skipped by the budget is no error: one line saying so, not the console's "ERROR OCCURRED".
+  const bool skipped = !runs.empty() && std::all_of(runs.begin(), runs.end(), [](const Run& r) {
+    return r.error_occurred && r.error_message.rfind("skipped: ", 0) == 0;
+  });
+  if (skipped)
+    GetOutputStream() << runs.front().benchmark_name() << "  skipped (" << runs.front().error_message.substr(9)
+                      << ")\n";
+  else
+    m_display->ReportRuns(runs);
   m_runs.insert(m_runs.end(), runs.begin(), runs.end());
   rewriteJson();
   if (runs.empty()) return;

@@ -3,6 +3,7 @@
 // compared with (rtbench_measure.cpp). Private to those two files.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -49,6 +50,11 @@ class Harness {
   void listPoints() const;
   void loadManifest();
   void saveManifest();
+  // Sweep-wide progress (rtbench_run.cpp): the predicted total before the first point, "N/M points,
+  // about T left" after each, and the summary at the end.
+  void predictSweep();
+  void printProgress(std::size_t index);
+  void printSummary() const;
   void benchmarkPoint(benchmark::State& state, std::size_t index);
   void prepare(std::size_t index);
   void measure(std::size_t index);
@@ -79,6 +85,10 @@ class Harness {
   bool m_vulkanRecorded = false;
   std::optional<ImageWriter> m_images;
   std::string m_cpuModel;
+  std::vector<double> m_predictedCost;  // by point: predicted seconds of the whole point; < 0 unknown
+  double m_predictedTotal = 0, m_measuredPredicted = 0, m_measuredSeconds = 0;
+  std::size_t m_finished = 0;
+  std::chrono::steady_clock::time_point m_pointStart;
 
   // The scene being measured, and what is built for it (released when the sweep moves on).
   MeasuredScene m_scene;

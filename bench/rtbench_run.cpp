@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -124,6 +125,68 @@ void Harness::saveManifest() {
   m_manifest["updated"] = utcNow();
   writeFileAtomic((m_out / kManifestFile).string(), m_manifest.dump(2) + "\n");
 }
+// Each point to run predicted from its pilots (the pilots the point itself would render, kept for
+// it), as the budget counts it: repetitions, warm-up, and zero for a point the budget skips; and
+// each reference not yet in the folder. Without a budget nothing is rendered to predict.
+void Harness::predictSweep() {
+  m_predictedCost.assign(m_points.size(), -1.0);
+  if (m_opt.maxSecondsPerPoint <= 0 || m_todo.empty()) return;
+  std::size_t unknown = 0;
+  std::map<std::string, double> references;
+  for (std::size_t index : m_todo) {
+    const SweepPoint& p = m_points[index];
+    try {
+      useScene(p.scene);
+      std::string how;
+      const double t = predictSeconds(p.engine, p.threads, p.settings(), 0.0f, how);
+      const bool naive = p.engine.rfind("naive", 0) == 0;
+      const CropPlan plan =
+          planCrops(checkBudget(t, how, m_opt.repetitions, isGpu(p.engine), m_opt.maxSecondsPerPoint), t, how,
+                    m_opt.repetitions, naive, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
+      m_predictedCost[index] = plan.budget.skipped.empty() ? plan.budget.seconds : 0.0;
+      m_predictedTotal += m_predictedCost[index];
+      if (!p.reference) continue;
+      const std::string hash =
+          referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, *p.reference, p.referenceMinWeight);
+      if (references.count(hash) || fs::exists(m_references.recordPath(hash))) continue;
+      const std::string engine = p.referenceEngine != "auto"   ? p.referenceEngine
+                                 : findEngine("embree")->built ? "embree"
+                                                               : "naive";
+      references[hash] = predictSeconds(engine, 0, *p.reference, p.referenceMinWeight, how);
+    } catch (const std::exception&) {
+      ++unknown;  // the point itself will say what is wrong
+    }
+  }
+  double refSeconds = 0;
+  for (const auto& [hash, t] : references) refSeconds += t;
+  std::cerr << "rtbench: predicted about " << csvNumber(m_predictedTotal + refSeconds, 3) << " s for the "
+            << m_todo.size() << " points to run (pilots; budget-skipped points count 0)";
+  if (!references.empty())
+    std::cerr << ", of which " << csvNumber(refSeconds, 3) << " s for " << references.size() << " reference render(s)";
+  if (unknown) std::cerr << "; " << unknown << " point(s) could not be predicted";
+  std::cerr << "\n";
+  m_predictedTotal += refSeconds;
+}
+
+void Harness::printProgress(std::size_t index) {
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_pointStart).count();
+  m_pointStart = std::chrono::steady_clock::now();
+  ++m_finished;
+  double left = 0;
+  bool known = !m_predictedCost.empty();
+  if (known && m_predictedCost[index] >= 0) m_measuredPredicted += m_predictedCost[index], m_measuredSeconds += took;
+  for (std::size_t k = m_finished; known && k < m_todo.size(); ++k) {
+    const double c = m_predictedCost[m_todo[k]];
+    if (c < 0) known = false;
+    left += c;
+  }
+  // The prediction scaled by how the points so far went against theirs (pilots miss by a factor).
+  if (m_measuredPredicted > 0) left *= m_measuredSeconds / m_measuredPredicted;
+  std::cerr << "rtbench: " << m_finished << "/" << m_todo.size() << " points";
+  if (known && m_finished < m_todo.size()) std::cerr << ", about " << csvNumber(left, 3) << " s left";
+  std::cerr << "\n";
+}
+
 void Harness::finishPoint(const std::string& name, const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   const auto it = m_byName.find(name);
   RTB_CHECK(it != m_byName.end());
@@ -156,6 +219,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   m_table.save((m_out / kTableFile).string());
   m_manifest["runs"][m_runIndex]["recorded"] = m_ran + m_skipped + m_errors;
   saveManifest();
+  printProgress(index);
   if (m_opt.pauseAfterPointMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(m_opt.pauseAfterPointMs));
 }
 
@@ -191,6 +255,8 @@ int Harness::run() {
   loadManifest();
   std::cerr << "rtbench: " << m_points.size() << " points, " << m_points.size() - m_todo.size()
             << " already recorded in " << (m_out / kTableFile).string() << ", " << m_todo.size() << " to run\n";
+  predictSweep();
+  m_pointStart = std::chrono::steady_clock::now();
 
   if (!m_todo.empty()) {
     const std::string rel = "gbench/" + gbenchJsonName(utcNow(), m_runIndex);
@@ -223,7 +289,66 @@ int Harness::run() {
   saveManifest();
   std::cerr << "rtbench: measured " << m_ran << ", skipped by budget " << m_skipped << ", failed " << m_errors
             << "; results in " << (m_out / kTableFile).string() << "\n";
+  printSummary();
   return m_errors ? 1 : 0;
+}
+
+namespace {
+
+// Levels of the 1-2-5 series between the smallest and the largest value (at most six, spread).
+std::vector<double> errorLevels(double lo, double hi) {
+  std::vector<double> levels;
+  if (!(lo > 0) || !(hi >= lo) || !std::isfinite(hi)) return levels;
+  for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi * 10; decade *= 10)
+    for (double m : {1.0, 2.0, 5.0})
+      if (m * decade >= lo && m * decade <= hi) levels.push_back(m * decade);
+  while (levels.size() > 6) {
+    std::vector<double> half;
+    for (std::size_t i = 0; i < levels.size(); i += 2) half.push_back(levels[i]);
+    levels.swap(half);
+  }
+  return levels;
+}
+
+double cell(const Row& r, const std::string& column) {
+  const auto it = r.find(column);
+  return it == r.end() || it->second.empty() ? std::nan("") : std::atof(it->second.c_str());
+}
+
+}  // namespace
+
+// Per metric and level present in this sweep's rows, each engine's fastest point at or under it;
+// then the counts, and the commands that show the folder.
+void Harness::printSummary() const {
+  std::vector<Row> rows;
+  for (const SweepPoint& p : m_points)
+    if (const Row* r = m_table.find(p.key()); r && r->at("status") == "ok") rows.push_back(*r);
+  for (const auto& [column, name] : {std::pair{"ref_rmse", "RMSE"}, std::pair{"ref_flip", "FLIP"}}) {
+    double lo = INFINITY, hi = 0;
+    for (const Row& r : rows)
+      if (const double v = cell(r, column); std::isfinite(v) && v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (double level : errorLevels(lo, hi)) {
+      std::map<std::string, const Row*> fastest;
+      for (const Row& r : rows) {
+        const Row*& f = fastest[r.at("engine")];
+        if (cell(r, column) <= level && (!f || cell(r, "time_ms_median") < cell(*f, "time_ms_median"))) f = &r;
+      }
+      std::cerr << "rtbench: " << name << " <= " << csvNumber(level, 3) << ":";
+      for (const auto& [engine, f] : fastest)
+        std::cerr << "  " << engine << " "
+                  << (f ? "depth " + f->at("max_depth") + " spp " + f->at("spp") + " " +
+                              csvNumber(cell(*f, "time_ms_median") / 1000, 3) + " s"
+                        : std::string("none"));
+      std::cerr << "\n";
+    }
+  }
+  if (m_measuredPredicted > 0)
+    std::cerr << "rtbench: the measured points took " << csvNumber(m_measuredSeconds, 3) << " s, predicted "
+              << csvNumber(m_measuredPredicted, 3) << " s\n";
+  std::cerr << "rtbench: " << m_ran << " measured and " << m_skipped
+            << " predicted only (skipped by the budget, their predictions in the CSV); plots and README: "
+               "scripts/plot.py "
+            << m_out.string() << " --readme; HTML report: scripts/report.py " << m_out.string() << "\n";
 }
 
 int runSweep(const RunOptions& options) {
