@@ -7,7 +7,7 @@
 #   --partition P     --account A     --time T (each task; e.g. 2:00:00)
 #   --plan DIR|JSON   balance the shards by predicted cost: an earlier results folder or a plan
 #   --per-core        one task per core (no --exclusive) for points whose timings are not the object
-#   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names vulkan or all)
+#   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names vulkan or all, and a node has one)
 #   --rtbench PATH    the rtbench binary (default: build/bench/rtbench of this checkout)
 #   --rtbench-args "FLAGS"  more rtbench flags for every shard (e.g. "--repetitions 5")
 #   --machine ID      machine id of the rows (default: CLUSTER-PARTITION of the tasks)
@@ -24,13 +24,13 @@ sweep=$1 shards=$2 out=$3
 shift 3
 [ -f "$sweep" ] || { echo "submit: $sweep: no such sweep file" >&2; exit 1; }
 [[ "$shards" =~ ^[1-9][0-9]*$ ]] || { echo "submit: N must be a positive integer, got '$shards'" >&2; exit 2; }
-rtbench=$repo/build/bench/rtbench plan="" gpu=auto percore=0 rtargs="" common=() extra=()
+rtbench=$repo/build/bench/rtbench plan="" gpu=auto gpu_flag=0 percore=0 rtargs="" common=() extra=()
 while [ $# -gt 0 ]; do
   case $1 in
     --partition|--account|--time) [ $# -ge 2 ] || usage; common+=("$1=$2"); shift ;;
     --plan) [ $# -ge 2 ] || usage; plan=$2; shift ;;
     --per-core) percore=1 ;;
-    --gpu) gpu=1 ;;
+    --gpu) gpu=1 gpu_flag=1 ;;
     --no-gpu) gpu=0 ;;
     --rtbench) [ $# -ge 2 ] || usage; rtbench=$2; shift ;;
     --rtbench-args) [ $# -ge 2 ] || usage; rtargs=$2; shift ;;
@@ -68,6 +68,15 @@ placement=(--exclusive)
 [ $percore = 0 ] || placement=(--cpus-per-task=1)
 gres=()
 [ "$gpu" = 0 ] || gres=(--gres=gpu:1)
+# A cluster whose nodes declare no GPU gres (the local one of local_cluster.sh, a CPU partition)
+# refuses --gres=gpu:1 in sbatch. A GPU only implied by the sweep's engines is then dropped, saying
+# so (the Vulkan engine runs on the node's own device, lavapipe on a CPU); an explicit --gpu fails here.
+if [ "$gpu" != 0 ] && command -v sinfo >/dev/null && sinfo_gres=$(sinfo -h -o '%G' 2>/dev/null) &&
+  ! grep -q 'gpu' <<<"$sinfo_gres"; then
+  [ "$gpu_flag" = 1 ] && { echo "submit: --gpu: no node of this cluster declares a GPU gres (sinfo -o %G: ${sinfo_gres//$'\n'/ })" >&2; exit 1; }
+  echo "submit: the sweep names vulkan, but no node of this cluster declares a GPU gres: submitting without --gres=gpu:1 (the tasks use the node's own Vulkan device)" >&2
+  gres=() gpu=0
+fi
 
 export RTB_RTBENCH=$rtbench RTB_SWEEP=$sweep RTB_OUT=$out RTB_SHARDS=$shards RTB_REPO=$repo
 export RTB_ARGS=$rtargs RTB_PLAN=""

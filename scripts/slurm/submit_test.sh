@@ -39,6 +39,9 @@ fi
 echo 7
 FAKE
 chmod +x "$work/bin/sbatch"
+# The stand-in sinfo: the nodes' gres as $SINFO_GRES says (default one GPU).
+printf '#!/usr/bin/env bash\necho "${SINFO_GRES:-gpu:1}"\n' >"$work/bin/sinfo"
+chmod +x "$work/bin/sinfo"
 export PATH=$work/bin:$PATH RTB_PLOT=0
 
 # Which sweeps ask for a GPU per task.
@@ -56,6 +59,23 @@ for engines in '"vulkan"' '["all"]' '["naive", "vulkan"]' 'absent' '"naive"' '["
   esac
   rm -rf "$work/gpu-out"
 done
+
+# A cluster without a GPU gres: a Vulkan sweep is submitted without one (saying so); --gpu is refused.
+echo '{"engines": ["vulkan"], "scenes": ["pen-glass"], "sizes": ["8x6"], "depths": [0], "spp": [1]}' >"$work/s.json"
+export SBATCH_LOG=$work/nogpu.log SINFO_GRES="(null)"
+rm -f "$SBATCH_LOG"
+bash "$here/submit.sh" "$work/s.json" 2 "$work/gpu-out" --rtbench "$rtbench" >/dev/null 2>"$work/nogpu.err" ||
+  fail "no GPU gres: a Vulkan sweep was refused"
+! grep -q -- "--gres" "$SBATCH_LOG" || fail "no GPU gres: still asked for --gres=gpu:1"
+grep -q "submitting without --gres=gpu:1" "$work/nogpu.err" || fail "no GPU gres: dropped without saying so"
+rm -f "$SBATCH_LOG"
+if bash "$here/submit.sh" "$work/s.json" 2 "$work/gpu-out" --gpu --rtbench "$rtbench" >/dev/null 2>"$work/nogpu.err"; then
+  fail "no GPU gres: --gpu was submitted"
+fi
+grep -q "^submit: --gpu: no node of this cluster declares a GPU gres" "$work/nogpu.err" || fail "no GPU gres: no message for --gpu"
+[ ! -f "$SBATCH_LOG" ] || fail "no GPU gres: --gpu reached sbatch"
+unset SINFO_GRES
+rm -rf "$work/gpu-out"
 
 # A relative OUT, a sweep naming the scene file beside it, and an OUT holding '%': every task runs.
 mkdir -p "$work/sweeps" "$work/cwd"
