@@ -118,6 +118,9 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.CropCheckTiny
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/crop_check.py --build ${PROJECT_BINARY_DIR}
                      --size 32x24 --depth 3 --repeat 1)
+    add_test(NAME Scripts.TargetCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/target_check_test.py ${PROJECT_BINARY_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/target_check_test)
     add_test(NAME Scripts.EstimateCheckTiny
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/estimate_check.py --build ${PROJECT_BINARY_DIR}
                      --size 32x24 --depth 4 --runs 1 --tiny)
