@@ -144,7 +144,6 @@ void Harness::predictSweep() {
           planCrops(checkBudget(t, how, m_opt.repetitions, isGpu(p.engine), m_opt.maxSecondsPerPoint), t, how,
                     m_opt.repetitions, naive, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
       m_predictedCost[index] = plan.budget.skipped.empty() ? plan.budget.seconds : 0.0;
-      m_predictedTotal += m_predictedCost[index];
       if (!p.reference) continue;
       const std::string hash =
           referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, *p.reference, p.referenceMinWeight);
@@ -153,19 +152,20 @@ void Harness::predictSweep() {
                                  : findEngine("embree")->built ? "embree"
                                                                : "naive";
       references[hash] = predictSeconds(engine, 0, *p.reference, p.referenceMinWeight, how);
+      m_predictedCost[index] += references[hash];  // the first point of a reference renders it
     } catch (const std::exception&) {
       ++unknown;  // the point itself will say what is wrong
     }
   }
   double refSeconds = 0;
   for (const auto& [hash, t] : references) refSeconds += t;
-  std::cerr << "rtbench: predicted about " << csvNumber(m_predictedTotal + refSeconds, 3) << " s for the "
-            << m_todo.size() << " points to run (pilots; budget-skipped points count 0)";
+  for (std::size_t index : m_todo) m_predictedTotal += std::max(0.0, m_predictedCost[index]);
+  std::cerr << "rtbench: predicted about " << csvNumber(m_predictedTotal, 3) << " s for the " << m_todo.size()
+            << " points to run (pilots; budget-skipped points count 0)";
   if (!references.empty())
     std::cerr << ", of which " << csvNumber(refSeconds, 3) << " s for " << references.size() << " reference render(s)";
   if (unknown) std::cerr << "; " << unknown << " point(s) could not be predicted";
   std::cerr << "\n";
-  m_predictedTotal += refSeconds;
 }
 
 void Harness::printProgress(std::size_t index) {

@@ -5,6 +5,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cerrno>
@@ -51,6 +52,10 @@ std::string metricName(const TargetOptions& o) {
   return o.metric == "rmse" ? "RMSE" : o.metric == "flip" ? "FLIP" : "PSNR";
 }
 
+std::string settingText(TargetSetting s) {
+  return "depth " + std::to_string(s.depth) + ", spp " + std::to_string(s.spp);
+}
+
 // Runs one sweep file by this binary into the folder; the child's console table goes to stderr.
 class BatchRunner {
  public:
@@ -67,6 +72,7 @@ class BatchRunner {
   void spawn(const std::string& sweepFile);
   const TargetOptions& m_o;
   std::string m_self;
+  int m_nextFile = 1;
 };
 
 json BatchRunner::sweepJson(const std::string& engine, const std::vector<TargetSetting>& batch,
@@ -121,7 +127,9 @@ std::vector<TargetSample> BatchRunner::run(const std::string& engine, const std:
                                            std::uint32_t seed) {
   const fs::path dir = fs::path(m_o.out) / "target";
   fs::create_directories(dir);
-  const std::string file = (dir / ("sweep-" + std::to_string(sweeps + 1) + ".json")).string();
+  // Numbered on from the files of earlier searches in the folder, which stay as their record.
+  while (fs::exists(dir / ("sweep-" + std::to_string(m_nextFile) + ".json"))) ++m_nextFile;
+  const std::string file = (dir / ("sweep-" + std::to_string(m_nextFile) + ".json")).string();
   writeFileAtomic(file, sweepJson(engine, batch, seed).dump(1) + "\n");
   spawn(file);
   ResultTable table;
@@ -129,14 +137,17 @@ std::vector<TargetSample> BatchRunner::run(const std::string& engine, const std:
   std::vector<TargetSample> samples;
   for (const TargetSetting& s : batch) {
     TargetSample m;
+    bool recorded = false;
     for (const Row& row : table.rows()) {
       auto is = [&](const char* k, const std::string& v) { return row.count(k) && row.at(k) == v; };
       if (!is("scene", m_o.scene) || !is("engine", engine) || !is("width", std::to_string(m_o.width)) ||
           !is("height", std::to_string(m_o.height)) || !is("spp", std::to_string(s.spp)) ||
           !is("max_depth", std::to_string(s.depth)) || !is("seed", std::to_string(seed)) ||
           !is("ref_spp", std::to_string(m_o.referenceSpp)) || !is("ref_depth", std::to_string(m_o.referenceDepth)) ||
-          !is("ref_seed", std::to_string(referenceSeed(0))) || !is("status", "ok"))
+          !is("ref_seed", std::to_string(referenceSeed(0))))
         continue;
+      recorded = true;
+      if (!is("status", "ok")) continue;
       const std::string value = row.at("ref_" + m_o.metric);
       if (value.empty()) continue;
       m.ok = true;
@@ -145,14 +156,12 @@ std::vector<TargetSample> BatchRunner::run(const std::string& engine, const std:
       const double reps = row.at("iterations").empty() ? 1 : std::stod(row.at("iterations"));
       timedSeconds += std::stod(row.at("time_ms_mean")) / 1000 * reps;
     }
+    // No row at all (not even skipped or failed): the sweep stopped before it, and said why.
+    if (!recorded) throw Error("the sweep " + file + " recorded no row for " + engine + " at " + settingText(s));
     renders += m.ok;
     samples.push_back(m);
   }
   return samples;
-}
-
-std::string settingText(TargetSetting s) {
-  return "depth " + std::to_string(s.depth) + ", spp " + std::to_string(s.spp);
 }
 
 // One engine's search and, at its answer, the repetition by other seeds that says how much of the
@@ -160,7 +169,8 @@ std::string settingText(TargetSetting s) {
 struct EngineAnswer {
   std::string engine;
   TargetResult result;
-  std::vector<double> seedErrors;  // in the metric's units: seed 0 (the search's) and the others
+  std::vector<double> seedErrors;   // in the metric's units: seed 0 (the search's) and the others
+  std::vector<double> seedSeconds;  // the same renders' seconds
   std::size_t seedPasses = 0;
 };
 
@@ -172,17 +182,20 @@ EngineAnswer searchEngine(const TargetOptions& o, BatchRunner& runner, const std
                           [&](const std::vector<TargetSetting>& b) { return runner.run(engine, b); });
   if (!a.result.answer) return a;
   a.seedErrors.push_back(metricValue(o, a.result.answerSample.error));
+  a.seedSeconds.push_back(a.result.answerSample.seconds);
   std::vector<TargetSetting> one{*a.result.answer};
   for (std::uint32_t seed = 1; seed < o.seeds; ++seed) {
     if (seed == referenceSeed(0)) continue;  // never the reference's own samples
     const TargetSample m = runner.run(engine, one, seed).front();
-    if (m.ok) a.seedErrors.push_back(metricValue(o, m.error));
+    if (m.ok) a.seedErrors.push_back(metricValue(o, m.error)), a.seedSeconds.push_back(m.seconds);
   }
   for (double e : a.seedErrors) a.seedPasses += searchValue(o, e) <= searchValue(o, o.target);
   return a;
 }
 
 std::string number(double v, int digits = 4) { return csvNumber(v, digits); }
+double lowest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+double highest(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
 
 void printEngine(const TargetOptions& o, const EngineAnswer& a) {
   const TargetResult& r = a.result;
@@ -212,7 +225,8 @@ void printEngine(const TargetOptions& o, const EngineAnswer& a) {
   const double sd = a.seedErrors.size() > 1 ? std::sqrt(var / double(a.seedErrors.size() - 1)) : 0;
   std::cout << "      confidence: " << a.seedErrors.size() << " seed(s): " << metricName(o) << " " << number(mean)
             << " +- " << number(sd, 2) << " (" << number(lo) << " .. " << number(hi) << "), within the target in "
-            << a.seedPasses << " of " << a.seedErrors.size() << "; "
+            << a.seedPasses << " of " << a.seedErrors.size() << "; " << number(lowest(a.seedSeconds)) << " .. "
+            << number(highest(a.seedSeconds)) << " s a render; "
             << (r.certified ? "every cheaper setting is excluded by a measured failure" : "not certified: " + r.note)
             << (r.flatFrom ? "; depths from " + std::to_string(*r.flatFrom) + " on taken to share its error" : "")
             << "\n";
@@ -226,6 +240,7 @@ json answerJson(const TargetOptions& o, const EngineAnswer& a) {
                    {"error", metricValue(o, a.result.answerSample.error)},
                    {"seconds", a.result.answerSample.seconds},
                    {"seed_errors", a.seedErrors},
+                   {"seed_seconds", a.seedSeconds},
                    {"seed_passes", a.seedPasses}};
   if (a.result.flatFrom) j["flat_from_depth"] = *a.result.flatFrom;
   if (!a.result.note.empty()) j["note"] = a.result.note;
@@ -339,6 +354,8 @@ int runTargetCommand(int argc, char** argv, const std::string& self) {
     o.width = size[0].first, o.height = size[0].second;
     if (!std::isfinite(o.target) || o.target <= 0) throw Error("--target-error: expected a positive number");
     if (o.metric == "flip" && o.target >= 1) throw Error("--target-error: FLIP is below 1");
+    if (!o.threads.empty() && parseUintList(o.threads, "--threads").size() != 1)
+      throw Error("--threads: expected one thread count");
     if (!o.threads.empty()) checkThreadCounts(parseUintList(o.threads, "--threads"), "--threads");
     if (o.referenceEngine != "auto" && !findEngine(o.referenceEngine))
       throw Error("--reference-engine: unknown engine '" + o.referenceEngine + "'");
