@@ -105,5 +105,37 @@ TEST(TargetSearch, SkippedSettingsNeitherPassNorFail) {
   EXPECT_EQ(*r.answer, *expected);
 }
 
+TEST(TargetSearch, NoisyErrorsStillGiveAMeasuredPassAndStop) {
+  // Each setting's error off by up to +-4% (a fixed pseudo-random draw per setting): monotonicity
+  // breaks locally, as it does between real renders of neighbouring spp.
+  auto noisy = [](TargetSetting s) {
+    std::uint32_t h = (s.depth * 73856093u) ^ (s.spp * 19349663u);
+    h = (h ^ (h >> 13)) * 0x5bd1e995u;
+    return surfaceError(s) * (1 + 0.04 * (double(h % 2001) / 1000 - 1));
+  };
+  std::set<TargetSetting> asked;
+  std::size_t repeats = 0;
+  const TargetResult r = searchTarget({16, 64}, 0.02, [&](const std::vector<TargetSetting>& batch) {
+    std::vector<TargetSample> out;
+    for (const TargetSetting& s : batch) {
+      repeats += !asked.insert(s).second;
+      out.push_back({true, noisy(s), surfaceSeconds(s)});
+    }
+    return out;
+  });
+  ASSERT_TRUE(r.answer);
+  EXPECT_LE(noisy(*r.answer), 0.02);
+  EXPECT_EQ(repeats, 0u);
+  EXPECT_TRUE(r.certified) << r.note;
+  EXPECT_LT(r.measured.size(), 17u * 64u / 10u);
+  // The noisy grid's own cheapest passing setting, found by scanning it.
+  std::optional<TargetSetting> grid;
+  for (std::uint32_t d = 0; d <= 16; ++d)
+    for (std::uint32_t s = 1; s <= 64; ++s)
+      if (noisy({d, s}) <= 0.02 && (!grid || surfaceSeconds({d, s}) < surfaceSeconds(*grid)))
+        grid = TargetSetting{d, s};
+  EXPECT_EQ(r.answer, grid);
+}
+
 }  // namespace
 }  // namespace rtb::bench
