@@ -295,13 +295,19 @@ int Harness::run() {
 
 namespace {
 
-// Levels of the 1-2-5 series between the smallest and the largest value (at most six, spread).
+// Levels of the 1-2-5 series between the smallest and the largest value (at most six, spread), or
+// the one just above them.
 std::vector<double> errorLevels(double lo, double hi) {
   std::vector<double> levels;
   if (!(lo > 0) || !(hi >= lo) || !std::isfinite(hi)) return levels;
   for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi * 10; decade *= 10)
     for (double m : {1.0, 2.0, 5.0})
       if (m * decade >= lo && m * decade <= hi) levels.push_back(m * decade);
+  // All values between two levels: the level above them, which every engine's points reach.
+  if (levels.empty())
+    for (double decade = std::pow(10.0, std::floor(std::log10(hi))); levels.empty(); decade *= 10)
+      for (double m : {1.0, 2.0, 5.0})
+        if (levels.empty() && m * decade >= hi) levels.push_back(m * decade);
   while (levels.size() > 6) {
     std::vector<double> half;
     for (std::size_t i = 0; i < levels.size(); i += 2) half.push_back(levels[i]);
