@@ -349,7 +349,8 @@ void Harness::printSummary() const {
     }
   }
   if (m_measuredPredicted > 0)
-    std::cerr << "rtbench: the measured points took " << csvNumber(m_measuredSeconds, 3) << " s, predicted "
+    std::cerr << "rtbench: the measured points took " << csvNumber(m_measuredSeconds, 3)
+              << " s in all (builds, warm-ups, references and files included), their pilots predicted "
               << csvNumber(m_measuredPredicted, 3) << " s\n";
   std::cerr << "rtbench: " << m_ran << " measured and " << m_skipped
             << " predicted only (skipped by the budget, their predictions in the CSV); plots and README: "
