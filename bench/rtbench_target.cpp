@@ -74,6 +74,12 @@ double TargetModel::error(TargetSetting s) const {
   return std::sqrt(f.bias2 + f.noise / s.spp);
 }
 
+double TargetModel::noise(std::uint32_t depth) const {
+  if (m_depths.empty()) return 0;
+  double growth = 1;
+  return at(depth, growth).noise;
+}
+
 double TargetModel::seconds(TargetSetting s) const {
   if (m_depths.empty()) return 0;
   double growth = 1;
@@ -97,6 +103,7 @@ class Search {
   bool passes(const TargetSample& m) const { return m.ok && m.error <= m_target; }
   bool fails(const TargetSample& m) const { return m.ok && m.error > m_target; }
   bool excluded(TargetSetting s) const;
+  bool deeperCannotWin(std::uint32_t d) const;
   double bestSeconds() const;
   // The spp range [lo, hi] of depth d's candidates (lo > hi: none).
   void candidateRange(std::uint32_t d, double best, std::uint32_t& lo, std::uint32_t& hi) const;
@@ -168,7 +175,24 @@ void Search::fitLadder() {
       return;
     }
     if (d <= m_space.maxDepth && m_model.seconds({d, lowSpp}) > bestSeconds()) return;
+    if (d <= m_space.maxDepth && deeperCannotWin(d)) return;
   }
+}
+
+// Even with no bias left, depth d needs the spp at which the noise alone meets the target; where
+// that is predicted to cost well over (1.5x) the cheapest predicted pass of the fitted depths,
+// deeper levels (dearer still) are left to the refinement, which measures them only if cheaper.
+bool Search::deeperCannotWin(std::uint32_t d) const {
+  double cheapest = kInf;
+  for (std::uint32_t k = 0; k < d; ++k)
+    for (std::uint32_t spp = 1; spp <= m_space.maxSpp; ++spp)
+      if (m_model.error({k, spp}) <= m_target) {
+        cheapest = std::min(cheapest, m_model.seconds({k, spp}));
+        break;
+      }
+  const double noiseOnly = std::ceil(m_model.noise(d - 1) / (m_target * m_target));
+  const std::uint32_t spp = std::uint32_t(std::clamp(noiseOnly, 1.0, double(m_space.maxSpp)));
+  return std::isfinite(cheapest) && m_model.seconds({d, spp}) > 1.5 * cheapest;
 }
 
 void Search::candidateRange(std::uint32_t d, double best, std::uint32_t& lo, std::uint32_t& hi) const {

@@ -41,6 +41,7 @@ class TargetModel {
   void fit(const std::map<TargetSetting, TargetSample>& measured);
   double error(TargetSetting s) const;
   double seconds(TargetSetting s) const;
+  double noise(std::uint32_t depth) const;  // the fitted noise (error^2 at spp 1 less the bias^2)
   bool empty() const { return m_depths.empty(); }
 
  private:
@@ -68,8 +69,9 @@ struct TargetResult {
 };
 
 // The search: (1) fit: spp 1 and 4 at depths 0, 1, 2, ... until the error at spp 4 stops falling
-// (two levels within 1%) or the next level's spp-1 render is predicted to cost more than a passing
-// one measured; (2) refine: every unmeasured setting predicted cheaper than the best passing one,
+// (two levels within 1%), the next level's spp-1 render is predicted to cost more than a passing
+// one measured, or the next level, even without bias, is predicted to cost 1.5x the cheapest
+// predicted pass; (2) refine: every unmeasured setting predicted cheaper than the best passing one,
 // and not excluded by a measured failure at the same or more depth and spp (or one at a flat depth,
 // whose error deeper levels share), is a candidate; each batch measures, per depth, the model's
 // cheapest predicted-passing spp (refitted with that depth's measurements) or, where the model

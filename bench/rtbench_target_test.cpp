@@ -78,6 +78,32 @@ TEST(TargetSearch, FitFindsWhereTheBiasStopsFalling) {
   for (const auto& [s, m] : r.measured) EXPECT_LE(s.depth, 9u);  // nothing deeper is rendered
 }
 
+TEST(TargetSearch, FitStopsWhereDeeperLevelsCannotWinThoughTheBiasStillFalls) {
+  // The bias falls at every level, so the fit never sees it flat; the noise alone needs spp 3 at
+  // 0.03, and from depth 8 on that costs more than 1.5x the cheapest predicted pass (depth 5, spp 4).
+  auto error = [](TargetSetting s) {
+    const double bias = 0.3 * std::pow(0.55, s.depth);
+    return std::sqrt(bias * bias + 0.0025 / s.spp);
+  };
+  std::optional<TargetSetting> grid;
+  for (std::uint32_t d = 0; d <= 16; ++d)
+    for (std::uint32_t s = 1; s <= 64; ++s)
+      if (error({d, s}) <= 0.03 && (!grid || surfaceSeconds({d, s}) < surfaceSeconds(*grid)))
+        grid = TargetSetting{d, s};
+  ASSERT_EQ(grid, std::optional<TargetSetting>(TargetSetting{5, 4}));
+  const TargetResult r = searchTarget({16, 64}, 0.03, [&](const std::vector<TargetSetting>& batch) {
+    std::vector<TargetSample> out;
+    for (const TargetSetting& s : batch) out.push_back({true, error(s), surfaceSeconds(s)});
+    return out;
+  });
+  EXPECT_EQ(r.answer, grid);
+  EXPECT_FALSE(r.flatFrom);
+  EXPECT_TRUE(r.certified) << r.note;
+  std::uint32_t deepest = 0;
+  for (const auto& [s, m] : r.measured) deepest = std::max(deepest, s.depth);
+  EXPECT_EQ(deepest, 7u);  // the fit's last batch (depths 6 and 7); nothing deeper is rendered
+}
+
 TEST(TargetSearch, AnUnreachableTargetHasNoAnswer) {
   Surface surface;
   const TargetResult r = searchTarget({16, 64}, 0.01, surface.measurer());
