@@ -96,6 +96,7 @@ class Search {
       : m_space(space), m_target(target), m_measure(measure), m_r(r) {}
   void fitLadder();
   bool refineBatch(std::size_t batchSize);
+  bool measureNeighbours();
   void finish();
 
  private:
@@ -129,10 +130,12 @@ void Search::run(const std::vector<TargetSetting>& batch) {
   m_model.fit(m_measured);
 }
 
+// Passing settings are ranked by their depth's fitted time (linear in spp over all its renders),
+// not by their own render's: one noisy timing must not make spp 14 look cheaper than spp 10.
 double Search::bestSeconds() const {
   double best = kInf;
   for (const auto& [s, m] : m_measured)
-    if (passes(m)) best = std::min(best, m.seconds);
+    if (passes(m)) best = std::min(best, m_model.seconds(s));
   return best;
 }
 
@@ -217,6 +220,29 @@ TargetModel Search::depthModel(std::uint32_t d) const {
   return local;
 }
 
+// The answer's neighbours (depth, spp-1) and (depth-1, spp) that no measured failure excludes,
+// measured now (a noisy timing can predict them dearer than the answer); false when there are none.
+bool Search::measureNeighbours() {
+  std::optional<TargetSetting> answer;
+  double best = kInf;
+  for (const auto& [t, m] : m_measured)
+    if (passes(m) && m_model.seconds(t) < best) answer = t, best = m_model.seconds(t);
+  if (!answer) return false;
+  std::vector<TargetSetting> batch;
+  for (const TargetSetting n :
+       {TargetSetting{answer->depth, answer->spp - 1}, TargetSetting{answer->depth - 1, answer->spp}}) {
+    if (n.spp < 1 || n.depth > answer->depth || m_measured.count(n)) continue;
+    bool failed = false;
+    for (const auto& [t, m] : m_measured) {
+      const bool flat = m_r.flatFrom && t.depth >= *m_r.flatFrom;
+      failed = failed || (fails(m) && n.spp <= t.spp && (n.depth <= t.depth || flat));
+    }
+    if (!failed) batch.push_back(n);
+  }
+  run(batch);
+  return !batch.empty();
+}
+
 // One batch of the refinement; false when no candidate is left.
 bool Search::refineBatch(std::size_t batchSize) {
   const double best = bestSeconds();
@@ -280,7 +306,8 @@ bool Search::refineBatch(std::size_t batchSize) {
 
 void Search::finish() {
   for (const auto& [s, m] : m_measured)
-    if (passes(m) && (!m_r.answer || m.seconds < m_r.answerSample.seconds)) m_r.answer = s, m_r.answerSample = m;
+    if (passes(m) && (!m_r.answer || m_model.seconds(s) < m_model.seconds(*m_r.answer)))
+      m_r.answer = s, m_r.answerSample = m;
   if (!m_r.answer) return;
   const TargetSetting a = *m_r.answer;
   // The nearest failure that excludes (d, s-1), resp. (d-1, s): the least depth, then spp.
@@ -304,7 +331,11 @@ TargetResult searchTarget(const TargetSpace& space, double target, const TargetM
   Search search(space, target, measure, r);
   search.fitLadder();
   bool open = true;
-  while (open && r.measured.size() < maxRenders) open = search.refineBatch(std::max<std::size_t>(1, batchSize));
+  while (open && r.measured.size() < maxRenders) {
+    open = search.refineBatch(std::max<std::size_t>(1, batchSize));
+    // Both sides of the answer measured, whatever the time model says of them.
+    if (!open && r.note.empty()) open = search.measureNeighbours();
+  }
   r.certified = !open && r.note.empty();
   if (open) r.note = "stopped after " + std::to_string(r.measured.size()) + " renders with candidates left";
   search.finish();

@@ -54,7 +54,9 @@ class TargetModel {
 };
 
 struct TargetResult {
-  std::optional<TargetSetting> answer;  // the cheapest measured passing setting
+  // The cheapest measured passing setting, by its depth's fitted time (the model's, from every
+  // render at that depth), which one noisy render's timing does not reorder.
+  std::optional<TargetSetting> answer;
   TargetSample answerSample;
   // Every setting measured, in the order measured, and its sample.
   std::vector<std::pair<TargetSetting, TargetSample>> measured;

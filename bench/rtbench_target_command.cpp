@@ -193,6 +193,13 @@ EngineAnswer searchEngine(const TargetOptions& o, BatchRunner& runner, const std
   return a;
 }
 
+// An answer's cost: the median seconds of its renders over the seeds (one render is noisy).
+double answerSeconds(const EngineAnswer& a) {
+  std::vector<double> v = a.seedSeconds;
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
+}
+
 std::string number(double v, int digits = 4) { return csvNumber(v, digits); }
 double lowest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 double highest(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
@@ -239,6 +246,7 @@ json answerJson(const TargetOptions& o, const EngineAnswer& a) {
                    {"spp", a.result.answer->spp},
                    {"error", metricValue(o, a.result.answerSample.error)},
                    {"seconds", a.result.answerSample.seconds},
+                   {"median_seconds", answerSeconds(a)},
                    {"seed_errors", a.seedErrors},
                    {"seed_seconds", a.seedSeconds},
                    {"seed_passes", a.seedPasses}};
@@ -257,7 +265,7 @@ json answerJson(const TargetOptions& o, const EngineAnswer& a) {
 int report(const TargetOptions& o, std::vector<EngineAnswer>& answers, const BatchRunner& runner) {
   std::stable_sort(answers.begin(), answers.end(), [](const EngineAnswer& a, const EngineAnswer& b) {
     if (!a.result.answer || !b.result.answer) return bool(a.result.answer);
-    return a.result.answerSample.seconds < b.result.answerSample.seconds;
+    return answerSeconds(a) < answerSeconds(b);
   });
   std::cout << "rtbench target: " << o.scene << " " << o.size << ", " << metricName(o)
             << (o.metric == "psnr" ? " >= " : " <= ") << number(o.target) << " against a reference of spp "
@@ -275,10 +283,10 @@ int report(const TargetOptions& o, std::vector<EngineAnswer>& answers, const Bat
   if (found) {
     const EngineAnswer& best = answers.front();
     std::cout << "answer: " << best.engine << ", " << settingText(*best.result.answer) << " ("
-              << number(best.result.answerSample.seconds) << " s a render)";
+              << number(answerSeconds(best)) << " s a render, the median over its seeds)";
     if (answers.size() > 1 && answers[1].result.answer)
-      std::cout << "; runner-up " << answers[1].engine << " at "
-                << number(answers[1].result.answerSample.seconds / best.result.answerSample.seconds, 3) << "x its cost";
+      std::cout << "; runner-up " << answers[1].engine << ", " << settingText(*answers[1].result.answer) << ", at "
+                << number(answerSeconds(answers[1]) / answerSeconds(best), 3) << "x its cost";
     std::cout << "\n";
   }
   std::cout << "search: " << runner.renders << " settings measured in " << runner.sweeps << " sweeps, "
