@@ -12,8 +12,9 @@ median, geometrically. It writes OUT/target_check.csv and OUT/target_check.md: p
 level and engine, the grid's cheapest passing setting (by the grid's own timings) and the search's,
 the search's setting's error as the grid measured it, and both costs (timed renders and wall time).
 
-The defaults (pen-glass and glasses at 64x48, embree, 17 x 64 = 1088 grid points a scene) take
-about an hour on a 2-core machine; run it on a quiet one. A tiny run (--size 8x6 --max-depth 2
+The defaults (pen-glass and glasses at 64x48, embree, 17 x 64 = 1088 grid points a scene) should
+take one to two hours on a 2-core machine (scaled from pen-glass timings at 320x234, not measured
+at this size); run it on a quiet one. A tiny run (--size 8x6 --max-depth 2
 --max-spp 3 --scenes pen-glass --metrics rmse --levels rmse=0.2) tests the script.
 """
 
