@@ -105,6 +105,12 @@ class Search {
   bool fails(const TargetSample& m) const { return m.ok && m.error > m_target; }
   bool excluded(TargetSetting s) const;
   bool deeperCannotWin(std::uint32_t d) const;
+  struct Pick {
+    TargetSetting s;
+    double score;  // predicted-passing picks: their predicted seconds; others: -(excluded per second)
+    bool predictedPass;
+  };
+  std::size_t pickAt(std::uint32_t d, double best, std::vector<Pick>& picks) const;
   double bestSeconds() const;
   // The spp range [lo, hi] of depth d's candidates (lo > hi: none).
   void candidateRange(std::uint32_t d, double best, std::uint32_t& lo, std::uint32_t& hi) const;
@@ -244,46 +250,43 @@ bool Search::measureNeighbours() {
 }
 
 // One batch of the refinement; false when no candidate is left.
+// Depth d's pick, if it has candidates (returns how many): the model's cheapest predicted pass, the
+// middle of the range after several misses, or the top of the range where none is predicted to pass.
+std::size_t Search::pickAt(std::uint32_t d, double best, std::vector<Pick>& picks) const {
+  std::uint32_t lo, hi;
+  candidateRange(d, best, lo, hi);
+  if (lo > hi) return 0;
+  std::vector<std::uint32_t> open;
+  for (std::uint32_t s = lo; s <= hi; ++s)
+    if (!excluded({d, s})) open.push_back(s);
+  if (open.empty()) return 0;
+  const TargetModel model = depthModel(d);
+  std::size_t seen = 0;
+  for (const auto& [t, m] : m_measured) seen += t.depth == d;
+  // Several misses at this depth: the model is not to be trusted here, so halve the range.
+  if (seen >= 4) {
+    const std::uint32_t s = open[open.size() / 2];
+    picks.push_back({{d, s}, m_model.seconds({d, s}), true});
+    return open.size();
+  }
+  auto pass = std::find_if(open.begin(), open.end(), [&](std::uint32_t s) { return model.error({d, s}) <= m_target; });
+  if (pass != open.end()) {
+    picks.push_back({{d, *pass}, m_model.seconds({d, *pass}), true});
+    return open.size();
+  }
+  const TargetSetting top{d, open.back()};
+  std::size_t covers = 0;  // the settings its failure would exclude
+  for (std::uint32_t d2 = 0; d2 <= m_space.maxDepth; ++d2)
+    if (d2 <= d || (m_r.flatFrom && d >= *m_r.flatFrom)) covers += top.spp;
+  picks.push_back({top, -double(covers) / std::max(1e-9, m_model.seconds(top)), false});
+  return open.size();
+}
+
 bool Search::refineBatch(std::size_t batchSize) {
   const double best = bestSeconds();
-  struct Pick {
-    TargetSetting s;
-    double score;  // predicted-passing picks: their predicted seconds; others: -(excluded per second)
-    bool predictedPass;
-  };
   std::vector<Pick> picks;
   std::size_t candidates = 0;
-  for (std::uint32_t d = 0; d <= m_space.maxDepth; ++d) {
-    std::uint32_t lo, hi;
-    candidateRange(d, best, lo, hi);
-    if (lo > hi) continue;
-    std::vector<std::uint32_t> open;
-    for (std::uint32_t s = lo; s <= hi; ++s)
-      if (!excluded({d, s})) open.push_back(s);
-    if (open.empty()) continue;
-    candidates += open.size();
-    const TargetModel model = depthModel(d);
-    std::size_t seen = 0;
-    for (const auto& [t, m] : m_measured) seen += t.depth == d;
-    // Several misses at this depth: the model is not to be trusted here, so halve the range.
-    if (seen >= 4) {
-      const std::uint32_t s = open[open.size() / 2];
-      picks.push_back({{d, s}, m_model.seconds({d, s}), true});
-      continue;
-    }
-    auto pass = std::find_if(open.begin(), open.end(), [&](std::uint32_t s) {
-      return model.error({d, s}) <= m_target;
-    });
-    if (pass != open.end()) {
-      picks.push_back({{d, *pass}, m_model.seconds({d, *pass}), true});
-    } else {
-      const TargetSetting top{d, open.back()};
-      std::size_t covers = 0;
-      for (std::uint32_t d2 = 0; d2 <= m_space.maxDepth; ++d2)
-        if (d2 <= d || (m_r.flatFrom && d >= *m_r.flatFrom)) covers += std::min(top.spp, m_space.maxSpp);
-      picks.push_back({top, -double(covers) / std::max(1e-9, m_model.seconds(top)), false});
-    }
-  }
+  for (std::uint32_t d = 0; d <= m_space.maxDepth; ++d) candidates += pickAt(d, best, picks);
   if (candidates == 0) return false;
   if (picks.empty()) {
     m_r.note = "the model predicts no setting reaches the target";

@@ -315,6 +315,7 @@ std::vector<std::string> targetEngines(const TargetOptions& o) {
 
 }  // namespace
 
+// Long for its flag table; the work is in searchEngine and report.
 int runTargetCommand(int argc, char** argv, const std::string& self) {
   TargetOptions o;
   CLI::App app{"rtbench target: per engine the cheapest depth and spp whose error is at most a target"};
