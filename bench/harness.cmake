@@ -20,7 +20,9 @@ add_library(rtb_bench_core STATIC
   rtbench_scene.cpp
   rtbench_gbench.cpp
   rtbench_shard.cpp
-  rtbench_merge.cpp)
+  rtbench_merge.cpp
+  rtbench_target.cpp
+  rtbench_target_command.cpp)
 target_include_directories(rtb_bench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rtb_bench_core
   PUBLIC rtb_common rtb_naive benchmark::benchmark
@@ -83,6 +85,9 @@ if(TARGET rtb_bench_test)
                                                     RTBENCH_CODE_VERSION_FILES="${_rtb_code_list}")
 endif()
 
+# The target search on a synthetic error surface (no rendering).
+rtb_add_test(rtb_target_test SOURCES rtbench_target_test.cpp LIBS rtb_bench_core)
+
 # The behaviour lock (render_lock.txt): every built-in scene, engine and mode, hashed.
 rtb_add_test(rtb_render_lock_test SOURCES render_lock_test.cpp LIBS rtb_bench_core COST 40)
 rtb_add_test(rtb_crop_test SOURCES crop_test.cpp LIBS rtb_bench_core COST 5)
@@ -104,6 +109,9 @@ if(RTB_WITH_TESTS)
     add_test(NAME Scripts.CropCheckTiny
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/crop_check.py --build ${PROJECT_BINARY_DIR}
                      --size 32x24 --depth 3 --repeat 1)
+    add_test(NAME Scripts.TargetCheckTiny
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/target_check_test.py ${PROJECT_BINARY_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/target_check_test)
     add_test(NAME Scripts.EstimateCheckTiny
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/estimate_check.py --build ${PROJECT_BINARY_DIR}
                      --size 32x24 --depth 4 --runs 1 --tiny)
