@@ -16,6 +16,9 @@ namespace rtb::vk {
 struct DeviceInfo {
   std::uint32_t index = 0;
   std::string name, driver, type;
+  // Which physical GPU this is, to tell devices of one model apart (e.g. the GPUs of one node):
+  // deviceUUID as hex, and the PCI address where VK_EXT_pci_bus_info is there (else empty).
+  std::string uuid, pciBus;
   std::uint32_t apiVersion = 0;
   bool accelerationStructure = false, rayQuery = false, rayTracingPipeline = false;  // the extensions
   std::uint32_t maxRayRecursionDepth = 0;

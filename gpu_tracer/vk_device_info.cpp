@@ -1,5 +1,6 @@
 // What a physical device offers the engine (vk_context.h, DeviceInfo): the same checks the engine
 // makes before it enables a mode, so that --list-devices says what a render will do.
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -78,11 +79,22 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index) {
     info.queryWhyNot = info.pipelineWhyNot = "needs Vulkan 1.2";
     return info;
   }
+  VkPhysicalDeviceIDProperties id{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ID_PROPERTIES};
+  VkPhysicalDevicePCIBusInfoPropertiesEXT pci{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PCI_BUS_INFO_PROPERTIES_EXT};
+  const bool hasPci = hasExtension(exts, VK_EXT_PCI_BUS_INFO_EXTENSION_NAME);
   VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
   props.pNext = &p12;
   p12.pNext = &sg;
-  if (info.rayTracingPipeline) sg.pNext = &rt;
+  sg.pNext = &id;
+  if (hasPci) id.pNext = &pci;
+  if (info.rayTracingPipeline) (hasPci ? pci.pNext : id.pNext) = &rt;
   vkGetPhysicalDeviceProperties2(pd, &props);
+  for (std::uint8_t b : id.deviceUUID) info.uuid += "0123456789abcdef"[b >> 4], info.uuid += "0123456789abcdef"[b & 15];
+  if (hasPci) {
+    char bus[32];
+    std::snprintf(bus, sizeof bus, "%04x:%02x:%02x.%x", pci.pciDomain, pci.pciBus, pci.pciDevice, pci.pciFunction);
+    info.pciBus = bus;
+  }
   info.driver = std::string(p12.driverName) + " " + p12.driverInfo;
   info.maxRayRecursionDepth = info.rayTracingPipeline ? rt.maxRayRecursionDepth : 0;
 
@@ -120,6 +132,8 @@ std::string DeviceInfo::describe() const {
   s << index << ": " << name << " (" << type << "; " << driver << "; Vulkan " << VK_API_VERSION_MAJOR(apiVersion) << "."
     << VK_API_VERSION_MINOR(apiVersion) << "." << VK_API_VERSION_PATCH(apiVersion);
   if (rayTracingPipeline) s << "; maxRayRecursionDepth " << maxRayRecursionDepth;
+  if (!uuid.empty()) s << "; UUID " << uuid;
+  if (!pciBus.empty()) s << "; PCI " << pciBus;
   s << ")";
   // What the engine will do here, not merely which extensions exist.
   if (canQuery() && canPipeline())

@@ -10,6 +10,10 @@
 # STATE_DIR defaults to ${TMPDIR:-/tmp}/rtbench-slurm. After start, point Slurm's commands at it:
 #   export SLURM_CONF=STATE_DIR/slurm.conf
 # Needs root (munged runs as the munge user, slurmctld and slurmd as root: SlurmUser=root).
+# RTB_SLURM_GPUS=N (start): the node offers N GPUs as gres (gres.conf, one File= per GPU: the
+# node's /dev/nvidiaK where they all exist, else stand-ins under STATE_DIR/gpus for a rehearsal on
+# a host without them: character devices like /dev/null, which is what Slurm accepts), so that an array asking --gres=gpu:1 per task runs N tasks at once, each
+# given its own GPU index (SLURM_JOB_GPUS, CUDA_VISIBLE_DEVICES). Unset or 0: no gres, as before.
 set -euo pipefail
 
 cmd=${1:-}
@@ -48,6 +52,29 @@ status() {
   SLURM_CONF=$conf timeout 10 sinfo -N -o "%N %P %T %c %m" || die "slurmctld of $state does not answer"
 }
 
+# GPUs as gres (RTB_SLURM_GPUS): writes STATE_DIR/gres.conf and sets gres_node and gres_types
+# for slurm.conf. Slurm hands out a gres by its File=, which must exist; its position in gres.conf
+# is the index a task sees in SLURM_JOB_GPUS and CUDA_VISIBLE_DEVICES.
+gpu_gres() {
+  local n=${RTB_SLURM_GPUS:-0} k real=1
+  [[ "$n" =~ ^[0-9]+$ ]] || die "RTB_SLURM_GPUS must be a GPU count, got '$n'"
+  [ "$n" -gt 0 ] || return 0
+  for k in $(seq 0 $((n - 1))); do [ -e "/dev/nvidia$k" ] || real=0; done
+  : >"$state/gres.conf"
+  if [ $real = 0 ]; then
+    mkdir -p "$state/gpus"
+    echo "local_cluster: no /dev/nvidia0..$((n - 1)): $n stand-in GPU files in $state/gpus (a rehearsal)"
+  fi
+  for k in $(seq 0 $((n - 1))); do
+    local f=/dev/nvidia$k
+    # Slurm takes only character or block devices as a gres File=; the stand-in is /dev/null's twin.
+    [ $real = 1 ] || { f=$state/gpus/gpu$k; mknod "$f" c 1 3 || die "mknod $f failed (a stand-in GPU)"; }
+    echo "NodeName=$node Name=gpu File=$f" >>"$state/gres.conf"
+  done
+  gres_types=$'GresTypes=gpu\n'
+  gres_node="Gres=gpu:$n "
+}
+
 start() {
   [ "$(id -u)" = 0 ] || die "needs root (munged as the munge user, slurmctld and slurmd as root)"
   local b
@@ -69,7 +96,8 @@ start() {
   chown munge:munge "$state/munge/munge.key"
   chmod 400 "$state/munge/munge.key"
 
-  local host cpus ctld_port slurmd_port
+  local host cpus ctld_port slurmd_port gres_node="" gres_types=""
+  gpu_gres
   host=$(hostname -s)
   cpus=$(nproc)
   ctld_port=$(free_port)
@@ -107,7 +135,7 @@ SlurmdTimeout=30
 InactiveLimit=0
 KillWait=5
 MinJobAge=600
-NodeName=$node NodeHostname=$host NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
+${gres_types}NodeName=$node NodeHostname=$host NodeAddr=127.0.0.1 CPUs=$cpus ${gres_node}State=UNKNOWN
 PartitionName=local Nodes=$node Default=YES MaxTime=INFINITE State=UP OverSubscribe=NO
 EOF
 

@@ -19,7 +19,8 @@ out=$RTB_OUT/shard-$k-of-$n
 cmp -s "$RTB_SWEEP" "$RTB_OUT/sweep.json" ||
   { echo "rtbench shard $k/$n: $RTB_SWEEP changed since it was submitted (copy in $RTB_OUT/sweep.json); submit again" >&2; exit 1; }
 echo "rtbench shard $k/$n on $(hostname) at $(date -u +%FT%TZ): job ${SLURM_ARRAY_JOB_ID:-?}_$k," \
-  "restart ${SLURM_RESTART_COUNT:-0}, GPUs ${SLURM_JOB_GPUS:-none} (CUDA_VISIBLE_DEVICES=${CUDA_VISIBLE_DEVICES:-unset})"
+  "restart ${SLURM_RESTART_COUNT:-0}, GPUs ${SLURM_STEP_GPUS:-${SLURM_JOB_GPUS:-none}}" \
+  "(CUDA_VISIBLE_DEVICES=${CUDA_VISIBLE_DEVICES:-unset}, RTB_VULKAN_DEVICE=${RTB_VULKAN_DEVICE:-unset})"
 # One machine id for every task of the array (the node type, not the node: nodes of a partition
 # are alike); the node itself is in each shard's manifest. RTB_MACHINE overrides it.
 args=(--sweep "$RTB_SWEEP" --shard "$k/$n" --out "$out"
@@ -27,5 +28,8 @@ args=(--sweep "$RTB_SWEEP" --shard "$k/$n" --out "$out"
 [ -z "${RTB_PLAN:-}" ] || args+=(--plan "$RTB_PLAN")
 # shellcheck disable=SC2206  # RTB_ARGS is a flag list by design
 extra=(${RTB_ARGS:-})
-# rtbench and rt-vulkan pick the Vulkan device Slurm assigned (rtb/slurm_gpu.h) by themselves.
+# rtbench and rt-vulkan map the GPU Slurm assigned (SLURM_STEP_GPUS, SLURM_JOB_GPUS,
+# CUDA_VISIBLE_DEVICES) to a Vulkan device themselves (rtb/slurm_gpu.h); RTB_VULKAN_DEVICE, exported
+# by the submitter, overrides it. The device used (name, UUID, PCI) goes into the shard's manifest
+# ("gpu": "engine_device_id"), which scripts/slurm/check_devices.py compares across shards.
 exec "$RTB_RTBENCH" "${args[@]}" "${extra[@]}"

@@ -7,6 +7,7 @@
 #   --partition P     --account A     --time T (each task; e.g. 2:00:00)
 #   --plan DIR|JSON   balance the shards by predicted cost: an earlier results folder or a plan
 #   --per-core        one task per core (no --exclusive) for points whose timings are not the object
+#   --cpus-per-task C C cores per task, no --exclusive: the GPUs of one node in parallel, one task each
 #   --gpu | --no-gpu  ask each task for --gres=gpu:1 (default: when the sweep names vulkan or all)
 #   --rtbench PATH    the rtbench binary (default: build/bench/rtbench of this checkout)
 #   --rtbench-args "FLAGS"  more rtbench flags for every shard (e.g. "--repetitions 5")
@@ -18,7 +19,7 @@
 # with plots and README.md, and OUT/merge-report.txt.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
-usage() { sed -n '6,15p' "$0" >&2; exit 2; }
+usage() { sed -n '6,16p' "$0" >&2; exit 2; }
 [ $# -ge 3 ] || usage
 sweep=$1 shards=$2 out=$3
 shift 3
@@ -30,6 +31,10 @@ while [ $# -gt 0 ]; do
     --partition|--account|--time) [ $# -ge 2 ] || usage; common+=("$1=$2"); shift ;;
     --plan) [ $# -ge 2 ] || usage; plan=$2; shift ;;
     --per-core) percore=1 ;;
+    --cpus-per-task)
+      [ $# -ge 2 ] || usage
+      [[ "$2" =~ ^[1-9][0-9]*$ ]] || { echo "submit: --cpus-per-task must be a positive integer, got '$2'" >&2; exit 2; }
+      percore=$2; shift ;;
     --gpu) gpu=1 ;;
     --no-gpu) gpu=0 ;;
     --rtbench) [ $# -ge 2 ] || usage; rtbench=$2; shift ;;
@@ -65,7 +70,7 @@ plan_args=()
 [ -z "$plan" ] || plan_args=(--from "$plan")
 "$rtbench" plan "$sweep" --shards "$shards" "${plan_args[@]}" --json "$out/plan.json" >"$out/plan.txt"
 placement=(--exclusive)
-[ $percore = 0 ] || placement=(--cpus-per-task=1)
+[ $percore = 0 ] || placement=(--cpus-per-task="$percore")
 gres=()
 [ "$gpu" = 0 ] || gres=(--gres=gpu:1)
 
@@ -82,6 +87,6 @@ merge=$(sbatch --parsable --dependency=afterany:"$array" --output="$logs/merge.l
 merge=${merge%%;*}
 echo "array_job=$array"
 echo "merge_job=$merge"
-echo "submitted: $shards shard task(s) as job array $array ($([ $percore = 0 ] && echo exclusive nodes || echo one core each)$([ "$gpu" = 0 ] || echo ', 1 GPU each')), merge job $merge after them"
+echo "submitted: $shards shard task(s) as job array $array ($([ $percore = 0 ] && echo exclusive nodes || echo "$percore core(s) each")$([ "$gpu" = 0 ] || echo ', 1 GPU each')), merge job $merge after them"
 echo "shards:  $out/shard-K-of-$shards/ (K = 1..$shards); logs in $out/logs/; plan in $out/plan.txt"
 echo "merged:  $out/merged/ (rtbench.csv, manifest.json, plots/, README.md); report in $out/merge-report.txt"
