@@ -124,6 +124,12 @@ if(RTB_WITH_TESTS)
   add_test(NAME Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/submit_test.sh ${PROJECT_BINARY_DIR})
   set_tests_properties(Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys PROPERTIES TIMEOUT 300 COST 10)
+  # check_devices.py and scaling_table.py on hand-made folders (a second; no Slurm, no GPU).
+  if(Python3_FOUND)
+    add_test(NAME Slurm.GpuDeviceCheckAndScalingTable
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/slurm/gpu_checks_test.py)
+    set_tests_properties(Slurm.GpuDeviceCheckAndScalingTable PROPERTIES TIMEOUT 60)
+  endif()
 endif()
 
 # The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -64,6 +65,25 @@ bool deviceAvailable(std::string& why) {
   const ProcessResult r = rtVulkan("", "--list-devices");
   why = r.output;
   return r.code == 0 && r.output.find(": runs --mode ") != std::string::npos;
+}
+
+// Each device names its UUID (32 hex digits), which tells the GPUs of one node apart.
+TEST(RtVulkan, ListDevicesNamesEachDevicesUuid) {
+  std::string why;
+  if (!deviceAvailable(why)) GTEST_SKIP() << "no Vulkan device with ray tracing: " << why;
+  const ProcessResult r = rtVulkan("", "--list-devices");
+  std::istringstream in(r.output);
+  int devices = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(": runs --mode ") == std::string::npos && line.find(": cannot trace") == std::string::npos) continue;
+    ++devices;
+    const auto at = line.find("; UUID ");
+    ASSERT_NE(at, std::string::npos) << line;
+    const std::string uuid = line.substr(at + 7, 32);
+    EXPECT_EQ(uuid.find_first_not_of("0123456789abcdef"), std::string::npos) << line;
+    EXPECT_EQ(uuid.size(), 32u) << line;
+  }
+  EXPECT_GE(devices, 1) << r.output;
 }
 
 TEST(RtVulkan, NoLoaderIsOneLine) {

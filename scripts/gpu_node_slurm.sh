@@ -18,6 +18,7 @@
 #   RTB_CALL_SECONDS  the call's limit (default 570): runs are cut to end 40 s before it
 #   RTB_SLURM_GPUS    GPUs to declare (default: nvidia-smi -L's count)
 #   RTB_BUILD         rehearsal without a bundle: take rtbench and rt-vulkan from this build folder
+#   RTB_SWEEP_FLAGS   more rtbench flags for the sweep stage's shards (submit.sh --rtbench-args)
 # Rehearsal here (lavapipe, 2 gres on one Vulkan device: check_devices.py then FAILS, as it must):
 #   RTB_BUILD=build RTB_SLURM_GPUS=2 RTB_SCALING_GPUS="1 2" RTB_SCALING_SWEEP=bench/sweeps/slurm_rehearsal.json \
 #     RTB_SWEEP=bench/sweeps/slurm_rehearsal.json scripts/gpu_node_slurm.sh rehearsal /tmp/dest
@@ -90,8 +91,9 @@ say "cluster up: $gpus GPU(s) as gres, $cpus core(s) per task"
 # Submits SWEEP as N shards into OUT and waits for the merge job, stopping the shards (SIGINT: they
 # resume) at DEADLINE (epoch s) and cancelling what is left 40 s later.
 run_array() {
-  local sweep=$1 n=$2 out=$3 deadline=$4 plan=$5 sub array merge stopped=0
+  local sweep=$1 n=$2 out=$3 deadline=$4 plan=$5 flags=${6:-} sub array merge stopped=0
   local args=("$sweep" "$n" "$out" --gpu --cpus-per-task "$cpus" --rtbench "$rtbench" --machine "$machine")
+  [ -z "$flags" ] || args+=(--rtbench-args "$flags")
   [ -z "$plan" ] || args+=(--plan "$plan")
   sub=$(bash scripts/slurm/submit.sh "${args[@]}") || { echo "$sub"; return 1; }
   echo "$sub"
@@ -143,11 +145,12 @@ if [[ $stages == *" sweep "* ]]; then
   sweep=${RTB_SWEEP:-bench/sweeps/gpu.json}
   out=$results/slurm-sweep
   plan=$(plan_from "$sweep" "$gpus" "${RTB_PLAN_FROM:-results/h100}")
-  if [ "$(date +%s)" -lt $((end_by - 30)) ]; then
-    run_array "$sweep" "$gpus" "$out" "$end_by" "$plan" >>"$results/slurm-sweep.log" 2>&1
+  # Any time is worth a start: the shards resume on the next call.
+  if [ "$(date +%s)" -lt $((end_by - 10)) ]; then
+    run_array "$sweep" "$gpus" "$out" "$end_by" "$plan" "${RTB_SWEEP_FLAGS:-}" >>"$results/slurm-sweep.log" 2>&1
     cat "$out/merge-report.txt" 2>/dev/null
     python3 scripts/slurm/check_devices.py "$out" 2>&1 | tee "$out/devices_check.txt" | tail -1
-    say "sweep: $(grep -cE '^(complete|INCOMPLETE)' "$out/merge-report.txt" 2>/dev/null) report line(s); run again to resume"
+    say "sweep: $(grep -E "^(complete|INCOMPLETE)" "$out/merge-report.txt" 2>/dev/null | head -1) (an incomplete sweep resumes when run again)"
   else
     say "sweep: no time left"
   fi
