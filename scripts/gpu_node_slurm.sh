@@ -4,7 +4,8 @@
 #   scaling  the scaling sweep (RTB_SCALING_SWEEP, default bench/sweeps/gpu_scaling.json) as one shard
 #            per GPU for N in RTB_SCALING_GPUS (default 1 2 4 8, those the node has), each run fresh;
 #            N > 1 balanced by the 1-GPU run's measurements -> slurm-scaling/scale-N/, scaling.log,
-#            scaling.csv and scaling.md (scripts/slurm/scaling_table.py), devices_check.txt
+#            scaling.csv and scaling.md (scripts/slurm/scaling_table.py), devices_check.txt, and
+#            rows_check.txt (scripts/slurm/compare_rows.py: N GPUs' rows against 1 GPU's)
 #   sweep    the GPU sweep (RTB_SWEEP, default bench/sweeps/gpu.json) as one shard per GPU, balanced by
 #            `rtbench plan` from RTB_PLAN_FROM (default results/h100) where it can read that folder,
 #            stopped (SIGINT, the shards resume) at the call's deadline -> slurm-sweep/ (merged/,
@@ -130,12 +131,16 @@ if [[ $stages == *" scaling "* ]]; then
     plan=""
     [ "$n" = 1 ] || plan=$(plan_from "${RTB_SCALING_SWEEP:-bench/sweeps/gpu_scaling.json}" "$n" "$sdir/scale-1/merged")
     start=$(date +%s.%N)
-    run_array "${RTB_SCALING_SWEEP:-bench/sweeps/gpu_scaling.json}" "$n" "$out" "$end_by" "$plan" >"$sdir/scale-$n.log" 2>&1
+    # No plots in the scaling runs' merge jobs: their wall time is the sweep's, not matplotlib's.
+    RTB_PLOT=0 run_array "${RTB_SCALING_SWEEP:-bench/sweeps/gpu_scaling.json}" "$n" "$out" "$end_by" "$plan" >"$sdir/scale-$n.log" 2>&1
     end=$(date +%s.%N)
     report=incomplete
     grep -q '^complete:' "$out/merge-report.txt" 2>/dev/null && report=complete
     echo "run gpus=$n start=$start end=$end report=$report" >>"$sdir/scaling.log"
     { echo "== $n GPU(s)"; python3 scripts/slurm/check_devices.py "$out"; } >>"$sdir/devices_check.txt" 2>&1
+    # The rows of N GPUs are the 1-GPU run's apart from timings (keys, rays, image checksums).
+    [ "$n" = 1 ] || { echo "== $n GPU(s) vs 1"; python3 scripts/slurm/compare_rows.py "$sdir/scale-1/merged/rtbench.csv" \
+      "$out/merged/rtbench.csv"; } >>"$sdir/rows_check.txt" 2>&1
     say "scaling: $n GPU(s) in $(python3 -c "print(round($end - $start, 1))") s, $report; $(tail -1 "$sdir/devices_check.txt")"
     pack "scaling $n"
   done

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Tests of check_devices.py and scaling_table.py on hand-made folders (no Slurm, no GPU)."""
+"""Tests of check_devices.py, scaling_table.py and compare_rows.py on hand-made folders (no Slurm, no GPU)."""
 import json
 import os
 import subprocess
@@ -82,6 +82,15 @@ def main():
         write(os.path.join(s, "scaling.log"), "garbage\n")
         rc, out = run("scaling_table.py", s)
         assert rc == 2 and "not a run line" in out, out
+        # Rows equal apart from timings; a checksum or a missing key differs.
+        head = "key,status,image_checksum,rays_total,time_ms_median,timestamp\n"
+        write(os.path.join(t, "r1.csv"), head + "p1,ok,abc,100,1.5,T1\np2,ok,def,200,2.5,T1\n")
+        write(os.path.join(t, "r2.csv"), head + "p2,ok,def,200,9.9,T2\np1,ok,abc,100,0.1,T2\n")
+        write(os.path.join(t, "r3.csv"), head + "p1,ok,abX,100,1.5,T1\n")
+        rc, out = run("compare_rows.py", os.path.join(t, "r1.csv"), os.path.join(t, "r2.csv"))
+        assert rc == 0 and "EQUAL: 2 and 2 rows" in out, out
+        rc, out = run("compare_rows.py", os.path.join(t, "r1.csv"), os.path.join(t, "r3.csv"))
+        assert rc == 1 and "p1: image_checksum: 'abc' vs 'abX'" in out and "only in" in out, out
     print("PASS")
 
 
