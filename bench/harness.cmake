@@ -135,10 +135,12 @@ endif()
 # The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge.
 # One cluster at a time (RESOURCE_LOCK): each test starts and stops its own.
 if(RTB_WITH_TESTS)
-  foreach(_case array-merge requeue)
+  foreach(_case array-merge requeue gres)
     set(_name Slurm.ArrayMergeEqualsSingleProcess)
     if(_case STREQUAL "requeue")
       set(_name Slurm.RequeuedTaskLosesAndDuplicatesNothing)
+    elseif(_case STREQUAL "gres")
+      set(_name Slurm.GresGpusRunTasksAtOnceAndTheCheckSeesOneDevice)
     endif()
     add_test(NAME ${_name} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/cluster_test.sh ${_case} ${PROJECT_BINARY_DIR})
     set_tests_properties(${_name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK slurm_cluster COST 30)

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Tests of the Slurm flow on a real local cluster (scripts/slurm/local_cluster.sh), started and
 # stopped within the test; a trap stops every daemon whatever happens.
-# usage: scripts/slurm/cluster_test.sh array-merge|requeue BUILD_DIR
+# usage: scripts/slurm/cluster_test.sh array-merge|requeue|gres BUILD_DIR
 #   array-merge  a tiny sweep as a 4-task array plus the merge job gives the rows of a
 #                single-process run, apart from timing and node columns; plots are drawn
 #   requeue      a task requeued mid-run (scontrol requeue) resumes: no point lost or duplicated
+#   gres         2 GPUs declared as gres (RTB_SLURM_GPUS): two --gres=gpu:1 Vulkan tasks run at
+#                once, given GPUs 0 and 1; on this host's one Vulkan device check_devices.py fails
 # Exit 77 (CTest: skipped) when the Slurm or munge binaries are absent, or not root.
 set -euo pipefail
 case_=${1:?usage: cluster_test.sh array-merge|requeue BUILD_DIR}
@@ -26,6 +28,7 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
+[ "$case_" != gres ] || export RTB_SLURM_GPUS=2
 bash "$here/local_cluster.sh" start "$state"
 export SLURM_CONF=$state/slurm.conf
 
@@ -152,6 +155,37 @@ EOF
   grep -q "^complete: all 2 shards" "$out/merge-report.txt" || { cat "$out/merge-report.txt"; fail "merge incomplete"; }
   n=$(python3 -c 'import csv,sys; print(len(list(csv.DictReader(open(sys.argv[1])))))' "$out/merged/rtbench.csv")
   [ "$n" = 6 ] || fail "merged folder has $n rows, expected 6"
+  ;;
+gres)
+  rtvk=$build/gpu_tracer/rt-vulkan
+  [ -x "$rtvk" ] && "$rtvk" --list-devices 2>/dev/null | grep -q ': runs --mode' ||
+    { echo "SKIP: no Vulkan device with ray tracing"; exit 77; }
+  cat >"$sweep" <<'EOF'
+{"engines": ["vulkan"], "scenes": ["pen-glass"], "sizes": ["32x24"], "depths": [0, 1], "spp": [1],
+ "repetitions": 1, "min_time": 0, "max_seconds_per_point": 60, "reference": false}
+EOF
+  out=$work/array
+  # One Vulkan device here: both tasks take it (RTB_VULKAN_DEVICE), as a rehearsal does; no plots.
+  RTB_PLOT=0 RTB_VULKAN_DEVICE=0 bash "$here/submit.sh" "$sweep" 2 "$out" --time 10 --cpus-per-task 1 --rtbench "$rtbench" \
+    --rtbench-args "--pause-after-point-ms 1000" >"$work/submit.txt"
+  grep -q '1 GPU each' "$work/submit.txt" || fail "the array did not ask for a GPU per task"
+  wait_idle 120
+  grep -q "^complete: all 2 shards" "$out/merge-report.txt" || { cat "$out/merge-report.txt"; fail "merge incomplete"; }
+  grep -q "GPUs 0 (CUDA_VISIBLE_DEVICES=0" "$out/logs/shard-1.log" && grep -q "GPUs 1 (CUDA_VISIBLE_DEVICES=1" "$out/logs/shard-2.log" ||
+    { head -1 "$out"/logs/shard-*.log; fail "the tasks were not given GPUs 0 and 1"; }
+  # At once: each task starts before the other ends (a 1 s pause after each of its 2 points).
+  python3 - "$out/merged/manifest.json" <<'EOF' || fail "the two GPU tasks did not run at once"
+import json, sys
+s = json.load(open(sys.argv[1]))["sources"]
+assert len(s) == 2 and s[0]["start"] < s[1]["end"] and s[1]["start"] < s[0]["end"], [(x["start"], x["end"]) for x in s]
+EOF
+  set +e
+  python3 "$here/check_devices.py" "$out" >"$work/check.txt" 2>&1
+  rc=$?
+  set -e
+  cat "$work/check.txt"
+  [ $rc = 1 ] && grep -q "^FAIL: shards 1/2, 2/2 shared one GPU" "$work/check.txt" ||
+    fail "check_devices.py did not fail two tasks on one Vulkan device (exit $rc)"
   ;;
 *) fail "unknown case $case_" ;;
 esac
