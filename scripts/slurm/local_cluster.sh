@@ -12,8 +12,9 @@
 # Needs root (munged runs as the munge user, slurmctld and slurmd as root: SlurmUser=root).
 # RTB_SLURM_GPUS=N (start): the node offers N GPUs as gres (gres.conf, one File= per GPU: the
 # node's /dev/nvidiaK where they all exist, else stand-ins under STATE_DIR/gpus for a rehearsal on
-# a host without them: character devices like /dev/null, which is what Slurm accepts), so that an array asking --gres=gpu:1 per task runs N tasks at once, each
-# given its own GPU index (SLURM_JOB_GPUS, CUDA_VISIBLE_DEVICES). Unset or 0: no gres, as before.
+# a host without them, character devices like /dev/null, which is what Slurm accepts), so that an
+# array asking --gres=gpu:1 per task runs N tasks at once, each given its own GPU index
+# (SLURM_JOB_GPUS, CUDA_VISIBLE_DEVICES). Unset or 0: no gres, as before.
 set -euo pipefail
 
 cmd=${1:-}
@@ -63,7 +64,7 @@ gpu_gres() {
   : >"$state/gres.conf"
   if [ $real = 0 ]; then
     mkdir -p "$state/gpus"
-    echo "local_cluster: no /dev/nvidia0..$((n - 1)): $n stand-in GPU files in $state/gpus (a rehearsal)"
+    echo "local_cluster: no /dev/nvidia0..$((n - 1)): $n stand-in GPU devices in $state/gpus (a rehearsal)"
   fi
   for k in $(seq 0 $((n - 1))); do
     local f=/dev/nvidia$k
