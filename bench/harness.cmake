@@ -123,16 +123,24 @@ if(RTB_WITH_TESTS)
   add_test(NAME Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/submit_test.sh ${PROJECT_BINARY_DIR})
   set_tests_properties(Slurm.SubmitAsksForGpusAndKeepsPathsAndKeys PROPERTIES TIMEOUT 300 COST 10)
+  # check_devices.py and scaling_table.py on hand-made folders (a second; no Slurm, no GPU).
+  if(Python3_FOUND)
+    add_test(NAME Slurm.GpuDeviceCheckAndScalingTable
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/slurm/gpu_checks_test.py)
+    set_tests_properties(Slurm.GpuDeviceCheckAndScalingTable PROPERTIES TIMEOUT 60)
+  endif()
 endif()
 
 # The Slurm flow on a real local cluster (scripts/slurm/): skipped (77) without Slurm and munge
 # (failed under CI=true: scripts/tool_missing.sh).
 # One cluster at a time (RESOURCE_LOCK): each test starts and stops its own.
 if(RTB_WITH_TESTS)
-  foreach(_case array-merge requeue)
+  foreach(_case array-merge requeue gres)
     set(_name Slurm.ArrayMergeEqualsSingleProcess)
     if(_case STREQUAL "requeue")
       set(_name Slurm.RequeuedTaskLosesAndDuplicatesNothing)
+    elseif(_case STREQUAL "gres")
+      set(_name Slurm.GresGpusRunTasksAtOnceAndTheCheckSeesOneDevice)
     endif()
     add_test(NAME ${_name} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/cluster_test.sh ${_case} ${PROJECT_BINARY_DIR})
     set_tests_properties(${_name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK slurm_cluster COST 30)
