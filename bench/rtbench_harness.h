@@ -96,7 +96,8 @@ class Harness {
   MeasuredScene m_scene;
   ReferenceCache m_references{m_out, m_manifest};
   std::map<std::string, Image> m_naiveImages;  // by naive point key
-  Pilots m_pilots;
+  std::map<std::string, Pilots> m_pilots;      // by scene spec: kept across scene changes (the sweep's
+                                               // prediction pilots every point before the run)
 };
 
 }  // namespace rtb::bench

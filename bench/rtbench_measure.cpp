@@ -17,7 +17,6 @@ void Harness::useScene(const std::string& spec) {
   if (m_scene.holds(spec)) return;
   m_references.forget();
   m_naiveImages.clear();
-  m_pilots.forget();
   m_scene.load(spec);
   const SceneFeatures& f = m_scene.features();
   m_manifest["scenes"][spec] = {{"triangles", f.triangles}, {"features", f.describe()}};
@@ -33,7 +32,7 @@ Engine& Harness::engineFor(const std::string& spec, std::uint32_t threads, bool 
 
 double Harness::predictSeconds(const std::string& engine, std::uint32_t threads, const RenderSettings& s,
                                float minWeight, std::string& how) {
-  return m_pilots.predict(
+  return m_pilots[m_scene.spec()].predict(
       engine, threads, isGpu(engine), m_scene.features().dielectric, s, minWeight, m_opt.maxSecondsPerPoint,
       [&]() -> Engine& { return engineFor(engine, threads, !isGpu(engine), minWeight); }, how);
 }

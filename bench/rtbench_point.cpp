@@ -49,7 +49,8 @@ TimedRenders timeRenders(benchmark::State& state, Engine& engine, bool gpu, Poin
       if (st.raysKnown && !(r.rays == st.rays)) st.raysStable = false;
       st.rays = r.rays, st.raysKnown = true;
     }
-    st.buildSeconds = r.buildSeconds, st.engineName = r.engine, st.device = r.device, st.threadsUsed = r.threads;
+    st.buildSeconds = r.buildSeconds, st.engineName = r.engine, st.device = r.device, st.deviceId = r.deviceId,
+    st.threadsUsed = r.threads;
     st.image = std::move(r.image);
   }
   return sums;

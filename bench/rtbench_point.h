@@ -48,7 +48,7 @@ struct PointState {
   RayCounts rays;
   bool raysKnown = false;
   bool raysStable = true;  // every render traced the same rays
-  std::string engineName, device;
+  std::string engineName, device, deviceId;
   std::uint32_t threadsUsed = 0;
   // 1: timed as whole renders; N > 1: each timed render is N crops rendered concurrently, its
   // time their sum and its image and rays the stitched ones (renderByCrops, rtbench_pilot.h).

@@ -227,8 +227,8 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
       m_vulkanRecorded = true;
       json gpu = json::parse(vulkaninfoSummaryJson());
       gpu["engine_device"] = st.device;
-      // The physical device (index, name, UUID, PCI address), set by the Vulkan engine when it opened it.
-      if (const char* used = std::getenv("RTB_VULKAN_DEVICE_USED")) gpu["engine_device_id"] = used;
+      // The physical device (index, name, UUID, PCI address): a node's GPUs share one name.
+      if (!st.deviceId.empty()) gpu["engine_device_id"] = st.deviceId;
       gpu["engine"] = st.engineName;
       m_manifest["gpu"] = gpu;
     }

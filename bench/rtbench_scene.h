@@ -16,6 +16,7 @@ namespace rtb::bench {
 class MeasuredScene {
  public:
   bool holds(const std::string& spec) const { return m_scene && m_spec == spec; }
+  const std::string& spec() const { return m_spec; }
   // Drops the engines and the scene, then loads `spec`. Throws rtb::Error for a scene that does
   // not load (nothing is held then).
   void load(const std::string& spec);

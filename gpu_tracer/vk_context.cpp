@@ -89,11 +89,6 @@ Context::Context(int deviceIndex) {
             seen);
     }
     physical = pds[info.index];
-    // The harness records which GPU the process used (rtbench's manifest, "gpu"): a node's GPUs
-    // share one name, so the shards of a Slurm array are told apart by UUID and PCI address.
-    const std::string used = std::to_string(info.index) + ": " + info.name + "; UUID " + info.uuid +
-                             (info.pciBus.empty() ? "" : "; PCI " + info.pciBus);
-    setenv("RTB_VULKAN_DEVICE_USED", used.c_str(), 1);
 
     // Queue: the first family with compute (ray tracing runs on compute-capable queues).
     std::uint32_t nq = 0;

@@ -89,6 +89,11 @@ class VulkanEngine final : public Engine {
 
   std::string name() const override { return m_query ? "vulkan:query" : "vulkan:pipeline"; }
   std::string deviceName() const override { return m_ctx.info.name; }
+  // A node's GPUs share one name: the shards of a Slurm array are told apart by UUID and PCI address.
+  std::string deviceId() const override {
+    const DeviceInfo& i = m_ctx.info;
+    return std::to_string(i.index) + ": " + i.name + "; UUID " + i.uuid + (i.pciBus.empty() ? "" : "; PCI " + i.pciBus);
+  }
 
   void build(const FlatScene& scene) override {
     const auto t0 = Clock::now();

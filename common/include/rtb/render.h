@@ -61,6 +61,7 @@ struct RenderResult {
   double wallSeconds = 0;    // the whole render() call as its caller waits for it; never the build
   std::string engine;        // e.g. "naive", "embree", "vulkan:pipeline"
   std::string device;        // CPU model or GPU name
+  std::string deviceId;      // which physical device, where a model names several (GPU: index, UUID, PCI)
   std::uint32_t threads = 1;
   // Samples every pixel holds: settings.spp when the render finished, fewer when the progress
   // callback stopped it early (the image is then the mean of these samples, a partial render).
@@ -134,6 +135,8 @@ class Engine {
     const std::string model = cpuModelName();
     return model.empty() ? "CPU" : model;
   }
+  // RenderResult::deviceId: empty unless the engine renders on one of several identical devices.
+  virtual std::string deviceId() const { return {}; }
   virtual std::uint32_t threadCount() const { return 1; }
 
   double m_buildSeconds = 0;  // the whole last build() call, set by build() (RenderResult::buildSeconds)
@@ -191,6 +194,7 @@ inline RenderResult Engine::render(const RenderSettings& settings, const Progres
   RTB_CHECK(r.image.width == window.width() && r.image.height == window.height());
   r.engine = name();
   r.device = deviceName();
+  r.deviceId = deviceId();
   r.threads = threadCount();
   r.buildSeconds = m_buildSeconds;
   // The whole call as the caller waits for it; never the build. Engines leave it to this wrapper;
