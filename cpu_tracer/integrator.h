@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "rtb/render.h"
@@ -37,6 +38,10 @@ inline constexpr unsigned kAll = 0u RTB_CPU_VARIANT_FEATURES(RTB_OR_FEATURE_BIT)
 #undef RTB_OR_FEATURE_BIT
 inline constexpr unsigned kDiffuseOnly = 0;         // e.g. still-life
 inline constexpr unsigned kNoDielectric = kMirror;  // e.g. mirror-box
+// The compiled variants, smallest first; the last is kAll. A variant is one entry here.
+inline constexpr unsigned kVariants[] = {kDiffuseOnly, kNoDielectric, kAll};
+inline constexpr std::size_t kVariantCount = sizeof(kVariants) / sizeof(kVariants[0]);
+static_assert(kVariants[kVariantCount - 1] == kAll);
 }  // namespace features
 
 inline unsigned sceneFeatureBits(const SceneFeatures& f) {
@@ -46,27 +51,26 @@ inline unsigned sceneFeatureBits(const SceneFeatures& f) {
 #undef RTB_SCENE_FEATURE_BIT
 }
 
-// The compiled variant for a scene: the first of kDiffuseOnly, kNoDielectric, kAll holding all its bits.
+// The compiled variant for a scene: the first of features::kVariants holding all its bits.
 inline unsigned featureVariant(const SceneFeatures& f, bool specialize) {
   using namespace features;
   const unsigned need = sceneFeatureBits(f);
   if (!specialize) return kAll;
-  for (unsigned v : {kDiffuseOnly, kNoDielectric})
+  for (unsigned v : kVariants)
     if ((need & ~v) == 0) return v;
   return kAll;
 }
 
-// Calls fn(std::integral_constant<unsigned, V>{}) for the compiled variant V == variant.
-template <class Fn>
+// Calls fn(std::integral_constant<unsigned, V>{}) for the compiled variant V == variant (kAll for
+// any other value).
+template <std::size_t I = 0, class Fn>
 decltype(auto) withFeatureVariant(unsigned variant, Fn&& fn) {
-  using namespace features;
-  switch (variant) {
-    case kDiffuseOnly:
-      return fn(std::integral_constant<unsigned, kDiffuseOnly>{});
-    case kNoDielectric:
-      return fn(std::integral_constant<unsigned, kNoDielectric>{});
-    default:
-      return fn(std::integral_constant<unsigned, kAll>{});
+  constexpr unsigned v = features::kVariants[I];
+  if constexpr (I + 1 == features::kVariantCount) {
+    return fn(std::integral_constant<unsigned, v>{});
+  } else {
+    if (variant == v) return fn(std::integral_constant<unsigned, v>{});
+    return withFeatureVariant<I + 1>(variant, std::forward<Fn>(fn));
   }
 }
 
@@ -85,6 +89,7 @@ class WhittedIntegrator {
   using S = Shading<Real>;
   using vec2r = typename S::vec2r;
   using vec3r = typename S::vec3r;
+  using Scatter = typename S::Scatter;
 
   WhittedIntegrator(const FlatScene& scene, const Intersector& isect, const RenderSettings& settings,
                     float minWeight = 0.0f, RayTreeRecorder* recorder = nullptr)
@@ -209,14 +214,13 @@ class WhittedIntegrator {
   bool robust() const { return m_settings.offset == OffsetMode::Robust; }
 
  public:
-  // Out of line in every variant: inlined into the diffuse-only variant's pixel loop, it leaves
-  // the naive intersector's loop short of registers (results/cpu-2core/stability).
+  // The material dispatch (common/shading/scatter.glsl.h) answers every hit; what is the
+  // integrator's own is the recursion and the shadow queries it casts. depth <= maxDepth here:
+  // the dispatch's depth cut answers deeper children without a trace() call. Out of line in every
+  // variant: inlined into the diffuse-only variant's pixel loop, it leaves the naive intersector's
+  // loop short of registers (results/cpu-2core/stability).
   [[gnu::noinline]] vec3r trace(const vec3r& o, const vec3r& d, std::uint32_t depth, RayKind kind, Real weight,
                                 RayCounts& rays) const {
-    if (depth > m_settings.maxDepth) {
-      if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
-      return m_background;
-    }
     count(kind, rays);
     [[maybe_unused]] const RecordScope<Record> scope(m_rec, kind, depth, o, d);
     Hit<Real> hit;
@@ -226,7 +230,8 @@ class WhittedIntegrator {
     }
     if constexpr (Record) m_rec->hit(scope.index, hit.t, hit.tri, hit.b1, hit.b2);
     const Surface s = surface(o, d, hit);
-    if (s.m->type != MaterialType::Diffuse) return shadeSpecular(d, s, depth, weight, rays);
+    const Scatter sc = scatter(d, s, depth, weight);
+    if (sc.type != S::kScatterDiffuse) return shadeChildren(sc, depth, rays);
     vec3r sum(0);
     diffuseQueries(s, hit, [&](const ShadowQuery& q) {
       ++rays.shadow;
@@ -279,87 +284,38 @@ class WhittedIntegrator {
     }
   }
 
-  // Mirror and dielectric hits: the recursion of DESIGN §2.
-  vec3r shadeSpecular(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight, RayCounts& rays) const {
-    const Specular sp = specular(d, s, weight);
-    vec3r r[2];
-    for (int c = 0; c < sp.n; ++c) {
-      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(childFactor(sp, c)));
-      r[c] = trace(sp.child[c].o, sp.child[c].d, depth + 1, sp.child[c].kind, sp.child[c].weight, rays);
+  // A mirror or dielectric hit by the recursion of DESIGN §2: its children traced in order, then
+  // combined (a child past max_depth answers the background untraced).
+  vec3r shadeChildren(const Scatter& sc, std::uint32_t depth, RayCounts& rays) const {
+    vec3r r[2] = {vec3r(0), vec3r(0)};
+    for (std::uint32_t c = 0; c < sc.n; ++c) {
+      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(sc.factor[c]));
+      if (sc.pastDepth) {
+        if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
+        r[c] = m_background;
+        continue;
+      }
+      r[c] = trace(sc.child[c].o, sc.child[c].d, depth + 1, childKind(sc, c), sc.child[c].weight, rays);
     }
     if constexpr (Record)
-      if (sp.type == Specular::Background) m_rec->add(glm::dvec3(m_background));  // a material not compiled in
-    return combine(sp, r);
+      if (sc.type == S::kScatterBackground) m_rec->add(glm::dvec3(m_background));  // a material not compiled in
+    return combine(sc, r);
   }
 
  public:
-  // A mirror or dielectric hit's secondary rays, in the order the recursion traces them, and what
-  // combines their radiance. Public for packet tracers that trace the rays ahead (wavefront).
-  struct Child {
-    vec3r o, d;
-    RayKind kind;
-    Real weight;
-  };
-  struct Specular {
-    enum { Background, Mirror, Dielectric } type = Background;
-    int n = 0, refr = -1, refl = -1;  // children, and which is the refraction / reflection (-1: none)
-    Child child[2];
-    vec3r tint;
-    Real kr = 0;
-  };
-
-  Specular specular(const vec3r& d, const Surface& s, Real weight) const {
+  // The hit's dispatch, with this variant's materials. Public for packet tracers that trace the
+  // children ahead (wavefront) and combine them after.
+  Scatter scatter(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight) const {
     const Material& m = *s.m;
-    const Real minWeight(m_minWeight), bias(m_settings.bias);
-    Specular sp;
-    auto add = [&](const typename S::Branch& b, RayKind kind) {  // the child's index, -1: none
-      if (!b.traced) return -1;
-      sp.child[sp.n] = {b.o, b.d, kind, b.weight};
-      return sp.n++;
-    };
-    switch (m.type) {
-      case MaterialType::Diffuse:
-        break;
-      case MaterialType::Mirror: {
-        if constexpr ((Features & features::kMirror) == 0) break;  // not in this scene
-        sp.type = Specular::Mirror;
-        sp.tint = vec3r(m.albedo);
-        add(S::mirrorBranch(d, s, sp.tint, weight, minWeight, robust(), bias), RayKind::Reflection);
-        break;
-      }
-      case MaterialType::Dielectric: {
-        if constexpr ((Features & features::kDielectric) == 0) break;  // not in this scene
-        sp.type = Specular::Dielectric;
-        const auto f = S::dielectricInterface(d, s.n, Real(m.ior));
-        sp.kr = f.kr;
-        sp.refr = add(S::refractionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Refraction);
-        sp.refl = add(S::dielectricReflectionBranch(d, s, f, weight, minWeight, robust(), bias), RayKind::Reflection);
-        break;
-      }
-    }
-    return sp;
+    return S::scatter(std::uint32_t(m.type), vec3r(m.albedo), Real(m.ior), d, s, weight, depth, m_settings.maxDepth,
+                      Real(m_minWeight), robust(), Real(m_settings.bias), (Features & features::kMirror) != 0,
+                      (Features & features::kDielectric) != 0);
   }
-
-  // What child c's weight is of its parent's (--trace-pixel): the mirror's tint, 1 - kr or kr.
-  vec3r childFactor(const Specular& sp, int c) const {
-    if (sp.type == Specular::Mirror) return sp.tint;
-    return vec3r(c == sp.refr ? Real(1) - sp.kr : sp.kr);
+  static RayKind childKind(const Scatter& sc, std::uint32_t c) {
+    return sc.refracts[c] ? RayKind::Refraction : RayKind::Reflection;
   }
-
   // The hit's radiance from its children's (r[c] for child c).
-  vec3r combine(const Specular& sp, const vec3r* r) const {
-    switch (sp.type) {
-      case Specular::Mirror:
-        return sp.n ? sp.tint * r[0] : vec3r(0);
-      case Specular::Dielectric: {
-        const vec3r refr = sp.refr >= 0 ? r[sp.refr] : vec3r(0), refl = sp.refl >= 0 ? r[sp.refl] : vec3r(0);
-        return refl * sp.kr + refr * (Real(1) - sp.kr);
-      }
-      case Specular::Background:
-        break;
-    }
-    return m_background;
-  }
+  vec3r combine(const Scatter& sc, const vec3r* r) const { return S::combineChildren(sc, r[0], r[1], m_background); }
 
  private:
   const FlatScene& m_scene;

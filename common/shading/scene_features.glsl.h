@@ -10,6 +10,9 @@
 #define RTB_GPU_ONLY_FEATURES(X) X(Lights, 2, f.lights()) X(PointLight, 3, f.pointLight) X(Stripes, 4, f.stripes)
 #define RTB_SCENE_FEATURES(X) RTB_CPU_VARIANT_FEATURES(X) RTB_GPU_ONLY_FEATURES(X)
 
+// The material types, X(Name, id, json name): rtb::MaterialType and the shaders' kMaterial<Name>.
+#define RTB_MATERIAL_TYPES(X) X(Diffuse, 0u, "diffuse") X(Mirror, 1u, "mirror") X(Dielectric, 2u, "dielectric")
+
 // 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE) counts the features.
 #define RTB_FEATURE_PLUS_ONE(name, id, test) +1u
 

@@ -10,6 +10,7 @@
 #undef RTB_SHADING_SURFACE
 #undef RTB_SHADING_LIGHTS
 #undef RTB_SHADING_SPECULAR
+#undef RTB_SHADING_SCATTER
 #endif
 #include "camera.glsl.h"
 #include "material.glsl.h"
@@ -17,4 +18,5 @@
 #include "surface.glsl.h"
 #include "lights.glsl.h"
 #include "specular.glsl.h"
+#include "scatter.glsl.h"
 #endif

@@ -8,7 +8,7 @@
 // results/cpu-2core/ceiling). The shadow queries of every diffuse hit go out last, W at a time,
 // grouped by light. The radiance is then combined from the deepest rays up
 // exactly as the integrator's trace() does, from the integrator's own pieces (surface,
-// diffuseQueries, specular, combine) in the same order, so the image and the ray counts are bit for
+// diffuseQueries, scatter, combine) in the same order, so the image and the ray counts are bit for
 // bit those of the single-ray path (EmbreePackets tests). Each sample's radiance is added into the
 // pass's per-pixel sums in sample order, as WhittedIntegrator::accumulatePixel adds it.
 #pragma once
@@ -34,7 +34,7 @@ struct PacketScratch {
     Hit<float> hit;
     std::uint32_t qBegin = 0, qEnd = 0;  // diffuse: its shadow queries
     int child[2] = {-1, -1};             // specular: its children's nodes, -1 past max depth
-    typename Integrator::Specular sp;
+    typename Integrator::Scatter sp;
   };
   std::vector<Node> nodes;
   std::vector<std::uint32_t> level, refr, refl, blockEnd, pixelNode;
@@ -52,7 +52,6 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
                        PacketScratch<Integrator>& sc, bool wavefront, int minLanes = 4) {
   using Node = typename PacketScratch<Integrator>::Node;
   constexpr std::uint32_t kBw = W == 4 ? 2 : 4, kBh = W / kBw;
-  const RenderSettings& st = integ.settings();
   const std::uint32_t tileW = colEnd - colBegin, pixels = tileW * (rowEnd - rowBegin);
   constexpr float kInf = std::numeric_limits<float>::infinity();
   sc.pixelNode.resize(pixels);
@@ -111,7 +110,8 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
         if (!sc.nodes[idx].found) continue;
         const Node& n = sc.nodes[idx];
         const auto s = integ.surface(n.o, n.d, n.hit);
-        if (s.m->type == MaterialType::Diffuse) {
+        const auto sp = integ.scatter(n.d, s, n.depth, n.weight);
+        if (sp.type == Integrator::S::kScatterDiffuse) {
           const std::uint32_t qBegin = std::uint32_t(sc.queries.size());
           integ.diffuseQueries(s, n.hit, [&](const auto& q) { sc.queries.push_back(q); });
           Node& m = sc.nodes[idx];
@@ -120,18 +120,17 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
         }
         if (!wavefront) {  // depth first from here, single rays, by the integrator's own recursion
           Node& m = sc.nodes[idx];
-          m.value = integ.shadeSpecular(m.d, s, m.depth, m.weight, rays);
+          m.value = integ.shadeChildren(sp, m.depth, rays);
           m.shaded = true;
           continue;
         }
-        const auto sp = integ.specular(n.d, s, n.weight);
-        const std::uint32_t childDepth = n.depth + 1;
         sc.nodes[idx].sp = sp;
-        if (childDepth > st.maxDepth) continue;  // trace() answers the background without a query
-        for (int c = 0; c < sp.n; ++c) {
+        if (sp.pastDepth) continue;                    // each child answers the background without a query
+        const std::uint32_t childDepth = n.depth + 1;  // n is not valid past the first push_back
+        for (std::uint32_t c = 0; c < sp.n; ++c) {
           Node child;
           child.o = sp.child[c].o, child.d = sp.child[c].d, child.weight = sp.child[c].weight;
-          child.depth = childDepth, child.kind = sp.child[c].kind;
+          child.depth = childDepth, child.kind = Integrator::childKind(sp, c);
           const std::uint32_t ci = std::uint32_t(sc.nodes.size());
           sc.nodes[idx].child[c] = int(ci);
           (child.kind == RayKind::Refraction ? sc.refr : sc.refl).push_back(ci);
@@ -177,8 +176,8 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
         for (std::uint32_t q = n.qBegin; q < n.qEnd; ++q)
           if (!sc.occluded[q]) value += sc.queries[q].contrib;
       } else if (n.found) {
-        glm::vec3 r[2];
-        for (int c = 0; c < n.sp.n; ++c)
+        glm::vec3 r[2] = {glm::vec3(0), glm::vec3(0)};
+        for (std::uint32_t c = 0; c < n.sp.n; ++c)
           r[c] = n.child[c] >= 0 ? sc.radiance[std::size_t(n.child[c])] : integ.background();
         value = integ.combine(n.sp, r);
       }

@@ -41,11 +41,16 @@ RTB_CONST(kBindingCount, 12);
 #define RTB_SPEC_FEATURE(name, id, test) RTB_CONST(kSpec##name, id);
 RTB_SCENE_FEATURES(RTB_SPEC_FEATURE)
 #undef RTB_SPEC_FEATURE
-RTB_CONST(kSpecCountRays, 5);   // bool: ray counters
-RTB_CONST(kSpecStackSize, 6);   // uint: pending-branch stack entries (>= 1; max_depth with dielectrics)
-RTB_CONST(kSpecTracePixel, 7);  // bool: record the rays of pixel (traceX, traceY) (--trace-pixel)
-RTB_CONST(kSpecCostImage, 8);   // bool: add each pixel's rays to the cost buffer (--cost-image)
-RTB_CONST(kSpecCount, 9);
+#define RTB_SPEC_AFTER_FEATURES(n) (0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE) + n)
+// kSpecCountRays, bool: ray counters. kSpecStackSize, uint: pending-branch stack entries (>= 1;
+// max_depth with dielectrics). kSpecTracePixel, bool: record the rays of pixel (traceX, traceY)
+// (--trace-pixel). kSpecCostImage, bool: add each pixel's rays to the cost buffer (--cost-image).
+RTB_CONST(kSpecCountRays, RTB_SPEC_AFTER_FEATURES(0u));
+RTB_CONST(kSpecStackSize, RTB_SPEC_AFTER_FEATURES(1u));
+RTB_CONST(kSpecTracePixel, RTB_SPEC_AFTER_FEATURES(2u));
+RTB_CONST(kSpecCostImage, RTB_SPEC_AFTER_FEATURES(3u));
+RTB_CONST(kSpecCount, RTB_SPEC_AFTER_FEATURES(4u));
+#undef RTB_SPEC_AFTER_FEATURES
 
 // TLAS instance masks: shadow rays see only casters; closest-hit queries see everything.
 RTB_CONST(kMaskShadowCaster, 0x01);
@@ -60,9 +65,9 @@ RTB_CONST(kRayShadow, 3);
 RTB_CONST(kRayKinds, 4);
 
 // Values of the enums of rtb/scene.h, checked against them in C++.
-RTB_CONST(kMaterialDiffuse, 0);
-RTB_CONST(kMaterialMirror, 1);
-RTB_CONST(kMaterialDielectric, 2);
+#define RTB_MATERIAL_ID(name, id, json) RTB_CONST(kMaterial##name, id);
+RTB_MATERIAL_TYPES(RTB_MATERIAL_ID)
+#undef RTB_MATERIAL_ID
 RTB_CONST(kPatternStripes, 1);
 RTB_CONST(kLightDistant, 0);
 RTB_CONST(kLightPoint, 1);
@@ -152,7 +157,9 @@ struct GpuRayRecord {
 RTB_CONST(kTraceHeaderBytes, 4);
 
 #ifdef __cplusplus
-static_assert(kSpecCountRays == 0u RTB_SCENE_FEATURES(RTB_FEATURE_PLUS_ONE), "feature ids come first");
+#define RTB_CHECK_FEATURE_ID(name, id, test) static_assert(id < kSpecCountRays, "feature ids come first");
+RTB_SCENE_FEATURES(RTB_CHECK_FEATURE_ID)
+#undef RTB_CHECK_FEATURE_ID
 static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
 static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);

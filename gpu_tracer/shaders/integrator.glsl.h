@@ -94,6 +94,12 @@ struct PendingRay {
 };
 PendingRay g_stack[kStackSize];
 
+// Child c of a hit reached with this throughput at this depth, as a pending branch.
+PendingRay pendingChild(Scatter sc, uint c, vec3 throughput, uint depth) {
+  return PendingRay(sc.child[c].o, sc.child[c].d, throughput * sc.factor[c], sc.child[c].weight, depth + 1u,
+                    sc.refracts[c] ? kRayRefraction : kRayReflection);
+}
+
 // Radiance along one camera ray: trace(o, d, 0) of the recursive integrator.
 vec3 traceSample(vec3 o, vec3 d) {
   vec3 color = vec3(0.0);
@@ -129,47 +135,9 @@ vec3 traceSample(vec3 o, vec3 d) {
                                           normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2);
       const GpuMaterial m = materials[meshes[hit.mesh].material];
 
-      if (m.type == kMaterialMirror && kHasMirror) {
-        const Branch b = mirrorBranch(d, s, m.albedo, weight, frame.minWeight, robust, frame.bias);
-        if (b.traced) {
-          o = b.o;
-          d = b.d;
-          throughput *= m.albedo;
-          weight = b.weight;
-          kind = kRayReflection;
-          depth += 1u;
-          if (depth <= frame.maxDepth) {
-            pathEnds = false;
-          } else {
-            color += throughput * frame.background;
-            if (record) addContribution(rec, throughput * frame.background);
-          }
-        }
-      } else if (m.type == kMaterialDielectric && kHasDielectric) {
-        const Interface f = dielectricInterface(d, s.n, m.ior);
-        const uint childDepth = depth + 1u;
-        const Branch br = refractionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
-        const Branch bl = dielectricReflectionBranch(d, s, f, weight, frame.minWeight, robust, frame.bias);
-        const bool haveRefr = br.traced, haveRefl = bl.traced;
-        const PendingRay refr =
-            PendingRay(br.o, br.d, throughput * (1.0 - f.kr), br.weight, childDepth, kRayRefraction);
-        const PendingRay refl = PendingRay(bl.o, bl.d, throughput * f.kr, bl.weight, childDepth, kRayReflection);
-        if (childDepth > frame.maxDepth) {
-          // trace() at depth > max_depth returns the background, uncounted.
-          if (haveRefr) color += refr.throughput * frame.background;
-          if (haveRefl) color += refl.throughput * frame.background;
-          if (record && haveRefr) addContribution(rec, refr.throughput * frame.background);
-          if (record && haveRefl) addContribution(rec, refl.throughput * frame.background);
-        } else if (haveRefr || haveRefl) {
-          // Refraction first (DESIGN §2); the reflection waits on the stack (at most one entry
-          // per depth level, so kStackSize = max_depth suffices).
-          if (haveRefr && haveRefl) g_stack[sp++] = refl;
-          const PendingRay next = haveRefr ? refr : refl;
-          o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
-          depth = next.depth, kind = next.kind;
-          pathEnds = false;
-        }
-      } else if (m.type == kMaterialDiffuse) {
+      const Scatter sc = scatter(m.type, m.albedo, m.ior, d, s, weight, depth, frame.maxDepth, frame.minWeight, robust,
+                                 frame.bias, kHasMirror, kHasDielectric);
+      if (sc.type == kScatterDiffuse) {
         vec3 albedo = m.albedo;
         if (kHasStripes && m.pattern == kPatternStripes) {
           const vec2 uv = interpolate2(uvs[t3], uvs[t3 + 1u], uvs[t3 + 2u], b1, b2);
@@ -193,6 +161,21 @@ vec3 traceSample(vec3 o, vec3 d) {
           }
         }
         color += throughput * sum;
+      } else if (sc.pastDepth) {
+        // trace() at depth > max_depth returns the background, uncounted.
+        for (uint c = 0u; c < sc.n; ++c) {
+          const vec3 add = throughput * sc.factor[c] * frame.background;
+          color += add;
+          if (record) addContribution(rec, add);
+        }
+      } else if (sc.n > 0u) {
+        // The first child continues this path (a dielectric's refraction, DESIGN §2); the others
+        // wait on the stack (at most one entry per depth level, so kStackSize = max_depth suffices).
+        for (uint c = sc.n - 1u; c > 0u; --c) g_stack[sp++] = pendingChild(sc, c, throughput, depth);
+        const PendingRay next = pendingChild(sc, 0u, throughput, depth);
+        o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
+        depth = next.depth, kind = next.kind;
+        pathEnds = false;
       }
     }
     if (pathEnds) {

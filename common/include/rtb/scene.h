@@ -12,7 +12,9 @@
 
 namespace rtb {
 
-enum class MaterialType : std::uint32_t { Diffuse = 0, Mirror = 1, Dielectric = 2 };
+#define RTB_MATERIAL_ENUM(name, id, json) name = id,
+enum class MaterialType : std::uint32_t { RTB_MATERIAL_TYPES(RTB_MATERIAL_ENUM) };
+#undef RTB_MATERIAL_ENUM
 enum class Pattern : std::uint32_t { None = 0, Stripes = 1 };
 
 struct Material {

@@ -20,6 +20,7 @@ using glm::vec3;
 // The per-hit pieces take their structs by value, as GLSL does: inlined, the copies vanish.
 #define RTB_FN_HIT inline __attribute__((always_inline))
 #include "../../shading/prelude.glsl.h"
+#include "../../shading/scene_features.glsl.h"
 #include "../../shading/pcg.glsl.h"
 
 // The names prelude.glsl.h asks of a precision namespace.
@@ -48,19 +49,22 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
 // members name the namespace's shared types and functions (references, so calls keep the
 // functions' own signatures), generated from one list.
 #define RTB_SHADING_SHARED_TYPES(X) \
-  X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) X(ShadowRay) X(Branch)
+  X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) X(ShadowRay) X(Branch) X(Scatter)
 // clang-format off
 #define RTB_SHADING_SHARED_FUNCTIONS(X)                                                            \
   X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)        \
   X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)     \
   X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)      \
-  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch)
+  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(combineChildren)
 // clang-format on
+#define RTB_SHADING_SHARED_CONSTANTS(X) X(kScatterBackground) X(kScatterDiffuse) X(kScatterMirror) X(kScatterDielectric)
 #define RTB_SHADING_TYPE(name) using name = RTB_SHADING_NS::name;
 #define RTB_SHADING_FUNCTION(name) static constexpr auto& name = RTB_SHADING_NS::name;
-#define RTB_SHADING_MEMBERS                  \
-  RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE) \
-  RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FUNCTION)
+#define RTB_SHADING_CONSTANT(name) static constexpr uint name = RTB_SHADING_NS::name;
+#define RTB_SHADING_MEMBERS                          \
+  RTB_SHADING_SHARED_TYPES(RTB_SHADING_TYPE)         \
+  RTB_SHADING_SHARED_FUNCTIONS(RTB_SHADING_FUNCTION) \
+  RTB_SHADING_SHARED_CONSTANTS(RTB_SHADING_CONSTANT)
 
 template <class Real>
 struct Shading;
