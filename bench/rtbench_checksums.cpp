@@ -61,6 +61,11 @@ std::string sceneContentHash(const FlatScene& s) {
     const std::uint32_t type = std::uint32_t(m.type), pattern = std::uint32_t(m.pattern), shadow = m.castsShadow;
     f.add(&type, 4), f.add(&m.albedo, 12), f.add(&pattern, 4), f.add(&m.stripeAngleDeg, 4);
     f.add(&m.stripeScale, 4), f.add(&m.ior, 4), f.add(&shadow, 4);
+    // A parameter at its default adds nothing, so a new one keeps every older scene's checksum.
+#define RTB_HASH_MATERIAL_PARAM(type, name, def) \
+  if (m.name != decltype(m.name){def}) f.add(&m.name, sizeof(m.name));
+    RTB_MATERIAL_PARAMS(RTB_HASH_MATERIAL_PARAM)
+#undef RTB_HASH_MATERIAL_PARAM
   }
   for (const Light& l : s.lights) {
     const std::uint32_t type = std::uint32_t(l.type);

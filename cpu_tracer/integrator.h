@@ -9,6 +9,7 @@
 //   bool occluded(const vec3r& o, const vec3r& d, Real tMax) const;         // any shadow caster
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -38,10 +39,21 @@ inline constexpr unsigned kAll = 0u RTB_CPU_VARIANT_FEATURES(RTB_OR_FEATURE_BIT)
 #undef RTB_OR_FEATURE_BIT
 inline constexpr unsigned kDiffuseOnly = 0;         // e.g. still-life
 inline constexpr unsigned kNoDielectric = kMirror;  // e.g. mirror-box
-// The compiled variants, smallest first; the last is kAll. A variant is one entry here.
-inline constexpr unsigned kVariants[] = {kDiffuseOnly, kNoDielectric, kAll};
-inline constexpr std::size_t kVariantCount = sizeof(kVariants) / sizeof(kVariants[0]);
-static_assert(kVariants[kVariantCount - 1] == kAll);
+// The compiled variants, smallest first: variant i keeps the first i features of the list, so a
+// scene without the list's later features (a conductor, say) compiles without them; the last is kAll.
+#define RTB_VARIANT_COUNT(name, id, test) +1
+inline constexpr std::size_t kVariantCount = 1 + (0 RTB_CPU_VARIANT_FEATURES(RTB_VARIANT_COUNT));
+#undef RTB_VARIANT_COUNT
+constexpr std::array<unsigned, kVariantCount> prefixVariants() {
+#define RTB_LIST_BIT(name, id, test) , k##name
+  const unsigned bits[] = {0u RTB_CPU_VARIANT_FEATURES(RTB_LIST_BIT)};
+#undef RTB_LIST_BIT
+  std::array<unsigned, kVariantCount> v{};
+  for (std::size_t i = 1; i < kVariantCount; ++i) v[i] = v[i - 1] | bits[i];
+  return v;
+}
+inline constexpr std::array<unsigned, kVariantCount> kVariants = prefixVariants();
+static_assert(kVariants[1] == kNoDielectric && kVariants[kVariantCount - 1] == kAll);
 }  // namespace features
 
 inline unsigned sceneFeatureBits(const SceneFeatures& f) {
@@ -306,10 +318,8 @@ class WhittedIntegrator {
   // The hit's dispatch, with this variant's materials. Public for packet tracers that trace the
   // children ahead (wavefront) and combine them after.
   Scatter scatter(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight) const {
-    const Material& m = *s.m;
-    return S::scatter(std::uint32_t(m.type), vec3r(m.albedo), Real(m.ior), d, s, weight, depth, m_settings.maxDepth,
-                      Real(m_minWeight), robust(), Real(m_settings.bias), (Features & features::kMirror) != 0,
-                      (Features & features::kDielectric) != 0);
+    return S::scatter(*s.m, d, s, weight, depth, m_settings.maxDepth, Real(m_minWeight), robust(),
+                      Real(m_settings.bias), Features);
   }
   static RayKind childKind(const Scatter& sc, std::uint32_t c) {
     return sc.refracts[c] ? RayKind::Refraction : RayKind::Reflection;

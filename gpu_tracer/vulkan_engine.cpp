@@ -112,6 +112,9 @@ class VulkanEngine final : public Engine {
       const glm::vec2 cs = stripeCosSin(m);
       materials.push_back(
           {m.albedo, std::uint32_t(m.type), std::uint32_t(m.pattern), cs.x, cs.y, m.stripeScale, m.ior});
+#define RTB_COPY_MATERIAL_PARAM(type, name, def) materials.back().name = m.name;
+      RTB_MATERIAL_PARAMS(RTB_COPY_MATERIAL_PARAM)
+#undef RTB_COPY_MATERIAL_PARAM
     }
     m_materials = m_ctx.upload(materials.data(), materials.size() * sizeof(materials[0]), storage, "materials");
     std::vector<gpu::GpuLight> lights;

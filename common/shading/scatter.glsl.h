@@ -17,13 +17,17 @@ RTB_SCATTER_CONST(kScatterBackground, 0u);
 RTB_SCATTER_CONST(kScatterDiffuse, 1u);
 RTB_SCATTER_CONST(kScatterMirror, 2u);
 RTB_SCATTER_CONST(kScatterDielectric, 3u);
-#undef RTB_SCATTER_CONST
 // The material ids of RTB_MATERIAL_TYPES (scene_features.glsl.h); GLSL has them from host_device.h.
 #ifdef __cplusplus
 #define RTB_MATERIAL_ID(name, id, json) inline constexpr uint kMaterial##name = id;
 RTB_MATERIAL_TYPES(RTB_MATERIAL_ID)
 #undef RTB_MATERIAL_ID
 #endif
+// A bit per scene feature, 1 << id (RTB_SCENE_FEATURES): which materials an engine compiled in.
+#define RTB_FEATURE_MASK_BIT(name, id, test) RTB_SCATTER_CONST(kFeature##name, 1u << id);
+RTB_SCENE_FEATURES(RTB_FEATURE_MASK_BIT)
+#undef RTB_FEATURE_MASK_BIT
+#undef RTB_SCATTER_CONST
 
 // A hit's child rays in the order the recursion traces them (a dielectric's refraction first),
 // only those traced (minWeight cut, total internal reflection). pastDepth: they are deeper than
@@ -39,12 +43,36 @@ struct Scatter {
   real kr;           // dielectric
 };
 
-// The hit of a ray along d of path weight `weight` at depth `depth` on a material of this type
-// (kMaterial* / rtb::MaterialType), tint albedo and index ior; has* say which materials the
-// engine compiled in (constants, so the other cases fold away).
-RTB_FN_HIT Scatter scatter(uint type, vec3r albedo, real ior, vec3r d, SurfacePoint s, real weight, uint depth,
-                           uint maxDepth, real minWeight, bool robust, real bias, bool hasMirror,
-                           bool hasDielectric) {
+// Unpolarized reflectance of a conductor of complex index eta + i k (the outside's index 1) at
+// incidence cosine c, from the exact Fresnel equations for an absorbing medium (Born and Wolf,
+// "Principles of Optics", 7th ed., section 14.2; the a, b form of S. Lagarde, "Memo on Fresnel
+// equations", 2013): a^2 + b^2 = sqrt((eta^2 - k^2 - sin^2)^2 + 4 eta^2 k^2),
+// a^2 = (a^2 + b^2 + eta^2 - k^2 - sin^2) / 2, Rs = (a^2 + b^2 - 2 a c + c^2) / (a^2 + b^2 + 2 a c + c^2),
+// Rp = Rs (c^2 (a^2 + b^2) - 2 a c sin^2 + sin^4) / (c^2 (a^2 + b^2) + 2 a c sin^2 + sin^4). At c = 1
+// it is ((eta - 1)^2 + k^2) / ((eta + 1)^2 + k^2); at c = 0 it is 1. k > 0 (the loaders check it)
+// keeps every denominator positive.
+RTB_FN real conductorFresnel(real c, real eta, real k) {
+  real c2 = c * c;
+  real s2 = real(1) - c2;
+  real t = eta * eta - k * k - s2;
+  real ab2 = sqrt(t * t + real(4) * eta * eta * k * k);
+  real a = sqrt(max(real(0), real(0.5) * (ab2 + t)));
+  real rs = (ab2 - real(2) * a * c + c2) / (ab2 + real(2) * a * c + c2);
+  real rp = rs * (c2 * ab2 - real(2) * a * c * s2 + s2 * s2) / (c2 * ab2 + real(2) * a * c * s2 + s2 * s2);
+  return real(0.5) * (rs + rp);
+}
+RTB_FN vec3r conductorReflectance(vec3r d, vec3r n, vec3r eta, vec3r k) {
+  real c = min(abs(dot(d, n)) / length(d), real(1));
+  return vec3r(conductorFresnel(c, eta.x, k.x), conductorFresnel(c, eta.y, k.y), conductorFresnel(c, eta.z, k.z));
+}
+
+// The hit of a ray along d of path weight `weight` at depth `depth` on material m; `features`
+// (kFeature* bits) says which materials the engine compiled in: a constant, so the other cases
+// fold away.
+RTB_FN_HIT Scatter scatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth, uint maxDepth,
+                           real minWeight, bool robust, real bias, uint features) {
+  const uint type = uint(m.type);
+  const vec3r albedo = vec3r(m.albedo);
   Scatter sc;
   sc.type = kScatterBackground;
   sc.n = 0u;
@@ -53,15 +81,23 @@ RTB_FN_HIT Scatter scatter(uint type, vec3r albedo, real ior, vec3r d, SurfacePo
   sc.kr = real(0);
   if (type == kMaterialDiffuse) {
     sc.type = kScatterDiffuse;
-  } else if (type == kMaterialMirror && hasMirror) {
+  } else if (type == kMaterialMirror && (features & kFeatureMirror) != 0u) {
     sc.type = kScatterMirror;
     sc.child[0] = mirrorBranch(d, s, albedo, weight, minWeight, robust, bias);
     sc.refracts[0] = false;
     sc.factor[0] = albedo;
     sc.n = sc.child[0].traced ? 1u : 0u;
-  } else if (type == kMaterialDielectric && hasDielectric) {
+  } else if (type == kMaterialConductor && (features & kFeatureConductor) != 0u) {
+    // A mirror whose tint is its Fresnel reflectance, per channel (albedo is not used).
+    sc.type = kScatterMirror;
+    sc.tint = conductorReflectance(d, s.n, vec3r(m.eta), vec3r(m.k));
+    sc.child[0] = mirrorBranch(d, s, sc.tint, weight, minWeight, robust, bias);
+    sc.refracts[0] = false;
+    sc.factor[0] = sc.tint;
+    sc.n = sc.child[0].traced ? 1u : 0u;
+  } else if (type == kMaterialDielectric && (features & kFeatureDielectric) != 0u) {
     sc.type = kScatterDielectric;
-    Interface f = dielectricInterface(d, s.n, ior);
+    Interface f = dielectricInterface(d, s.n, real(m.ior));
     sc.kr = f.kr;
     Branch refr = refractionBranch(d, s, f, weight, minWeight, robust, bias);
     Branch refl = dielectricReflectionBranch(d, s, f, weight, minWeight, robust, bias);

@@ -192,6 +192,19 @@ Material mirror(const std::string& name, glm::vec3 tint) {
   return m;
 }
 
+// Gold, at red, green and blue (659, 549 and 451 nm; 1.88, 2.26 and 2.75 eV): n and k measured by
+// P. B. Johnson and R. W. Christy, "Optical Constants of the Noble Metals", Phys. Rev. B 6, 4370
+// (1972). Normal-incidence reflectance about 0.96, 0.79 and 0.41: gold's colour.
+Material gold(const std::string& name) {
+  Material m;
+  m.name = name;
+  m.type = MaterialType::Conductor;
+  m.albedo = glm::vec3(1);
+  m.eta = glm::vec3(0.14f, 0.43f, 1.38f);
+  m.k = glm::vec3(3.697f, 2.455f, 1.914f);
+  return m;
+}
+
 Light distant(glm::vec3 dir, float intensity) {
   Light l;
   l.type = LightType::Distant;
@@ -324,6 +337,17 @@ Scene stillLife(const BuiltinParams& prm) {
   return s;
 }
 
+// still-life with its column and block of gold (a conductor): reflections tinted by Fresnel per
+// channel, bright at grazing angles; primary, reflection and shadow rays.
+Scene metal(const BuiltinParams& prm) {
+  Scene s = stillLife(prm);
+  s.name = "metal";
+  const std::uint32_t au = addMaterial(s, gold("gold"));
+  for (Mesh& m : s.meshes)
+    if (m.name == "column" || m.name == "block") m.material = au;
+  return s;
+}
+
 struct Builtin {
   const char* name;
   const char* description;
@@ -335,6 +359,7 @@ const Builtin kBuiltins[] = {
     {"glasses", "three glasses of ior 1.1, 1.5 and 2.42 and a pen on the striped backdrop", glasses},
     {"mirror-box", "inside a closed box of tinted mirrors: every ray reaches max_depth", mirrorBox},
     {"still-life", "diffuse surfaces only, a distant and a point light: primary and shadow rays only", stillLife},
+    {"metal", "still-life with a gold column and block (a conductor: Fresnel of n + ik per RGB channel)", metal},
 };
 
 // Scales the whole scene about the origin and then moves it by (shift, shift, shift): the same

@@ -250,6 +250,12 @@ TEST(SceneJson, RefusesDuplicateKeysAndNulInMeshPaths) {
        "duplicate key 'smooth'"},
       {"{" + cam + R"(, "materials": {"m": {}}, "meshes": [{"file": "quad.geo\u0000.geo", "material": "m"}]})",
        "meshes[0].file: contains a NUL character"},
+      {"{" + cam +
+           R"(, "materials": {"m": {"type": "conductor", "eta": [1, 1, 1]}}, "meshes": [{"file": "quad.geo", "material": "m"}]})",
+       "a conductor needs eta and k"},
+      {"{" + cam +
+           R"(, "materials": {"m": {"type": "conductor", "eta": [1, 1, 1], "k": [1, 0, 1]}}, "meshes": [{"file": "quad.geo", "material": "m"}]})",
+       ".k: must be positive"},
   };
   for (const auto& c : cases) {
     const std::string e = errorOf([&] { parseSceneJson(c.text, "s.json", d.string()); });

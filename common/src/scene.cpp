@@ -79,6 +79,10 @@ void validateScene(const Scene& s, const std::string& where) {
       fail("material '" + m.name + "': albedo must be finite and non-negative");
     if (m.type == MaterialType::Dielectric && !(std::isfinite(m.ior) && m.ior > 0))
       fail("material '" + m.name + "': ior must be a finite positive number");
+    if (m.type == MaterialType::Conductor &&
+        !(finite(m.eta) && finite(m.k) && glm::all(glm::greaterThan(m.eta, glm::vec3(0))) &&
+          glm::all(glm::greaterThan(m.k, glm::vec3(0)))))
+      fail("material '" + m.name + "': a conductor's eta and k must be finite and positive");
     if (m.pattern == Pattern::Stripes && !(std::isfinite(m.stripeScale) && std::isfinite(m.stripeAngleDeg)))
       fail("material '" + m.name + "': stripes angle and scale must be finite");
   }
@@ -179,6 +183,9 @@ SceneFeatures analyze(std::size_t meshes, const MeshAt& meshAt, const std::vecto
       case MaterialType::Dielectric:
         f.dielectric = true;
         break;
+      case MaterialType::Conductor:
+        f.conductor = true;
+        break;
     }
     if (mat.castsShadow) {
       f.shadowCasters = true;
@@ -232,6 +239,7 @@ std::string SceneFeatures::describe() const {
   add(stripes, "stripes");
   add(mirror, "mirror");
   add(dielectric, "dielectric");
+  add(conductor, "conductor");
   if (sep.empty()) o << "no materials";
   o << "; lights: ";
   sep.clear();

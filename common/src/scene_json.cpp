@@ -72,7 +72,7 @@ class Reader {
 };
 
 Material readMaterial(const Reader& r, const std::string& name, const json& j, const std::string& path) {
-  r.onlyKeys(j, path, {"type", "albedo", "tint", "pattern", "ior", "casts_shadow"});
+  r.onlyKeys(j, path, {"type", "albedo", "tint", "pattern", "ior", "eta", "k", "casts_shadow"});
   Material m;
   m.name = name;
   const std::string type = j.contains("type") ? r.string(j["type"], path + ".type") : "diffuse";
@@ -100,8 +100,16 @@ Material readMaterial(const Reader& r, const std::string& name, const json& j, c
     m.albedo = glm::vec3(1);
     if (j.contains("ior")) m.ior = float(r.number(j["ior"], path + ".ior"));
     if (!(m.ior > 0)) r.fail(path + ".ior", "must be positive");
+  } else if (type == "conductor") {
+    m.type = MaterialType::Conductor;
+    m.albedo = glm::vec3(1);
+    if (!j.contains("eta") || !j.contains("k")) r.fail(path, "a conductor needs eta and k (RGB)");
+    m.eta = r.vec3(j["eta"], path + ".eta");
+    m.k = r.vec3(j["k"], path + ".k");
+    if (!(m.eta.x > 0 && m.eta.y > 0 && m.eta.z > 0)) r.fail(path + ".eta", "must be positive");
+    if (!(m.k.x > 0 && m.k.y > 0 && m.k.z > 0)) r.fail(path + ".k", "must be positive");
   } else {
-    r.fail(path + ".type", "expected 'diffuse', 'mirror' or 'dielectric', got '" + type + "'");
+    r.fail(path + ".type", "expected 'diffuse', 'mirror', 'dielectric' or 'conductor', got '" + type + "'");
   }
   if (j.contains("casts_shadow")) m.castsShadow = r.boolean(j["casts_shadow"], path + ".casts_shadow");
   return m;

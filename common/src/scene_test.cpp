@@ -86,6 +86,11 @@ TEST(SceneFeatures, BuiltinScenesReportWhatTheyUse) {
   EXPECT_TRUE(mb.mirror);
   EXPECT_FALSE(mb.lights() || mb.diffuse);
   EXPECT_FALSE(analyzeScene(makeBuiltinScene("glasses")).mirror);
+  const SceneFeatures mt = analyzeScene(makeBuiltinScene("metal"));
+  EXPECT_TRUE(mt.conductor && mt.specular() && mt.diffuse);
+  EXPECT_FALSE(mt.mirror || mt.dielectric || pg.conductor || sl.conductor || mb.conductor);
+  EXPECT_EQ(mt.deepestRecursion, SceneFeatures::kUnboundedDepth);
+  EXPECT_NE(mt.describe().find("conductor"), std::string::npos) << mt.describe();
   for (const auto& b : builtinScenes()) {  // the flattened scene gives the same answer
     const Scene s = makeBuiltinScene(b.name);
     EXPECT_EQ(analyzeScene(flatten(s)).describe(), analyzeScene(s).describe()) << b.name;

@@ -162,5 +162,26 @@ TYPED_TEST(ShadingTest, RobustOffsetLeavesTheSurfaceOnTheRightSide) {
   }
 }
 
+// The conductor Fresnel at its two closed forms, and as k -> 0 the dielectric's from outside.
+TYPED_TEST(ShadingTest, ConductorFresnelMeetsItsKnownAnswers) {
+  using R = TypeParam;
+  using S = Shading<R>;
+  const auto f = [](R c, R eta, R k) {
+    if constexpr (sizeof(R) == 4)
+      return f32::conductorFresnel(c, eta, k);
+    else
+      return f64::conductorFresnel(c, eta, k);
+  };
+  // Normal incidence: ((n - 1)^2 + k^2) / ((n + 1)^2 + k^2); gold at 659 nm: 0.962585 (Python).
+  const R n = R(0.14), k = R(3.697);
+  EXPECT_NEAR(f(R(1), n, k), ((n - 1) * (n - 1) + k * k) / ((n + 1) * (n + 1) + k * k), 4 * tol<R>());
+  EXPECT_NEAR(f(R(1), n, k), R(0.962585), R(1e-5));
+  EXPECT_NEAR(f(R(0), n, k), R(1), 4 * tol<R>());  // grazing: everything is reflected
+  for (R c : {R(0.1), R(0.5), R(0.9)}) {           // a vanishing k is a dielectric of index eta, seen from outside
+    const typename S::vec3r d(std::sqrt(R(1) - c * c), -c, R(0)), up(R(0), R(1), R(0));
+    EXPECT_NEAR(f(c, R(1.5), R(1e-7)), S::fresnel(d, up, R(1.5)), R(1e-5)) << c;
+  }
+}
+
 }  // namespace
 }  // namespace rtb

@@ -88,7 +88,13 @@ struct GpuMaterial {
   uint pattern;
   float stripeCos, stripeSin, stripeScale;  // from rtb::stripeCosSin, so every engine agrees
   float ior;
+#define RTB_GPU_MATERIAL_MEMBER(type, name, def) type name;
+  RTB_MATERIAL_PARAMS(RTB_GPU_MATERIAL_MEMBER)
+#undef RTB_GPU_MATERIAL_MEMBER
 };
+#ifndef __cplusplus
+#define ShadingMaterial GpuMaterial  // what common/shading/scatter.glsl.h reads a hit's material from
+#endif
 
 struct GpuLight {
   vec3 direction;  // distant: travel direction
@@ -162,7 +168,9 @@ RTB_SCENE_FEATURES(RTB_CHECK_FEATURE_ID)
 #undef RTB_CHECK_FEATURE_ID
 static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
-static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);
+#define RTB_GPU_MATERIAL_SIZE(type, name, def) +sizeof(type)
+static_assert(sizeof(GpuMaterial) == 36 RTB_MATERIAL_PARAMS(RTB_GPU_MATERIAL_SIZE) && offsetof(GpuMaterial, ior) == 32);
+#undef RTB_GPU_MATERIAL_SIZE
 static_assert(sizeof(GpuLight) == 40 && offsetof(GpuLight, emission) == 28);
 static_assert(sizeof(FrameParams) == 116 && offsetof(FrameParams, width) == 76);
 static_assert(sizeof(BatchPush) == 24 && sizeof(BatchPush) % 4 == 0);

@@ -26,6 +26,10 @@
 #define RTB_SPEC_HAS(name, id, test) layout(constant_id = kSpec##name) const bool kHas##name = true;
 RTB_SCENE_FEATURES(RTB_SPEC_HAS)
 #undef RTB_SPEC_HAS
+// The features as the material dispatch takes them (kFeature<Name> bits); folded once specialized.
+#define RTB_SPEC_MASK_BIT(name, id, test) | (kHas##name ? kFeature##name : 0u)
+const uint kFeatureMask = 0u RTB_SCENE_FEATURES(RTB_SPEC_MASK_BIT);
+#undef RTB_SPEC_MASK_BIT
 layout(constant_id = kSpecCountRays) const bool kCountRays = true;
 layout(constant_id = kSpecStackSize) const uint kStackSize = 1u;
 // Debug paths, off in every normal render: the constants fold the branches away when the pipeline
@@ -135,8 +139,8 @@ vec3 traceSample(vec3 o, vec3 d) {
                                           normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2);
       const GpuMaterial m = materials[meshes[hit.mesh].material];
 
-      const Scatter sc = scatter(m.type, m.albedo, m.ior, d, s, weight, depth, frame.maxDepth, frame.minWeight, robust,
-                                 frame.bias, kHasMirror, kHasDielectric);
+      const Scatter sc =
+          scatter(m, d, s, weight, depth, frame.maxDepth, frame.minWeight, robust, frame.bias, kFeatureMask);
       if (sc.type == kScatterDiffuse) {
         vec3 albedo = m.albedo;
         if (kHasStripes && m.pattern == kPatternStripes) {

@@ -26,6 +26,10 @@ struct Material {
   float stripeScale = 20.0f;
   float ior = 1.5f;
   bool castsShadow = true;  // false by default for dielectrics (set by the loaders)
+  using vec3 = glm::vec3;   // the type names of RTB_MATERIAL_PARAMS
+#define RTB_MATERIAL_MEMBER(type, name, def) type name{def};
+  RTB_MATERIAL_PARAMS(RTB_MATERIAL_MEMBER)
+#undef RTB_MATERIAL_MEMBER
 };
 
 // cos and sin of the stripes angle, computed once in double and rounded to float, so every engine
@@ -143,15 +147,15 @@ FlatScene flatten(const Scene& scene);
 // "Model only what a scene requires": what a scene uses, for engines to specialize on and for the
 // harness to report.
 struct SceneFeatures {
-  bool diffuse = false, mirror = false, dielectric = false, stripes = false;
+  bool diffuse = false, mirror = false, dielectric = false, conductor = false, stripes = false;
   bool distantLight = false, pointLight = false;
   bool shadowCasters = false;  // any triangle that casts shadows
   std::size_t triangles = 0, shadowCasterTriangles = 0;
-  // The deepest recursion the scene can produce: 0 with no mirror or dielectric (primary rays only),
+  // The deepest recursion the scene can produce: 0 with no mirror, dielectric or conductor (primary rays only),
   // otherwise unbounded (kUnboundedDepth): the render's max_depth is the only limit.
   std::uint32_t deepestRecursion = 0;
   static constexpr std::uint32_t kUnboundedDepth = 0xffffffffu;
-  bool specular() const { return mirror || dielectric; }
+  bool specular() const { return mirror || dielectric || conductor; }
   bool lights() const { return distantLight || pointLight; }
   bool uses(unsigned featureId) const;  // the test of the feature of that id in RTB_SCENE_FEATURES
   std::string describe() const;         // one line, e.g. "diffuse+stripes, dielectric; distant light; ..."

@@ -10,6 +10,8 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "rtb/scene.h"
+
 namespace rtb {
 
 using uint = std::uint32_t;
@@ -19,6 +21,7 @@ using glm::vec3;
 #define RTB_FN inline
 // The per-hit pieces take their structs by value, as GLSL does: inlined, the copies vanish.
 #define RTB_FN_HIT inline __attribute__((always_inline))
+#define RTB_IN(T) const T&
 #include "../../shading/prelude.glsl.h"
 #include "../../shading/scene_features.glsl.h"
 #include "../../shading/pcg.glsl.h"
@@ -29,6 +32,7 @@ using glm::vec3;
   using vec2r = Vec2;                                                                                            \
   using vec3r = Vec3;                                                                                            \
   using realbits = Bits;                                                                                         \
+  using ShadingMaterial = rtb::Material;                                                                         \
   inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }                                      \
   inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }                                          \
   using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::length, glm::max, glm::min, glm::normalize, \
