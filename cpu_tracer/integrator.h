@@ -300,8 +300,8 @@ class WhittedIntegrator {
   // combined (a child past max_depth answers the background untraced).
   vec3r shadeChildren(const Scatter& sc, std::uint32_t depth, RayCounts& rays) const {
     vec3r r[2] = {vec3r(0), vec3r(0)};
-    for (std::uint32_t c = 0; c < sc.n; ++c) {
-      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(sc.factor[c]));
+    for (std::uint32_t c = sc.first; c < sc.end; ++c) {
+      if constexpr (Record) m_rec->setChildFactor(glm::dvec3(S::scatterFactor(sc, c)));
       if (sc.pastDepth) {
         if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
         r[c] = m_background;
@@ -318,11 +318,20 @@ class WhittedIntegrator {
   // The hit's dispatch, with this variant's materials. Public for packet tracers that trace the
   // children ahead (wavefront) and combine them after.
   Scatter scatter(const vec3r& d, const Surface& s, std::uint32_t depth, Real weight) const {
-    return S::scatter(*s.m, d, s, weight, depth, m_settings.maxDepth, Real(m_minWeight), robust(),
-                      Real(m_settings.bias), Features);
+    const Material& m = *s.m;
+    const Real minWeight(m_minWeight), bias(m_settings.bias);
+    if constexpr (kSpecularOutOfLine)  // S::scatter's own split, with its specular half out of line
+      return m.type == MaterialType::Diffuse ? S::diffuseScatter()
+                                             : S::specularScatterOutOfLine(m, d, s, weight, depth, m_settings.maxDepth,
+                                                                           minWeight, robust(), bias, Features);
+    return S::scatter(m, d, s, weight, depth, m_settings.maxDepth, minWeight, robust(), bias, Features);
   }
+  // Embree's intersector declares kSpecularOutOfLine: inlined, the specular half of the dispatch
+  // grows its trace() past GCC's inlining budget and the small helpers trace() calls go out of line
+  // (callgrind, pen-glass: 6% more instructions); the naive engine's trace() is faster with it inlined.
+  static constexpr bool kSpecularOutOfLine = requires { Intersector::kSpecularOutOfLine; };
   static RayKind childKind(const Scatter& sc, std::uint32_t c) {
-    return sc.refracts[c] ? RayKind::Refraction : RayKind::Reflection;
+    return S::scatterRefracts(sc, c) ? RayKind::Refraction : RayKind::Reflection;
   }
   // The hit's radiance from its children's (r[c] for child c).
   vec3r combine(const Scatter& sc, const vec3r* r) const { return S::combineChildren(sc, r[0], r[1], m_background); }

@@ -29,19 +29,26 @@ RTB_SCENE_FEATURES(RTB_FEATURE_MASK_BIT)
 #undef RTB_FEATURE_MASK_BIT
 #undef RTB_SCATTER_CONST
 
-// A hit's child rays in the order the recursion traces them (a dielectric's refraction first),
+// A hit's child rays: slots [first, end) of child, in the order the recursion traces them (a
+// dielectric's refraction in slot 0, its reflection in slot 1; a mirror's reflection in slot 0),
 // only those traced (minWeight cut, total internal reflection). pastDepth: they are deeper than
 // max_depth, so each answers the background without being traced or counted.
 struct Scatter {
   uint type;
-  uint n;
+  uint first;
+  uint end;
   bool pastDepth;
   Branch child[2];
-  bool refracts[2];  // the child's kind: refraction, else reflection
-  vec3r factor[2];   // what the child's radiance is scaled by: the tint, 1 - kr or kr
-  vec3r tint;        // mirror
-  real kr;           // dielectric
+  vec3r tint;  // mirror, conductor
+  real kr;     // dielectric
 };
+
+// Whether slot c is a refraction (else a reflection), and what its radiance is scaled by.
+RTB_FN_HIT bool scatterRefracts(RTB_IN(Scatter) sc, uint c) { return sc.type == kScatterDielectric && c == 0u; }
+RTB_FN_HIT vec3r scatterFactor(RTB_IN(Scatter) sc, uint c) {
+  if (sc.type != kScatterDielectric) return sc.tint;
+  return vec3r(c == 0u ? real(1) - sc.kr : sc.kr);
+}
 
 // Unpolarized reflectance of a conductor of complex index eta + i k (the outside's index 1) at
 // incidence cosine c, from the exact Fresnel equations for an absorbing medium (Born and Wolf,
@@ -69,60 +76,71 @@ RTB_FN vec3r conductorReflectance(vec3r d, vec3r n, vec3r eta, vec3r k) {
 // The hit of a ray along d of path weight `weight` at depth `depth` on material m; `features`
 // (kFeature* bits) says which materials the engine compiled in: a constant, so the other cases
 // fold away.
-RTB_FN_HIT Scatter scatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth, uint maxDepth,
-                           real minWeight, bool robust, real bias, uint features) {
+// The dispatch of a hit that is not diffuse (cpu_tracer/integrator.h may keep it out of line).
+RTB_FN_HIT Scatter specularScatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth,
+                                     uint maxDepth, real minWeight, bool robust, real bias, uint features) {
   const uint type = uint(m.type);
-  const vec3r albedo = vec3r(m.albedo);
   Scatter sc;
   sc.type = kScatterBackground;
-  sc.n = 0u;
+  sc.first = 0u;
+  sc.end = 0u;
   sc.pastDepth = depth + 1u > maxDepth;
-  sc.tint = albedo;
-  sc.kr = real(0);
-  if (type == kMaterialDiffuse) {
-    sc.type = kScatterDiffuse;
-  } else if (type == kMaterialMirror && (features & kFeatureMirror) != 0u) {
+  if (type == kMaterialMirror && (features & kFeatureMirror) != 0u) {
     sc.type = kScatterMirror;
-    sc.child[0] = mirrorBranch(d, s, albedo, weight, minWeight, robust, bias);
-    sc.refracts[0] = false;
-    sc.factor[0] = albedo;
-    sc.n = sc.child[0].traced ? 1u : 0u;
+    sc.tint = vec3r(m.albedo);
+    sc.child[0] = mirrorBranch(d, s, sc.tint, weight, minWeight, robust, bias);
+    sc.end = sc.child[0].traced ? 1u : 0u;
   } else if (type == kMaterialConductor && (features & kFeatureConductor) != 0u) {
     // A mirror whose tint is its Fresnel reflectance, per channel (albedo is not used).
     sc.type = kScatterMirror;
     sc.tint = conductorReflectance(d, s.n, vec3r(m.eta), vec3r(m.k));
     sc.child[0] = mirrorBranch(d, s, sc.tint, weight, minWeight, robust, bias);
-    sc.refracts[0] = false;
-    sc.factor[0] = sc.tint;
-    sc.n = sc.child[0].traced ? 1u : 0u;
+    sc.end = sc.child[0].traced ? 1u : 0u;
   } else if (type == kMaterialDielectric && (features & kFeatureDielectric) != 0u) {
     sc.type = kScatterDielectric;
     Interface f = dielectricInterface(d, s.n, real(m.ior));
     sc.kr = f.kr;
-    Branch refr = refractionBranch(d, s, f, weight, minWeight, robust, bias);
-    Branch refl = dielectricReflectionBranch(d, s, f, weight, minWeight, robust, bias);
-    // The refraction first when traced; the reflection after it (or first without it).
-    sc.child[0] = refr.traced ? refr : refl;
-    sc.refracts[0] = refr.traced;
-    sc.factor[0] = refr.traced ? vec3r(real(1) - f.kr) : vec3r(f.kr);
-    sc.child[1] = refl;
-    sc.refracts[1] = false;
-    sc.factor[1] = vec3r(f.kr);
-    sc.n = (refr.traced ? 1u : 0u) + (refl.traced ? 1u : 0u);
+    sc.child[0] = refractionBranch(d, s, f, weight, minWeight, robust, bias);
+    sc.child[1] = dielectricReflectionBranch(d, s, f, weight, minWeight, robust, bias);
+    // The traced slots are contiguous: [0, 2), [0, 1), [1, 2) or none.
+    sc.first = sc.child[0].traced ? 0u : 1u;
+    sc.end = sc.child[1].traced ? 2u : (sc.child[0].traced ? 1u : 0u);
+    if (sc.end == 0u) sc.first = 0u;
   }
   return sc;
 }
+#ifdef __cplusplus
+// The same, kept out of line, for an engine whose trace() it would push past GCC's inlining
+// budget (cpu_tracer/integrator.h, kSpecularOutOfLine).
+__attribute__((noinline)) inline Scatter specularScatterOutOfLine(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s,
+                                                                  real weight, uint depth, uint maxDepth,
+                                                                  real minWeight, bool robust, real bias,
+                                                                  uint features) {
+  return specularScatter(m, d, s, weight, depth, maxDepth, minWeight, robust, bias, features);
+}
+#endif
+RTB_FN_HIT Scatter diffuseScatter() {
+  Scatter sc;
+  sc.type = kScatterDiffuse;
+  sc.first = 0u;
+  sc.end = 0u;
+  return sc;
+}
+RTB_FN_HIT Scatter scatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth, uint maxDepth,
+                           real minWeight, bool robust, real bias, uint features) {
+  if (uint(m.type) != kMaterialDiffuse)
+    return specularScatter(m, d, s, weight, depth, maxDepth, minWeight, robust, bias, features);
+  return diffuseScatter();
+}
 
-// The radiance of a mirror or dielectric hit from its children's, r0 and r1 (child 0 and 1); the
+// The radiance of a mirror or dielectric hit from its children's, r0 and r1 (slots 0 and 1); the
 // background for a material not compiled in. The recursion and the packet tracers combine this way;
 // the GPU loop carries the same factors down its path as throughput instead.
-RTB_FN_HIT vec3r combineChildren(Scatter sc, vec3r r0, vec3r r1, vec3r background) {
-  if (sc.type == kScatterMirror) return sc.n > 0u ? sc.tint * r0 : vec3r(real(0));
+RTB_FN_HIT vec3r combineChildren(RTB_IN(Scatter) sc, vec3r r0, vec3r r1, vec3r background) {
+  if (sc.type == kScatterMirror) return sc.end > 0u ? sc.tint * r0 : vec3r(real(0));
   if (sc.type != kScatterDielectric) return background;
-  // Child 0 is the refraction when it is traced; the reflection is the other (or the only) one.
-  bool haveRefr = sc.n > 0u && sc.refracts[0];
-  vec3r refr = haveRefr ? r0 : vec3r(real(0));
-  vec3r refl = sc.n > (haveRefr ? 1u : 0u) ? (haveRefr ? r1 : r0) : vec3r(real(0));
+  vec3r refr = sc.first == 0u && sc.end > 0u ? r0 : vec3r(real(0));
+  vec3r refl = sc.end == 2u ? r1 : vec3r(real(0));
   return refl * sc.kr + refr * (real(1) - sc.kr);
 }
 

@@ -46,6 +46,7 @@ struct EmbreeBuildStats {
 class EmbreeIntersector {
  public:
   using vec3r = glm::vec3;
+  static constexpr bool kSpecularOutOfLine = true;  // fewer instructions (WhittedIntegrator::scatter)
 
   // Builds the BVHs; throws rtb::Error on an Embree error (e.g. RTC_ERROR_OUT_OF_MEMORY when the
   // device's memory limit is reached). `scene` must outlive the intersector.

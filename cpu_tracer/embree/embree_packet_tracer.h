@@ -127,7 +127,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
         sc.nodes[idx].sp = sp;
         if (sp.pastDepth) continue;                    // each child answers the background without a query
         const std::uint32_t childDepth = n.depth + 1;  // n is not valid past the first push_back
-        for (std::uint32_t c = 0; c < sp.n; ++c) {
+        for (std::uint32_t c = sp.first; c < sp.end; ++c) {
           Node child;
           child.o = sp.child[c].o, child.d = sp.child[c].d, child.weight = sp.child[c].weight;
           child.depth = childDepth, child.kind = Integrator::childKind(sp, c);
@@ -177,7 +177,7 @@ void renderTilePackets(const Integrator& integ, const EmbreeIntersector& isect, 
           if (!sc.occluded[q]) value += sc.queries[q].contrib;
       } else if (n.found) {
         glm::vec3 r[2] = {glm::vec3(0), glm::vec3(0)};
-        for (std::uint32_t c = 0; c < n.sp.n; ++c)
+        for (std::uint32_t c = n.sp.first; c < n.sp.end; ++c)
           r[c] = n.child[c] >= 0 ? sc.radiance[std::size_t(n.child[c])] : integ.background();
         value = integ.combine(n.sp, r);
       }

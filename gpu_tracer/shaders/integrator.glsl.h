@@ -100,8 +100,8 @@ PendingRay g_stack[kStackSize];
 
 // Child c of a hit reached with this throughput at this depth, as a pending branch.
 PendingRay pendingChild(Scatter sc, uint c, vec3 throughput, uint depth) {
-  return PendingRay(sc.child[c].o, sc.child[c].d, throughput * sc.factor[c], sc.child[c].weight, depth + 1u,
-                    sc.refracts[c] ? kRayRefraction : kRayReflection);
+  return PendingRay(sc.child[c].o, sc.child[c].d, throughput * scatterFactor(sc, c), sc.child[c].weight, depth + 1u,
+                    scatterRefracts(sc, c) ? kRayRefraction : kRayReflection);
 }
 
 // Radiance along one camera ray: trace(o, d, 0) of the recursive integrator.
@@ -167,16 +167,16 @@ vec3 traceSample(vec3 o, vec3 d) {
         color += throughput * sum;
       } else if (sc.pastDepth) {
         // trace() at depth > max_depth returns the background, uncounted.
-        for (uint c = 0u; c < sc.n; ++c) {
-          const vec3 add = throughput * sc.factor[c] * frame.background;
+        for (uint c = sc.first; c < sc.end; ++c) {
+          const vec3 add = throughput * scatterFactor(sc, c) * frame.background;
           color += add;
           if (record) addContribution(rec, add);
         }
-      } else if (sc.n > 0u) {
+      } else if (sc.end > sc.first) {
         // The first child continues this path (a dielectric's refraction, DESIGN §2); the others
         // wait on the stack (at most one entry per depth level, so kStackSize = max_depth suffices).
-        for (uint c = sc.n - 1u; c > 0u; --c) g_stack[sp++] = pendingChild(sc, c, throughput, depth);
-        const PendingRay next = pendingChild(sc, 0u, throughput, depth);
+        for (uint c = sc.end - 1u; c > sc.first; --c) g_stack[sp++] = pendingChild(sc, c, throughput, depth);
+        const PendingRay next = pendingChild(sc, sc.first, throughput, depth);
         o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
         depth = next.depth, kind = next.kind;
         pathEnds = false;

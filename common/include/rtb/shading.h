@@ -59,7 +59,8 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
   X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)        \
   X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)     \
   X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)      \
-  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(combineChildren)
+  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(specularScatterOutOfLine)         \
+  X(diffuseScatter) X(combineChildren) X(scatterRefracts) X(scatterFactor)
 // clang-format on
 #define RTB_SHADING_SHARED_CONSTANTS(X) X(kScatterBackground) X(kScatterDiffuse) X(kScatterMirror) X(kScatterDielectric)
 #define RTB_SHADING_TYPE(name) using name = RTB_SHADING_NS::name;
