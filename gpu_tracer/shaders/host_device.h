@@ -61,9 +61,9 @@ RTB_CONST(kRayShadow, 3);
 RTB_CONST(kRayKinds, 4);
 
 // Values of the enums of rtb/scene.h, checked against them in C++.
-RTB_CONST(kMaterialDiffuse, 0);
-RTB_CONST(kMaterialMirror, 1);
-RTB_CONST(kMaterialDielectric, 2);
+#define RTB_MATERIAL_ID(name, id, json) RTB_CONST(kMaterial##name, id);
+RTB_MATERIAL_TYPES(RTB_MATERIAL_ID)
+#undef RTB_MATERIAL_ID
 RTB_CONST(kPatternStripes, 1);
 RTB_CONST(kLightDistant, 0);
 RTB_CONST(kLightPoint, 1);
@@ -84,7 +84,13 @@ struct GpuMaterial {
   uint pattern;
   float stripeCos, stripeSin, stripeScale;  // from rtb::stripeCosSin, so every engine agrees
   float ior;
+#define RTB_GPU_MATERIAL_MEMBER(type, name, def) type name;
+  RTB_MATERIAL_PARAMS(RTB_GPU_MATERIAL_MEMBER)
+#undef RTB_GPU_MATERIAL_MEMBER
 };
+#ifndef __cplusplus
+#define ShadingMaterial GpuMaterial  // what common/shading/scatter.glsl.h reads a hit's material from
+#endif
 
 struct GpuLight {
   vec3 direction;  // distant: travel direction
@@ -153,9 +159,14 @@ struct GpuRayRecord {
 RTB_CONST(kTraceHeaderBytes, 4);
 
 #ifdef __cplusplus
+#define RTB_CHECK_FEATURE_ID(name, id, test) static_assert(id < kSpecCountRays, "feature ids come first");
+RTB_SCENE_FEATURES(RTB_CHECK_FEATURE_ID)
+#undef RTB_CHECK_FEATURE_ID
 static_assert(sizeof(GpuRayRecord) == 80 && offsetof(GpuRayRecord, sampleIndex) == 72);
 static_assert(sizeof(GpuMesh) == 8);
-static_assert(sizeof(GpuMaterial) == 36 && offsetof(GpuMaterial, ior) == 32);
+#define RTB_GPU_MATERIAL_SIZE(type, name, def) +sizeof(type)
+static_assert(sizeof(GpuMaterial) == 36 RTB_MATERIAL_PARAMS(RTB_GPU_MATERIAL_SIZE) && offsetof(GpuMaterial, ior) == 32);
+#undef RTB_GPU_MATERIAL_SIZE
 static_assert(sizeof(GpuLight) == 40 && offsetof(GpuLight, emission) == 28);
 static_assert(sizeof(FrameParams) == 116 && offsetof(FrameParams, width) == 76);
 static_assert(sizeof(BatchPush) == 24 && sizeof(BatchPush) % 4 == 0);
