@@ -100,7 +100,10 @@ TEST(NaiveEngine, FloatAndDoubleAgreeClosely) {
 TEST(NaiveEngine, SpecializedIntegratorVariantsRenderExactlyTheFullOne) {
   EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("still-life")), true), features::kDiffuseOnly);
   EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("mirror-box")), true), features::kNoDielectric);
-  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("pen-glass")), true), features::kAll);
+  // pen-glass has no metal: the variant without the conductor, not the full one.
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("pen-glass")), true),
+            features::kMirror | features::kDielectric);
+  EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("metal")), true), features::kAll);
   EXPECT_EQ(featureVariant(analyzeScene(makeBuiltinScene("still-life")), false), features::kAll);
   for (const auto& b : builtinScenes()) {
     SCOPED_TRACE(b.name);
