@@ -19,6 +19,7 @@
 #include "rtb/image.h"
 #include "rtb/render.h"
 #include "rtbench_engines.h"
+#include "rtbench_gbench.h"
 #include "rtbench_output.h"
 #include "rtbench_pilot.h"
 #include "rtbench_point.h"
@@ -58,6 +59,9 @@ class Harness {
   void printProgress(std::size_t index);
   void printSummary() const;
   void benchmarkPoint(benchmark::State& state, std::size_t index);
+  // After the sweep: each point measured busy measured once more (rtbench_measure.cpp), where the
+  // per-point budget affords its measured time; its new row replaces the old.
+  void remeasureBusy(RtbenchReporter& reporter);
   void prepare(std::size_t index);
   void measure(std::size_t index);
   void useScene(const std::string& spec);
@@ -90,6 +94,8 @@ class Harness {
   std::vector<double> m_predictedCost;  // by point: predicted seconds of the whole point; < 0 unknown
   double m_predictedTotal = 0, m_measuredPredicted = 0, m_measuredSeconds = 0;
   std::size_t m_finished = 0;
+  std::vector<std::size_t> m_busy;  // points measured busy in this run, to measure once more
+  bool m_remeasuring = false;
   std::chrono::steady_clock::time_point m_pointStart;
 
   // The scene being measured, and what is built for it (released when the sweep moves on).

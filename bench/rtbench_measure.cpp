@@ -1,5 +1,6 @@
 // One point's measurement: its scene and engines, the reference and naive images it is compared
 // with, its budget and warm-up, the timed renders and what is computed from their image.
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -216,6 +217,37 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
     }
   }
   publishCounters(state, st, sums);
+}
+
+void Harness::remeasureBusy(RtbenchReporter& reporter) {
+  if (m_busy.empty()) return;
+  std::vector<std::size_t> again;
+  std::string over;
+  for (std::size_t index : m_busy) {
+    const Row* row = m_table.find(m_points[index].key());
+    const double seconds = m_opt.repetitions * std::atof(row->at("time_ms_mean").c_str()) / 1000;
+    if (m_opt.maxSecondsPerPoint > 0 && seconds > m_opt.maxSecondsPerPoint)
+      over += (over.empty() ? "" : ", ") + m_points[index].key();
+    else
+      again.push_back(index);
+  }
+  std::cerr << "rtbench: " << m_busy.size() << " point(s) measured while the machine was busy; " << again.size()
+            << " measured once more, their new rows replacing the old"
+            << (over.empty() ? std::string() : "; not again (over the per-point budget): " + over) << "\n";
+  if (again.empty()) return;
+  benchmark::ClearRegisteredBenchmarks();
+  for (std::size_t index : again) {
+    // From the start (scene, warm-up, errors): the sweep has moved on to other scenes and engines.
+    const std::string why = "re-measured after the sweep: the first measurement was busy (" +
+                            busyVerdict(m_state[index], isGpu(m_points[index].engine)).why + ")";
+    m_state[index] = PointState{};
+    m_state[index].remeasured = why;
+    registerPoint(m_points[index].benchmarkName(), m_opt.repetitions, m_opt.minTime,
+                  [this, index](benchmark::State& s) { benchmarkPoint(s, index); });
+  }
+  m_remeasuring = true;
+  benchmark::RunSpecifiedBenchmarks(&reporter, gbenchFilter());
+  m_remeasuring = false;
 }
 
 }  // namespace rtb::bench

@@ -62,7 +62,35 @@ struct PointState {
   std::string naiveNote;  // why the naive image was rendered again, if it was
   std::size_t nonFinite = 0;
   std::string imagePath, imageChecksum, heatmapRefPath, heatmapNaivePath;
+  // Contention over the point's timed render calls (all of Google Benchmark's calls, summed): the
+  // process's CPU time (user + sys) and the calls' wall time, the highest 1-minute load average seen
+  // before and after them (< 0: unreadable) and the online CPUs.
+  double cpuSeconds = 0, callSeconds = 0, loadMax = -1;
+  std::uint32_t timedCalls = 0, cpus = 0;
+  std::string remeasured;  // why the point was measured again (its first measurement was busy)
 };
+
+// Whether a timed point ran on a contended machine (docs/harness.md, "The busy rule"). known: the
+// inputs sufficed for a verdict; why: the evidence of a busy one.
+struct BusyVerdict {
+  bool known = false, busy = false;
+  std::string why;
+};
+// The threshold of each test: CPU engines below this share of the CPU their threads could use are
+// busy; other processes' load above the cores the point left free by this many cores is busy.
+inline constexpr double kBusyCpuShare = 0.75;
+inline constexpr double kBusyLoadMargin = 0.5;
+// The CPU share is judged only on render calls at least this long: a shorter one cannot start work
+// on every thread (a 32x24 Embree render of 0.3 ms keeps about 1 of 2 busy).
+inline constexpr double kBusyMinCallSeconds = 0.02;
+// cpuSeconds over wallSeconds of one timed call (means over the calls); threads: those the point ran concurrently
+// (engine threads x crops; a GPU engine's submitting thread: 1); load: 1-minute load average (< 0 unknown); cpus:
+// online CPUs (0 unknown). GPU engines are judged by the load alone.
+BusyVerdict busyVerdict(double cpuSeconds, double wallSeconds, double threads, double load, double cpus, bool gpu);
+// busyVerdict of a point's state (its engine's threads, crops and GPU-ness).
+BusyVerdict busyVerdict(const PointState& st, bool gpu);
+// The 1-minute load average (/proc/loadavg), or -1 when it cannot be read.
+double loadAverage1m();
 
 // Sums over one repetition's timed renders.
 struct TimedRenders {

@@ -96,5 +96,70 @@ TEST(ErrorMetrics, PsnrAndRmseOfAConstantOffset) {
   EXPECT_EQ(flipMean(a, a), 0.0);
 }
 
+// The busy rule with exact answers: CPU share of the threads, load beyond the free cores, GPU by
+// load alone, and unknown inputs.
+TEST(RtbenchBusy, CpuEnginesBelowThreeQuartersOfTheirThreadsAreBusy) {
+  // Embree, 2 threads: 2.73 s of CPU in 5.58 s of wall is 0.489 of 2 threads.
+  BusyVerdict v = busyVerdict(2.73, 5.58, 2, 0.0, 2, false);
+  EXPECT_TRUE(v.known);
+  EXPECT_TRUE(v.busy);
+  EXPECT_EQ(v.why, "CPU 2.73 s in 5.58 s wall, 0.489 of 2 threads");
+  EXPECT_FALSE(busyVerdict(10.9, 5.58, 2, 2.1, 2, false).busy);  // 1.95 of 2; 0.1 beyond its own
+  EXPECT_FALSE(busyVerdict(3.0, 2.0, 2, -1, 2, false).busy);     // exactly 0.75 of 2: not below
+  EXPECT_TRUE(busyVerdict(2.99, 2.0, 2, -1, 2, false).busy);
+  EXPECT_FALSE(busyVerdict(5.4, 5.58, 1, 1.9, 2, false).busy);  // naive: 0.968 of its one thread
+  // Threads beyond the CPUs: the CPUs are what they could use.
+  EXPECT_FALSE(busyVerdict(1.9, 1.0, 8, -1, 2, false).busy);
+  EXPECT_TRUE(busyVerdict(1.4, 1.0, 8, -1, 2, false).busy);
+}
+
+TEST(RtbenchBusy, OtherLoadBeyondTheFreeCoresIsBusy) {
+  // Naive on 2 CPUs leaves 1 core free: other load 1 fits it, 2.6 does not (margin 0.5).
+  EXPECT_FALSE(busyVerdict(1, 1, 1, 2.0, 2, false).busy);
+  EXPECT_FALSE(busyVerdict(1, 1, 1, 2.5, 2, false).busy);  // 1.5 beyond: not above 1 + 0.5
+  const BusyVerdict v = busyVerdict(1, 1, 1, 3.6, 2, false);
+  EXPECT_TRUE(v.busy);
+  EXPECT_EQ(v.why, "load 3.6 on 2 CPUs: 2.6 beyond its own 1 threads, 1 cores free");
+  // All 16 cores of 16: other load above 0.5 is busy.
+  EXPECT_TRUE(busyVerdict(16, 1, 16, 16.6, 16, false).busy);
+  EXPECT_FALSE(busyVerdict(16, 1, 16, 16.4, 16, false).busy);
+}
+
+TEST(RtbenchBusy, GpuEnginesAreJudgedByTheLoadAlone) {
+  EXPECT_FALSE(busyVerdict(0.1, 5, 1, 1.0, 2, true).busy) << "CPU/wall of a GPU engine is meaningless";
+  EXPECT_TRUE(busyVerdict(0.1, 5, 1, 3.0, 2, true).busy);  // 2 beyond its thread, 1 core free
+  EXPECT_FALSE(busyVerdict(0.1, 5, 1, -1, 2, true).known) << "no load: no verdict";
+}
+
+TEST(RtbenchBusy, WithoutInputsThereIsNoVerdict) {
+  EXPECT_FALSE(busyVerdict(1, 0, 2, -1, 0, false).known);
+  // A call shorter than 20 ms cannot keep its threads busy: no CPU verdict (the load's still counts).
+  EXPECT_FALSE(busyVerdict(0.0003, 0.0003, 2, -1, 2, false).known);
+  EXPECT_TRUE(busyVerdict(0.01, 0.02, 2, -1, 2, false).busy);
+  EXPECT_TRUE(busyVerdict(0.0003, 0.0003, 2, 4.66, 2, false).busy);
+  EXPECT_FALSE(busyVerdict(PointState{}, false).known) << "no timed call";
+  PointState st;
+  st.timedCalls = 2, st.cpuSeconds = 2, st.callSeconds = 4, st.threadsUsed = 2, st.crops = 1, st.cpus = 2;
+  EXPECT_TRUE(busyVerdict(st, false).busy);  // 0.5 of 2 threads
+  st.threadsUsed = 1;
+  EXPECT_TRUE(busyVerdict(st, false).busy);  // 0.5 of 1 thread
+  st.cpuSeconds = 3.5;
+  EXPECT_FALSE(busyVerdict(st, false).busy);  // 0.875 of 1 thread
+  st.crops = 2;                               // two crops concurrently: 0.875 of 2
+  EXPECT_TRUE(busyVerdict(st, false).busy);
+}
+
+TEST(RtbenchBusy, TimedRendersRecordCpuTimeAndLoad) {
+  FakeEngine engine;
+  engine.wallSleep = 0.01;
+  PointState st = stateAt(8, 6);
+  runPoint(1, [&](benchmark::State& s) { timeRenders(s, engine, false, st); });
+  EXPECT_GE(st.timedCalls, 1u);
+  EXPECT_GE(st.callSeconds, 0.01 * st.timedCalls);
+  EXPECT_LT(st.cpuSeconds, st.callSeconds) << "a sleeping render uses less CPU than wall time";
+  EXPECT_GT(st.cpus, 0u);
+  EXPECT_GE(st.loadMax, 0.0);
+}
+
 }  // namespace
 }  // namespace rtb::bench

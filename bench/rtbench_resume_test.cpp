@@ -79,6 +79,17 @@ TEST(RtbenchResume, PointsWithoutAnOkRowAreToRun) {
   EXPECT_EQ(pointsToRun(t, points), (std::vector<std::size_t>{1, 2}));
 }
 
+// A busy row is done: the sweep that measured it measured it again where it could, and a resume
+// that re-ran busy rows could loop on a machine that stays busy.
+TEST(RtbenchResume, ABusyRowIsDone) {
+  const std::vector<SweepPoint> points = {point(0), point(1)};
+  ResultTable t;
+  Row busy = rowOf(points[0]);
+  busy["busy"] = "yes";
+  t.upsert(busy);
+  EXPECT_EQ(pointsToRun(t, points), (std::vector<std::size_t>{1}));
+}
+
 TEST(RtbenchResume, SkippedPointsTheBudgetStillSkipsAreNotRunAgain) {
   const std::vector<SweepPoint> points = {point(0), point(1), point(2)};
   ResultTable t;

@@ -50,6 +50,18 @@ void putSettings(Row& row, const SweepPoint& p, const PointState& st, const RowC
   }
 }
 
+// CPU time per timed render call, its share of the calls' wall time, the load and CPUs, and the
+// verdict of the busy rule (empty where it cannot tell: unknown, not busy).
+void putContention(Row& row, const PointState& st, bool gpu) {
+  if (st.timedCalls == 0) return;
+  row["cpu_s"] = csvNumber(st.cpuSeconds / st.timedCalls, 6);
+  row["cpu_per_wall"] = st.callSeconds > 0 ? csvNumber(st.cpuSeconds / st.callSeconds, 4) : "";
+  row["load_1m"] = st.loadMax >= 0 ? csvNumber(st.loadMax, 4) : "";
+  row["cpus"] = st.cpus ? std::to_string(st.cpus) : "";
+  const BusyVerdict b = busyVerdict(st, gpu);
+  row["busy"] = !b.known ? "" : b.busy ? "yes" : "no";
+}
+
 // The aggregate of this name, or the single repetition when there are none.
 const benchmark::BenchmarkReporter::Run& aggregate(const std::vector<benchmark::BenchmarkReporter::Run>& runs,
                                                    const std::string& name) {
@@ -101,6 +113,9 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
   if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
   if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
+  if (const BusyVerdict b = busyVerdict(st, c.gpu); b.busy)
+    note += (note.empty() ? "" : "; ") + std::string("busy: ") + b.why;
+  if (!st.remeasured.empty()) note += (note.empty() ? "" : "; ") + st.remeasured;
   row["note"] = note;
   row["repetitions"] = std::to_string(repetitions);
   row["iterations"] = csvNumber(iterations, 12);
@@ -113,6 +128,7 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
     row["gpu_ms_mean"] = csvNumber(counterMean("gpu_ms"), 8);
     row["gpu_ms_median"] = csvNumber(double(aggregate(runs, "median").counters.at("gpu_ms")), 8);
   }
+  putContention(row, st, c.gpu);
   for (const RayKindInfo& k : kRayKinds) row[std::string("rays_") + k.name] = std::to_string(st.rays.*k.count);
   row["rays_total"] = std::to_string(st.rays.total());
   row["mrays_per_s"] = csvNumber(double(st.rays.total()) / (t.mean * 1e-3) / 1e6, 8);

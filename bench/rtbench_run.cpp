@@ -217,6 +217,16 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
   const RowContext context{m_machine,  m_commit,        m_codeVersion, m_sceneHashes[p.scene],
                            m_cpuModel, isGpu(p.engine), utcNow()};
   const Row row = pointRow(p, st, context, runs);
+  if (m_remeasuring) {
+    // A failed second measurement leaves the first (busy) row in place.
+    std::cerr << "rtbench: re-measured " << p.key() << ": "
+              << (row.at("status") != "ok" ? "failed (" + row.at("note") + "), the busy row kept"
+                                           : "busy " + row.at("busy") + ", " + row.at("time_ms_median") + " ms")
+              << "\n";
+    if (row.at("status") == "ok") m_table.upsert(row), m_table.save((m_out / kTableFile).string());
+    return;
+  }
+  if (row.at("status") == "ok" && row.at("busy") == "yes") m_busy.push_back(index);
   if (row.at("status") == "skipped") {
     ++m_skipped;
   } else if (row.at("status") == "error") {
@@ -300,6 +310,7 @@ int Harness::run() {
                                finishPoint(runs.front().run_name.function_name, runs);
                              });
     benchmark::RunSpecifiedBenchmarks(&reporter, gbenchFilter());
+    remeasureBusy(reporter);
     benchmark::Shutdown();
     std::error_code ec;
     if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec))

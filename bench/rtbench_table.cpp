@@ -45,6 +45,8 @@ const std::vector<std::string>& tableColumns() {
     add({"repetitions", "iterations", "predicted_s"});
     addEach("time_ms_", kTimeStats);
     add({"build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median"});
+    // contention: the CPU time and load the timed renders ran under, and the busy verdict
+    addEach("", kContentionColumns);
     // rays
     addEach("rays_", kRayKinds);
     add({"rays_total", "mrays_per_s"});
@@ -119,7 +121,13 @@ void ResultTable::load(const std::string& path) {
   const auto records = parseCsv(text, path);
   if (records.empty()) return;
   const std::vector<std::string>& header = records[0];
-  if (header != tableColumns()) {
+  // Tables from before the contention columns: the same schema without them (unknown, not busy).
+  std::vector<std::string> older;
+  for (const std::string& c : tableColumns())
+    if (std::none_of(std::begin(kContentionColumns), std::end(kContentionColumns),
+                     [&c](const ColumnName& n) { return c == n.name; }))
+      older.push_back(c);
+  if (header != tableColumns() && header != older) {
     std::string missing;
     for (const std::string& c : tableColumns())
       if (std::find(header.begin(), header.end(), c) == header.end()) missing += (missing.empty() ? "" : ", ") + c;
@@ -132,6 +140,7 @@ void ResultTable::load(const std::string& path) {
       throw Error(path + ": row " + std::to_string(r + 1) + " has " + std::to_string(records[r].size()) +
                   " fields, expected " + std::to_string(header.size()));
     Row row;
+    for (const std::string& c : tableColumns()) row[c] = "";
     for (std::size_t c = 0; c < header.size(); ++c) row[header[c]] = records[r][c];
     row["key"] = currentKey(row["key"]);  // rows of older versions named the reference engine
     upsert(row);

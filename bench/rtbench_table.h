@@ -9,6 +9,13 @@
 
 namespace rtb::bench {
 
+// The columns added after the schema's first committed tables, which a table may lack (read as
+// empty: unknown): the contention of a timed point (rtbench_point.h's busy rule).
+struct ColumnName {
+  const char* name;
+};
+inline constexpr ColumnName kContentionColumns[] = {{"cpu_s"}, {"cpu_per_wall"}, {"load_1m"}, {"cpus"}, {"busy"}};
+
 // The schema, in column order. Scripts (scripts/plot.py) read columns by name.
 const std::vector<std::string>& tableColumns();
 

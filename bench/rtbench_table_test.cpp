@@ -15,6 +15,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+bool isContentionColumn(const std::string& c) {
+  for (const ColumnName& n : kContentionColumns)
+    if (c == n.name) return true;
+  return false;
+}
+
 fs::path tempDir(const std::string& name) {
   fs::path d = fs::temp_directory_path() / ("rtbench_table_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
@@ -27,8 +33,32 @@ TEST(ResultTable, ColumnsAreTheCommittedResultsHeader) {
   std::ifstream in(fs::path(RTB_SOURCE_DIR) / "results" / "cpu-2core" / "rtbench.csv");
   std::string header, columns;
   ASSERT_TRUE(std::getline(in, header));
-  for (const std::string& c : tableColumns()) columns += (columns.empty() ? "" : ",") + c;
-  EXPECT_EQ(columns, header);
+  std::string older;  // committed before the contention columns: the same without them
+  for (const std::string& c : tableColumns()) {
+    columns += (columns.empty() ? "" : ",") + c;
+    if (!isContentionColumn(c)) older += (older.empty() ? "" : ",") + c;
+  }
+  EXPECT_TRUE(header == columns || header == older) << header;
+}
+
+// A table from before the contention columns loads, its rows' contention empty (unknown), and is
+// saved with the full schema.
+TEST(ResultTable, ATableWithoutTheContentionColumnsLoadsWithThemEmpty) {
+  const fs::path dir = tempDir("contention");
+  std::string header, row;
+  for (const std::string& c : tableColumns())
+    if (!isContentionColumn(c))
+      header += (header.empty() ? "" : ",") + c, row += std::string(row.empty() ? "" : ",") + (c == "key" ? "k1" : "x");
+  std::ofstream((dir / "old.csv").string()) << header << "\n" << row << "\n";
+  ResultTable t;
+  t.load((dir / "old.csv").string());
+  ASSERT_EQ(t.rows().size(), 1u);
+  EXPECT_EQ(t.rows()[0].at("busy"), "");
+  EXPECT_EQ(t.rows()[0].at("cpu_s"), "");
+  EXPECT_EQ(t.rows()[0].at("status"), "x");
+  EXPECT_EQ(t.toCsv().substr(0, t.toCsv().find('\n')).find("cpu_s,cpu_per_wall,load_1m,cpus,busy") != std::string::npos,
+            true);
+  fs::remove_all(dir);
 }
 
 TEST(ResultTable, SchemaHasSettingsStatisticsCountersAndErrors) {
