@@ -7,7 +7,8 @@ Writes RESULTS_DIR/plots/*.png:
   time_vs_depth.png     render time vs max depth per engine, one panel per spp (log y)
   time_vs_spp.png       render time vs spp per engine, one panel per depth (log-log)
   speedup_vs_naive.png  naive time / engine time at equal settings
-  error_vs_time.png     error against the reference vs time, Pareto front per engine, points (depth,spp)
+  error_vs_time.png     error against the reference vs time, Pareto front per engine, points (depth,spp);
+                        a target given for the folder (target.json) as a dashed line
   mrays_vs_triangles.png  Mrays/s vs triangle count over the tessellation ladder (pen-glass:tess=N)
   grid_<engine>.png     renders and difference-to-reference heatmaps across depth x spp
 Points skipped by the time budget are drawn hollow at their predicted time, never as measurements.
@@ -56,7 +57,7 @@ def load_plotting():
     plt, np = matplotlib.pyplot, numpy
 
 
-from plot_readme import readme_text, write_readme  # noqa: E402
+from plot_readme import folder_target, readme_text, write_readme  # noqa: E402
 from rtbench_csv import engine_sort, fnum, load, main_config, predicted_s, select, time_s  # noqa: E402
 
 import rtb_engines  # noqa: E402
@@ -153,7 +154,8 @@ def pareto(points):
     return front
 
 
-def error_plot(rows, results, name):
+def error_plot(rows, results, name, target=None):
+    """target: (metric, value) given for the folder (plot_readme.folder_target), drawn as a line on its panel."""
     engines = engine_sort({r["engine"] for r in rows})
     col = colors(engines)
     metrics = [("ref_flip", "FLIP mean vs reference"), ("ref_rmse", "RMSE vs reference")]
@@ -173,6 +175,8 @@ def error_plot(rows, results, name):
             for p in pts:
                 ax.annotate(f"{p[2]},{p[3]}", (p[0], p[1]), fontsize=6, xytext=(2, 2), textcoords="offset points",
                             color=col[e])
+        if target and "ref_" + target[0] == metric:
+            ax.axhline(target[1], color="black", linestyle="--", linewidth=1, label=f"target {target[1]:g}")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("seconds per render")
@@ -310,7 +314,7 @@ def draw(results, all_rows, rows, cfg):
         line_panels(rows, results, "spp", "max_depth", "time_vs_depth.png", f"Render time vs max depth ({title})", False)
         line_panels(rows, results, "max_depth", "spp", "time_vs_spp.png", f"Render time vs spp ({title})", True)
         speedup_plot(rows, results, "speedup_vs_naive.png")
-        error_plot(rows, results, "error_vs_time.png")
+        error_plot(rows, results, "error_vs_time.png", folder_target(results))
     ladder_plot(all_rows, results, "mrays_vs_triangles.png")
     for e in engine_sort({r["engine"] for r in rows}):
         grid_plot(rows, results, e, f"grid_{e.replace(':', '_')}.png")

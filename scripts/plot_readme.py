@@ -4,12 +4,13 @@ what the other scripts left in the folder (standard library only)."""
 import csv
 import glob
 import json
+import math
 import os
 import shlex
 
 import rtbench_predict as rp
 from plot_cold_start import first_processes, markdown_table
-from rtbench_csv import engine_sort, fmt, fnum, time_s
+from rtbench_csv import ERROR_METRICS, busy, engine_sort, fmt, fnum, time_s
 
 # What plot.py draws, in the order the README shows them (grid_ENGINE.png after these).
 PLOT_NAMES = ["time_vs_depth.png", "time_vs_spp.png", "speedup_vs_naive.png", "error_vs_time.png",
@@ -68,7 +69,8 @@ def headline(predictor, tests, rows, cfg, depth, spp):
             rate += f" (predicted: {f.method})"
         err = (f"{fmt(fnum(r, 'ref_psnr'))} | {fmt(fnum(r, 'ref_flip'))} | "
                f"{'(itself)' if e == 'naive' else fmt(fnum(r, 'naive_rmse'))}") if r else "n/a | n/a | n/a"
-        lines.append(f"| {e} | {f.how()} | {fmt(f.seconds)}{band} | {fmt(gpu)} | {rate} | {speed} | {err} |")
+        mark = busy_mark(r) if r and not f.predicted else ""
+        lines.append(f"| {e} | {f.how()} | {fmt(f.seconds)}{band}{mark} | {fmt(gpu)} | {rate} | {speed} | {err} |")
     return lines
 
 
@@ -86,20 +88,117 @@ def backtest_section(tests, engines):
     return out + ["", "</details>", ""]
 
 
-def best_per_error(rows, metric="ref_flip", levels=(0.3, 0.2, 0.15, 0.1, 0.05, 0.02)):
-    engines = engine_sort({r["engine"] for r in rows})
-    lines = ["| FLIP vs ref <= | " + " | ".join(engines) + " |", "|---|" + "---|" * len(engines)]
-    for lv in levels:
+def folder_target(results):
+    """The target error given for this folder as (metric, value), or None: target.json (written by
+    `rtbench target`), else a `--target-error` (and `--metric`, default rmse) in a run's command."""
+    path = os.path.join(results, "target.json")
+    if os.path.exists(path):
+        try:
+            with open(path) as fh:
+                t = json.load(fh)
+            if t.get("metric") in METRIC_NAMES and float(t["target"]) > 0:
+                return t["metric"], float(t["target"])
+        except (ValueError, KeyError, TypeError, AttributeError):
+            pass
+    mpath = os.path.join(results, "manifest.json")
+    runs = []
+    if os.path.exists(mpath):
+        with open(mpath) as fh:
+            runs = json.load(fh).get("runs", [])
+    for run in runs if isinstance(runs, list) else []:
+        try:
+            argv = shlex.split(run.get("command", "")) if isinstance(run, dict) else []
+        except ValueError:
+            continue
+        value, metric = None, "rmse"
+        for a, b in zip(argv, argv[1:] + [""]):
+            value = b if a == "--target-error" else a.split("=", 1)[1] if a.startswith("--target-error=") else value
+            metric = b if a == "--metric" else a.split("=", 1)[1] if a.startswith("--metric=") else metric
+        try:
+            if value is not None and metric in METRIC_NAMES and float(value) > 0:
+                return metric, float(value)
+        except ValueError:
+            pass
+    return None
+
+
+METRIC_NAMES = [m[0] for m in ERROR_METRICS]
+
+
+def round_sig(v, up, digits=2):
+    """v to `digits` significant digits, rounded up (or down): a level rounded towards the looser side
+    stays reachable by the point it was taken from."""
+    if v == 0:
+        return 0.0
+    scale = 10.0 ** (math.floor(math.log10(abs(v))) - digits + 1)
+    q = math.ceil(v / scale - 1e-9) if up else math.floor(v / scale + 1e-9)
+    return float(f"{q * scale:.{digits}g}")
+
+
+def error_levels(values, higher_better, target=None):
+    """Three levels spanning the measured values: a quarter, half and three quarters of the way from the
+    best to the worst (on a log scale for errors, linear for PSNR), rounded to two significant digits
+    towards the looser side, and the target when one was given; loosest first."""
+    vals = sorted(v for v in values if v is not None and math.isfinite(v))
+    levels = set()
+    if vals:
+        lo, hi = vals[0], vals[-1]
+        for t in (0.25, 0.5, 0.75):
+            v = lo + t * (hi - lo) if higher_better or lo <= 0 else lo ** (1 - t) * hi ** t
+            levels.add(round_sig(v, up=not higher_better))
+    if target is not None:
+        levels.add(float(target))
+    return sorted(levels, reverse=not higher_better)
+
+
+def busy_mark(r):
+    return " [busy]" if busy(r) else ""
+
+
+def level_table(rows, metric, label, unit, higher, target):
+    """Per level, each engine's fastest measured point that reaches it; a level no point reaches is a line
+    saying so and which point comes closest, never an empty row or table."""
+    col = "ref_" + metric
+    measured = [r for r in rows if time_s(r) and fnum(r, col) is not None and math.isfinite(fnum(r, col))]
+    engines = engine_sort({r["engine"] for r in measured})
+    op = ">=" if higher else "<="
+    best = max(measured, key=lambda r: fnum(r, col)) if higher else min(measured, key=lambda r: fnum(r, col))
+    table, misses = [], []
+    for lv in error_levels([fnum(r, col) for r in measured], higher, target):
+        reach = [r for r in measured if (fnum(r, col) >= lv if higher else fnum(r, col) <= lv)]
+        name = f"{fmt(lv)}{unit}" + (" (target)" if target is not None and lv == target else "")
+        if not reach:
+            misses.append(f"No point reaches {label} {op} {name}; the {'highest' if higher else 'lowest'} is "
+                          f"{fmt(fnum(best, col), 4)}{unit} ({best['engine']} depth {best['max_depth']} spp "
+                          f"{best['spp']}).")
+            continue
         cells = []
         for e in engines:
-            ok = [r for r in rows if r["engine"] == e and time_s(r) and fnum(r, metric) is not None and fnum(r, metric) <= lv]
-            if ok:
-                b = min(ok, key=time_s)
-                cells.append(f"depth {b['max_depth']}, spp {b['spp']}: {fmt(time_s(b))} s (FLIP {fmt(fnum(b, metric))})")
-            else:
-                cells.append("none measured")
-        lines.append(f"| {lv} | " + " | ".join(cells) + " |")
-    return lines
+            ok = [r for r in reach if r["engine"] == e]
+            b = min(ok, key=time_s) if ok else None
+            cells.append(f"depth {b['max_depth']}, spp {b['spp']}: {fmt(time_s(b))} s ({label} "
+                         f"{fmt(fnum(b, col))}){busy_mark(b)}" if b else "none measured")
+        table.append(f"| {name} | " + " | ".join(cells) + " |")
+    out = []
+    if table:
+        out += [f"| {label} vs ref {op} | " + " | ".join(engines) + " |", "|---|" + "---|" * len(engines), *table]
+    if misses:
+        out += ([""] if table else []) + misses
+    return out
+
+
+def error_summary(rows, target=None):
+    """The fastest configuration per level of every error metric against the reference."""
+    out = []
+    for metric, label, unit, higher in ERROR_METRICS:
+        col = "ref_" + metric
+        if not any(time_s(r) and fnum(r, col) is not None and math.isfinite(fnum(r, col)) for r in rows):
+            continue
+        t = target[1] if target and target[0] == metric else None
+        out += [f"### {label} vs reference", ""] + level_table(rows, metric, label, unit, higher, t) + [""]
+    if not out:
+        return ["No measured point here has a finite error against a reference (no reference in these rows).", ""]
+    return out
 
 
 def other_results(results):
@@ -263,14 +362,24 @@ def readme_text(results, all_rows, rows, cfg, depth, spp):
                 (f", branches below path weight {', '.join(f'{m:g}' for m in sorted(x for x in ref_mw if x))} pruned" if any(ref_mw) else "") + ".",
                 "", reference_seed_note(rows), ""]
         out += [n + "\n" for n in basis_notes(all_rows)]
+        target = folder_target(results)
         out += ["## Fastest configuration per error level", "",
-                "Measured points only, on the same wall-time basis.", ""]
-        out += best_per_error(rows)
+                "Measured points only, on the same wall-time basis. For every metric against the reference, "
+                "three levels spanning this folder's measured values (a quarter, half and three quarters of the "
+                "way from the best to the worst, on a log scale for errors and a linear one for PSNR, rounded to "
+                "two significant digits towards the looser side)" + (f", and the target {target[0]} {fmt(target[1])} given for this folder"
+                                             if target else "") + "." + (
+                    " `[busy]` marks a point timed on a busy machine." if any(busy(r) for r in rows) else ""), ""]
+        out += error_summary(rows, target)
         n_ok = sum(1 for r in rows if r["status"] == "ok")
         n_skip = sum(1 for r in rows if r["status"] == "skipped")
         n_err = sum(1 for r in rows if r["status"] == "error")
-        out += ["", f"{n_ok} points measured, {n_skip} skipped because a pilot render predicted they would exceed the "
+        out += [f"{n_ok} points measured, {n_skip} skipped because a pilot render predicted they would exceed the "
                 f"per-point time budget (drawn hollow at the predicted time in the plots), {n_err} failed.", ""]
+        n_busy = sum(1 for r in rows if r["status"] == "ok" and busy(r))
+        if n_busy:
+            out += [f"{n_busy} of the {n_ok} measured points were timed while the machine was busy (column `busy`, "
+                    "the rule in docs/harness.md) and are marked `[busy]`: their times may be too long.", ""]
     out += backtest_section(tests, engine_sort({r["engine"] for r in all_rows}))
     ladder = [r for r in all_rows if ":tess=" in r["scene"]]
     if ladder:

@@ -167,6 +167,8 @@ def point_of(row, source, manifest, folder, converted):
     return {
         "id": row_id(source, row.get("key", "")), "source": source, "key": row.get("key", ""),
         "status": row.get("status", ""), "measured": ok, "note": row.get("note", ""),
+        # Timed on a busy machine (the busy rule, docs/harness.md); rows from before the column: not busy.
+        "busy": ok and rtbench_csv.busy(row),
         "engine": row.get("engine", ""), "engine_name": row.get("engine_name", ""),
         "scene": row.get("scene", ""), "triangles": fnum(row.get("triangles")),
         "width": fnum(row.get("width")), "height": fnum(row.get("height")), "spp": fnum(row.get("spp")),

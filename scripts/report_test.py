@@ -125,6 +125,21 @@ class Generator(unittest.TestCase):
                                              "commit": "abc"}]}
         self.assertEqual(report.run_of(m, "2026-01-01T00:30:00Z")["commit"], "abc")
 
+    def test_busy_rows_are_flagged_and_rows_without_the_column_are_not(self):
+        head = "key,status,engine,scene,width,height,spp,max_depth,offset,threads,time_ms_median,busy\n"
+        with tempfile.TemporaryDirectory() as tmp:
+            with open(os.path.join(tmp, "rtbench.csv"), "w") as fh:
+                fh.write(head + "a,ok,naive,s,8,6,1,1,bias,1,10,yes\nb,ok,naive,s,8,6,1,2,bias,1,10,no\n"
+                         "c,ok,naive,s,8,6,1,3,bias,1,10,\nd,skipped,naive,s,8,6,1,4,bias,1,,\n")
+            self.assertEqual([p["busy"] for p in report.folder_data(tmp)["points"]], [True, False, False, False])
+            with open(os.path.join(tmp, "rtbench.csv"), "w") as fh:
+                fh.write(head.replace(",busy", "") + "a,ok,naive,s,8,6,1,1,bias,1,10\n")
+            self.assertEqual([p["busy"] for p in report.folder_data(tmp)["points"]], [False])
+        with open(os.path.join(report.ASSETS, "report.js")) as fh:
+            js = fh.read()
+        self.assertIn('(p.busy ? " (busy)" : "")', js)  # the mark in the rows table, and the count above it
+        self.assertIn("measured rows were timed while the machine", js)
+
     def test_committed_folder_data(self):
         d = report.folder_data(os.path.join(RESULTS, "cpu-2core"))
         rows = rtbench_csv.load(os.path.join(RESULTS, "cpu-2core"))

@@ -8,6 +8,17 @@ import rtb_engines
 from rtbench_predict import wall_s
 
 
+# The image-error metrics, as kErrorMetrics in bench/rtbench_point.h lists them (column ref_NAME):
+# (name, label, unit, whether larger is better).
+ERROR_METRICS = [("rmse", "RMSE", "", False), ("psnr", "PSNR", " dB", True), ("max_abs", "max abs", "", False),
+                 ("mean_abs", "mean abs", "", False), ("flip", "FLIP", "", False)]
+
+
+def busy(row):
+    """Whether the row was timed on a busy machine; rows from before the `busy` column are not."""
+    return row.get("busy") == "yes"
+
+
 def fnum(row, key):
     v = row.get(key, "")
     if v in ("", None):

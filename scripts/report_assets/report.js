@@ -24,6 +24,7 @@ function hoverText(p) {
   return `<b>${esc(p.engine)}</b> ${esc(p.engine_name)} on ${esc(p.device || "?")}<br>${esc(p.scene)}: ${settings(p)}` +
     `<br>time ${t}<br>rays ${p.rays === null ? "n/a" : p.rays.toLocaleString("en")}, ${fmt(p.mrays)} Mrays/s` +
     `<br>RMSE ${fmt(p.rmse)}, FLIP ${fmt(p.flip)}<br>${how}` +
+    (p.busy ? "<br>timed on a busy machine: the time may be too long" : "") +
     `<br>commit ${esc((p.commit || "?").slice(0, 12))}${(p.commit || "").endsWith("-dirty") ? "-dirty" : ""}`;
 }
 
@@ -210,12 +211,16 @@ function drawProvenance() {
 }
 
 function drawRows() {
-  const cols = [["source", (p) => esc(p.source)], ["status", (p) => esc(p.status)], ["engine", (p) => esc(p.engine)],
+  const cols = [["source", (p) => esc(p.source)], ["status", (p) => esc(p.status) + (p.busy ? " (busy)" : "")],
+    ["engine", (p) => esc(p.engine)],
     ["scene", (p) => esc(p.scene)], ["size", (p) => `${p.width}x${p.height}`], ["spp", (p) => p.spp],
     ["depth", (p) => p.depth], ["threads", (p) => p.threads], ["time (s)", (p) => fmt(p.time_s)],
     ["predicted (s)", (p) => fmt(p.predicted_s)], ["Mrays/s", (p) => fmt(p.mrays)], ["RMSE", (p) => fmt(p.rmse)],
     ["FLIP", (p) => fmt(p.flip)], ["commit", (p) => esc((p.commit || "").slice(0, 12))]];
-  el("rows").innerHTML = "<table><tr>" + cols.map((c) => `<th>${c[0]}</th>`).join("") + "</tr>" +
+  const busy = P.filter((p) => p.busy).length, measured = P.filter((p) => p.measured).length;
+  el("rows").innerHTML = (busy ? `<p class="note">${busy} of ${measured} measured rows were timed while the machine ` +
+    "was busy (column busy; the busy rule in docs/harness.md), marked \"ok (busy)\": their times may be too long.</p>" : "") +
+    "<table><tr>" + cols.map((c) => `<th>${c[0]}</th>`).join("") + "</tr>" +
     P.map((p) => `<tr id="${p.id}">` + cols.map((c) => `<td>${c[1](p)}</td>`).join("") + "</tr>").join("") + "</table>";
 }
 
