@@ -97,6 +97,10 @@ int main(int argc, char** argv) {
                  "Run only shard K of N of the sweep's points (K/N, 1 <= K <= N; see `rtbench plan`)");
   app.add_option("--plan", planSource,
                  "With --shard: balance shards by the predicted costs of a plan JSON or an earlier results folder");
+  bool noBusyRemeasure = false;
+  app.add_flag("--no-busy-remeasure", noBusyRemeasure,
+               "Do not measure the points timed on a busy machine once more when the sweep ends");
+  app.add_flag("--busy-for-testing", opt.busyForTesting, "Testing: count every first measurement as busy")->group("");
   app.add_option("--pause-after-point-ms", opt.pauseAfterPointMs, "Testing: sleep after recording each point")
       ->group("");
   app.add_option("--wait-before-lock", opt.waitBeforeLock, "Testing: wait for this file before locking the folder")
@@ -108,6 +112,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  opt.remeasureBusy = !noBusyRemeasure;
   if (listEngines && listJson) {
     std::cout << engineListJson();
     return 0;

@@ -114,6 +114,8 @@ RtbenchReporter::RtbenchReporter(const GbenchFlags& flags, std::string jsonPath,
 }
 
 bool RtbenchReporter::ReportContext(const Context& context) {
+  if (m_shown) return true;  // a later call of the same run: its context is shown and kept
+  m_shown = true;
   m_context.emplace(context);
   std::ostringstream err;
   m_display->SetOutputStream(&GetOutputStream());
@@ -160,8 +162,16 @@ void RtbenchReporter::handOver() {
 
 void RtbenchReporter::Finalize() {
   if (!m_point.empty()) handOver();
-  m_display->Finalize();
+  if (m_hold)
+    m_finalizePending = true;
+  else
+    m_display->Finalize();
   rewriteJson();
+}
+
+void RtbenchReporter::finish() {
+  if (m_finalizePending) m_display->Finalize();
+  m_finalizePending = false;
 }
 
 // The whole document again, replaced atomically: valid JSON whenever the run stops.

@@ -62,6 +62,11 @@ class RtbenchReporter : public benchmark::BenchmarkReporter {
   bool ReportContext(const Context& context) override;
   void ReportRuns(const std::vector<Run>& runs) override;
   void Finalize() override;
+  // One run may take several RunSpecifiedBenchmarks calls (the busy points measured again): then the
+  // display shows its context once and is finalized by finish(), so --benchmark_format=json still
+  // prints one document.
+  void holdFinalize() { m_hold = true; }
+  void finish();
 
  private:
   void rewriteJson();
@@ -72,6 +77,7 @@ class RtbenchReporter : public benchmark::BenchmarkReporter {
   std::optional<Context> m_context;
   std::vector<Run> m_runs;
   std::vector<Run> m_point;  // the point whose aggregates are still to come
+  bool m_hold = false, m_shown = false, m_finalizePending = false;
 };
 
 }  // namespace rtb::bench

@@ -115,6 +115,39 @@ TEST(RtbenchGbench, FormatJsonIsTheOnlyThingOnStdout) {
   fs::remove_all(d);
 }
 
+// Busy points measured once more when the sweep ends: the new rows replace the old, the console says
+// so, and stdout stays one JSON document (the re-measured runs in it, as in rtbench's own JSON).
+TEST(RtbenchGbench, BusyPointsAreMeasuredOnceMoreInTheSameJsonDocument) {
+  const fs::path d = tempDir("gbbusy");
+  auto args = sweep(d / "out");
+  args.erase(std::find(args.begin(), args.end(), "--no-busy-remeasure"));
+  args.insert(args.end(), {"--benchmark_format=json", "--busy-for-testing"});
+  const Output o = rtbench(args, d);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const json j = json::parse(o.out);
+  EXPECT_EQ(j["benchmarks"].size(), 4u) << "two points, each measured twice";
+  EXPECT_NE(o.err.find("rtbench: 2 point(s) measured while the machine was busy; 2 measured once more"),
+            std::string::npos)
+      << o.err;
+  std::size_t again = 0;
+  for (std::size_t at = o.err.find("rtbench: re-measured "); at != std::string::npos;
+       at = o.err.find("rtbench: re-measured ", at + 1))
+    ++again;
+  EXPECT_EQ(again, 2u) << o.err;
+  const ResultTable t = readTable(d / "out");
+  ASSERT_EQ(t.rows().size(), 2u);
+  for (const Row& r : t.rows()) {
+    EXPECT_EQ(r.at("status"), "ok");
+    EXPECT_FALSE(r.at("cpu_s").empty());
+    EXPECT_FALSE(r.at("cpus").empty());
+  }
+  // rtbench's own JSON of the run holds both measurements of each point.
+  const json m = json::parse(readFile(d / "out" / "manifest.json"));
+  const json own = json::parse(readFile(d / "out" / m["runs"][0]["benchmark_json"].get<std::string>()));
+  EXPECT_EQ(own["benchmarks"].size(), 4u);
+  fs::remove_all(d);
+}
+
 TEST(RtbenchGbench, FormatCsvAndBadFormats) {
   const fs::path d = tempDir("gbcsv");
   const Output csv = rtbench(

@@ -221,6 +221,12 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
 
 void Harness::remeasureBusy(RtbenchReporter& reporter) {
   if (m_busy.empty()) return;
+  if (!m_opt.remeasureBusy) {
+    std::cerr << "rtbench: " << m_busy.size()
+              << " point(s) measured while the machine was busy (column busy); not measured again "
+                 "(--no-busy-remeasure)\n";
+    return;
+  }
   std::vector<std::size_t> again;
   std::string over;
   for (std::size_t index : m_busy) {
@@ -238,10 +244,13 @@ void Harness::remeasureBusy(RtbenchReporter& reporter) {
   benchmark::ClearRegisteredBenchmarks();
   for (std::size_t index : again) {
     // From the start (scene, warm-up, errors): the sweep has moved on to other scenes and engines.
-    const std::string why = "re-measured after the sweep: the first measurement was busy (" +
-                            busyVerdict(m_state[index], isGpu(m_points[index].engine)).why + ")";
+    // The row keeps what its first measurement found about the files (the naive image rendered again).
+    const BusyVerdict was = busyVerdict(m_state[index], isGpu(m_points[index].engine));
+    std::cerr << "rtbench: measuring " << m_points[index].benchmarkName() << " again"
+              << (was.why.empty() ? std::string() : " (" + was.why + ")") << "\n";
+    const std::string naiveNote = m_state[index].naiveNote;
     m_state[index] = PointState{};
-    m_state[index].remeasured = why;
+    m_state[index].naiveNote = naiveNote;
     registerPoint(m_points[index].benchmarkName(), m_opt.repetitions, m_opt.minTime,
                   [this, index](benchmark::State& s) { benchmarkPoint(s, index); });
   }

@@ -77,6 +77,44 @@ ResultTable readTable(const fs::path& dir) {
   return t;
 }
 
+// Rewrites a folder's table as rtbench wrote it before the contention columns (its values have no
+// commas or quotes to escape).
+void dropContentionColumns(const fs::path& csv) {
+  std::ifstream in(csv);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::string out;
+  for (const auto& record : ResultTable::parseCsv(text, csv.string())) {
+    std::string line;
+    for (std::size_t c = 0; c < record.size(); ++c) {
+      const std::string& name = tableColumns()[c];
+      bool contention = false;
+      for (const ColumnName& n : kContentionColumns) contention = contention || name == n.name;
+      if (!contention) line += (line.empty() ? "" : ",") + record[c];
+    }
+    out += line + "\n";
+  }
+  std::ofstream(csv) << out;
+}
+
+// A folder from before the contention columns merges with one that has them: its rows' contention
+// unknown (empty), the other's kept.
+TEST(Merge, AFolderWithoutTheContentionColumnsMergesWithTheirValuesUnknown) {
+  const fs::path d = tempDir("contention");
+  writeFolder(d / "old", {point("0", "2026-01-01T00:00:01Z")}, "REF", "node-a");
+  dropContentionColumns(d / "old" / "rtbench.csv");
+  Row busy = point("1", "2026-01-01T00:00:02Z");
+  busy["busy"] = "yes", busy["cpu_s"] = "0.5";
+  writeFolder(d / "new", {busy}, "REF", "node-a");
+  const MergeReport r = mergeResults({(d / "out").string(), {(d / "old").string(), (d / "new").string()}, false});
+  EXPECT_EQ(r.rows, 2u);
+  const ResultTable t = readTable(d / "out");
+  ASSERT_EQ(t.rows().size(), 2u);
+  EXPECT_EQ(t.find("0")->at("busy"), "");
+  EXPECT_EQ(t.find("1")->at("busy"), "yes");
+  EXPECT_EQ(t.find("1")->at("cpu_s"), "0.5");
+  fs::remove_all(d);
+}
+
 TEST(Merge, DeduplicatesIdenticalPointsAndKeepsEachSourcesManifest) {
   const fs::path d = tempDir("dedup");
   const json shard1 = {{"shard", "1/3"}, {"index", 1}, {"count", 3}, {"keys", {"0", "1"}}};

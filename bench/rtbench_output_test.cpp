@@ -171,8 +171,11 @@ TEST(RtbenchOutput, ImagesAndHeatmapsGoToTheirFoldersInTheBuildsFormats) {
   fs::remove_all(out);
 }
 
-// Columns that hold measured time (or what follows from it) and may differ between two runs.
+// Columns that hold measured time (or what follows from it, or the load it ran under) and may differ
+// between two runs.
 bool isTimingColumn(const std::string& c) {
+  for (const ColumnName& n : kContentionColumns)
+    if (c == n.name) return true;
   return c == "timestamp" || c == "predicted_s" || c == "iterations" || c == "build_ms" || c == "render_ms" ||
          c == "wall_ms" || c == "mrays_per_s" || c.rfind("time_ms_", 0) == 0 || c.rfind("gpu_ms_", 0) == 0;
 }

@@ -67,7 +67,6 @@ struct PointState {
   // before and after them (< 0: unreadable) and the online CPUs.
   double cpuSeconds = 0, callSeconds = 0, loadMax = -1;
   std::uint32_t timedCalls = 0, cpus = 0;
-  std::string remeasured;  // why the point was measured again (its first measurement was busy)
 };
 
 // Whether a timed point ran on a contended machine (docs/harness.md, "The busy rule"). known: the

@@ -113,9 +113,6 @@ Row pointRow(const SweepPoint& p, const PointState& st, const RowContext& c,
   if (!st.raysStable) note += (note.empty() ? "" : "; ") + std::string("ray counts varied between renders");
   if (st.nonFinite) note += (note.empty() ? "" : "; ") + std::to_string(st.nonFinite) + " non-finite pixels";
   if (!st.naiveNote.empty()) note += (note.empty() ? "" : "; ") + st.naiveNote;
-  if (const BusyVerdict b = busyVerdict(st, c.gpu); b.busy)
-    note += (note.empty() ? "" : "; ") + std::string("busy: ") + b.why;
-  if (!st.remeasured.empty()) note += (note.empty() ? "" : "; ") + st.remeasured;
   row["note"] = note;
   row["repetitions"] = std::to_string(repetitions);
   row["iterations"] = csvNumber(iterations, 12);

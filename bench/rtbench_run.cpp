@@ -226,7 +226,7 @@ void Harness::finishPoint(const std::string& name, const std::vector<benchmark::
     if (row.at("status") == "ok") m_table.upsert(row), m_table.save((m_out / kTableFile).string());
     return;
   }
-  if (row.at("status") == "ok" && row.at("busy") == "yes") m_busy.push_back(index);
+  if (row.at("status") == "ok" && (row.at("busy") == "yes" || m_opt.busyForTesting)) m_busy.push_back(index);
   if (row.at("status") == "skipped") {
     ++m_skipped;
   } else if (row.at("status") == "error") {
@@ -309,8 +309,10 @@ int Harness::run() {
                              [this](const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
                                finishPoint(runs.front().run_name.function_name, runs);
                              });
+    reporter.holdFinalize();
     benchmark::RunSpecifiedBenchmarks(&reporter, gbenchFilter());
     remeasureBusy(reporter);
+    reporter.finish();
     benchmark::Shutdown();
     std::error_code ec;
     if (!flags.out.empty() && !fs::is_regular_file(flags.out, ec))

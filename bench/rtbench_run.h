@@ -31,6 +31,9 @@ struct RunOptions {
   bool writeImages = true;
   double heatmapMax = 0.25;   // difference that maps to the top of the heatmap colour ramp
   int pauseAfterPointMs = 0;  // testing: sleep after each recorded point (to be killed there)
+  // Points measured busy are measured once more when the sweep ends (docs/harness.md, the busy rule).
+  bool remeasureBusy = true;
+  bool busyForTesting = false;  // testing: every first measurement counts as busy
   // Testing: before taking the folder lock, create this path + ".waiting" and wait until the path
   // exists (so a test can let another run go first at exactly that moment).
   std::string waitBeforeLock;

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -37,6 +38,11 @@ inline pid_t start(const std::vector<std::string>& args, const fs::path& log,
                    const std::vector<std::string>& extraEnv = {}) {
   std::vector<std::string> all = {RTBENCH_EXE};
   all.insert(all.end(), args.begin(), args.end());
+  // A sweep's busy points are measured again only where a test asks (--busy-for-testing): otherwise
+  // what a test sees would depend on the machine's load.
+  const bool sweep = !args.empty() && args[0].rfind("--", 0) == 0;
+  const auto has = [&args](const char* flag) { return std::find(args.begin(), args.end(), flag) != args.end(); };
+  if (sweep && !has("--busy-for-testing") && !has("--no-busy-remeasure")) all.push_back("--no-busy-remeasure");
   std::vector<char*> argv;
   for (std::string& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -93,7 +99,8 @@ inline std::string lastLine(const fs::path& log) {
 inline std::vector<std::string> tinySweep(const fs::path& out, const std::string& depths) {
   // clang-format off
   return {"--engines", "naive", "--sizes", "16x12", "--depths", depths, "--spp", "1", "--repetitions", "1",
-          "--min-time", "0", "--max-seconds-per-point", "60", "--out", out.string(), "--machine", "test-machine"};
+          "--min-time", "0", "--max-seconds-per-point", "60", "--out", out.string(), "--machine", "test-machine",
+          "--no-busy-remeasure"};
   // clang-format on
 }
 
