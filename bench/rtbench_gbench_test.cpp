@@ -145,6 +145,18 @@ TEST(RtbenchGbench, BusyPointsAreMeasuredOnceMoreInTheSameJsonDocument) {
   const json m = json::parse(readFile(d / "out" / "manifest.json"));
   const json own = json::parse(readFile(d / "out" / m["runs"][0]["benchmark_json"].get<std::string>()));
   EXPECT_EQ(own["benchmarks"].size(), 4u);
+
+  // With --benchmark_out, which Google Benchmark rewrites on each pass, nothing is measured again.
+  auto withOut = sweep(d / "out2");
+  withOut.erase(std::find(withOut.begin(), withOut.end(), "--no-busy-remeasure"));
+  withOut.insert(withOut.end(), {"--busy-for-testing", "--benchmark_out=" + (d / "gb.json").string()});
+  const Output o2 = rtbench(withOut, d);
+  ASSERT_EQ(o2.code, 0) << o2.err;
+  EXPECT_NE(o2.err.find("2 point(s) measured while the machine was busy (column busy); not measured again "
+                        "(--benchmark_out would keep only the second pass)"),
+            std::string::npos)
+      << o2.err;
+  EXPECT_EQ(json::parse(readFile(d / "gb.json"))["benchmarks"].size(), 2u);
   fs::remove_all(d);
 }
 

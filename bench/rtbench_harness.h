@@ -60,8 +60,9 @@ class Harness {
   void printSummary() const;
   void benchmarkPoint(benchmark::State& state, std::size_t index);
   // After the sweep: each point measured busy measured once more (rtbench_measure.cpp), where the
-  // per-point budget affords its measured time; its new row replaces the old.
-  void remeasureBusy(RtbenchReporter& reporter);
+  // per-point budget affords its measured time; its new row replaces the old. Not with
+  // --benchmark_out (gbenchOut): Google Benchmark rewrites that file on each pass.
+  void remeasureBusy(RtbenchReporter& reporter, bool gbenchOut);
   void prepare(std::size_t index);
   void measure(std::size_t index);
   void useScene(const std::string& spec);

@@ -219,12 +219,12 @@ void Harness::benchmarkPoint(benchmark::State& state, std::size_t index) {
   publishCounters(state, st, sums);
 }
 
-void Harness::remeasureBusy(RtbenchReporter& reporter) {
+void Harness::remeasureBusy(RtbenchReporter& reporter, bool gbenchOut) {
   if (m_busy.empty()) return;
-  if (!m_opt.remeasureBusy) {
+  if (!m_opt.remeasureBusy || gbenchOut) {
     std::cerr << "rtbench: " << m_busy.size()
-              << " point(s) measured while the machine was busy (column busy); not measured again "
-                 "(--no-busy-remeasure)\n";
+              << " point(s) measured while the machine was busy (column busy); not measured again ("
+              << (gbenchOut ? "--benchmark_out would keep only the second pass" : "--no-busy-remeasure") << ")\n";
     return;
   }
   std::vector<std::size_t> again;

@@ -311,7 +311,7 @@ int Harness::run() {
                              });
     reporter.holdFinalize();
     benchmark::RunSpecifiedBenchmarks(&reporter, gbenchFilter());
-    remeasureBusy(reporter);
+    remeasureBusy(reporter, !flags.out.empty());
     reporter.finish();
     benchmark::Shutdown();
     std::error_code ec;
