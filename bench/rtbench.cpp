@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
                  "hardware threads; 1: never)")
       ->check(CLI::Range(0, 4096));
   app.add_flag("--force-crops-for-testing", opt.forceCrops, "Testing: measure every naive point by crops")->group("");
+  app.add_flag("--warm-up-once", opt.warmUpOnce,
+               "Warm up only the first point of each engine (rtbench target's batches)")
+      ->group("");
   app.add_option("--reference-engine", referenceEngine, "Engine for the reference images (default auto: the fastest)");
   app.add_option("--reference-spp", referenceSpp, "Reference spp (default 4x the largest spp)")
       ->check(CLI::PositiveNumber);
@@ -178,7 +181,7 @@ int main(int argc, char** argv) {
       // Shards must grade against the same reference image: "auto" (the fastest by pilot timings)
       // could pick different engines in different shards, so a shard fixes it.
       for (Sweep& s : opt.sweeps)
-        if (s.reference.engine == "auto") s.reference.engine = findEngine("embree")->built ? "embree" : "naive";
+        if (s.reference.engine == "auto") s.reference.engine = fixedReferenceEngine();
       if (!opt.list) recordShard(opt.outDir, *shard, plan, planSource);
     } catch (const rtb::Error& e) {
       std::cerr << "rtbench: " << e.what() << "\n";

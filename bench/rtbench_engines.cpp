@@ -68,6 +68,8 @@ const std::vector<EngineInfo>& knownEngines() {
   return kEngines;
 }
 
+std::string fixedReferenceEngine() { return findEngine("embree")->built ? "embree" : "naive"; }
+
 const EngineInfo* findEngine(const std::string& spec) {
   for (const EngineInfo& e : knownEngines())
     if (e.spec == spec) return &e;

@@ -41,6 +41,10 @@ std::vector<std::string> expandEngineSpec(const std::string& spec);
 std::function<std::vector<std::string>(const std::string& spec)> usableEngines(
     std::vector<std::pair<std::string, std::string>>& notes);
 
+// The engine of a reference whose engine is "auto" where it must be fixed before any pilot (shards,
+// predictions): Embree where built, else the naive engine.
+std::string fixedReferenceEngine();
+
 // Single-threaded and GPU engines ignore the thread count: it is fixed (1, resp. 0) so that sweep
 // points differing only in threads collapse.
 std::uint32_t normalizeThreads(const std::string& spec, std::uint32_t threads);

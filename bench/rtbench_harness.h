@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,6 +56,7 @@ class Harness {
   // Sweep-wide progress (rtbench_run.cpp): the predicted total before the first point, "N/M points,
   // about T left" after each, and the summary at the end.
   void predictSweep();
+  double recordedSeconds(const SweepPoint& p) const;
   void printProgress(std::size_t index);
   void printSummary() const;
   void benchmarkPoint(benchmark::State& state, std::size_t index);
@@ -69,6 +71,8 @@ class Harness {
   const Image* renderReference(const SweepPoint& p, PointState& st);
   const Image* naiveImageFor(const SweepPoint& p, PointState& st);
   bool isGpu(const std::string& engine) const { return findEngine(engine) && findEngine(engine)->gpu; }
+  // A point's budget plan at its predicted seconds: whole renders or crops, or skipped (and why).
+  CropPlan planBudget(const std::string& engine, double predicted, const std::string& how) const;
 
   RunOptions m_opt;
   std::filesystem::path m_out;
@@ -96,6 +100,7 @@ class Harness {
   MeasuredScene m_scene;
   ReferenceCache m_references{m_out, m_manifest};
   std::map<std::string, Image> m_naiveImages;  // by naive point key
+  std::set<std::string> m_warmed;              // engine configurations warmed up (RunOptions::warmUpOnce)
   std::map<std::string, Pilots> m_pilots;      // by scene spec: kept across scene changes (the sweep's
                                                // prediction pilots every point before the run)
 };

@@ -116,6 +116,15 @@ const Image* Harness::naiveImageFor(const SweepPoint& p, PointState& st) {
   return &(m_naiveImages[key] = std::move(r.image));
 }
 
+// The one budget rule of prepare, stillSkipped and predictSweep: an engine the registry times by
+// crops (single-threaded) may fit the budget as concurrent crops where whole renders do not.
+CropPlan Harness::planBudget(const std::string& engine, double predicted, const std::string& how) const {
+  const EngineInfo* e = findEngine(engine);
+  const bool byCrops = e && e->variant && e->variant->byCrops;
+  return planCrops(checkBudget(predicted, how, m_opt.repetitions, isGpu(engine), m_opt.maxSecondsPerPoint), predicted,
+                   how, m_opt.repetitions, byCrops, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
+}
+
 void Harness::prepare(std::size_t index) {
   const SweepPoint& p = m_points[index];
   PointState& st = m_state[index];
@@ -129,13 +138,10 @@ void Harness::prepare(std::size_t index) {
 
   // Without a budget there is nothing to predict: every point runs, with a full warm-up.
   bool fullWarmUp = true;
-  const bool naive = p.engine.rfind("naive", 0) == 0;  // single-threaded: measurable by crops
   if (m_opt.maxSecondsPerPoint > 0) {
     std::string how;
     st.predictedSeconds = predictSeconds(p.engine, p.threads, st.settings, 0.0f, how);
-    const CropPlan plan = planCrops(
-        checkBudget(st.predictedSeconds, how, m_opt.repetitions, gpu, m_opt.maxSecondsPerPoint), st.predictedSeconds,
-        how, m_opt.repetitions, naive, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
+    const CropPlan plan = planBudget(p.engine, st.predictedSeconds, how);
     fullWarmUp = plan.budget.fullWarmUp;
     st.crops = plan.crops;
     if (!plan.budget.skipped.empty()) {
@@ -143,9 +149,13 @@ void Harness::prepare(std::size_t index) {
       st.failure = plan.budget.skipped;
       return;
     }
-  } else if (m_opt.forceCrops && naive) {
+  } else if (m_opt.forceCrops && findEngine(p.engine)->variant->byCrops) {
     st.crops = cropCount(m_opt.crops);
   }
+  // Warmed once per engine configuration (the search's batches): its caches, pages and threads stay
+  // warm for the points after the first.
+  const std::string config = p.engine + "|" + std::to_string(p.threads);
+  if (m_opt.warmUpOnce && !m_warmed.insert(config).second) fullWarmUp = false;
   // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
   // warm enough after its pilot.
   if (fullWarmUp) {

@@ -92,11 +92,7 @@ bool Harness::stillSkipped(const Row& row, const SweepPoint& p) const {
   } catch (const std::exception&) {
     return false;  // no prediction recorded: measure it
   }
-  const bool naive = p.engine.rfind("naive", 0) == 0;
-  const BudgetVerdict whole = checkBudget(predicted, "", m_opt.repetitions, isGpu(p.engine), m_opt.maxSecondsPerPoint);
-  return !planCrops(whole, predicted, "", m_opt.repetitions, naive, cropCount(m_opt.crops), false,
-                    m_opt.maxSecondsPerPoint)
-              .budget.skipped.empty();
+  return !planBudget(p.engine, predicted, "").budget.skipped.empty();
 }
 
 void Harness::listPoints() const {
@@ -145,9 +141,24 @@ void Harness::saveManifest() {
   m_manifest["updated"] = utcNow();
   writeFileAtomic((m_out / kManifestFile).string(), m_manifest.dump(2) + "\n");
 }
-// Each point to run predicted from its pilots (the pilots the point itself would render, kept for
-// it), as the budget counts it: repetitions, warm-up, and zero for a point the budget skips; and
-// each reference not yet in the folder. Without a budget nothing is rendered to predict.
+// A point's seconds a render from the folder's row of it (a skipped or failed point's recorded
+// prediction, or a stale row's measured median), so that no pilot is rendered for it; < 0: none.
+double Harness::recordedSeconds(const SweepPoint& p) const {
+  const Row* row = m_table.find(p.key());
+  if (!row) return -1;
+  for (const char* column : {"predicted_s", "time_ms_median"}) {
+    const auto it = row->find(column);
+    if (it == row->end() || it->second.empty()) continue;
+    const double v = std::atof(it->second.c_str()) / (column[0] == 't' ? 1000.0 : 1.0);
+    if (v > 0 && std::isfinite(v)) return v;
+  }
+  return -1;
+}
+
+// Each point to run predicted from the folder's row of it where it has one, else from its pilots
+// (the pilots the point itself would render, kept for it), as the budget counts it: repetitions,
+// warm-up, and zero for a point the budget skips; and each reference not yet in the folder.
+// Without a budget nothing is rendered to predict.
 void Harness::predictSweep() {
   m_predictedCost.assign(m_points.size(), -1.0);
   if (m_opt.maxSecondsPerPoint <= 0 || m_todo.empty()) return;
@@ -156,21 +167,20 @@ void Harness::predictSweep() {
   for (std::size_t index : m_todo) {
     const SweepPoint& p = m_points[index];
     try {
-      useScene(p.scene);
       std::string how;
-      const double t = predictSeconds(p.engine, p.threads, p.settings(), 0.0f, how);
-      const bool naive = p.engine.rfind("naive", 0) == 0;
-      const CropPlan plan =
-          planCrops(checkBudget(t, how, m_opt.repetitions, isGpu(p.engine), m_opt.maxSecondsPerPoint), t, how,
-                    m_opt.repetitions, naive, cropCount(m_opt.crops), m_opt.forceCrops, m_opt.maxSecondsPerPoint);
+      double t = recordedSeconds(p);
+      if (t < 0) {
+        useScene(p.scene);
+        t = predictSeconds(p.engine, p.threads, p.settings(), 0.0f, how);
+      }
+      const CropPlan plan = planBudget(p.engine, t, how);
       m_predictedCost[index] = plan.budget.skipped.empty() ? plan.budget.seconds : 0.0;
       if (!p.reference) continue;
       const std::string hash =
           referenceHash(p.scene, m_sceneHashes[p.scene], m_codeVersion, *p.reference, p.referenceMinWeight);
       if (references.count(hash) || fs::exists(m_references.recordPath(hash))) continue;
-      const std::string engine = p.referenceEngine != "auto"   ? p.referenceEngine
-                                 : findEngine("embree")->built ? "embree"
-                                                               : "naive";
+      const std::string engine = p.referenceEngine != "auto" ? p.referenceEngine : fixedReferenceEngine();
+      useScene(p.scene);
       references[hash] = predictSeconds(engine, 0, *p.reference, p.referenceMinWeight, how);
       m_predictedCost[index] += references[hash];  // the first point of a reference renders it
     } catch (const std::exception&) {
@@ -181,7 +191,7 @@ void Harness::predictSweep() {
   for (const auto& [hash, t] : references) refSeconds += t;
   for (std::size_t index : m_todo) m_predictedTotal += std::max(0.0, m_predictedCost[index]);
   std::cerr << "rtbench: predicted about " << csvNumber(m_predictedTotal, 3) << " s for the " << m_todo.size()
-            << " points to run (pilots; budget-skipped points count 0)";
+            << " points to run (recorded rows, else pilots; budget-skipped points count 0)";
   if (!references.empty())
     std::cerr << ", of which " << csvNumber(refSeconds, 3) << " s for " << references.size() << " reference render(s)";
   if (unknown) std::cerr << "; " << unknown << " point(s) could not be predicted";

@@ -29,6 +29,9 @@ struct RunOptions {
   bool remeasure = false;
   std::string codeVersion;  // testing: stands in for the build's code version; empty: the build's
   bool writeImages = true;
+  // Only the first point of each engine configuration gets a warm-up render (later ones find it
+  // warm): `rtbench target`'s batches, which take no pilots either.
+  bool warmUpOnce = false;
   double heatmapMax = 0.25;   // difference that maps to the top of the heatmap colour ramp
   int pauseAfterPointMs = 0;  // testing: sleep after each recorded point (to be killed there)
   // Testing: before taking the folder lock, create this path + ".waiting" and wait until the path

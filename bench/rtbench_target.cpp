@@ -29,8 +29,16 @@ void fitLine(const std::vector<std::pair<double, double>>& pts, double& a, doubl
 
 void TargetModel::fit(const std::map<TargetSetting, TargetSample>& measured) {
   std::map<std::uint32_t, std::vector<std::pair<double, double>>> err, time;
+  std::map<std::uint32_t, int> atFour;  // renders of 4 spp or more per depth
+  for (const auto& [s, m] : measured) atFour[s.depth] += m.ok && s.spp >= 4;
   for (const auto& [s, m] : measured) {
     if (!m.ok) continue;
+    // The error of 1 spp falls slower than 1/sqrt(spp) from there (a few bright paths dominate it),
+    // so a depth with two renders of 4 spp or more fits its error on those only.
+    if (s.spp < 4 && atFour[s.depth] >= 2) {
+      time[s.depth].push_back({double(s.spp), m.seconds});
+      continue;
+    }
     err[s.depth].push_back({1.0 / s.spp, m.error * m.error});
     time[s.depth].push_back({double(s.spp), m.seconds});
   }
@@ -107,7 +115,7 @@ class Search {
   bool deeperCannotWin(std::uint32_t d) const;
   struct Pick {
     TargetSetting s;
-    double score;  // predicted-passing picks: their predicted seconds; others: -(excluded per second)
+    double score;  // predicted passes: their predicted seconds; others: see pickAt (lower first)
     bool predictedPass;
   };
   std::size_t pickAt(std::uint32_t d, double best, std::vector<Pick>& picks) const;
@@ -124,14 +132,21 @@ class Search {
   TargetModel m_model;
 };
 
+// Settings the model predicts over the budget are recorded as skipped without being measured.
 void Search::run(const std::vector<TargetSetting>& batch) {
-  if (batch.empty()) return;
-  const std::vector<TargetSample> samples = m_measure(batch);
+  std::vector<TargetSetting> affordable;
+  for (const TargetSetting& s : batch)
+    if (m_space.maxSeconds <= 0 || m_model.empty() || m_model.seconds(s) <= m_space.maxSeconds)
+      affordable.push_back(s);
+    else
+      m_measured[s] = TargetSample{}, m_r.measured.push_back({s, TargetSample{}}), ++m_r.overBudget;
+  if (affordable.empty()) return;
+  const std::vector<TargetSample> samples = m_measure(affordable);
   ++m_r.batches;
-  for (std::size_t i = 0; i < batch.size(); ++i) {
+  for (std::size_t i = 0; i < affordable.size(); ++i) {
     const TargetSample m = i < samples.size() ? samples[i] : TargetSample{};
-    m_measured[batch[i]] = m;
-    m_r.measured.push_back({batch[i], m});
+    m_measured[affordable[i]] = m;
+    m_r.measured.push_back({affordable[i], m});
   }
   m_model.fit(m_measured);
 }
@@ -275,10 +290,17 @@ std::size_t Search::pickAt(std::uint32_t d, double best, std::vector<Pick>& pick
     return open.size();
   }
   const TargetSetting top{d, open.back()};
-  std::size_t covers = 0;  // the settings its failure would exclude
+  // Before anything passes: the lowest predicted error first (the likeliest first pass). After: the
+  // most settings its failure would exclude first (a deep failure excludes every shallower depth,
+  // which many shallow probes, each cheaper, would take longer to).
+  if (!std::isfinite(best)) {
+    picks.push_back({top, model.error(top), false});
+    return open.size();
+  }
+  std::size_t covers = 0;
   for (std::uint32_t d2 = 0; d2 <= m_space.maxDepth; ++d2)
     if (d2 <= d || (m_r.flatFrom && d >= *m_r.flatFrom)) covers += top.spp;
-  picks.push_back({top, -double(covers) / std::max(1e-9, m_model.seconds(top)), false});
+  picks.push_back({top, -double(covers), false});
   return open.size();
 }
 

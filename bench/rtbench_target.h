@@ -26,8 +26,11 @@ struct TargetSample {
 };
 
 // The search space: depth 0..maxDepth x spp 1..maxSpp.
+// maxSeconds > 0: a setting the time model predicts to take longer a render is not measured (it
+// is recorded as skipped), so the sweeps that measure need no pilot renders of their own.
 struct TargetSpace {
   std::uint32_t maxDepth = 16, maxSpp = 64;
+  double maxSeconds = 0;
 };
 
 // Measures a batch of settings (one sweep each call), returning one sample per setting, in order.
@@ -66,6 +69,7 @@ struct TargetResult {
   // Depth from which the fit found the bias flat (deeper depths are taken to have its error).
   std::optional<std::uint32_t> flatFrom;
   int batches = 0;
+  int overBudget = 0;      // settings not measured: predicted over TargetSpace::maxSeconds
   bool certified = false;  // every setting predicted cheaper than the answer is excluded by a failure
   std::string note;        // why the search stopped without an answer or certificate
 };

@@ -37,7 +37,7 @@ using nlohmann::json;
 
 struct TargetOptions {
   std::string scene = "pen-glass", size = "80x60", engines = "all", metric = "rmse", out = "rtbench-target";
-  std::string referenceEngine = "auto", threads;
+  std::string referenceEngine = "auto", threads, machine;
   double target = -1, maxSeconds = 30, minTime = 0;
   std::uint32_t width = 0, height = 0, referenceSpp = 0, referenceDepth = 0, seeds = 3;
   int repetitions = 1;
@@ -61,14 +61,16 @@ class BatchRunner {
  public:
   BatchRunner(const TargetOptions& o, std::string self) : m_o(o), m_self(std::move(self)) {}
 
+  // One sweep of the settings, setting i with seed seeds[i] (0 where seeds is shorter).
   std::vector<TargetSample> run(const std::string& engine, const std::vector<TargetSetting>& batch,
-                                std::uint32_t seed = 0);
+                                const std::vector<std::uint32_t>& seeds = {});
   int sweeps = 0;
   double wallSeconds = 0, timedSeconds = 0;
   std::size_t renders = 0;
 
  private:
-  json sweepJson(const std::string& engine, const std::vector<TargetSetting>& batch, std::uint32_t seed) const;
+  json sweepJson(const std::string& engine, const std::vector<TargetSetting>& batch,
+                 const std::vector<std::uint32_t>& seeds) const;
   void spawn(const std::string& sweepFile);
   const TargetOptions& m_o;
   std::string m_self;
@@ -76,9 +78,11 @@ class BatchRunner {
 };
 
 json BatchRunner::sweepJson(const std::string& engine, const std::vector<TargetSetting>& batch,
-                            std::uint32_t seed) const {
+                            const std::vector<std::uint32_t>& seeds) const {
   json sweeps = json::array();
-  for (const TargetSetting& s : batch) {
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const TargetSetting& s = batch[i];
+    const std::uint32_t seed = i < seeds.size() ? seeds[i] : 0;
     json sw = {{"scenes", {m_o.scene}},
                {"engines", {engine}},
                {"sizes", {m_o.size}},
@@ -93,15 +97,16 @@ json BatchRunner::sweepJson(const std::string& engine, const std::vector<TargetS
     if (!m_o.threads.empty()) sw["threads"] = parseUintList(m_o.threads, "--threads");
     sweeps.push_back(sw);
   }
-  return {{"repetitions", m_o.repetitions},
-          {"min_time", m_o.minTime},
-          {"max_seconds_per_point", m_o.maxSeconds},
-          {"sweeps", sweeps}};
+  // No budget in the batch: the search keeps it by its own time model (TargetSpace::maxSeconds),
+  // so the batch renders no pilots (a child sweep would pilot every point up front and again).
+  return {
+      {"repetitions", m_o.repetitions}, {"min_time", m_o.minTime}, {"max_seconds_per_point", 0}, {"sweeps", sweeps}};
 }
 
 void BatchRunner::spawn(const std::string& sweepFile) {
-  std::vector<std::string> args = {m_self, "--sweep", sweepFile, "--out", m_o.out};
+  std::vector<std::string> args = {m_self, "--sweep", sweepFile, "--out", m_o.out, "--warm-up-once"};
   if (m_o.noImages) args.push_back("--no-images");
+  if (!m_o.machine.empty()) args.insert(args.end(), {"--machine", m_o.machine});
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -124,18 +129,20 @@ void BatchRunner::spawn(const std::string& sweepFile) {
 }
 
 std::vector<TargetSample> BatchRunner::run(const std::string& engine, const std::vector<TargetSetting>& batch,
-                                           std::uint32_t seed) {
+                                           const std::vector<std::uint32_t>& seeds) {
   const fs::path dir = fs::path(m_o.out) / "target";
   fs::create_directories(dir);
   // Numbered on from the files of earlier searches in the folder, which stay as their record.
   while (fs::exists(dir / ("sweep-" + std::to_string(m_nextFile) + ".json"))) ++m_nextFile;
   const std::string file = (dir / ("sweep-" + std::to_string(m_nextFile) + ".json")).string();
-  writeFileAtomic(file, sweepJson(engine, batch, seed).dump(1) + "\n");
+  writeFileAtomic(file, sweepJson(engine, batch, seeds).dump(1) + "\n");
   spawn(file);
   ResultTable table;
   table.load((fs::path(m_o.out) / kTableFile).string());
   std::vector<TargetSample> samples;
-  for (const TargetSetting& s : batch) {
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const TargetSetting& s = batch[i];
+    const std::uint32_t seed = i < seeds.size() ? seeds[i] : 0;
     TargetSample m;
     bool recorded = false;
     for (const Row& row : table.rows()) {
@@ -178,17 +185,20 @@ EngineAnswer searchEngine(const TargetOptions& o, BatchRunner& runner, const std
   EngineAnswer a;
   a.engine = engine;
   std::cerr << "rtbench target: searching " << engine << "\n";
-  a.result = searchTarget(o.space, searchValue(o, o.target),
+  TargetSpace space = o.space;
+  space.maxSeconds = o.maxSeconds / o.repetitions;  // the point budget of a sweep, a render at a time
+  a.result = searchTarget(space, searchValue(o, o.target),
                           [&](const std::vector<TargetSetting>& b) { return runner.run(engine, b); });
   if (!a.result.answer) return a;
   a.seedErrors.push_back(metricValue(o, a.result.answerSample.error));
   a.seedSeconds.push_back(a.result.answerSample.seconds);
-  std::vector<TargetSetting> one{*a.result.answer};
-  for (std::uint32_t seed = 1; seed < o.seeds; ++seed) {
-    if (seed == referenceSeed(0)) continue;  // never the reference's own samples
-    const TargetSample m = runner.run(engine, one, seed).front();
+  // The other seeds in one sweep (one start-up).
+  std::vector<std::uint32_t> seeds;
+  for (std::uint32_t seed = 1; seed < o.seeds; ++seed)
+    if (seed != referenceSeed(0)) seeds.push_back(seed);  // never the reference's own samples
+  if (seeds.empty()) return a;
+  for (const TargetSample& m : runner.run(engine, std::vector<TargetSetting>(seeds.size(), *a.result.answer), seeds))
     if (m.ok) a.seedErrors.push_back(metricValue(o, m.error)), a.seedSeconds.push_back(m.seconds);
-  }
   for (double e : a.seedErrors) a.seedPasses += searchValue(o, e) <= searchValue(o, o.target);
   return a;
 }
@@ -236,11 +246,17 @@ void printEngine(const TargetOptions& o, const EngineAnswer& a) {
             << number(highest(a.seedSeconds)) << " s a render; "
             << (r.certified ? "every cheaper setting is excluded by a measured failure" : "not certified: " + r.note)
             << (r.flatFrom ? "; depths from " + std::to_string(*r.flatFrom) + " on taken to share its error" : "")
+            << (r.overBudget
+                    ? "; " + std::to_string(r.overBudget) + " setting(s) predicted over the budget not measured"
+                    : "")
             << "\n";
 }
 
 json answerJson(const TargetOptions& o, const EngineAnswer& a) {
-  json j = {{"engine", a.engine}, {"certified", a.result.certified}, {"batches", a.result.batches}};
+  json j = {{"engine", a.engine},
+            {"certified", a.result.certified},
+            {"batches", a.result.batches},
+            {"over_budget", a.result.overBudget}};
   if (a.result.answer)
     j["answer"] = {{"depth", a.result.answer->depth},
                    {"spp", a.result.answer->spp},
@@ -351,6 +367,7 @@ int runTargetCommand(int argc, char** argv, const std::string& self) {
   app.add_option("--reference-depth", o.referenceDepth, "Reference depth (default max(32, --max-depth))")
       ->check(CLI::Range(0, 1024));
   app.add_option("--out", o.out, "Results folder (a sweep's; re-running resumes it)")->capture_default_str();
+  app.add_option("--machine", o.machine, "Machine id recorded in every row (default: host name)");
   app.add_flag("--no-images", o.noImages, "Do not write images and heatmaps");
   try {
     app.parse(argc, argv);

@@ -21,27 +21,28 @@ struct EngineVariant {
   std::string_view binaryArgs;         // the flags that make `binary` this variant ("" for its default)
   bool gpu;                            // timed from GPU timestamps; ray counters cost time
   bool usesThreads;                    // the thread count changes how it runs
+  bool byCrops;                        // single-threaded: a point over the budget is timed as concurrent crops
   bool inAll;                          // one of --engines all (one per backend, its default variant)
   bool picksAnother;                   // chooses another listed variant at run time (vulkan: query or pipeline)
   void (*setOptions)(EngineOptions&);  // the EngineOptions the spec decides
 };
 
 inline constexpr std::array<EngineVariant, 8> kEngineVariants = {{
-    {"naive", EngineBackend::Naive, "rt-naive", "", false, false, true, false,
+    {"naive", EngineBackend::Naive, "rt-naive", "", false, false, true, true, false,
      [](EngineOptions& o) { o.doublePrecision = false; }},
-    {"naive-double", EngineBackend::Naive, "rt-naive", "--real double", false, false, false, false,
+    {"naive-double", EngineBackend::Naive, "rt-naive", "--real double", false, false, true, false, false,
      [](EngineOptions& o) { o.doublePrecision = true; }},
-    {"embree", EngineBackend::Embree, "rt-embree", "", false, true, true, false,
+    {"embree", EngineBackend::Embree, "rt-embree", "", false, true, false, true, false,
      [](EngineOptions& o) { o.trace = "packet"; }},
-    {"embree:single", EngineBackend::Embree, "rt-embree", "--trace single", false, true, false, false,
+    {"embree:single", EngineBackend::Embree, "rt-embree", "--trace single", false, true, false, false, false,
      [](EngineOptions& o) { o.trace = "single"; }},
-    {"embree:wavefront", EngineBackend::Embree, "rt-embree", "--trace wavefront", false, true, false, false,
+    {"embree:wavefront", EngineBackend::Embree, "rt-embree", "--trace wavefront", false, true, false, false, false,
      [](EngineOptions& o) { o.trace = "wavefront"; }},
-    {"vulkan", EngineBackend::Vulkan, "rt-vulkan", "", true, false, true, true,
+    {"vulkan", EngineBackend::Vulkan, "rt-vulkan", "", true, false, false, true, true,
      [](EngineOptions& o) { o.mode = "auto"; }},
-    {"vulkan:query", EngineBackend::Vulkan, "rt-vulkan", "--mode query", true, false, false, false,
+    {"vulkan:query", EngineBackend::Vulkan, "rt-vulkan", "--mode query", true, false, false, false, false,
      [](EngineOptions& o) { o.mode = "query"; }},
-    {"vulkan:pipeline", EngineBackend::Vulkan, "rt-vulkan", "--mode pipeline", true, false, false, false,
+    {"vulkan:pipeline", EngineBackend::Vulkan, "rt-vulkan", "--mode pipeline", true, false, false, false, false,
      [](EngineOptions& o) { o.mode = "pipeline"; }},
 }};
 
