@@ -152,10 +152,16 @@ void Harness::prepare(std::size_t index) {
   } else if (m_opt.forceCrops && findEngine(p.engine)->variant->byCrops) {
     st.crops = cropCount(m_opt.crops);
   }
-  // Warmed once per engine configuration (the search's batches): its caches, pages and threads stay
-  // warm for the points after the first.
-  const std::string config = p.engine + "|" + std::to_string(p.threads);
-  if (m_opt.warmUpOnce && !m_warmed.insert(config).second) fullWarmUp = false;
+  // Warmed once per engine configuration (the search's batches), by a 1-spp render: its threads,
+  // caches and pages stay warm for the points after the first; the timed renders count the rays.
+  if (m_opt.warmUpOnce && !gpu) {
+    if (m_warmed.insert(p.engine + "|" + std::to_string(p.threads)).second) {
+      RenderSettings one = st.settings;
+      one.spp = 1;
+      engineFor(p.engine, p.threads, true).render(one, {});
+    }
+    fullWarmUp = false;
+  }
   // Warm-up outside the timed loop (caches, pages, GPU pipelines). A render predicted to be long is
   // warm enough after its pilot.
   if (fullWarmUp) {

@@ -174,7 +174,10 @@ bool Search::excluded(TargetSetting s) const {
 }
 
 void Search::fitLadder() {
-  const std::uint32_t lowSpp = 1, highSpp = std::min<std::uint32_t>(4, m_space.maxSpp);
+  // Not 1 spp: its error falls slower than 1/sqrt(spp) from there (a few bright paths dominate it),
+  // and a fit on 1 and 4 takes that for bias, so the search would probe every depth at its top spp.
+  const std::uint32_t lowSpp = std::min<std::uint32_t>(4, m_space.maxSpp),
+                      highSpp = std::min<std::uint32_t>(16, m_space.maxSpp);
   std::vector<double> errorAtHigh;
   for (std::uint32_t d = 0; d <= m_space.maxDepth;) {
     const std::uint32_t last = std::min(m_space.maxDepth, d == 0 ? 3u : d + 1);
