@@ -131,6 +131,34 @@ TEST(TargetSearch, SkippedSettingsNeitherPassNorFail) {
   EXPECT_EQ(*r.answer, *expected);
 }
 
+TEST(TargetSearch, SettingsPredictedOverTheBudgetAreNotMeasured) {
+  // A budget just over the answer of 0.02 (depth 6, spp 11), under what the search measures without
+  // one: the time model (exact on this surface once a depth has two renders) keeps every measured
+  // render within it, and the answer stays.
+  TargetSpace space{16, 64};
+  space.maxSeconds = 1.1 * surfaceSeconds({6, 11});
+  {
+    Surface unlimited;
+    searchTarget({16, 64}, 0.02, unlimited.measurer());
+    double dearest = 0;
+    for (const TargetSetting& s : unlimited.asked) dearest = std::max(dearest, surfaceSeconds(s));
+    ASSERT_GT(dearest, space.maxSeconds);
+  }
+  std::optional<TargetSetting> expected;
+  for (std::uint32_t d = 0; d <= 16; ++d)
+    for (std::uint32_t s = 1; s <= 64; ++s)
+      if (surfaceSeconds({d, s}) <= space.maxSeconds && surfaceError({d, s}) <= 0.02 &&
+          (!expected || surfaceSeconds({d, s}) < surfaceSeconds(*expected)))
+        expected = TargetSetting{d, s};
+  ASSERT_EQ(expected, std::optional<TargetSetting>(TargetSetting{6, 11}));
+  Surface surface;
+  const TargetResult r = searchTarget(space, 0.02, surface.measurer());
+  ASSERT_TRUE(r.answer);
+  EXPECT_EQ(*r.answer, *expected);
+  EXPECT_GT(r.overBudget, 0);
+  for (const TargetSetting& s : surface.asked) EXPECT_LE(surfaceSeconds(s), space.maxSeconds * 1.001);  // the fit rounds
+}
+
 TEST(TargetSearch, NoisyErrorsStillGiveAMeasuredPassAndStop) {
   // Each setting's error off by up to +-4% (a fixed pseudo-random draw per setting): monotonicity
   // breaks locally, as it does between real renders of neighbouring spp.
