@@ -171,8 +171,17 @@ TEST(Rtbench, RecordsPointsOverTheBudgetAsSkippedWithTheirPrediction) {
             std::string::npos)
       << readFile(out / "list_lifted.txt");
 
-  // With the budget lifted the same points run, replacing their skipped rows.
+  // With the budget lifted the same points run, replacing their skipped rows, predicted from the
+  // predictions their rows recorded (no pilot): set to 0.25 s a render, each point counts its
+  // repetition and its warm-up.
+  for (Row r : t.rows()) {
+    r["predicted_s"] = "0.25";
+    t.upsert(r);
+  }
+  t.save((out / "rtbench.csv").string());
   ASSERT_EQ(runRtbench(args, out / "log2.txt"), 0) << readFile(out / "log2.txt");
+  EXPECT_NE(readFile(out / "log2.txt").find("predicted about 1 s for the 2 points to run"), std::string::npos)
+      << readFile(out / "log2.txt");
   t = readTable(out);
   ASSERT_EQ(t.rows().size(), 2u);
   for (const Row& r : t.rows()) EXPECT_EQ(r.at("status"), "ok");

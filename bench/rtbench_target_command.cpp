@@ -307,7 +307,7 @@ int report(const TargetOptions& o, std::vector<EngineAnswer>& answers, const Bat
   }
   std::cout << "search: " << runner.renders << " settings measured in " << runner.sweeps << " sweeps, "
             << number(runner.timedSeconds) << " s of timed renders, " << number(runner.wallSeconds)
-            << " s in all (reference, pilots and warm-ups included; a grid of the space is "
+            << " s in all (reference and warm-ups included; a grid of the space is "
             << (o.space.maxDepth + 1) * o.space.maxSpp << " settings an engine)\n";
   j["sweeps"] = runner.sweeps, j["settings_measured"] = runner.renders;
   j["timed_seconds"] = runner.timedSeconds, j["wall_seconds"] = runner.wallSeconds;

@@ -156,7 +156,8 @@ TEST(TargetSearch, SettingsPredictedOverTheBudgetAreNotMeasured) {
   ASSERT_TRUE(r.answer);
   EXPECT_EQ(*r.answer, *expected);
   EXPECT_GT(r.overBudget, 0);
-  for (const TargetSetting& s : surface.asked) EXPECT_LE(surfaceSeconds(s), space.maxSeconds * 1.001);  // the fit rounds
+  for (const TargetSetting& s : surface.asked)
+    EXPECT_LE(surfaceSeconds(s), space.maxSeconds * 1.001);  // the fit rounds
 }
 
 TEST(TargetSearch, NoisyErrorsStillGiveAMeasuredPassAndStop) {

@@ -219,7 +219,7 @@ void specializeStudy(const std::vector<std::string>& engines, const std::string&
   for (const std::string& e : engines) {
     if (e == "naive-double") continue;
     // The naive engine is ~100x slower than the others: a smaller image, the same ratio question.
-    const bool slow = findEngine(e) && findEngine(e)->variant->byCrops;  // single-threaded
+    const bool slow = bench::findEngine(e) && bench::findEngine(e)->variant->byCrops;  // single-threaded
     RenderSettings st;
     st.width = quick ? 64 : slow ? 96 : 320, st.height = quick ? 47 : slow ? 70 : 234;
     st.spp = quick || slow ? 1 : 4, st.maxDepth = 10;

@@ -12,10 +12,18 @@ median, geometrically. It writes OUT/target_check.csv and OUT/target_check.md: p
 level and engine, the grid's cheapest passing setting (by the grid's own timings) and the search's,
 the search's setting's error as the grid measured it, and both costs (timed renders and wall time).
 
-The defaults (pen-glass and glasses at 64x48, embree, 17 x 64 = 1088 grid points a scene) should
-take one to two hours on a 2-core machine (scaled from pen-glass timings at 320x234, not measured
-at this size); run it on a quiet one. A tiny run (--size 8x6 --max-depth 2
---max-spp 3 --scenes pen-glass --metrics rmse --levels rmse=0.2) tests the script.
+The grid's points are timed as the search's batches are (one repetition, no pilots, one 1-spp
+warm-up per engine: rtbench --warm-up-once), so the two costs compare like for like.
+
+The question part (--parts question) is the user's question at full size: a 48-point grid of
+pen-glass at 320x234 (depths QUESTION_DEPTHS x spp QUESTION_SPP, Embree, rtbench's defaults, as a
+user would sweep it) against `rtbench target --target-error 0.02 --metric rmse` (its defaults), each
+in a folder of its own with its own reference render, wall times side by side.
+
+It writes OUT/target_check.csv, OUT/question.csv (when asked) and OUT/README.md (generated; the
+commands, the machine's load before and after each part, and the tables). Default size: see
+DEFAULT_SIZE (chosen so that both parts take about 25 minutes on a 2-core machine). A tiny run
+(--size 8x6 --max-depth 2 --max-spp 3 --scenes pen-glass --parts exhaustive) tests the script.
 """
 
 import argparse
@@ -28,10 +36,21 @@ import subprocess
 import sys
 import time
 
+DEFAULT_SIZE = "24x18"
+QUESTION_DEPTHS = [0, 2, 4, 6, 8, 10]
+QUESTION_SPP = [1, 2, 4, 8, 16, 24, 32, 64]
+QUESTION = {"scene": "pen-glass", "size": "320x234", "engine": "embree", "metric": "rmse", "level": 0.02}
+
+
+def load():
+    return " ".join(open("/proc/loadavg").read().split()[:3]) if os.path.exists("/proc/loadavg") else "?"
+
 
 def run(cmd, log):
     started = time.monotonic()
     with open(log, "a") as f:
+        f.write("$ " + " ".join(cmd) + "\n")
+        f.flush()
         rc = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
     if rc not in (0, 1):
         sys.exit(f"target_check: {' '.join(cmd)} exited {rc} (see {log})")
@@ -81,13 +100,17 @@ def main():
     ap.add_argument("--out", default="target-check", help="results folder")
     ap.add_argument("--scenes", default="pen-glass,glasses")
     ap.add_argument("--engines", default="embree")
-    ap.add_argument("--size", default="64x48")
+    ap.add_argument("--size", default=DEFAULT_SIZE)
     ap.add_argument("--max-depth", type=int, default=16)
     ap.add_argument("--max-spp", type=int, default=64)
     ap.add_argument("--metrics", default="rmse,flip")
     ap.add_argument("--levels", default="", help='e.g. "rmse=0.02,0.03,0.05;flip=0.05,0.1,0.2" (default: from the grid)')
     ap.add_argument("--repetitions", type=int, default=1)
+    ap.add_argument("--parts", default="exhaustive,question", help="exhaustive, question or both")
     args = ap.parse_args()
+    parts = set(args.parts.split(","))
+    if not parts or parts - {"exhaustive", "question"}:
+        ap.error(f"--parts: expected exhaustive and/or question, got {args.parts!r}")
     exe = os.path.join(args.build, "bench", "rtbench")
     if not os.access(exe, os.X_OK):
         sys.exit(f"target_check: {exe}: no rtbench binary (build it, or pass --build)")
@@ -95,13 +118,25 @@ def main():
     log = os.path.join(args.out, "target_check.log")
     given = parse_levels(args.levels)
     common = ["--repetitions", str(args.repetitions), "--min-time", "0", "--max-seconds-per-point", "0", "--no-images"]
-    table = []
+    table, loads, question = [], {}, None
+    if "exhaustive" in parts:
+        loads["exhaustive"] = [load()]
+        exhaustive(args, exe, log, given, common, table)
+        loads["exhaustive"].append(load())
+    if "question" in parts:
+        loads["question"] = [load()]
+        question = ask(args, exe, log)
+        loads["question"].append(load())
+    write(args, table, question, loads)
+
+
+def exhaustive(args, exe, log, given, common, table):
     for scene in args.scenes.split(","):
         grid = os.path.join(args.out, f"grid-{scene}")
         depths = ",".join(str(d) for d in range(args.max_depth + 1))
         spps = ",".join(str(s) for s in range(1, args.max_spp + 1))
         grid_wall = run([exe, "--scenes", scene, "--sizes", args.size, "--engines", args.engines, "--depths", depths,
-                         "--spp", spps, "--out", grid, *common], log)
+                         "--spp", spps, "--out", grid, "--warm-up-once", *common], log)
         grid_rows = rows(grid)
         for metric in args.metrics.split(","):
             for level in given.get(metric) or choose_levels(grid_rows, metric):
@@ -112,7 +147,37 @@ def main():
                 report = json.load(open(os.path.join(folder, "target.json")))
                 for e in report["engines"]:
                     table.append(compare(scene, metric, level, e, grid_rows, grid_wall, report, wall))
-    write(args, table)
+
+
+def ask(args, exe, log):
+    """The user's question: the 48-point grid and the search, each as a user runs it (defaults)."""
+    q = QUESTION
+    grid = os.path.join(args.out, "question-grid")
+    folder = os.path.join(args.out, "question-target")
+    grid_cmd = [exe, "--scenes", q["scene"], "--sizes", q["size"], "--engines", q["engine"],
+                "--depths", ",".join(map(str, QUESTION_DEPTHS)), "--spp", ",".join(map(str, QUESTION_SPP)),
+                "--out", grid]
+    target_cmd = [exe, "target", "--scene", q["scene"], "--size", q["size"], "--engines", q["engine"],
+                  "--metric", q["metric"], "--target-error", repr(q["level"]), "--out", folder]
+    grid_wall = run(grid_cmd, log)
+    wall = run(target_cmd, log)
+    g = grid_answer(rows(grid), q["engine"], q["metric"], q["level"])
+    e = json.load(open(os.path.join(folder, "target.json")))["engines"][0]
+    a = e.get("answer") or {}
+    row = {"scene": q["scene"], "size": q["size"], "engine": q["engine"], "metric": q["metric"], "level": q["level"],
+           "grid_points": len(QUESTION_DEPTHS) * len(QUESTION_SPP),
+           "grid_depth": g["max_depth"] if g else "", "grid_spp": g["spp"] if g else "",
+           "grid_seconds": float(g["time_ms_median"]) / 1000 if g else "",
+           "grid_error": float(g[f"ref_{q['metric']}"]) if g else "",
+           "search_depth": a.get("depth", ""), "search_spp": a.get("spp", ""),
+           "search_seconds": a.get("median_seconds", ""), "search_error": a.get("error", ""),
+           "search_settings": len(e["measured"]), "grid_wall_s": grid_wall, "search_wall_s": wall}
+    row["wall_fraction"] = wall / grid_wall if grid_wall > 0 else ""
+    row["answer_cost_ratio"] = (row["search_seconds"] / row["grid_seconds"]
+                                if g and a and row["grid_seconds"] > 0 else "")
+    row["grid_command"] = " ".join(os.path.relpath(c) if c == exe else c for c in grid_cmd)
+    row["target_command"] = " ".join(os.path.relpath(c) if c == exe else c for c in target_cmd)
+    return row
 
 
 def compare(scene, metric, level, e, grid_rows, grid_wall, report, wall):
@@ -140,18 +205,46 @@ def compare(scene, metric, level, e, grid_rows, grid_wall, report, wall):
     return row
 
 
-def write(args, table):
-    path = os.path.join(args.out, "target_check.csv")
+def write_csv(path, table):
     cols = list(table[0]) if table else ["scene"]
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         w.writerows(table)
-    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)
-    lines = ["<!-- generated by scripts/target_check.py from target_check.csv; do not edit -->",
-             "# rtbench target against the exhaustive grid", "",
+
+
+def fmt(v):
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def question_lines(q, loads):
+    before, after = loads["question"]
+    return ["## The question: the cheapest setting for RMSE <= 0.02 on pen-glass at 320x234 (Embree)", "",
+            f"A {q['grid_points']}-point grid (depths {QUESTION_DEPTHS} x spp {QUESTION_SPP}) against the search, "
+            f"each in its own folder with its own reference render. Load average before / after: {before} / {after}.", "",
+            "| | answer: depth, spp | its seconds a render | its RMSE | renders | wall s |", "|---|---|---|---|---|---|",
+            f"| grid: `{q['grid_command']}` | {q['grid_depth']}, {q['grid_spp']} | {fmt(q['grid_seconds'])} | "
+            f"{fmt(q['grid_error'])} | {q['grid_points']} | {fmt(q['grid_wall_s'])} |",
+            f"| search: `{q['target_command']}` | {q['search_depth']}, {q['search_spp']} | {fmt(q['search_seconds'])} | "
+            f"{fmt(q['search_error'])} | {q['search_settings']} | {fmt(q['search_wall_s'])} |", "",
+            f"The search took {fmt(q['wall_fraction'])} of the grid's wall time; its answer costs "
+            f"{fmt(q['answer_cost_ratio'])} of the grid's a render (its median over seeds against the grid's median).", ""]
+
+
+def write(args, table, question, loads):
+    if "exhaustive" in loads:
+        write_csv(os.path.join(args.out, "target_check.csv"), table)
+    if question:
+        write_csv(os.path.join(args.out, "question.csv"), [question])
+    lines = ["<!-- generated by scripts/target_check.py; do not edit -->", "# rtbench target against grids", ""]
+    if question:
+        lines += question_lines(question, loads)
+    if "exhaustive" not in loads:
+        return finish(args, lines, table)
+    lines += ["## Against the exhaustive grid", "",
              f"Grid: depth 0..{args.max_depth} x spp 1..{args.max_spp} at {args.size}, engines {args.engines}, "
-             f"{args.repetitions} repetition(s). The search's wall time includes its reference render, as the grid's does.", "",
+             f"{args.repetitions} repetition(s). The search's wall time includes its reference render, as the grid's does. "
+             f"Load average before / after: {loads['exhaustive'][0]} / {loads['exhaustive'][1]}.", "",
              "| scene | metric | level | engine | grid: depth, spp, s | search: depth, spp, s | same | search error (grid's) "
              "| search cost / grid's (grid timings) | settings search / grid | wall s search / grid (fraction) |",
              "|" + "---|" * 11]
@@ -161,9 +254,13 @@ def write(args, table):
                      f"{'yes' if r['same_setting'] else 'no'} | {fmt(r['search_error_in_grid'])} | {fmt(r['cost_ratio_in_grid'])} | "
                      f"{r['search_settings']} / "
                      f"{r['grid_settings']} | {fmt(r['search_wall_s'])} / {fmt(r['grid_wall_s'])} ({fmt(r['wall_fraction'])}) |")
-    with open(os.path.join(args.out, "target_check.md"), "w") as f:
+    finish(args, lines, table)
+
+
+def finish(args, lines, table):
+    with open(os.path.join(args.out, "README.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    print(f"target_check: wrote {path} and target_check.md ({len(table)} rows)")
+    print(f"target_check: wrote {args.out}/README.md ({len(table)} searches against the exhaustive grid)")
 
 
 if __name__ == "__main__":
