@@ -21,8 +21,11 @@ user would sweep it) against `rtbench target --target-error 0.02 --metric rmse` 
 in a folder of its own with its own reference render, wall times side by side.
 
 It writes OUT/target_check.csv, OUT/question.csv (when asked) and OUT/README.md (generated; the
-commands, the machine's load before and after each part, and the tables). Default size: see
-DEFAULT_SIZE (chosen so that both parts take about 25 minutes on a 2-core machine). A tiny run
+commands, the machine's load before and after each part, and the tables). DEFAULT_SIZE is chosen
+so that both parts take about 20-25 minutes on a quiet 2-core machine: the rays of spp 32 over
+depths 0..16 at 24x18, counted (13.6M pen-glass, 67.8M glasses), times 65 for spp 1..64 give 0.9G
+and 4.4G rays, about 90 s and 440 s at 10 Mrays/s, plus a third for the searches and about 30 s of
+per-point overhead: about 13 minutes; the question part about 7 (the grid's 5 minutes). A tiny run
 (--size 8x6 --max-depth 2 --max-spp 3 --scenes pen-glass --parts exhaustive) tests the script.
 """
 
