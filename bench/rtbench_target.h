@@ -74,14 +74,16 @@ struct TargetResult {
   std::string note;        // why the search stopped without an answer or certificate
 };
 
-// The search: (1) fit: spp 1 and 4 at depths 0, 1, 2, ... until the error at spp 4 stops falling
-// (two levels within 1%), the next level's spp-1 render is predicted to cost more than a passing
+// The search: (1) fit: spp 4 and 16 at depths 0, 1, 2, ... until the error at spp 16 stops falling
+// (two levels within 1%), the next level's spp-4 render is predicted to cost more than a passing
 // one measured, or the next level, even without bias, is predicted to cost 1.5x the cheapest
 // predicted pass; (2) refine: every unmeasured setting predicted cheaper than the best passing one,
 // and not excluded by a measured failure at the same or more depth and spp (or one at a flat depth,
 // whose error deeper levels share), is a candidate; each batch measures, per depth, the model's
 // cheapest predicted-passing spp (refitted with that depth's measurements) or, where the model
-// predicts none passes, the setting that would exclude the most candidates. It stops when no
+// predicts none passes, a probe at the top of the depth's range (before any pass the one of lowest
+// predicted error; after, the one whose failure would exclude the most settings). Settings the
+// time model puts over space.maxSeconds are recorded as skipped, not measured. It stops when no
 // candidate is left (certified) or after maxRenders.
 TargetResult searchTarget(const TargetSpace& space, double target, const TargetMeasurer& measure,
                           std::size_t batchSize = 3, std::size_t maxRenders = 400);
