@@ -326,6 +326,9 @@ bool Search::refineBatch(std::size_t batchSize) {
   std::vector<TargetSetting> batch;
   for (std::size_t i = 0; i < picks.size() && batch.size() < batchSize; ++i) {
     if (!picks[i].predictedPass && (onlyPasses || !std::isfinite(best)) && !batch.empty()) break;
+    // A predicted pass well dearer than the batch's first is wasted if that one passes: left for a
+    // later batch, which measures it only if the first failed.
+    if (picks[i].predictedPass && !batch.empty() && picks[i].score > 1.25 * picks.front().score) continue;
     batch.push_back(picks[i].s);
   }
   run(batch);
