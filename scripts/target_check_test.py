@@ -30,4 +30,12 @@ for r in rows:
     assert int(r["search_settings"]) <= int(r["grid_settings"]) == 9, r
 md = open(os.path.join(work, "README.md")).read()
 assert md.count("| pen-glass |") == len(rows), md
+# --machine reaches the rows of every batch the search runs.
+folder = os.path.join(work, "machine")
+rc = subprocess.call([os.path.join(build, "bench", "rtbench"), "target", "--scene", "pen-glass", "--size", "8x6",
+                      "--max-depth", "1", "--max-spp", "2", "--target-error", "0.3", "--engines", "embree",
+                      "--machine", "named-machine", "--out", folder], stdout=subprocess.DEVNULL)
+assert rc in (0, 1), rc
+machines = {r["machine"] for r in csv.DictReader(open(os.path.join(folder, "rtbench.csv")))}
+assert machines == {"named-machine"}, machines
 print(f"PASS: target_check ({len(rows)} searches)")
