@@ -299,12 +299,14 @@ class WhittedIntegrator {
   // A mirror or dielectric hit by the recursion of DESIGN §2: its children traced in order, then
   // combined (a child past max_depth answers the background untraced).
   vec3r shadeChildren(const Scatter& sc, std::uint32_t depth, RayCounts& rays) const {
-    vec3r r[2] = {vec3r(0), vec3r(0)};
-    for (std::uint32_t c = sc.first; c < sc.end; ++c) {
+    // Read once: trace() might, for all the compiler knows, change sc.
+    const std::uint32_t first = sc.first, end = sc.end;
+    const bool pastDepth = sc.pastDepth;
+    vec3r r[2] = {m_background, m_background};
+    for (std::uint32_t c = first; c < end; ++c) {
       if constexpr (Record) m_rec->setChildFactor(glm::dvec3(S::scatterFactor(sc, c)));
-      if (sc.pastDepth) {
+      if (pastDepth) {
         if constexpr (Record) m_rec->untraced(glm::dvec3(m_background));
-        r[c] = m_background;
         continue;
       }
       r[c] = trace(sc.child[c].o, sc.child[c].d, depth + 1, childKind(sc, c), sc.child[c].weight, rays);
@@ -321,10 +323,15 @@ class WhittedIntegrator {
     const Material& m = *s.m;
     const Real minWeight(m_minWeight), bias(m_settings.bias);
     if constexpr (kSpecularOutOfLine)  // S::scatter's own split, with its specular half out of line
-      return m.type == MaterialType::Diffuse ? S::diffuseScatter()
-                                             : S::specularScatterOutOfLine(m, d, s, weight, depth, m_settings.maxDepth,
-                                                                           minWeight, robust(), bias, Features);
+      return m.type == MaterialType::Diffuse ? S::diffuseScatter() : specularScatterOutOfLine(d, s, depth, weight);
     return S::scatter(m, d, s, weight, depth, m_settings.maxDepth, minWeight, robust(), bias, Features);
+  }
+  // A member, so that it is compiled once per variant with Features a constant (a free function
+  // taking the features would keep every material's branch at run time).
+  [[gnu::noinline, gnu::flatten]] Scatter specularScatterOutOfLine(const vec3r& d, const Surface& s,
+                                                                   std::uint32_t depth, Real weight) const {
+    return S::specularScatter(*s.m, d, s, weight, depth, m_settings.maxDepth, Real(m_minWeight), robust(),
+                              Real(m_settings.bias), Features);
   }
   // Embree's intersector declares kSpecularOutOfLine: inlined, the specular half of the dispatch
   // grows its trace() past GCC's inlining budget and the small helpers trace() calls go out of line

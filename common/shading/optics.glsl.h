@@ -4,7 +4,7 @@
 #ifndef RTB_SHADING_OPTICS
 #define RTB_SHADING_OPTICS
 
-RTB_FN vec3r reflectDir(vec3r d, vec3r n) { return d - real(2) * dot(d, n) * n; }
+RTB_FN_HIT vec3r reflectDir(vec3r d, vec3r n) { return d - real(2) * dot(d, n) * n; }
 
 // cos^2 of the transmitted angle for relative index eta = n_i / n_t and incident cosine cosi:
 // 1 - eta^2 sin^2(i), evaluated as (1 - eta^2) + eta^2 cos^2(i). That form keeps its precision at

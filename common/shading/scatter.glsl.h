@@ -76,8 +76,9 @@ RTB_FN vec3r conductorReflectance(vec3r d, vec3r n, vec3r eta, vec3r k) {
 // The hit of a ray along d of path weight `weight` at depth `depth` on material m; `features`
 // (kFeature* bits) says which materials the engine compiled in: a constant, so the other cases
 // fold away.
-// The dispatch of a hit that is not diffuse (cpu_tracer/integrator.h may keep it out of line).
-RTB_FN_HIT Scatter specularScatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth,
+// The dispatch of a hit that is not diffuse (cpu_tracer/integrator.h may keep it out of line, per
+// feature set, so that `features` still folds).
+RTB_FN_HIT Scatter specularScatter(RTB_IN(ShadingMaterial) m, vec3r d, RTB_IN(SurfacePoint) s, real weight, uint depth,
                                      uint maxDepth, real minWeight, bool robust, real bias, uint features) {
   const uint type = uint(m.type);
   Scatter sc;
@@ -109,16 +110,6 @@ RTB_FN_HIT Scatter specularScatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePo
   }
   return sc;
 }
-#ifdef __cplusplus
-// The same, kept out of line, for an engine whose trace() it would push past GCC's inlining
-// budget (cpu_tracer/integrator.h, kSpecularOutOfLine).
-__attribute__((noinline)) inline Scatter specularScatterOutOfLine(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s,
-                                                                  real weight, uint depth, uint maxDepth,
-                                                                  real minWeight, bool robust, real bias,
-                                                                  uint features) {
-  return specularScatter(m, d, s, weight, depth, maxDepth, minWeight, robust, bias, features);
-}
-#endif
 RTB_FN_HIT Scatter diffuseScatter() {
   Scatter sc;
   sc.type = kScatterDiffuse;
@@ -126,7 +117,7 @@ RTB_FN_HIT Scatter diffuseScatter() {
   sc.end = 0u;
   return sc;
 }
-RTB_FN_HIT Scatter scatter(RTB_IN(ShadingMaterial) m, vec3r d, SurfacePoint s, real weight, uint depth, uint maxDepth,
+RTB_FN_HIT Scatter scatter(RTB_IN(ShadingMaterial) m, vec3r d, RTB_IN(SurfacePoint) s, real weight, uint depth, uint maxDepth,
                            real minWeight, bool robust, real bias, uint features) {
   if (uint(m.type) != kMaterialDiffuse)
     return specularScatter(m, d, s, weight, depth, maxDepth, minWeight, robust, bias, features);

@@ -87,7 +87,8 @@ void addContribution(uint idx, vec3 c) {
   if (idx < frame.traceCapacity) traceRays[idx].contribution += c;
 }
 
-// One pending branch: a ray still to trace and the weights its radiance is scaled by.
+// One pending branch (or the path's current ray): a ray still to trace and the weights its
+// radiance is scaled by.
 struct PendingRay {
   vec3 o;
   vec3 d;
@@ -104,89 +105,103 @@ PendingRay pendingChild(Scatter sc, uint c, vec3 throughput, uint depth) {
                     scatterRefracts(sc, c) ? kRayRefraction : kRayReflection);
 }
 
+// The albedo of a diffuse hit at triangle t3 with barycentric weights (b1, b2).
+vec3 diffuseAlbedo(GpuMaterial m, uint t3, float b1, float b2) {
+  vec3 albedo = m.albedo;
+  if (kHasStripes && m.pattern == kPatternStripes) {
+    const vec2 uv = interpolate2(uvs[t3], uvs[t3 + 1u], uvs[t3 + 2u], b1, b2);
+    albedo *= stripes(uv, m.stripeCos, m.stripeSin, m.stripeScale);
+  }
+  return albedo;
+}
+
+// A diffuse hit's radiance: its unoccluded lights' terms, each found by a shadow query.
+vec3 diffuseRadiance(SurfacePoint s, vec3 albedo, bool robust, bool record, uint depth, vec3 throughput) {
+  vec3 sum = vec3(0.0);
+  if (!kHasLights) return sum;
+  for (uint l = 0u; l < frame.lightCount; ++l) {
+    const GpuLight light = lights[l];
+    const bool point = kHasPointLight && light.type == kLightPoint;
+    const LightIncidence li = lightIncidence(point, light.position, light.direction, light.emission, kFar, s);
+    if (!(li.lam > 0.0)) continue;
+    countRay(kRayShadow);
+    const ShadowRay q = shadowRay(s, li, point, light.position, albedo, robust, frame.bias);
+    const bool occluded = traceOccluded(q.o, q.d, q.tMax);
+    if (record)
+      recordRay(kRayShadow, depth, q.o, q.d, throughput, point ? q.tMax : -1.0, occluded ? 1u : 0u,
+                occluded ? vec3(0.0) : throughput * q.contrib);
+    if (occluded) continue;
+    sum += q.contrib;
+  }
+  return sum;
+}
+
+// --trace-pixel: the hit of record rec.
+void recordHit(uint rec, float t, uint tri, float b1, float b2) {
+  if (rec >= frame.traceCapacity) return;
+  traceRays[rec].t = t;
+  traceRays[rec].triangle = tri;
+  traceRays[rec].b1 = b1;
+  traceRays[rec].b2 = b2;
+}
+
+// One hit's part of the path p: adds its local radiance to color and, where a specular hit
+// continues the path, moves p to its first child (pushing the others); false where the path ends.
+bool shadeHit(inout PendingRay p, HitRecord hit, bool record, uint rec, inout vec3 color, inout uint sp) {
+  const uint tri = meshes[hit.mesh].firstTri + hit.prim;
+  const uint t3 = tri * 3u;
+  const float b1 = hit.bary.x, b2 = hit.bary.y;
+  if (record) recordHit(rec, hit.t, tri, b1, b2);
+  const bool robust = frame.offsetMode == kOffsetRobust;
+  const SurfacePoint s = surfacePoint(robust, p.o, p.d, hit.t, positions[t3], positions[t3 + 1u], positions[t3 + 2u],
+                                      normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2);
+  const GpuMaterial m = materials[meshes[hit.mesh].material];
+  const Scatter sc =
+      scatter(m, p.d, s, p.weight, p.depth, frame.maxDepth, frame.minWeight, robust, frame.bias, kFeatureMask);
+  if (sc.type == kScatterDiffuse) {
+    color += p.throughput * diffuseRadiance(s, diffuseAlbedo(m, t3, b1, b2), robust, record, p.depth, p.throughput);
+    return false;
+  }
+  if (sc.pastDepth) {
+    // trace() at depth > max_depth returns the background, uncounted.
+    for (uint c = sc.first; c < sc.end; ++c) {
+      const vec3 add = p.throughput * scatterFactor(sc, c) * frame.background;
+      color += add;
+      if (record) addContribution(rec, add);
+    }
+    return false;
+  }
+  if (sc.end == sc.first) return false;
+  // The first child continues this path (a dielectric's refraction, DESIGN §2); the others wait on
+  // the stack (at most one entry per depth level, so kStackSize = max_depth suffices).
+  for (uint c = sc.end - 1u; c > sc.first; --c) g_stack[sp++] = pendingChild(sc, c, p.throughput, p.depth);
+  p = pendingChild(sc, sc.first, p.throughput, p.depth);
+  return true;
+}
+
 // Radiance along one camera ray: trace(o, d, 0) of the recursive integrator.
 vec3 traceSample(vec3 o, vec3 d) {
   vec3 color = vec3(0.0);
-  vec3 throughput = vec3(1.0);
-  float weight = 1.0;
-  uint depth = 0u;
-  uint kind = kRayPrimary;
+  PendingRay p = PendingRay(o, d, vec3(1.0), 1.0, 0u, kRayPrimary);
   uint sp = 0u;
   for (;;) {
     // Here depth <= maxDepth always: deeper children add the background without being traced.
-    bool pathEnds = true;
-    countRay(kind);
+    countRay(p.kind);
     HitRecord hit;
-    const bool found = traceClosest(o, d, hit);
+    const bool found = traceClosest(p.o, p.d, hit);
     const bool record = kTracePixel && g_tracing;
     uint rec = 0u;
-    if (record) rec = recordRay(kind, depth, o, d, throughput, -1.0, 0u, vec3(0.0));
+    if (record) rec = recordRay(p.kind, p.depth, p.o, p.d, p.throughput, -1.0, 0u, vec3(0.0));
+    bool continues = false;
     if (!found) {
-      color += throughput * frame.background;
-      if (record) addContribution(rec, throughput * frame.background);
+      color += p.throughput * frame.background;
+      if (record) addContribution(rec, p.throughput * frame.background);
     } else {
-      const uint tri = meshes[hit.mesh].firstTri + hit.prim;
-      const uint t3 = tri * 3u;
-      const float b1 = hit.bary.x, b2 = hit.bary.y;
-      if (record && rec < frame.traceCapacity) {
-        traceRays[rec].t = hit.t;
-        traceRays[rec].triangle = tri;
-        traceRays[rec].b1 = b1;
-        traceRays[rec].b2 = b2;
-      }
-      const bool robust = frame.offsetMode == kOffsetRobust;
-      const SurfacePoint s = surfacePoint(robust, o, d, hit.t, positions[t3], positions[t3 + 1u], positions[t3 + 2u],
-                                          normals[t3], normals[t3 + 1u], normals[t3 + 2u], b1, b2);
-      const GpuMaterial m = materials[meshes[hit.mesh].material];
-
-      const Scatter sc =
-          scatter(m, d, s, weight, depth, frame.maxDepth, frame.minWeight, robust, frame.bias, kFeatureMask);
-      if (sc.type == kScatterDiffuse) {
-        vec3 albedo = m.albedo;
-        if (kHasStripes && m.pattern == kPatternStripes) {
-          const vec2 uv = interpolate2(uvs[t3], uvs[t3 + 1u], uvs[t3 + 2u], b1, b2);
-          albedo *= stripes(uv, m.stripeCos, m.stripeSin, m.stripeScale);
-        }
-        vec3 sum = vec3(0.0);
-        if (kHasLights) {
-          for (uint l = 0u; l < frame.lightCount; ++l) {
-            const GpuLight light = lights[l];
-            const bool point = kHasPointLight && light.type == kLightPoint;
-            const LightIncidence li = lightIncidence(point, light.position, light.direction, light.emission, kFar, s);
-            if (!(li.lam > 0.0)) continue;
-            countRay(kRayShadow);
-            const ShadowRay q = shadowRay(s, li, point, light.position, albedo, robust, frame.bias);
-            const bool occluded = traceOccluded(q.o, q.d, q.tMax);
-            if (record)
-              recordRay(kRayShadow, depth, q.o, q.d, throughput, point ? q.tMax : -1.0, occluded ? 1u : 0u,
-                        occluded ? vec3(0.0) : throughput * q.contrib);
-            if (occluded) continue;
-            sum += q.contrib;
-          }
-        }
-        color += throughput * sum;
-      } else if (sc.pastDepth) {
-        // trace() at depth > max_depth returns the background, uncounted.
-        for (uint c = sc.first; c < sc.end; ++c) {
-          const vec3 add = throughput * scatterFactor(sc, c) * frame.background;
-          color += add;
-          if (record) addContribution(rec, add);
-        }
-      } else if (sc.end > sc.first) {
-        // The first child continues this path (a dielectric's refraction, DESIGN §2); the others
-        // wait on the stack (at most one entry per depth level, so kStackSize = max_depth suffices).
-        for (uint c = sc.end - 1u; c > sc.first; --c) g_stack[sp++] = pendingChild(sc, c, throughput, depth);
-        const PendingRay next = pendingChild(sc, sc.first, throughput, depth);
-        o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
-        depth = next.depth, kind = next.kind;
-        pathEnds = false;
-      }
+      continues = shadeHit(p, hit, record, rec, color, sp);
     }
-    if (pathEnds) {
+    if (!continues) {
       if (sp == 0u) break;
-      const PendingRay next = g_stack[--sp];
-      o = next.o, d = next.d, throughput = next.throughput, weight = next.weight;
-      depth = next.depth, kind = next.kind;
+      p = g_stack[--sp];
     }
   }
   return color;

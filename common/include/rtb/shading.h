@@ -27,16 +27,17 @@ using glm::vec3;
 #include "../../shading/pcg.glsl.h"
 
 // The names prelude.glsl.h asks of a precision namespace.
-#define RTB_SHADING_TYPES(Real, Vec2, Vec3, Bits)                                                                \
-  using real = Real;                                                                                             \
-  using vec2r = Vec2;                                                                                            \
-  using vec3r = Vec3;                                                                                            \
-  using realbits = Bits;                                                                                         \
-  using ShadingMaterial = rtb::Material;                                                                         \
-  inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }                                      \
-  inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }                                          \
-  using glm::abs, glm::clamp, glm::cross, glm::dot, glm::fract, glm::length, glm::max, glm::min, glm::normalize, \
-      glm::sqrt;
+#define RTB_SHADING_TYPES(Real, Vec2, Vec3, Bits)                                                                 \
+  using real = Real;                                                                                              \
+  using vec2r = Vec2;                                                                                             \
+  using vec3r = Vec3;                                                                                             \
+  using realbits = Bits;                                                                                          \
+  using ShadingMaterial = rtb::Material;                                                                          \
+  inline realbits realToBits(real x) { return std::bit_cast<realbits>(x); }                                       \
+  inline real bitsToReal(realbits b) { return std::bit_cast<real>(b); }                                           \
+  using glm::abs, glm::clamp, glm::cross, glm::fract, glm::length, glm::max, glm::min, glm::normalize, glm::sqrt; \
+  /* glm::dot's own sum order; always inlined, where GCC's budget would call glm's out of line */                 \
+  RTB_FN_HIT real dot(const vec3r& a, const vec3r& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 namespace f32 {
 RTB_SHADING_TYPES(float, glm::vec2, glm::vec3, std::int32_t)
@@ -59,7 +60,7 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
   X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)        \
   X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)     \
   X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)      \
-  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(specularScatterOutOfLine)         \
+  X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(specularScatter)                   \
   X(diffuseScatter) X(combineChildren) X(scatterRefracts) X(scatterFactor)
 // clang-format on
 #define RTB_SHADING_SHARED_CONSTANTS(X) X(kScatterBackground) X(kScatterDiffuse) X(kScatterMirror) X(kScatterDielectric)
