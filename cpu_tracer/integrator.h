@@ -285,10 +285,14 @@ class WhittedIntegrator {
     }
     for (std::uint32_t l = 0; l < m_scene.lights.size(); ++l) {
       const Light& light = m_scene.lights[l];
-      const auto q = S::lightQuery(light.type == LightType::Point, vec3r(light.position), vec3r(light.direction),
-                                   vec3r(light.color) * Real(light.intensity), std::numeric_limits<Real>::infinity(), s,
-                                   albedo, robust(), Real(m_settings.bias));
-      if (q.faces) visit(ShadowQuery{q.ray.o, q.ray.d, q.ray.tMax, q.ray.contrib, l});
+      const bool point = light.type == LightType::Point;
+      const vec3r position(light.position);
+      const auto li =
+          S::lightIncidence(point, position, vec3r(light.direction), vec3r(light.color) * Real(light.intensity),
+                            std::numeric_limits<Real>::infinity(), s);
+      if (!(li.lam > Real(0))) continue;
+      const auto r = S::shadowRay(s, li, point, position, albedo, robust(), Real(m_settings.bias));
+      visit(ShadowQuery{r.o, r.d, r.tMax, r.contrib, l});
     }
   }
 

@@ -49,23 +49,4 @@ RTB_FN_HIT ShadowRay shadowRay(SurfacePoint s, LightIncidence li, bool point, ve
   return q;
 }
 
-
-// One light's step of a diffuse hit's light loop, for the CPU and GPU loops alike: the shadow
-// query towards the light (position or direction, emission = colour * intensity; farT the
-// caller's "unbounded") from s of this albedo, and whether there is one (faces false: the light is
-// behind the surface and adds nothing). The loop over its lights and how each query is answered
-// stay the caller's: the GPU traces it at once, the CPU engines trace it or gather it into packets.
-struct LightQuery {
-  ShadowRay ray;
-  bool faces;
-};
-RTB_FN_HIT LightQuery lightQuery(bool point, vec3r position, vec3r direction, vec3r emission, real farT,
-                                 RTB_IN(SurfacePoint) s, vec3r albedo, bool robust, real bias) {
-  LightQuery q;
-  LightIncidence li = lightIncidence(point, position, direction, emission, farT, s);
-  q.faces = li.lam > real(0);
-  if (q.faces) q.ray = shadowRay(s, li, point, position, albedo, robust, bias);
-  return q;
-}
-
 #endif

@@ -122,11 +122,10 @@ vec3 diffuseRadiance(SurfacePoint s, vec3 albedo, bool robust, bool record, uint
   for (uint l = 0u; l < frame.lightCount; ++l) {
     const GpuLight light = lights[l];
     const bool point = kHasPointLight && light.type == kLightPoint;
-    const LightQuery lq =
-        lightQuery(point, light.position, light.direction, light.emission, kFar, s, albedo, robust, frame.bias);
-    if (!lq.faces) continue;
+    const LightIncidence li = lightIncidence(point, light.position, light.direction, light.emission, kFar, s);
+    if (!(li.lam > 0.0)) continue;
     countRay(kRayShadow);
-    const ShadowRay q = lq.ray;
+    const ShadowRay q = shadowRay(s, li, point, light.position, albedo, robust, frame.bias);
     const bool occluded = traceOccluded(q.o, q.d, q.tMax);
     if (record)
       recordRay(kRayShadow, depth, q.o, q.d, throughput, point ? q.tMax : -1.0, occluded ? 1u : 0u,

@@ -54,14 +54,12 @@ RTB_SHADING_TYPES(double, glm::dvec2, glm::dvec3, std::int64_t)
 // members name the namespace's shared types and functions (references, so calls keep the
 // functions' own signatures), generated from one list.
 #define RTB_SHADING_SHARED_TYPES(X) \
-  X(real)                           \
-  X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) X(ShadowRay) X(LightQuery) X(Branch) X(Scatter)
+  X(real) X(vec2r) X(vec3r) X(Interface) X(SurfacePoint) X(LightIncidence) X(ShadowRay) X(Branch) X(Scatter)
 // clang-format off
 #define RTB_SHADING_SHARED_FUNCTIONS(X)                                                            \
   X(cameraSpaceDir) X(primaryDir) X(reflectDir) X(refractDir) X(transmittedCos2) X(fresnel)        \
   X(dielectricInterface) X(stripes) X(lambert) X(pointFalloff) X(interpolate3) X(interpolate2)     \
   X(offsetBias) X(offsetRobust) X(surfacePoint) X(spawnOrigin) X(lightIncidence) X(shadowRay)      \
-  X(lightQuery)                                                                                    \
   X(mirrorBranch) X(refractionBranch) X(dielectricReflectionBranch) X(scatter) X(specularScatter)                   \
   X(diffuseScatter) X(combineChildren) X(scatterRefracts) X(scatterFactor)
 // clang-format on
