@@ -125,6 +125,7 @@ if(RTB_WITH_TESTS)
     add_test(NAME Results.ReadmeMatchesTheCommittedResults
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cross_machine.py --check)
     add_test(NAME Scripts.EngineListNamesAndOrder COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtb_engines_test.py)
+    add_test(NAME Scripts.LongFunctionsTable COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/long_functions_test.py)
     add_test(NAME Scripts.PredictorAndItsBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rtbench_predict_test.py)
     add_test(NAME Scripts.ColdStartCacheAndRunNumbers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/cold_start_test.py)
     add_test(NAME Scripts.FolderReadmeMethodsAndBackTest COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plot_readme_test.py)
