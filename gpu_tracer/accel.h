@@ -27,6 +27,9 @@ class SceneAccel {
   const AccelStats& stats() const { return m_stats; }
 
  private:
+  void compactAndBuildTlas(Context& ctx, const std::vector<VkAccelerationStructureKHR>& uncompacted,
+                           VkDeviceSize scratchAlign, VkQueryPool timestamps);
+
   Buffer m_blasBuffer, m_tlasBuffer, m_instances;
   std::vector<AccelerationStructure> m_blas;
   AccelerationStructure m_tlas;

@@ -49,6 +49,40 @@ std::vector<DeviceInfo> Context::listDevices(std::vector<std::string>* skipped) 
   return infos;
 }
 
+namespace {
+
+// The device to open: `deviceIndex`, else the one Slurm assigned this task (rtb/slurm_gpu.h),
+// else the first that can ray trace.
+DeviceInfo chooseDevice(const std::vector<VkPhysicalDevice>& pds, int deviceIndex) {
+  if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
+  if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
+    if (assigned >= int(pds.size()))
+      throw Error("the GPU Slurm assigned maps to Vulkan device " + std::to_string(assigned) + " but there are only " +
+                  std::to_string(pds.size()) + " (set RTB_VULKAN_DEVICE to the right index)");
+    deviceIndex = assigned;
+  }
+  if (deviceIndex >= int(pds.size()))
+    throw Error("--device " + std::to_string(deviceIndex) + ": there are only " + std::to_string(pds.size()) +
+                " Vulkan devices (see --list-devices)");
+  if (deviceIndex >= 0) {
+    DeviceInfo info = describeDevice(pds[deviceIndex], std::uint32_t(deviceIndex));
+    if (!info.usable()) throw Error("Vulkan device " + info.describe());
+    return info;
+  }
+  std::string seen;
+  for (std::uint32_t i = 0; i < pds.size(); ++i) {
+    DeviceInfo info = describeDevice(pds[i], i);
+    if (info.usable()) return info;
+    seen += (i ? ", " : "") + info.name;
+  }
+  throw Error(
+      "no Vulkan device with ray tracing (VK_KHR_acceleration_structure with ray query or "
+      "ray-tracing pipeline) among: " +
+      seen);
+}
+
+}  // namespace
+
 Context::Context(int deviceIndex) {
   m_faultAtSubmit = deviceLostFault();
   std::vector<VkPhysicalDevice> pds;
@@ -59,109 +93,91 @@ Context::Context(int deviceIndex) {
   instance = inst.instance;
   m_messenger = inst.messenger;
   try {
-    if (pds.empty()) throw Error("no Vulkan device: the loader found no physical device");
-    // Under Slurm, the GPU the scheduler gave this task (rtb/slurm_gpu.h) unless one was named.
-    if (const int assigned = deviceIndex < 0 ? assignedVulkanDevice(pds.size()) : -1; assigned >= 0) {
-      if (assigned >= int(pds.size()))
-        throw Error("the GPU Slurm assigned maps to Vulkan device " + std::to_string(assigned) +
-                    " but there are only " + std::to_string(pds.size()) +
-                    " (set RTB_VULKAN_DEVICE to the right index)");
-      deviceIndex = assigned;
-    }
-    if (deviceIndex >= int(pds.size()))
-      throw Error("--device " + std::to_string(deviceIndex) + ": there are only " + std::to_string(pds.size()) +
-                  " Vulkan devices (see --list-devices)");
-    if (deviceIndex >= 0) {
-      info = describeDevice(pds[deviceIndex], std::uint32_t(deviceIndex));
-      if (!info.usable()) throw Error("Vulkan device " + info.describe());
-    } else {
-      bool found = false;
-      std::string seen;
-      for (std::uint32_t i = 0; i < pds.size() && !found; ++i) {
-        info = describeDevice(pds[i], i);
-        found = info.usable();
-        seen += (i ? ", " : "") + info.name;
-      }
-      if (!found)
-        throw Error(
-            "no Vulkan device with ray tracing (VK_KHR_acceleration_structure with ray query or "
-            "ray-tracing pipeline) among: " +
-            seen);
-    }
+    info = chooseDevice(pds, deviceIndex);
     physical = pds[info.index];
-
-    // Queue: the first family with compute (ray tracing runs on compute-capable queues).
-    std::uint32_t nq = 0;
-    vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, nullptr);
-    std::vector<VkQueueFamilyProperties> qf(nq);
-    vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, qf.data());
-    bool haveQueue = false;
-    for (std::uint32_t i = 0; i < nq && !haveQueue; ++i)
-      if ((qf[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && qf[i].timestampValidBits > 0) {
-        queueFamily = i, haveQueue = true;
-        timestampValidBits = qf[i].timestampValidBits;
-      }
-    if (!haveQueue) throw Error("Vulkan device " + info.name + " has no compute queue with timestamps");
-
-    // Enable only what describeDevice found the engine can use (it checked the features).
-    info.rayQuery = info.canQuery();
-    info.rayTracingPipeline = info.canPipeline();
-    FeatureChain enable(true, info.rayQuery, info.rayTracingPipeline);
-    enable.v12.bufferDeviceAddress = VK_TRUE;
-    enable.v12.scalarBlockLayout = VK_TRUE;
-    enable.as.accelerationStructure = VK_TRUE;
-    enable.rq.rayQuery = VK_TRUE;
-    enable.rt.rayTracingPipeline = VK_TRUE;
-    std::vector<const char*> exts = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
-                                     VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
-    if (info.rayQuery) exts.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME);
-    if (info.rayTracingPipeline) exts.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
-
-    const float priority = 1.0f;
-    VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    qci.queueFamilyIndex = queueFamily;
-    qci.queueCount = 1;
-    qci.pQueuePriorities = &priority;
-    VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
-    dci.pNext = &enable.head;
-    dci.queueCreateInfoCount = 1;
-    dci.pQueueCreateInfos = &qci;
-    dci.enabledExtensionCount = std::uint32_t(exts.size());
-    dci.ppEnabledExtensionNames = exts.data();
-    RTB_VK(vkCreateDevice(physical, &dci, nullptr, &device));
-    vkGetDeviceQueue(device, queueFamily, 0, &queue);
-    if (!vkCreateAccelerationStructureKHR || !vkCmdBuildAccelerationStructuresKHR)
-      throw Error("Vulkan loader did not provide the VK_KHR_acceleration_structure commands");
-
-    // Properties the engine needs.
-    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
-    rtProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
-    asProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR};
-    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-    props.pNext = &sg;
-    sg.pNext = &asProps;
-    if (info.rayTracingPipeline) asProps.pNext = &rtProps;
-    vkGetPhysicalDeviceProperties2(physical, &props);
-    timestampPeriod = props.properties.limits.timestampPeriod;
-    const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
-    subgroupArithmeticRaygen =
-        (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
-
-    VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-    pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-    pci.queueFamilyIndex = queueFamily;
-    RTB_VK(vkCreateCommandPool(device, &pci, nullptr, &m_pool));
-    VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    cai.commandPool = m_pool;
-    cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    cai.commandBufferCount = 1;
-    RTB_VK(vkAllocateCommandBuffers(device, &cai, &m_cmd));
-    VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    RTB_VK(vkCreateFence(device, &fci, nullptr, &m_fence));
+    openDevice();
+    readProperties();
+    createCommandBuffer();
   } catch (...) {
     destroy();
     throw;
   }
+}
+
+// The logical device and its queue: the first family with compute (ray tracing runs on
+// compute-capable queues) and timestamps.
+void Context::openDevice() {
+  std::uint32_t nq = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, nullptr);
+  std::vector<VkQueueFamilyProperties> qf(nq);
+  vkGetPhysicalDeviceQueueFamilyProperties(physical, &nq, qf.data());
+  bool haveQueue = false;
+  for (std::uint32_t i = 0; i < nq && !haveQueue; ++i)
+    if ((qf[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && qf[i].timestampValidBits > 0) {
+      queueFamily = i, haveQueue = true;
+      timestampValidBits = qf[i].timestampValidBits;
+    }
+  if (!haveQueue) throw Error("Vulkan device " + info.name + " has no compute queue with timestamps");
+
+  // Enable only what describeDevice found the engine can use (it checked the features).
+  info.rayQuery = info.canQuery();
+  info.rayTracingPipeline = info.canPipeline();
+  FeatureChain enable(true, info.rayQuery, info.rayTracingPipeline);
+  enable.v12.bufferDeviceAddress = VK_TRUE;
+  enable.v12.scalarBlockLayout = VK_TRUE;
+  enable.as.accelerationStructure = VK_TRUE;
+  enable.rq.rayQuery = VK_TRUE;
+  enable.rt.rayTracingPipeline = VK_TRUE;
+  std::vector<const char*> exts = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
+                                   VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
+  if (info.rayQuery) exts.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME);
+  if (info.rayTracingPipeline) exts.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
+
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  qci.queueFamilyIndex = queueFamily;
+  qci.queueCount = 1;
+  qci.pQueuePriorities = &priority;
+  VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  dci.pNext = &enable.head;
+  dci.queueCreateInfoCount = 1;
+  dci.pQueueCreateInfos = &qci;
+  dci.enabledExtensionCount = std::uint32_t(exts.size());
+  dci.ppEnabledExtensionNames = exts.data();
+  RTB_VK(vkCreateDevice(physical, &dci, nullptr, &device));
+  vkGetDeviceQueue(device, queueFamily, 0, &queue);
+  if (!vkCreateAccelerationStructureKHR || !vkCmdBuildAccelerationStructuresKHR)
+    throw Error("Vulkan loader did not provide the VK_KHR_acceleration_structure commands");
+}
+
+// The properties the engine needs.
+void Context::readProperties() {
+  VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+  rtProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
+  asProps = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR};
+  VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+  props.pNext = &sg;
+  sg.pNext = &asProps;
+  if (info.rayTracingPipeline) asProps.pNext = &rtProps;
+  vkGetPhysicalDeviceProperties2(physical, &props);
+  timestampPeriod = props.properties.limits.timestampPeriod;
+  const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
+  subgroupArithmeticRaygen =
+      (sg.supportedStages & VK_SHADER_STAGE_RAYGEN_BIT_KHR) && (sg.supportedOperations & need) == need;
+}
+
+void Context::createCommandBuffer() {
+  VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pci.queueFamilyIndex = queueFamily;
+  RTB_VK(vkCreateCommandPool(device, &pci, nullptr, &m_pool));
+  VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  cai.commandPool = m_pool;
+  cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  cai.commandBufferCount = 1;
+  RTB_VK(vkAllocateCommandBuffers(device, &cai, &m_cmd));
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  RTB_VK(vkCreateFence(device, &fci, nullptr, &m_fence));
 }
 
 Context::~Context() { destroy(); }

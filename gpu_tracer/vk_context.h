@@ -117,6 +117,9 @@ class Context {
   std::uint32_t timestampValidBits = 64;
 
  private:
+  void openDevice();  // the constructor's steps, after the physical device is chosen
+  void readProperties();
+  void createCommandBuffer();
   void destroy();
   VkDebugUtilsMessengerEXT m_messenger = VK_NULL_HANDLE;
   VkCommandPool m_pool = VK_NULL_HANDLE;

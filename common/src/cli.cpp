@@ -305,74 +305,315 @@ void limitRayTrace(const CliSpec& spec, const MemoryBudget& budget, const SceneF
                  spec.program.c_str(), bound, s.maxDepth, (unsigned long long)limit,
                  budget.bytes ? "--max-memory" : "the memory available");
 }
-}  // namespace
 
-int runCli(int argc, char** argv, const CliSpec& spec) {
-  // Wall time of each step of the process, for cold-start breakdowns (scripts/cold_start.py).
-  std::vector<std::pair<std::string, double>> phases{{"startup", secondsSinceProcessStart()}};
-  auto tPhase = std::chrono::steady_clock::now();
-  auto phase = [&](const char* name) {
-    const auto now = std::chrono::steady_clock::now();
-    phases.emplace_back(name, std::chrono::duration<double>(now - tPhase).count());
-    tPhase = now;
-  };
-  CLI::App app(spec.description, spec.program);
-  app.set_version_flag("--version", "rtbench 0.1.0");
+// The command line's values; what it leaves out the scene's own settings fill.
+struct CliArgs {
   std::string sceneSpec = "pen-glass", out, stats, offset, tracePixel, costImage, crop;
   std::optional<std::uint32_t> width, height, spp, depth, seed;
   std::optional<float> bias;
   bool listScenes = false, quiet = false, srgb = false, noEstimate = false, estimateOnly = false;
   std::optional<double> maxMemoryMiB;
   EngineOptions options;
-  app.add_option("--scene", sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")
+};
+
+// Wall time of each step of the process, for cold-start breakdowns (scripts/cold_start.py).
+class PhaseTimes {
+ public:
+  void operator()(const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    m_phases.emplace_back(name, std::chrono::duration<double>(now - m_last).count());
+    m_last = now;
+  }
+  const std::vector<std::pair<std::string, double>>& phases() const { return m_phases; }
+
+ private:
+  std::vector<std::pair<std::string, double>> m_phases{{"startup", secondsSinceProcessStart()}};
+  std::chrono::steady_clock::time_point m_last = std::chrono::steady_clock::now();
+};
+
+void addSceneOptions(CLI::App& app, CliArgs& a) {
+  app.add_option("--scene", a.sceneSpec, "Built-in scene (name[:tess=N]), .json scene or .geo/.obj mesh")
       ->capture_default_str();
   // The defaults are the scene's; built-in scenes (and JSON scenes without a "render" key) use these.
   const RenderSettings d;
   std::ostringstream biasText;
   biasText << d.bias;
   const std::string size = std::to_string(d.width) + "x" + std::to_string(d.height);
-  app.add_option("--width", width,
+  app.add_option("--width", a.width,
                  "Image width in pixels (default: the scene's, " + size +
                      " for built-ins; alone, the height follows the scene's aspect)");
-  app.add_option("--height", height,
+  app.add_option("--height", a.height,
                  "Image height in pixels (default: the scene's, " + size +
                      " for built-ins; alone, the width follows the scene's aspect)");
-  app.add_option("--spp", spp,
+  app.add_option("--spp", a.spp,
                  "Samples per pixel (jittered; 1 = pixel centre; default: the scene's, " + std::to_string(d.spp) +
                      " for built-ins)");
-  app.add_option("--depth", depth,
+  app.add_option("--depth", a.depth,
                  "Maximum recursion depth (0 = primary and shadow rays only; default: the scene's, " +
                      std::to_string(d.maxDepth) + " for built-ins)");
-  app.add_option("--bias", bias,
+  app.add_option("--bias", a.bias,
                  "Offset distance for --offset bias (default: the scene's, " + biasText.str() + " for built-ins)");
-  app.add_option("--offset", offset, "Ray-origin offset mode: bias or robust")
+  app.add_option("--offset", a.offset, "Ray-origin offset mode: bias or robust")
       ->check(CLI::IsMember({"bias", "robust"}));
-  app.add_option("--seed", seed, "Sampling seed");
-  app.add_option("--min-weight", options.minWeight,
+  app.add_option("--seed", a.seed, "Sampling seed");
+  app.add_option("--min-weight", a.options.minWeight,
                  "Skip secondary branches whose path weight is below this (0: never)")
       ->check(CLI::Range(0.0f, 1.0f));
-  app.add_option("--crop", crop,
+  app.add_option("--crop", a.crop,
                  "Render only pixels [X0,X1) x [Y0,Y1) of the image (X0,X1,Y0,Y1), with the rays they get in the "
                  "whole render; the output is the window's size");
-  app.add_option("--out", out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
-  app.add_option("--stats", stats, "Write render statistics as JSON to this file");
-  app.add_option("--trace-pixel", tracePixel,
+}
+
+void addOutputOptions(CLI::App& app, CliArgs& a) {
+  app.add_option("--out", a.out, "Output image (.pfm, .ppm; .exr, .png with OpenImageIO)");
+  app.add_option("--stats", a.stats, "Write render statistics as JSON to this file");
+  app.add_option("--trace-pixel", a.tracePixel,
                  "Print the ray tree of pixel X,Y (of sample SAMPLE, else of every sample) as JSON lines on "
                  "standard output, one ray per line, instead of rendering");
-  app.add_option("--cost-image", costImage,
+  app.add_option("--cost-image", a.costImage,
                  "Also write the render's cost per pixel as a float image (.pfm, .exr): R rays traced, "
                  "G microseconds (CPU engines; 0 on the GPU), B what R rounds away above 2^24 rays (R + B exact)");
-  app.add_flag("--srgb", srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
-  app.add_option("--max-memory", maxMemoryMiB,
+  app.add_flag("--srgb", a.srgb, "Apply the sRGB curve to 8-bit outputs (for viewing; default: none, like the lesson)");
+  app.add_option("--max-memory", a.maxMemoryMiB,
                  "Refuse a render whose estimated host memory exceeds this many MiB (default: what is available)")
       ->check(CLI::PositiveNumber);
-  app.add_flag("--list-scenes", listScenes, "List the built-in scenes and exit");
-  app.add_flag("--quiet,-q", quiet, "No progress, estimate or summary (warnings still)");
-  auto* noEstimateFlag = app.add_flag("--no-estimate", noEstimate,
+  app.add_flag("--list-scenes", a.listScenes, "List the built-in scenes and exit");
+  app.add_flag("--quiet,-q", a.quiet, "No progress, estimate or summary (warnings still)");
+  auto* noEstimateFlag = app.add_flag("--no-estimate", a.noEstimate,
                                       "Start rendering at once: no pilot renders, no estimate of rays and time");
-  app.add_flag("--estimate-only", estimateOnly, "Print the estimate of rays and time, then exit without rendering")
+  app.add_flag("--estimate-only", a.estimateOnly, "Print the estimate of rays and time, then exit without rendering")
       ->excludes(noEstimateFlag);
-  if (spec.addOptions) spec.addOptions(app, options);
+}
+
+// Every output is checked before any work, so a bad path does not cost a render. Returns the
+// pixel --trace-pixel asks for.
+std::optional<PixelSample> checkOutputs(const CLI::App& app, CliArgs& a, const CliSpec& spec) {
+  std::optional<PixelSample> tracing;
+  if (app.count("--trace-pixel")) {
+    try {
+      tracing = parsePixelSample(a.tracePixel, "--trace-pixel");
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
+    if (app.count("--out") || app.count("--stats") || app.count("--cost-image"))
+      throw UsageError(
+          "--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
+  }
+  if (app.count("--cost-image")) {
+    checkOutputPath(a.costImage, "--cost-image " + a.costImage);
+    const std::string ext = std::filesystem::path(a.costImage).extension().string();
+    if (ext != ".pfm" && ext != ".exr")
+      throw Error("--cost-image " + a.costImage + ": needs a float format, .pfm or .exr (counts exceed 8 bits)");
+    if (!imageFormatSupported(a.costImage))
+      throw Error("--cost-image " + a.costImage + ": unsupported image format in this build");
+    a.options.costImage = true;
+  }
+  if (app.count("--out")) {
+    checkOutputPath(a.out, "--out " + a.out);
+    if (!imageFormatSupported(a.out)) throw Error("--out " + a.out + ": unsupported image format in this build");
+    // Float formats store linear radiance; the sRGB curve is only for 8-bit viewing copies.
+    if (a.srgb && imageFormatIsFloat(a.out))
+      std::fprintf(stderr,
+                   "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
+                   "write a .png or .ppm for an sRGB image\n",
+                   spec.program.c_str(), a.out.c_str());
+  }
+  if (app.count("--stats")) checkOutputPath(a.stats, "--stats " + a.stats);
+  checkDistinctOutputs({{"--out", a.out}, {"--stats", a.stats}, {"--cost-image", a.costImage}});
+  return tracing;
+}
+
+// The scene's settings with the command line's over them.
+RenderSettings settingsFor(const Scene& scene, const CliArgs& a, const CLI::App& app) {
+  RenderSettings s = scene.settings;
+  std::tie(s.width, s.height) = resolveResolution(s.width, s.height, a.width, a.height);
+  if (a.spp) s.spp = *a.spp;
+  if (a.depth) s.maxDepth = *a.depth;
+  if (a.bias) s.bias = *a.bias;
+  if (a.seed) s.seed = *a.seed;
+  if (!a.offset.empty()) s.offset = a.offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
+  checkRenderSettings(s);
+  if (app.count("--crop")) {
+    // A bad window is a bad command line (exit 2), found before the scene's engine is built.
+    try {
+      s.crop = parseCrop(a.crop);
+      checkCrop(s.crop, s.width, s.height);
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
+  }
+  return s;
+}
+
+int printRayTree(const CliSpec& spec, Engine& engine, const RenderSettings& s, const PixelSample& p, bool quiet) {
+  const std::vector<RayRecord> rays = engine.tracePixel(s, p.x, p.y, p.sample);
+  const std::string text = rayTreeJsonLines(rays, engine.name().find("double") == std::string::npos);
+  if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
+    throw Error("--trace-pixel: cannot write to standard output");
+  if (!quiet)
+    std::fprintf(stderr, "%s: pixel (%u, %u)%s: %zu rays\n", spec.program.c_str(), p.x, p.y,
+                 p.sample ? (" sample " + std::to_string(*p.sample)).c_str() : " every sample", rays.size());
+  return 0;
+}
+
+// The pilot renders' estimate (unless --no-estimate). Returns an exit code where the command
+// ends here: --estimate-only, or a signal during the pilots.
+std::optional<int> runEstimate(const CliSpec& spec, const CliArgs& a, Engine& engine, const RenderSettings& s,
+                               const SceneFeatures& features, std::size_t lights, RenderEstimate& estimate) {
+  if (a.noEstimate) return std::nullopt;
+  estimate = estimateRender(engine, s, features, lights, a.options.minWeight, engineBinaryIsGpu(spec.program));
+  if ((estimate.ran && !a.quiet) || a.estimateOnly)
+    std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
+  if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
+  if (a.estimateOnly) return 0;
+  // A signal during the pilots: the user saw enough; do not start the render's first pass.
+  if (const int sig = InterruptGuard::received()) {
+    std::fprintf(stderr, "%s: %s during the estimate: nothing rendered, nothing written\n", spec.program.c_str(),
+                 sig == SIGINT ? "SIGINT" : "SIGTERM");
+    return 128 + sig;
+  }
+  return std::nullopt;
+}
+
+// The render with its progress line; a signal stops it after the pass in flight.
+RenderResult renderWithProgress(const CliSpec& spec, Engine& engine, const RenderSettings& s, bool quiet) {
+  ProgressReport report(spec.program, s.spp, ::isatty(2), [](const std::string& text) {
+    std::fputs(text.c_str(), stderr);
+    std::fflush(stderr);
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  RenderResult r = engine.render(s, [&](const RenderProgress& p) {
+    if (!quiet) report.update(p, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return InterruptGuard::received() == 0;
+  });
+  report.finish();
+  return r;
+}
+
+// Outputs are staged and committed together: a failure in any leaves every one untouched, and a
+// signal meanwhile waits (the caller's HoldInterrupts) until all are in place. Returns what it wrote.
+std::string commitOutputs(const CliArgs& a, const RenderSettings& s, const SceneFeatures& features,
+                          const RenderResult& r, PhaseTimes& phase, const std::string& program) {
+  const std::function<void()> testSignal = signalAtCommitStep();
+  auto step = [&] {
+    if (testSignal) testSignal();
+  };
+  std::vector<StagedFile> outputs;
+  const std::vector<ImageAttribute> provenance = outputProvenance(program, a.sceneSpec, s, r, a.options.minWeight);
+  if (!a.out.empty()) {
+    step();
+    outputs.emplace_back(a.out, encodeImage(r.image, a.out, WriteOptions{a.srgb, provenance}));
+  }
+  if (!a.costImage.empty()) {
+    if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
+    WriteOptions co{false, provenance};
+    co.attributes.push_back({"rtb:content", std::string("cost per pixel: R rays traced, G microseconds")});
+    step();
+    outputs.emplace_back(a.costImage, encodeImage(costImageToImage(r.cost), a.costImage, co));
+  }
+  phase("image_write");  // the encoding; the bytes reach the disk with the stats, below
+  if (!a.stats.empty()) {
+    step();
+    outputs.emplace_back(a.stats, statsJson(a.sceneSpec, s, features, r, phase.phases(), a.options.minWeight));
+  }
+  // commitAll's order (direct targets, then the renames), one step at a time for the test hook.
+  for (StagedFile& f : outputs)
+    if (f.direct()) step(), f.commit();
+  for (StagedFile& f : outputs) step(), f.commit();
+  std::string wrote;
+  for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
+  return wrote;
+}
+
+void printSummary(const CliSpec& spec, const CliArgs& a, const Scene& scene, const RenderSettings& s,
+                  const SceneFeatures& features, const RenderResult& r) {
+  char rays[96] = "rays not counted (--no-count-rays)";
+  if (a.options.countRays)
+    std::snprintf(rays, sizeof rays, "%llu rays (%.2f Mrays/s)", (unsigned long long)r.rays.total(),
+                  r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0);
+  std::fprintf(stderr, "%s: %s %ux%u%s spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %s%s%s\n",
+               spec.program.c_str(), scene.name.c_str(), s.width, s.height,
+               s.crop.whole() ? "" : (" crop " + a.crop).c_str(), s.spp, s.maxDepth, features.triangles, r.buildSeconds,
+               r.renderSeconds, rays, a.out.empty() ? "" : " -> ", a.out.c_str());
+}
+
+// The render after its estimate, and its outputs; the exit code.
+int renderAndWrite(const CliSpec& spec, const CliArgs& a, Engine& engine, const Scene& scene, const RenderSettings& s,
+                   const SceneFeatures& features, PhaseTimes& phase) {
+  // From here a signal stops the render after its pass in flight and keeps what is done.
+  InterruptGuard interrupts(spec.program);
+  RenderEstimate estimate;
+  if (const std::optional<int> done = runEstimate(spec, a, engine, s, features, scene.lights.size(), estimate))
+    return *done;
+  if (!a.noEstimate) phase("estimate");
+  RenderResult r = renderWithProgress(spec, engine, s, a.quiet);
+  phase("render");
+  // What the estimate said, beside what the render did (the estimate's back-test reads them).
+  if (estimate.ran) {
+    r.extra.emplace_back("estimate_seconds", estimate.cost.seconds);
+    r.extra.emplace_back("estimate_rays", estimate.cost.rays);
+    r.extra.emplace_back("estimate_pilot_seconds", estimate.pilotSeconds);
+  }
+  const std::size_t bad = r.image.nonFiniteCount();
+  if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
+  const HoldInterrupts hold;
+  const std::string wrote = commitOutputs(a, s, features, r, phase, spec.program);
+  if (const int sig = InterruptGuard::received() ? InterruptGuard::received() : HoldInterrupts::held()) {
+    std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(),
+                 sig == SIGINT ? "SIGINT" : "SIGTERM", r.samplesDone, s.spp,
+                 r.samplesDone < s.spp ? " (a partial render)" : "",
+                 wrote.empty() ? ", nothing to write (no --out or --stats)" : ("; wrote " + wrote).c_str());
+    return 128 + sig;
+  }
+  if (!a.quiet) printSummary(spec, a, scene, s, features, r);
+  return 0;
+}
+
+// Everything after parsing: the scene, the engine, then the ray tree or the render.
+int runParsed(const CLI::App& app, CliArgs& a, const CliSpec& spec, PhaseTimes& phase) {
+  if (a.listScenes) {
+    for (const auto& b : builtinScenes()) std::printf("%-12s %s\n", b.name.c_str(), b.description.c_str());
+    return 0;
+  }
+  if (spec.preRun && spec.preRun()) return 0;
+  const std::optional<PixelSample> tracing = checkOutputs(app, a, spec);
+  // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
+  const MemoryBudget budget{
+      a.maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*a.maxMemoryMiB * 1048576.0), 1.0, 9e18)) : 0};
+  phase("parse");
+  Scene scene = loadScene(a.sceneSpec, budget);
+  for (const std::string& w : scene.warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
+  const RenderSettings s = settingsFor(scene, a, app);
+  if (tracing) checkPixelSample(*tracing, s, "--trace-pixel");
+  const SceneFeatures features = analyzeScene(scene);
+  phase("scene");
+  auto engine = spec.factory(a.options);
+  phase("engine_create");
+  checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
+              budget.bytes,
+              "scene '" + a.sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
+                  std::to_string(s.width) + "x" + std::to_string(s.height));
+  const FlatScene flat = flatten(scene);
+  phase("flatten");
+  engine->build(flat);
+  phase("build");
+  if (tracing) {
+    limitRayTrace(spec, budget, features, scene.lights.size(), s, *tracing);
+    return printRayTree(spec, *engine, s, *tracing, a.quiet);
+  }
+  return renderAndWrite(spec, a, *engine, scene, s, features, phase);
+}
+}  // namespace
+
+int runCli(int argc, char** argv, const CliSpec& spec) {
+  PhaseTimes phase;
+  CLI::App app(spec.description, spec.program);
+  app.set_version_flag("--version", "rtbench 0.1.0");
+  CliArgs a;
+  addSceneOptions(app, a);
+  addOutputOptions(app, a);
+  if (spec.addOptions) spec.addOptions(app, a.options);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -385,183 +626,7 @@ int runCli(int argc, char** argv, const CliSpec& spec) {
   // A file-size limit (ulimit -f) or a full disk must fail the write with an error, not kill us.
   ::signal(SIGXFSZ, SIG_IGN);
   try {
-    if (listScenes) {
-      for (const auto& b : builtinScenes()) std::printf("%-12s %s\n", b.name.c_str(), b.description.c_str());
-      return 0;
-    }
-    if (spec.preRun && spec.preRun()) return 0;
-    std::optional<PixelSample> tracing;
-    if (app.count("--trace-pixel")) {
-      try {
-        tracing = parsePixelSample(tracePixel, "--trace-pixel");
-      } catch (const Error& e) {
-        throw UsageError(e.what());
-      }
-      if (app.count("--out") || app.count("--stats") || app.count("--cost-image"))
-        throw UsageError(
-            "--trace-pixel traces one pixel and renders no image: leave out --out, --stats and --cost-image");
-    }
-    if (app.count("--cost-image")) {
-      checkOutputPath(costImage, "--cost-image " + costImage);
-      const std::string ext = std::filesystem::path(costImage).extension().string();
-      if (ext != ".pfm" && ext != ".exr")
-        throw Error("--cost-image " + costImage + ": needs a float format, .pfm or .exr (counts exceed 8 bits)");
-      if (!imageFormatSupported(costImage))
-        throw Error("--cost-image " + costImage + ": unsupported image format in this build");
-      options.costImage = true;
-    }
-    // Every output is checked before any work, so a bad path does not cost a render.
-    if (app.count("--out")) {
-      checkOutputPath(out, "--out " + out);
-      if (!imageFormatSupported(out)) throw Error("--out " + out + ": unsupported image format in this build");
-      // Float formats store linear radiance; the sRGB curve is only for 8-bit viewing copies.
-      if (srgb && imageFormatIsFloat(out))
-        std::fprintf(stderr,
-                     "%s: warning: --srgb has no effect on %s (a float format stores linear values); "
-                     "write a .png or .ppm for an sRGB image\n",
-                     spec.program.c_str(), out.c_str());
-    }
-    if (app.count("--stats")) checkOutputPath(stats, "--stats " + stats);
-    checkDistinctOutputs({{"--out", out}, {"--stats", stats}, {"--cost-image", costImage}});
-    // Rounded up, so that a tiny --max-memory is a tiny limit rather than none (0 means "available").
-    const MemoryBudget budget{maxMemoryMiB ? std::uint64_t(std::clamp(std::ceil(*maxMemoryMiB * 1048576.0), 1.0, 9e18))
-                                           : 0};
-    phase("parse");
-    Scene scene = loadScene(sceneSpec, budget);
-    for (const std::string& w : scene.warnings)
-      std::fprintf(stderr, "%s: warning: %s\n", spec.program.c_str(), w.c_str());
-    RenderSettings s = scene.settings;
-    std::tie(s.width, s.height) = resolveResolution(s.width, s.height, width, height);
-    if (spp) s.spp = *spp;
-    if (depth) s.maxDepth = *depth;
-    if (bias) s.bias = *bias;
-    if (seed) s.seed = *seed;
-    if (!offset.empty()) s.offset = offset == "robust" ? OffsetMode::Robust : OffsetMode::Bias;
-    checkRenderSettings(s);
-    if (app.count("--crop")) {
-      // A bad window is a bad command line (exit 2), found before the scene's engine is built.
-      try {
-        s.crop = parseCrop(crop);
-        checkCrop(s.crop, s.width, s.height);
-      } catch (const Error& e) {
-        std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
-        return 2;
-      }
-    }
-    if (tracing) checkPixelSample(*tracing, s, "--trace-pixel");
-    const SceneFeatures features = analyzeScene(scene);
-    phase("scene");
-    auto engine = spec.factory(options);
-    phase("engine_create");
-    checkMemory(estimateSceneBytes(features.triangles, s) + engine->estimateHostBytes(features.triangles, s),
-                budget.bytes,
-                "scene '" + sceneSpec + "' (" + std::to_string(features.triangles) + " triangles) at " +
-                    std::to_string(s.width) + "x" + std::to_string(s.height));
-    const FlatScene flat = flatten(scene);
-    phase("flatten");
-    engine->build(flat);
-    phase("build");
-    if (tracing) {
-      limitRayTrace(spec, budget, features, scene.lights.size(), s, *tracing);
-      const std::vector<RayRecord> rays = engine->tracePixel(s, tracing->x, tracing->y, tracing->sample);
-      const std::string text = rayTreeJsonLines(rays, engine->name().find("double") == std::string::npos);
-      if (std::fwrite(text.data(), 1, text.size(), stdout) != text.size() || std::fflush(stdout) != 0)
-        throw Error("--trace-pixel: cannot write to standard output");
-      if (!quiet)
-        std::fprintf(stderr, "%s: pixel (%u, %u)%s: %zu rays\n", spec.program.c_str(), tracing->x, tracing->y,
-                     tracing->sample ? (" sample " + std::to_string(*tracing->sample)).c_str() : " every sample",
-                     rays.size());
-      return 0;
-    }
-    // From here a signal stops the render after its pass in flight and keeps what is done.
-    InterruptGuard interrupts(spec.program);
-    RenderEstimate estimate;
-    if (!noEstimate) {
-      estimate =
-          estimateRender(*engine, s, features, scene.lights.size(), options.minWeight, engineBinaryIsGpu(spec.program));
-      if ((estimate.ran && !quiet) || estimateOnly)
-        std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.line.c_str());
-      if (!estimate.warning.empty()) std::fprintf(stderr, "%s: %s\n", spec.program.c_str(), estimate.warning.c_str());
-      if (estimateOnly) return 0;
-      phase("estimate");
-      // A signal during the pilots: the user saw enough; do not start the render's first pass.
-      if (const int sig = InterruptGuard::received()) {
-        std::fprintf(stderr, "%s: %s during the estimate: nothing rendered, nothing written\n", spec.program.c_str(),
-                     sig == SIGINT ? "SIGINT" : "SIGTERM");
-        return 128 + sig;
-      }
-    }
-    const bool terminal = ::isatty(2);
-    ProgressReport report(spec.program, s.spp, terminal, [](const std::string& text) {
-      std::fputs(text.c_str(), stderr);
-      std::fflush(stderr);
-    });
-    const auto t0 = std::chrono::steady_clock::now();
-    RenderResult r = engine->render(s, [&](const RenderProgress& p) {
-      if (!quiet) report.update(p, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      return InterruptGuard::received() == 0;
-    });
-    report.finish();
-    if (r.wallSeconds == 0)
-      r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    phase("render");
-    // What the estimate said, beside what the render did (the estimate's back-test reads them).
-    if (estimate.ran) {
-      r.extra.emplace_back("estimate_seconds", estimate.cost.seconds);
-      r.extra.emplace_back("estimate_rays", estimate.cost.rays);
-      r.extra.emplace_back("estimate_pilot_seconds", estimate.pilotSeconds);
-    }
-    const std::size_t bad = r.image.nonFiniteCount();
-    if (bad) throw Error("the image has " + std::to_string(bad) + " non-finite values; no output written");
-    // Outputs are staged and committed together: a failure in any leaves every one untouched, and
-    // a signal meanwhile waits until all are in place.
-    const HoldInterrupts hold;
-    const std::function<void()> testSignal = signalAtCommitStep();
-    auto step = [&] {
-      if (testSignal) testSignal();
-    };
-    std::vector<StagedFile> outputs;
-    const std::vector<ImageAttribute> provenance = outputProvenance(spec.program, sceneSpec, s, r, options.minWeight);
-    if (!out.empty()) {
-      step();
-      outputs.emplace_back(out, encodeImage(r.image, out, WriteOptions{srgb, provenance}));
-    }
-    if (!costImage.empty()) {
-      if (r.cost.empty()) throw Error("--cost-image: the " + r.engine + " engine returned no cost image");
-      WriteOptions co{false, provenance};
-      co.attributes.push_back({"rtb:content", std::string("cost per pixel: R rays traced, G microseconds")});
-      step();
-      outputs.emplace_back(costImage, encodeImage(costImageToImage(r.cost), costImage, co));
-    }
-    phase("image_write");  // the encoding; the bytes reach the disk with the stats, below
-    if (!stats.empty()) {
-      step();
-      outputs.emplace_back(stats, statsJson(sceneSpec, s, features, r, phases, options.minWeight));
-    }
-    // commitAll's order (direct targets, then the renames), one step at a time for the test hook.
-    for (StagedFile& f : outputs)
-      if (f.direct()) step(), f.commit();
-    for (StagedFile& f : outputs) step(), f.commit();
-    if (const int sig = InterruptGuard::received() ? InterruptGuard::received() : HoldInterrupts::held()) {
-      std::string wrote;
-      for (const StagedFile& f : outputs) wrote += (wrote.empty() ? "" : " and ") + f.path();
-      std::fprintf(stderr, "%s: %s: stopped at %u of %u spp%s%s\n", spec.program.c_str(),
-                   sig == SIGINT ? "SIGINT" : "SIGTERM", r.samplesDone, s.spp,
-                   r.samplesDone < s.spp ? " (a partial render)" : "",
-                   wrote.empty() ? ", nothing to write (no --out or --stats)" : ("; wrote " + wrote).c_str());
-      return 128 + sig;
-    }
-    if (!quiet) {
-      char rays[96] = "rays not counted (--no-count-rays)";
-      if (options.countRays)
-        std::snprintf(rays, sizeof rays, "%llu rays (%.2f Mrays/s)", (unsigned long long)r.rays.total(),
-                      r.renderSeconds > 0 ? double(r.rays.total()) / r.renderSeconds / 1e6 : 0.0);
-      std::fprintf(stderr, "%s: %s %ux%u%s spp %u depth %u: %zu triangles, %.3f s build, %.3f s render, %s%s%s\n",
-                   spec.program.c_str(), scene.name.c_str(), s.width, s.height,
-                   s.crop.whole() ? "" : (" crop " + crop).c_str(), s.spp, s.maxDepth, features.triangles,
-                   r.buildSeconds, r.renderSeconds, rays, out.empty() ? "" : " -> ", out.c_str());
-    }
-    return 0;
+    return runParsed(app, a, spec, phase);
   } catch (const UsageError& e) {
     std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.program.c_str(), e.what());
     return 2;
