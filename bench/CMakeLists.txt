@@ -2,17 +2,13 @@
 # Sections are owned by the piece they measure; keep each self-contained.
 
 # --- harness (rtbench) ---
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/harness.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/harness.cmake)
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/harness.cmake)
 
 # --- engine benchmarks (naive vs embree, tessellation scaling) ---
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/engines.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/engines.cmake)
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/engines.cmake)
 
 # --- GPU benchmarks ---
-if(RTB_WITH_VULKAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vulkan.cmake)
+if(RTB_WITH_VULKAN)
   include(${CMAKE_CURRENT_SOURCE_DIR}/vulkan.cmake)
 endif()
 

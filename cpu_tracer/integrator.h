@@ -179,14 +179,6 @@ class WhittedIntegrator {
       for (std::uint32_t i = colBegin; i < colEnd; ++i) accumulatePixel(i, j, k0, k1, sums[windowIndex(i, j)], rays);
   }
 
-  // Renders rows [rowBegin, rowEnd) and columns [colBegin, colEnd) into image, one loop over all spp
-  // per pixel: the oracle the sample passes are tested against (engines render by accumulateRect).
-  void renderRect(std::uint32_t colBegin, std::uint32_t colEnd, std::uint32_t rowBegin, std::uint32_t rowEnd,
-                  Image& image, RayCounts& rays) const {
-    for (std::uint32_t j = rowBegin; j < rowEnd; ++j)
-      for (std::uint32_t i = colBegin; i < colEnd; ++i) image.set(i, j, renderPixel(i, j, rays));
-  }
-
   // The pieces of trace() that packet tracers call (cpu_tracer/embree/embree_packet_tracer.h: a
   // wavefront that traces a tile's rays depth by depth and combines them as trace() does).
   static void count(RayKind kind, RayCounts& rays) {

@@ -37,8 +37,9 @@ Image render(const Scene& scene, const RenderSettings& st, RayCounts& rays) {
   const FlatScene flat = flatten(scene);
   NaiveIntersector<Real> isect(flat);
   WhittedIntegrator<Real, NaiveIntersector<Real>> integ(flat, isect, st);
-  Image img(st.width, st.height);
-  integ.renderRect(0, st.width, 0, st.height, img, rays);
+  Image img(st.width, st.height);  // one loop over all spp per pixel, as no engine renders
+  for (std::uint32_t j = 0; j < st.height; ++j)
+    for (std::uint32_t i = 0; i < st.width; ++i) img.set(i, j, integ.renderPixel(i, j, rays));
   return img;
 }
 

@@ -155,7 +155,6 @@ class VulkanEngine final : public Engine {
     if (!m_built) throw Error("vulkan: no scene is built (render() needs a successful build() first)");
     if (settings.width == 0 || settings.height == 0 || settings.spp == 0)
       throw Error("vulkan: width, height and spp must be at least 1");
-    const FlatScene& scene = *m_scene;
     const std::uint64_t pixels = std::uint64_t(settings.width) * settings.height;
     // A --crop traces the window's pixels only, at their full-image pixel indices (the same seeds);
     // the buffers stay full-size and Engine::render cuts the window out.
@@ -220,7 +219,6 @@ class VulkanEngine final : public Engine {
     const auto counter = rayCounters(static_cast<const char*>(readback.mapped) + accumBytes);
     for (const RayKindInfo& k : kRayKinds) r.rays.*k.count = counter[std::uint32_t(k.kind)];
     if (m_options.costImage) r.cost = {settings.width, settings.height, m_debug.costRays(pixels), {}};
-    (void)scene;
     const double readbackSeconds = secondsSince(tReadback);
     // Where a cold start goes (scripts/cold_start.py): device creation happens once per engine, the
     // pipeline compiles on the first render of each specialization, the rest on every render.

@@ -3,7 +3,7 @@
 #define RTB_SHADING_MATERIAL
 
 // The lesson's stripes: s = u cos(a) - v sin(a); 1 where fract(s * scale) < 0.5, else 0.
-// angleRad is the stripe angle in radians (cos and sin are precomputed by the caller's scene).
+// cosA and sinA are the cosine and sine of the stripe angle, which the scene precomputes.
 RTB_FN real stripes(vec2r uv, real cosA, real sinA, real scale) {
   real s = uv.x * cosA - uv.y * sinA;
   return fract(s * scale) < real(0.5) ? real(1) : real(0);

@@ -56,9 +56,7 @@ class EmbreeEngine final : public Engine {
         m_config.memoryLimitBytes ? m_config.memoryLimitBytes : memInfoBytes("MemAvailable").value_or(0);
     EmbreeBuildOptions build;
     build.robust = m_options.robustBuild;
-    build.shadows = m_config.shadowMode == 1   ? EmbreeShadowMode::Masks
-                    : m_config.shadowMode == 2 ? EmbreeShadowMode::Scene
-                                               : EmbreeShadowMode::Auto;
+    build.shadows = m_config.shadowMode;
     if (build.shadows == EmbreeShadowMode::Auto)
       build.shadows = m_device->rayMaskSupported() ? EmbreeShadowMode::Masks : EmbreeShadowMode::Scene;
     const std::uint64_t need = EmbreeIntersector::estimatePeakBytes(scene, build.shadows == EmbreeShadowMode::Scene);

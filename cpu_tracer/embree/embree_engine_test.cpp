@@ -169,7 +169,7 @@ TEST(EmbreeEngine, DeterministicAcrossThreadsTilesAndShadowModes) {
   oddTiles.tileSize = 7;
   const RenderResult c = renderWith(*makeEmbreeEngine(two, oddTiles), flat, s);
   EmbreeConfig masks, scenes;
-  masks.shadowMode = 1, scenes.shadowMode = 2;
+  masks.shadowMode = EmbreeShadowMode::Masks, scenes.shadowMode = EmbreeShadowMode::Scene;
   const RenderResult d = renderWith(*makeEmbreeEngine(two, masks), flat, s);
   const RenderResult e = renderWith(*makeEmbreeEngine(two, scenes), flat, s);
   EXPECT_EQ(a.threads, 1u);

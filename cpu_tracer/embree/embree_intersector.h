@@ -11,22 +11,10 @@
 #include <embree3/rtcore.h>
 
 #include "embree/embree_device.h"
+#include "embree/embree_engine.h"  // EmbreeShadowMode
 #include "integrator.h"
 
 namespace rtb {
-
-// How shadow rays skip non-casters (dielectrics by default).
-//  Masks: one BVH; casters carry an extra geometry-mask bit that shadow rays require. Needs an
-//         Embree built with EMBREE_RAY_MASK (Debian 12's 3.13.5 is:
-//         RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED = 1). Embree tests the mask at the leaves, so shadow
-//         rays still walk through non-casters' BVH nodes.
-//  Scene: a second RTCScene over the caster geometries (vertex buffers shared, the BVH duplicated).
-//         Shadow rays never visit non-casters, at the cost of a second BVH.
-//  Auto:  Masks where supported, else Scene. Measured on pen-glass (320x234, depth 10, one thread
-//         of the 16-core H100 host): Scene 4.00-4.06 Mrays/s, Masks 3.84-3.96 (shadow rays are
-//         ~15% of all rays, the glass ~26% of the triangles), while Masks need 65 instead of 111 BVH
-//         bytes per triangle. We take the 40% smaller BVH over the 3% speed.
-enum class EmbreeShadowMode { Auto, Masks, Scene };
 
 struct EmbreeBuildOptions {
   bool robust = false;  // RTC_SCENE_FLAG_ROBUST: no optimizations that lose accuracy

@@ -194,8 +194,8 @@ TEST(RtNaivePasses, SigtermIsAnInterruptToo) {
   fs::remove(stats);
 }
 
-// Passes change the schedule, never the sums: a render in passes is the single-loop renderer's
-// image (renderRect, one loop over all spp per pixel), bit for bit, with the same rays.
+// Passes change the schedule, never the sums: a render stopped and reported on pass by pass is the
+// image of a render without progress reports, bit for bit, with the same rays.
 TEST(RtNaivePasses, PassesAddTheSameSamplesAsOneLoop) {
   const Scene scene = loadScene("pen-glass");
   const FlatScene flat = flatten(scene);

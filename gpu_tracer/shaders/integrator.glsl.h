@@ -9,7 +9,7 @@
 // The including shader defines, after this file:
 //   bool traceClosest(vec3 o, vec3 d, out HitRecord hit);     // closest hit, t in (0, inf), all instances
 //   bool traceOccluded(vec3 o, vec3 d, float tMax);           // any shadow caster in (0, tMax)
-// and calls renderPixel(i, j) from main(), then flushRayCounters() from every invocation.
+// and calls accumulatePixel(i, j) from main(), then flushRayCounters() from every invocation.
 #ifndef RTB_GPU_INTEGRATOR
 #define RTB_GPU_INTEGRATOR
 
@@ -194,7 +194,7 @@ vec3 traceSample(vec3 o, vec3 d) {
 
 // Adds samples [batch.sppBegin, batch.sppEnd) of pixel (i, j) to its running sum; the host divides
 // by spp at the end, so the mean is formed as the CPU engines form it.
-void renderPixel(uint i, uint j) {
+void accumulatePixel(uint i, uint j) {
   const uint pixel = j * frame.width + i;
   vec3 sum = vec3(accum[3u * pixel], accum[3u * pixel + 1u], accum[3u * pixel + 2u]);
   g_tracing = kTracePixel && i == frame.traceX && j == frame.traceY;

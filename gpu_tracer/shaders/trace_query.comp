@@ -37,6 +37,6 @@ bool traceOccluded(vec3 o, vec3 d, float tMax) {
 void main() {
   const uint i = batch.colBegin + gl_GlobalInvocationID.x;
   const uint j = batch.rowBegin + gl_GlobalInvocationID.y;
-  if (i < batch.colEnd && j < batch.rowEnd) renderPixel(i, j);
+  if (i < batch.colEnd && j < batch.rowEnd) accumulatePixel(i, j);
   flushRayCounters();
 }

@@ -1,5 +1,5 @@
 // What every engine takes and returns: render settings in, an image, ray counts and timings out.
-// Engines are created by name (rtb/engines.h) so the CLIs and the harness drive them alike.
+// Engines are created by name (rtb/engine_registry.h) so the CLIs and the harness drive them alike.
 #pragma once
 
 #include <algorithm>
