@@ -9,7 +9,7 @@ set_source_files_properties(naive_reference.cpp PROPERTIES COMPILE_DEFINITIONS R
 add_executable(rt-naive rt_naive.cpp)
 target_link_libraries(rt-naive PRIVATE rtb_naive CLI11::CLI11)
 
-rtb_add_test(rtb_naive_test SOURCES naive_engine_test.cpp trace_pixel_test.cpp rt_naive_hostile_test.cpp rt_naive_passes_test.cpp rt_naive_outputs_test.cpp
+rtb_add_test(rtb_naive_test SOURCES naive_engine_test.cpp rt_naive_cli_test.cpp trace_pixel_test.cpp rt_naive_hostile_test.cpp rt_naive_passes_test.cpp rt_naive_outputs_test.cpp
                               rt_naive_image_io_test.cpp naive_intersector_test.cpp ../integrator_test.cpp
                               LIBS rtb_naive nlohmann_json::nlohmann_json)
 if(TARGET rtb_naive_test)
