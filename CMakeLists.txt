@@ -106,7 +106,7 @@ function(rtb_source_hash var)
   set(${var} ${_all} PARENT_SCOPE)
 endfunction()
 
-include(bench/code_version.cmake)
+include(cmake/code_version.cmake)
 
 add_subdirectory(common)
 add_subdirectory(cpu_tracer)

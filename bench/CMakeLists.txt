@@ -1,16 +1,11 @@
-# bench/: the rtbench sweep harness and the micro-benchmarks (Google Benchmark).
-# Sections are owned by the piece they measure; keep each self-contained.
+# bench/: what measures the engines, one folder per product: harness/ (rtbench, the sweep harness),
+# lock/ (the behaviour lock), micro/ (micro-benchmarks and ceilings), stability/ (rtbench-stability);
+# and rt-compare (tools/compare/), which the harness's tests run.
+# Every executable lands in build/bench/, where the scripts and docs name them.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
-# --- harness (rtbench) ---
-include(${CMAKE_CURRENT_SOURCE_DIR}/harness.cmake)
-
-# --- engine benchmarks (naive vs embree, tessellation scaling) ---
-include(${CMAKE_CURRENT_SOURCE_DIR}/engines.cmake)
-
-# --- GPU benchmarks ---
-if(RTB_WITH_VULKAN)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/vulkan.cmake)
-endif()
-
-# --- tools (rt-compare, rtbench-stability) ---
-include(${CMAKE_CURRENT_SOURCE_DIR}/tools.cmake)
+add_subdirectory(harness)
+add_subdirectory(lock)
+add_subdirectory(micro)
+add_subdirectory(stability)
+add_subdirectory(${PROJECT_SOURCE_DIR}/tools/compare ${CMAKE_CURRENT_BINARY_DIR}/compare)

@@ -18,13 +18,14 @@ add_library(rtb_common
   src/interrupt.cpp
   src/provenance.cpp
   src/engine_registry.cpp
+  src/flip.cpp
 )
 # The commit written into images (rtb/provenance.h): regenerated at every build, rewritten only when
-# it changes (git_commit.cmake). The one such header: rtbench's manifest reads builtFromCommit() too.
+# it changes (cmake/git_commit.cmake). The one such header: rtbench's manifest reads builtFromCommit() too.
 set(_rtb_common_generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_custom_target(rtb_common_git_commit
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${_rtb_common_generated}/rtb_git_commit.h
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
   BYPRODUCTS ${_rtb_common_generated}/rtb_git_commit.h
   VERBATIM)
 add_dependencies(rtb_common rtb_common_git_commit)
@@ -54,7 +55,7 @@ endif()
 rtb_add_test(rtb_common_test
   SOURCES src/shading_test.cpp src/shading_stability_test.cpp src/scene_test.cpp src/loaders_test.cpp src/image_test.cpp
           src/metrics_test.cpp src/cli_test.cpp src/ray_record_test.cpp src/cost_estimate_test.cpp
-          src/progress_report_test.cpp src/image_metadata_test.cpp src/engine_registry_test.cpp
+          src/progress_report_test.cpp src/image_metadata_test.cpp src/engine_registry_test.cpp src/flip_test.cpp
   LIBS rtb_common nlohmann_json::nlohmann_json $<$<BOOL:${RTB_WITH_OIIO}>:OpenImageIO::OpenImageIO>)
 if(RTB_WITH_TESTS AND RTB_WITH_OIIO)
   target_compile_definitions(rtb_common_test PRIVATE RTB_WITH_OIIO=1)

@@ -6,7 +6,7 @@
 # list variable RTB_SPIRV_HEADERS.
 file(GLOB RTB_SHADER_DEPENDS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*
-  ${PROJECT_SOURCE_DIR}/common/shading/*.glsl.h)
+  ${PROJECT_SOURCE_DIR}/common/shading/*.glsl.h ${PROJECT_SOURCE_DIR}/common/shading/host_device.h)
 set(RTB_SPIRV_DIR ${CMAKE_CURRENT_BINARY_DIR}/spirv)
 set(RTB_SPIRV_HEADERS "")
 function(rtb_compile_shader source name)
@@ -50,7 +50,7 @@ target_link_libraries(rt-vulkan-probe PRIVATE rtb_vulkan)
 
 # The test turns VK_LAYER_KHRONOS_validation on itself (RTB_VALIDATION=0 turns it off) and fails
 # on any validation message.
-rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive COST 100)  # lavapipe: minutes
+rtb_add_test(rtb_vulkan_test SOURCES vulkan_engine_test.cpp vulkan_trace_pixel_test.cpp LIBS rtb_vulkan rtb_naive rtb_test_support COST 100)  # lavapipe: minutes
 
 # The pipeline cache's header check and file round trip.
 rtb_add_test(rtb_pipeline_cache_test SOURCES vk_pipeline_cache_test.cpp LIBS rtb_vulkan)
@@ -69,7 +69,7 @@ if(TARGET rtb_shading_probe_test)
   target_compile_options(rtb_shading_probe_test PRIVATE -Wno-missing-field-initializers)
 endif()
 
-# The ceiling benchmark's shaders (bench/vulkan_ceiling.cpp): not part of the engine.
+# The ceiling benchmark's shaders (bench/micro/vulkan_ceiling.cpp): not part of the engine.
 set(_engine_spirv ${RTB_SPIRV_HEADERS})
 set(RTB_SPIRV_HEADERS "")
 rtb_compile_shader(ceiling.rgen ceiling_rgen)

@@ -3,7 +3,7 @@
 #include <cstring>
 
 #include "rtb/error.h"
-#include "shaders/host_device.h"
+#include "../common/shading/host_device.h"
 
 namespace rtb {
 

@@ -1,5 +1,5 @@
 // The Vulkan engine's debug outputs: the trace buffer of --trace-pixel and the per-pixel ray counts
-// of --cost-image (shaders/host_device.h). Host-visible, read in place after the submit's fence; a
+// of --cost-image (common/shading/host_device.h). Host-visible, read in place after the submit's fence; a
 // render that asks for neither binds 4-byte stubs, which the specialized shaders never touch.
 #pragma once
 

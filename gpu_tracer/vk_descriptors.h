@@ -1,4 +1,4 @@
-// The engine's descriptor set 0 (shaders/host_device.h): one table of bindings drives the set
+// The engine's descriptor set 0 (common/shading/host_device.h): one table of bindings drives the set
 // layout, the pool sizes and the writes, so the three cannot disagree.
 #pragma once
 
@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <iterator>
 
-#include "shaders/host_device.h"
+#include "../common/shading/host_device.h"
 #include "vk_context.h"
 
 namespace rtb::vk {

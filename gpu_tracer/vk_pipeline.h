@@ -16,7 +16,7 @@ struct TracePipeline {
   ShaderBindingTable sbt;  // empty for the compute pipeline
 };
 
-// `specValues`: one 32-bit value per specialization constant, by id (shaders/host_device.h kSpec*),
+// `specValues`: one 32-bit value per specialization constant, by id (common/shading/host_device.h kSpec*),
 // read by the compute shader or the raygen shader; `cache`: a VkPipelineCache or VK_NULL_HANDLE.
 // Throw rtb::Error when Vulkan fails.
 TracePipeline createQueryPipeline(Context& ctx, VkPipelineLayout layout, std::span<const std::uint32_t> specValues,

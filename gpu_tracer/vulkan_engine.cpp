@@ -14,7 +14,7 @@
 #include "debug_buffers.h"
 #include "rtb/error.h"
 #include "rtb/shading.h"
-#include "shaders/host_device.h"
+#include "../common/shading/host_device.h"
 #include "vk_context.h"
 #include "vk_descriptors.h"
 #include "vk_pipeline.h"

@@ -14,7 +14,7 @@
 #include <map>
 #include <optional>
 
-#include "naive/naive_reference.h"
+#include "test/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Normal renders pay nothing for --trace-pixel and --cost-image on the GPU: specialized with
 # kSpecTracePixel and kSpecCostImage false (their ids read from the shader's SpecId decorations,
-# which shaders/host_device.h numbers after the scene features), the optimized
+# which common/shading/host_device.h numbers after the scene features), the optimized
 # shaders keep neither debug buffer (spirv-opt removes the variables once no code is left that uses
 # them), and specialized true they keep both (so the check can fail). A driver specializes and folds
 # the same way when it compiles the pipeline.

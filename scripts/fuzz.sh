@@ -45,10 +45,10 @@ for t in $targets; do
   reg=common/fuzz/regressions/$t
   extra=()
   [ -d "$reg" ] && extra=("$reg")
-  # bench/fuzz_regressions holds the harness targets' finds, named TARGET-*: replayed as seeds.
+  # bench/harness/fuzz_regressions holds the harness targets' finds, named TARGET-*: replayed as seeds.
   breg=out/fuzz/bench-regressions/$t
   rm -rf "$breg" && mkdir -p "$breg"
-  for f in bench/fuzz_regressions/"$t"-*; do [ -f "$f" ] && cp "$f" "$breg/"; done
+  for f in bench/harness/fuzz_regressions/"$t"-*; do [ -f "$f" ] && cp "$f" "$breg/"; done
   extra+=("$breg")
   echo "fuzz: $t for ${seconds}s"
   exe=$(find "$build" -name "${t}_fuzz" -type f -perm -u+x -print -quit)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plots and README for the stability study of bench/stability.cpp (rtbench-stability).
+"""Plots and README for the stability study of bench/stability/stability.cpp (rtbench-stability).
 
 usage: scripts/plot_stability.py DIR   (DIR holds offsets.csv, depth.csv, convergence.csv,
 min_weight.csv, specialize.csv, specialize_callgrind.csv, watertight.csv, geometry.csv, any of them;

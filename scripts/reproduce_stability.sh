@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces results/MACHINE/stability/: every study of rtbench-stability (bench/stability.cpp)
+# Reproduces results/MACHINE/stability/: every study of rtbench-stability (bench/stability/stability.cpp)
 # with the given engines, then the plots and README (scripts/plot_stability.py).
 # usage: scripts/reproduce_stability.sh MACHINE [ENGINES]
 #   ENGINES  comma-separated (default naive,embree,vulkan:query,vulkan:pipeline; engines this build

@@ -18,9 +18,9 @@
 
 #include "embree/embree_device.h"
 #include "embree/embree_intersector.h"
-#include "engine_test_helpers.h"
+#include "test/engine_test_helpers.h"
 #include "naive/naive_engine.h"
-#include "naive/naive_reference.h"
+#include "test/naive_reference.h"
 #include "rtb/error.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
@@ -45,7 +45,7 @@ Rendered renderBoth(const std::string& spec, const RenderSettings& s, const Engi
   const FlatScene flat = flatten(scene);
   Rendered r;
   r.embree = renderWith(*makeEmbreeEngine(eo), flat, s);
-  r.naive = naiveReference(flat, s, eo.minWeight, spec);  // naive/naive_reference.h: cached
+  r.naive = naiveReference(flat, s, eo.minWeight, spec);  // test/naive_reference.h: cached
   r.diff = compareImages(r.embree.image, r.naive.image);
   std::cout << spec << " " << s.width << "x" << s.height << " spp " << s.spp << " depth " << s.maxDepth
             << (s.offset == OffsetMode::Robust ? " robust" : " bias")
@@ -73,7 +73,7 @@ void expectCountsNear(const RayCounts& a, const RayCounts& b, std::int64_t slack
   EXPECT_LE(std::abs(diffCount(a.shadow, b.shadow)), slack);
 }
 
-// The same in every engine (engine_test_helpers.h).
+// The same in every engine (test/engine_test_helpers.h).
 TEST(EmbreeEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
   expectWallSecondsCoverTheRenderCallAndNotTheBuild(*makeEmbreeEngine({}), flatten(loadScene("pen-glass:tess=2")));
 }

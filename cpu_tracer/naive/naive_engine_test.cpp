@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "engine_test_helpers.h"
+#include "test/engine_test_helpers.h"
 #include "integrator.h"
 #include "naive/naive_engine.h"
-#include "naive/naive_reference.h"
+#include "test/naive_reference.h"
 #include "rtb/metrics.h"
 #include "rtb/scene_loaders.h"
 
@@ -27,7 +27,7 @@ RenderSettings small(std::uint32_t depth, std::uint32_t spp = 1) {
   return st;
 }
 
-// The same in every engine (engine_test_helpers.h).
+// The same in every engine (test/engine_test_helpers.h).
 TEST(NaiveEngine, WallSecondsCoverTheRenderCallAndNotTheBuild) {
   expectWallSecondsCoverTheRenderCallAndNotTheBuild(*makeNaiveEngine({}), flatten(loadScene("pen-glass:tess=2")));
 }

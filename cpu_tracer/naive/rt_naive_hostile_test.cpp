@@ -17,7 +17,7 @@
 
 #include <gtest/gtest.h>
 
-#include "engine_test_helpers.h"
+#include "test/engine_test_helpers.h"
 #include "naive/naive_engine.h"
 #include "rtb/error.h"
 #include "rtb/image.h"

@@ -1,10 +1,10 @@
-// The ceiling benchmark's shaders (bench/vulkan_ceiling.h): dumped rays in, one answer per ray
+// The ceiling benchmark's shaders (bench/micro/vulkan_ceiling.h): dumped rays in, one answer per ray
 // out, nothing else, so their rate is what the driver's traversal allows on the engine's queries.
 // Same TLAS, masks, flags and t bounds as the engine's traceClosest / traceOccluded.
 #ifndef RTB_CEILING_GLSL_H
 #define RTB_CEILING_GLSL_H
 #extension GL_EXT_scalar_block_layout : require
-#include "host_device.h"
+#include "../../common/shading/host_device.h"
 
 layout(set = 0, binding = 0) uniform accelerationStructureEXT tlas;
 // Two vec4 per ray: origin and tMax, direction and 0.

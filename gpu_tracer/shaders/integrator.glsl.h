@@ -17,7 +17,7 @@
 #extension GL_EXT_scalar_block_layout : require
 #extension GL_EXT_ray_query : enable
 
-#include "host_device.h"
+#include "../../common/shading/host_device.h"
 #include "../../common/shading/prelude.glsl.h"
 #include "../../common/shading/pcg.glsl.h"
 #include "../../common/shading/shading.glsl.h"

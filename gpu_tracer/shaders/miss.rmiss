@@ -3,7 +3,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_ray_tracing : require
 #extension GL_EXT_scalar_block_layout : require
-#include "host_device.h"
+#include "../../common/shading/host_device.h"
 
 layout(location = 0) rayPayloadInEXT HitRecord g_hit;
 

@@ -1,7 +1,7 @@
 // The one list of engines: every spec rtbench, the shards, ray records, the lock test and the
 // scripts (through `rtbench --list-engines --json`, copied to scripts/engines.json) know an engine
 // by. Adding an engine variant is one row here; a new backend also needs its factory in
-// bench/rtbench_engines.cpp (the only place that links every engine library).
+// bench/harness/rtbench_engines.cpp (the only place that links every engine library).
 #pragma once
 
 #include <array>

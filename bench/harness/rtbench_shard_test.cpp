@@ -212,10 +212,10 @@ TEST(Shard, PredictionsFromAResultsFolderAndFromAPlan) {
   fs::remove_all(dir);
 }
 
-// The plan_file fuzzer's and the hostile trials' finds (bench/fuzz_regressions/plan_file-*): each is
+// The plan_file fuzzer's and the hostile trials' finds (bench/harness/fuzz_regressions/plan_file-*): each is
 // one rtb::Error naming the file.
 TEST(Shard, PlanFileRegressionsAreRejectedCleanly) {
-  const fs::path dir = fs::path(RTB_SOURCE_DIR) / "bench" / "fuzz_regressions";
+  const fs::path dir = fs::path(RTB_SOURCE_DIR) / "bench" / "harness" / "fuzz_regressions";
   int n = 0;
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().filename().string().rfind("plan_file-", 0) != 0) continue;

@@ -39,7 +39,7 @@ std::string vulkaninfoSummaryJson();
 // The commit this binary was built from, "-dirty" when tracked files differed from it; when the
 // build knew none (no git), $RTB_GIT_COMMIT, else "unknown".
 std::string buildCommit();
-// Hash of the sources that change images or timings (bench/harness.cmake lists them): rows and
+// Hash of the sources that change images or timings (cmake/code_version.cmake lists them): rows and
 // references of one code version are never mixed with another's.
 std::string builtCodeVersion();
 

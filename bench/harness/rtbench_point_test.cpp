@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/metrics.h"
 #include "rtbench_gbench.h"
 #include "rtbench_unit_test_util.h"

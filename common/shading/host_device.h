@@ -5,7 +5,7 @@
 #ifndef RTB_GPU_HOST_DEVICE_H
 #define RTB_GPU_HOST_DEVICE_H
 
-#include "../../common/shading/scene_features.glsl.h"
+#include "scene_features.glsl.h"
 
 #ifdef __cplusplus
 #include <cstddef>

@@ -313,10 +313,10 @@ TEST(Sweep, DeepNestingIsRefusedBeforeAnyRecursion) {
   EXPECT_EQ(sweepError(ok), "s.json: depths: expected a non-negative integer or a list of them");
 }
 
-// Every input the sweep_file fuzzer crashed on, committed in bench/fuzz_regressions/: each must now
+// Every input the sweep_file fuzzer crashed on, committed in bench/harness/fuzz_regressions/: each must now
 // be rejected with one rtb::Error (anything else escaping fails the test).
 TEST(Sweep, FuzzerFindsAreRejectedCleanly) {
-  const std::filesystem::path dir = std::filesystem::path(RTB_SOURCE_DIR) / "bench" / "fuzz_regressions";
+  const std::filesystem::path dir = std::filesystem::path(RTB_SOURCE_DIR) / "bench" / "harness" / "fuzz_regressions";
   int n = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().filename().string().rfind("sweep_file-", 0) != 0) continue;

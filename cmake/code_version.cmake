@@ -9,8 +9,7 @@ file(GLOB_RECURSE RTB_CODE_VERSION_FILES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/common/src/*.cpp ${PROJECT_SOURCE_DIR}/common/src/*.h
   ${PROJECT_SOURCE_DIR}/cpu_tracer/*.h ${PROJECT_SOURCE_DIR}/cpu_tracer/*.cpp
   ${PROJECT_SOURCE_DIR}/gpu_tracer/*.h ${PROJECT_SOURCE_DIR}/gpu_tracer/*.cpp ${PROJECT_SOURCE_DIR}/gpu_tracer/shaders/*
-  ${PROJECT_SOURCE_DIR}/bench/flip.cpp ${PROJECT_SOURCE_DIR}/bench/flip.h
-  ${PROJECT_SOURCE_DIR}/bench/rtbench*.cpp ${PROJECT_SOURCE_DIR}/bench/rtbench*.h)
+  ${PROJECT_SOURCE_DIR}/bench/harness/rtbench*.cpp ${PROJECT_SOURCE_DIR}/bench/harness/rtbench*.h)
 list(FILTER RTB_CODE_VERSION_FILES EXCLUDE REGEX "(_test\\.cpp|_test_[a-z]+\\.h|/rt_[a-z]+\\.cpp|/cli\\.cpp)$")
 list(SORT RTB_CODE_VERSION_FILES)
 rtb_source_hash(_rtb_code_md5 ${RTB_CODE_VERSION_FILES})

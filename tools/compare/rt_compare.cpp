@@ -16,7 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"

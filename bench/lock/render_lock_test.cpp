@@ -112,8 +112,8 @@ std::map<std::string, std::string> renderAll(const std::vector<std::string>& eng
 
 std::map<std::string, std::string> readLock(const std::string& prefix) {
   std::map<std::string, std::string> lock;
-  std::ifstream in(RTB_SOURCE_DIR "/bench/render_lock.txt");
-  EXPECT_TRUE(in.good()) << "cannot read bench/render_lock.txt";
+  std::ifstream in(RTB_SOURCE_DIR "/bench/lock/render_lock.txt");
+  EXPECT_TRUE(in.good()) << "cannot read bench/lock/render_lock.txt";
   for (std::string line; std::getline(in, line);) {
     if (line.empty() || line[0] == '#' || line.rfind(prefix, 0) != 0) continue;
     const std::size_t bar = line.find(" : ");

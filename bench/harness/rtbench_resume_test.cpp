@@ -236,12 +236,12 @@ TEST(RtbenchProvenance, CodeVersionCoversShadingIntegratorEngineMetricsAndHarnes
                                 root / "gpu_tracer/shaders/integrator.glsl.h",
                                 root / "common/src/scene.cpp",
                                 root / "common/src/metrics.cpp",
-                                root / "bench/flip.cpp",
-                                root / "bench/rtbench_pilot.cpp",
-                                root / "bench/rtbench_point.cpp",
-                                root / "bench/rtbench_measure.cpp",
-                                root / "bench/rtbench_sweep.cpp",
-                                root / "bench/rtbench.cpp"};
+                                root / "common/src/flip.cpp",
+                                root / "bench/harness/rtbench_pilot.cpp",
+                                root / "bench/harness/rtbench_point.cpp",
+                                root / "bench/harness/rtbench_measure.cpp",
+                                root / "bench/harness/rtbench_sweep.cpp",
+                                root / "bench/harness/rtbench.cpp"};
   for (const auto& e : fs::directory_iterator(root / "common/shading")) must.push_back(e.path());
   for (const fs::path& f : must) {
     if (!fs::exists(f)) continue;  // an engine left out of this build

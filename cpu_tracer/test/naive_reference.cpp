@@ -1,4 +1,4 @@
-#include "naive/naive_reference.h"
+#include "test/naive_reference.h"
 
 #include <cstdio>
 #include <cstdlib>

@@ -18,7 +18,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/error.h"
 #include "rtb/files.h"
 #include "rtb/image.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <utility>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/error.h"
 #include "rtbench_pilot.h"
 

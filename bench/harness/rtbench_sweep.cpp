@@ -261,7 +261,7 @@ SweepFile parseSweepDocument(const std::string& text, const std::string& where);
 
 // Every failure of the JSON library, not only syntax errors (a number too large for a double is
 // out_of_range; a wrongly typed value is a type_error), becomes one rtb::Error naming the file
-// (the sweep_file fuzzer's regression inputs: bench/fuzz_regressions/).
+// (the sweep_file fuzzer's regression inputs: bench/harness/fuzz_regressions/).
 SweepFile parseSweepJson(const std::string& text, const std::string& where) {
   try {
     return parseSweepDocument(text, where);

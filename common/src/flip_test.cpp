@@ -1,4 +1,4 @@
-#include "flip.h"
+#include "rtb/flip.h"
 
 #include <cmath>
 #include <random>

@@ -6,7 +6,7 @@
 #include <cstring>
 #include <optional>
 
-#include "gpu_tracer/shaders/host_device.h"
+#include "common/shading/host_device.h"
 #include "gpu_tracer/vk_shader_binding_table.h"
 #include "rtb/error.h"
 #include "spirv/ceiling_comp.h"

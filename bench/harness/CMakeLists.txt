@@ -1,9 +1,8 @@
-# rtbench (the sweep harness), its FLIP evaluator, the shared micro-benchmarks, and their tests.
+# rtbench (the sweep harness), its fuzzers and their tests.
 # Engines join when their targets exist in this build; absent ones are reported by rtbench, never
 # replaced.
 
 add_library(rtb_bench_core STATIC
-  flip.cpp
   rtbench_sweep.cpp
   rtbench_checksums.cpp
   rtbench_table.cpp
@@ -57,7 +56,7 @@ if(RTB_GLSLANG_VALIDATOR)
     target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_GLSLANG_VERSION="${_rtb_glslang}")
   endif()
 endif()
-# The code version every row and reference is keyed on (code_version.cmake: one for the whole tree).
+# The code version every row and reference is keyed on (cmake/code_version.cmake: one for the whole tree).
 target_compile_definitions(rtb_bench_core PRIVATE RTBENCH_CODE_VERSION="${RTB_CODE_VERSION}"
                                                   RTBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 string(JOIN "|" _rtb_code_list ${RTB_CODE_VERSION_FILES})
@@ -65,17 +64,9 @@ string(JOIN "|" _rtb_code_list ${RTB_CODE_VERSION_FILES})
 add_executable(rtbench rtbench.cpp)
 target_link_libraries(rtbench PRIVATE rtb_bench_core CLI11::CLI11)
 
-# Parse and plan time against input size (a sweep of n points, a scene of n materials).
-add_executable(rtb_parse_scaling_bench parse_scaling_bench.cpp)
-target_link_libraries(rtb_parse_scaling_bench PRIVATE rtb_bench_core benchmark::benchmark)
-
-# Micro-benchmarks of the shared contract math (engine-specific ones live with their engines).
-add_executable(micro_bench micro_bench.cpp)
-target_link_libraries(micro_bench PRIVATE rtb_naive benchmark::benchmark)
-
 rtb_add_test(rtb_bench_test
-  SOURCES flip_test.cpp rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
-          rtbench_shard_test.cpp rtbench_merge_test.cpp rt_compare_test.cpp rtbench_gbench_test.cpp
+  SOURCES rtbench_sweep_test.cpp rtbench_table_test.cpp rtbench_test.cpp
+          rtbench_shard_test.cpp rtbench_merge_test.cpp rtbench_gbench_test.cpp
           rtbench_output_test.cpp rtbench_reference_test.cpp rtbench_pilot_test.cpp rtbench_point_test.cpp
           rtbench_resume_test.cpp rtbench_row_test.cpp rtbench_scene_test.cpp
   LIBS rtb_bench_core nlohmann_json::nlohmann_json)
@@ -88,11 +79,13 @@ endif()
 # The target search on a synthetic error surface (no rendering).
 rtb_add_test(rtb_target_test SOURCES rtbench_target_test.cpp LIBS rtb_bench_core)
 
-# The behaviour lock (render_lock.txt): every built-in scene, engine and mode, hashed.
-rtb_add_test(rtb_render_lock_test SOURCES render_lock_test.cpp LIBS rtb_bench_core COST 40)
-rtb_add_test(rtb_crop_test SOURCES crop_test.cpp LIBS rtb_bench_core COST 5)
-if(TARGET rtb_render_lock_test)
-  target_compile_definitions(rtb_render_lock_test PRIVATE RTB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(RTB_FUZZ)
+  foreach(t sweep_file plan_file merge_inputs)
+    add_executable(${t}_fuzz ${t}_fuzz.cpp)
+    target_link_libraries(${t}_fuzz PRIVATE rtb_bench_core)
+    target_compile_options(${t}_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_options(${t}_fuzz PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 # scripts/plot.py from an interpreter without matplotlib, and the command its README names.

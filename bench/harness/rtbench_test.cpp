@@ -22,7 +22,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/image.h"
 #include "rtb/metrics.h"
 #include "rtb/cost_estimate.h"
