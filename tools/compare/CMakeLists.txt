@@ -10,3 +10,8 @@ if(TARGET rtb_rt_compare_test)
                                                          RTB_NAIVE_BIN="$<TARGET_FILE:rt-naive>")
   add_dependencies(rtb_rt_compare_test rt-compare rt-naive)
 endif()
+# The harness's hostile-input table runs rt-compare too.
+if(TARGET rtb_bench_test)
+  target_compile_definitions(rtb_bench_test PRIVATE RT_COMPARE_EXE="$<TARGET_FILE:rt-compare>")
+  add_dependencies(rtb_bench_test rt-compare)
+endif()
