@@ -9,7 +9,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include "flip.h"
+#include "rtb/flip.h"
 #include "rtb/error.h"
 #include "rtbench_pilot.h"
 #include "rtbench_table.h"
