@@ -47,10 +47,11 @@ wait_idle() {
 # Prints rows that differ between two rtbench.csv files, ignoring the columns that may differ
 # between runs (timing, node, when); exits 1 if any.
 compare_rows() {
-  python3 - "$1" "$2" <<'EOF'
-import csv, sys
-ignore = {"key", "image", "heatmap_ref", "heatmap_naive", "timestamp", "machine", "device", "predicted_s", "iterations", "time_ms_mean", "time_ms_median",
-          "time_ms_stddev", "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median", "mrays_per_s"}
+  RTB_SLURM_SCRIPTS=$here python3 - "$1" "$2" <<'EOF'
+import csv, os, sys
+sys.path.insert(0, os.environ["RTB_SLURM_SCRIPTS"])
+from compare_rows import TIMING
+ignore = TIMING | {"key", "image", "heatmap_ref", "heatmap_naive", "machine", "device"}
 def rows(p):
     with open(p, newline="") as f:
         r = list(csv.DictReader(f))

@@ -13,7 +13,9 @@ import sys
 
 TIMING = {"note", "timestamp", "iterations", "predicted_s", "time_ms_mean", "time_ms_median", "time_ms_stddev",
           "time_ms_min", "time_ms_max", "build_ms", "render_ms", "wall_ms", "gpu_ms_mean", "gpu_ms_median",
-          "mrays_per_s"}
+          "mrays_per_s",
+          # the contention record: CPU time and load of the timed calls, and the busy verdict from them
+          "cpu_s", "cpu_per_wall", "load_1m", "busy"}
 
 
 def rows(path):
