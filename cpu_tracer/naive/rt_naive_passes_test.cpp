@@ -67,7 +67,11 @@ class PtyRun {
   }
   void signal(int sig) const { ::kill(m_pid, sig); }
   // Whether the process has a handler for `sig` installed (SigCgt in /proc/PID/status).
+  // Whether rt-naive (not the /bin/sh that execs it: dash catches SIGINT for a moment) handles sig.
   bool catches(int sig) const {
+    std::ifstream comm("/proc/" + std::to_string(m_pid) + "/comm");
+    std::string name;
+    if (!std::getline(comm, name) || name != "rt-naive") return false;
     std::ifstream status("/proc/" + std::to_string(m_pid) + "/status");
     for (std::string line; std::getline(status, line);)
       if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1;
