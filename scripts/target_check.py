@@ -110,7 +110,10 @@ def main():
     ap.add_argument("--levels", default="", help='e.g. "rmse=0.02,0.03,0.05;flip=0.05,0.1,0.2" (default: from the grid)')
     ap.add_argument("--repetitions", type=int, default=1)
     ap.add_argument("--parts", default="exhaustive,question", help="exhaustive, question or both")
+    ap.add_argument("--machine", default="",
+                    help="machine id of every row (default: MACHINE of an --out under results/MACHINE/, else the host name)")
     args = ap.parse_args()
+    args.machine = args.machine or machine_of(args.out)
     parts = set(args.parts.split(","))
     if not parts or parts - {"exhaustive", "question"}:
         ap.error(f"--parts: expected exhaustive and/or question, got {args.parts!r}")
@@ -121,6 +124,7 @@ def main():
     log = os.path.join(args.out, "target_check.log")
     given = parse_levels(args.levels)
     common = ["--repetitions", str(args.repetitions), "--min-time", "0", "--max-seconds-per-point", "0", "--no-images"]
+    common += machine_flag(args)
     table, loads, question = [], {}, None
     if "exhaustive" in parts:
         loads["exhaustive"] = [load()]
@@ -131,6 +135,16 @@ def main():
         question = ask(args, exe, log)
         loads["question"].append(load())
     write(args, table, question, loads)
+
+
+def machine_of(out):
+    """MACHINE when OUT lies under results/MACHINE/ (rows there are that machine's), else ""."""
+    parts = os.path.normpath(os.path.abspath(out)).split(os.sep)
+    return parts[parts.index("results") + 1] if "results" in parts[:-1] else ""
+
+
+def machine_flag(args):
+    return ["--machine", args.machine] if args.machine else []
 
 
 def exhaustive(args, exe, log, given, common, table):
@@ -159,9 +173,9 @@ def ask(args, exe, log):
     folder = os.path.join(args.out, "question-target")
     grid_cmd = [exe, "--scenes", q["scene"], "--sizes", q["size"], "--engines", q["engine"],
                 "--depths", ",".join(map(str, QUESTION_DEPTHS)), "--spp", ",".join(map(str, QUESTION_SPP)),
-                "--out", grid]
+                "--out", grid, *machine_flag(args)]
     target_cmd = [exe, "target", "--scene", q["scene"], "--size", q["size"], "--engines", q["engine"],
-                  "--metric", q["metric"], "--target-error", repr(q["level"]), "--out", folder]
+                  "--metric", q["metric"], "--target-error", repr(q["level"]), "--out", folder, *machine_flag(args)]
     grid_wall = run(grid_cmd, log)
     wall = run(target_cmd, log)
     g = grid_answer(rows(grid), q["engine"], q["metric"], q["level"])
